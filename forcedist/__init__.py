@@ -17,7 +17,8 @@ from forcedist.model import (
     Tolerances,
     get_friction,
 )
-from forcedist.solve import solve
+from forcedist.model.batch import Solutions
+from forcedist.solve import solve, solve_many
 
 __version__ = "0.1.0"
 
@@ -27,6 +28,7 @@ __all__ = [
     "LinearConstraints",
     "RigidBody",
     "Solution",
+    "Solutions",
     "Stance",
     "Tolerances",
     "__version__",
@@ -35,4 +37,5 @@ __all__ = [
     "get_friction",
     "method_names",
     "solve",
+    "solve_many",
 ]

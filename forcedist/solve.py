@@ -9,12 +9,14 @@ reports what it breaks.
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
 from forcedist.errors import InputError, SolverError
 from forcedist.formulations.base import Formulation, Result, get_formulation
+from forcedist.model.batch import Solutions
 from forcedist.model.friction import FrictionModel, get_friction
 from forcedist.model.solution import DEFAULT_TOLERANCES, Solution, Tolerances, verify
 from forcedist.model.stance import Stance
@@ -74,6 +76,44 @@ def solve(
         log.warning("%s: %s", method, exn)
         result = Result("error", solver=getattr(exn, "solver", solver), message=str(exn))
     return finalize(stance, formulation, model, result, tolerances or DEFAULT_TOLERANCES)
+
+
+def solve_many(
+    stances: Sequence[Stance],
+    method: str,
+    *,
+    friction: str | FrictionModel | None = None,
+    solver: str | None = None,
+    tolerances: Tolerances | None = None,
+    **options: Any,
+) -> Solutions:
+    """Solve many stances with one method: :func:`solve` for each, as arrays.
+
+    Parameters are those of :func:`solve`; ``stances`` may mix contact counts.
+
+    Returns
+    -------
+    Solutions
+        Arrays over the batch in the order of ``stances`` (``forces`` padded
+        with NaN), ``solutions[i]`` the i-th :class:`Solution`.
+
+    Raises
+    ------
+    InputError
+        As :func:`solve`, before any stance is solved.
+    """
+    stances = list(stances)
+    for i, stance in enumerate(stances):
+        if not isinstance(stance, Stance):
+            raise InputError(f"stances[{i}] must be a forcedist.Stance, "
+                             f"got {type(stance).__name__}")
+    formulation = get_formulation(method)
+    model = get_friction(friction)
+    formulation.check_options(options)
+    solutions = [solve(s, method, friction=model, solver=solver, tolerances=tolerances,
+                       **options) for s in stances]
+    return Solutions.from_solutions(formulation.name, model.name, solutions,
+                                    [s.n for s in stances])
 
 
 def finalize(

@@ -1,0 +1,243 @@
+"""Certificates of an answer to the conic problem, checked by forcedist itself.
+
+For the conic data of :mod:`forcedist.solvers.native.compiler`,
+
+    minimise 1/2 x'Px + c'x   s.t.  A x + s = b,  s in K,
+
+a pair (x, y) is *certified optimal* when, in the problem's own
+(nondimensional) units,
+
+- primal feasibility: s = b - A x lies in K (zero rows zero, non-negative rows
+  non-negative, each second-order block inside its cone), each violation at
+  most ``tol * (1 + ||b||_inf)``;
+- dual feasibility: the stationarity residual P x + c + A'y is at most
+  ``tol * (1 + ||c||_inf)`` and y lies in the dual cone K* (free on the zero
+  rows, non-negative, second-order), violations at most ``tol * (1 + ||y||_inf)``;
+- the duality gap |x'Px + c'x + b'y| (primal minus dual objective) is at most
+  ``tol * (1 + |primal objective|)``.
+
+An infeasibility certificate is a ray y in K* with A'y = 0 and b'y < 0
+(scaled to b'y = -1, then A'y and the cone violation within ``tol``); an
+unboundedness certificate is an x with P x = 0, A x in -K and c'x < 0
+(scaled to c'x = -1).  Nothing here trusts a back-end's status word.
+
+Where a back-end's dual fails, :func:`polish_dual` recomputes y from the
+primal answer alone: the constraints active at x, and the least-squares
+multipliers that make the stationarity residual vanish on them (LP and QP).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from forcedist.solvers.native.compiler import ConicData, Dims
+
+#: Default tolerance of every certificate check (relative, nondimensional units).
+CERTIFICATE_TOL = 1e-7
+#: Rows whose slack is below this (relative to 1 + ||b||) count as active when polishing.
+ACTIVE_TOL = 1e-7
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """What forcedist checked of an answer, and whether it stands.
+
+    Attributes
+    ----------
+    kind
+        ``"optimal"``, ``"infeasible"`` or ``"unbounded"``: what is certified.
+    certified
+        True when every check holds within ``tol``.
+    primal, dual, gap
+        Largest relative primal violation, dual violation and the relative
+        duality gap (``None`` where a kind has no such check).
+    primal_objective, dual_objective
+        The objectives of the pair (optimal kind), in the problem's units.
+    tol
+        The tolerance the checks used.
+    by
+        Where the dual came from: ``"duals"`` (the back-end's own), ``"polish"``
+        (recomputed from the active set), ``"ray"`` (an infeasibility or
+        unboundedness direction).
+    """
+
+    kind: str
+    certified: bool
+    primal: float | None
+    dual: float | None
+    gap: float | None
+    primal_objective: float | None = None
+    dual_objective: float | None = None
+    tol: float = CERTIFICATE_TOL
+    by: str = "duals"
+
+    def to_dict(self) -> dict[str, Any]:
+        """The certificate as kept in ``extras["certificate"]``."""
+        return {"kind": self.kind, "certified": self.certified, "primal": self.primal,
+                "dual": self.dual, "gap": self.gap, "tol": self.tol, "by": self.by}
+
+
+class Cones:
+    """Index arrays of a cone's blocks, precomputed for vectorised membership checks."""
+
+    def __init__(self, dims: Dims) -> None:
+        self.dims = dims
+        self.zero = slice(0, dims.zero)
+        self.nonneg = slice(dims.zero, dims.zero + dims.nonneg)
+        start = dims.zero + dims.nonneg
+        groups: dict[int, list[int]] = {}
+        for q in dims.soc:
+            groups.setdefault(q, []).append(start)
+            start += q
+        #: Per SOC dimension q: (k, q) row indices of the k cones of that size.
+        self.soc = [np.asarray(starts)[:, None] + np.arange(q) for q, starts in groups.items()]
+
+    def soc_violation(self, v: NDArray[np.float64]) -> float:
+        """Largest ||u|| - t over the second-order blocks (t, u) of ``v`` (0 when inside)."""
+        worst = 0.0
+        for rows in self.soc:
+            block = v[rows]
+            excess = np.sqrt(np.einsum("ij,ij->i", block[:, 1:], block[:, 1:])) - block[:, 0]
+            worst = max(worst, float(excess.max(initial=0.0)))
+        return worst
+
+    def primal_violation(self, s: NDArray[np.float64]) -> float:
+        """How far s lies outside K (absolute)."""
+        zero = float(np.abs(s[self.zero]).max(initial=0.0))
+        nonneg = float(-s[self.nonneg].min(initial=0.0))
+        return max(zero, nonneg, self.soc_violation(s))
+
+    def dual_violation(self, y: NDArray[np.float64]) -> float:
+        """How far y lies outside K* (absolute; the zero rows are free)."""
+        return max(float(-y[self.nonneg].min(initial=0.0)), self.soc_violation(y))
+
+
+_CONES: dict[Dims, Cones] = {}
+
+
+def cones_of(dims: Dims) -> Cones:
+    """The (cached) :class:`Cones` of ``dims``."""
+    cones = _CONES.get(dims)
+    if cones is None:
+        cones = _CONES[dims] = Cones(dims)
+    return cones
+
+
+def _inf_norm(v: NDArray[np.float64]) -> float:
+    return float(np.abs(v).max(initial=0.0))
+
+
+def certify_optimal(data: ConicData, x: NDArray[np.float64], y: NDArray[np.float64],
+                    tol: float = CERTIFICATE_TOL, by: str = "duals") -> Certificate:
+    """Check a primal-dual pair (x, y) for optimality (see the module docstring)."""
+    cones = cones_of(data.dims)
+    Ax = data.A @ x
+    s = data.b - Ax
+    primal = cones.primal_violation(s) / (1.0 + _inf_norm(data.b))
+    Px = data.P @ x if data.P is not None else None
+    residual = data.c + data.A.T @ y
+    if Px is not None:
+        residual += Px
+    dual = max(_inf_norm(residual) / (1.0 + _inf_norm(data.c)),
+               cones.dual_violation(y) / (1.0 + _inf_norm(y)))
+    quad = float(x @ Px) if Px is not None else 0.0
+    linear = float(data.c @ x)
+    primal_objective = 0.5 * quad + linear
+    dual_objective = -0.5 * quad - float(data.b @ y)
+    gap = abs(primal_objective - dual_objective) / (1.0 + abs(primal_objective))
+    ok = bool(primal <= tol and dual <= tol and gap <= tol and np.isfinite(gap))
+    return Certificate("optimal", ok, primal, dual, gap, primal_objective + data.offset,
+                       dual_objective + data.offset, tol, by)
+
+
+def certify_infeasible(data: ConicData, y: NDArray[np.float64],
+                       tol: float = CERTIFICATE_TOL) -> Certificate:
+    """Check a Farkas ray y: y in K*, A'y = 0, b'y < 0 (scaled to b'y = -1)."""
+    by = float(data.b @ y)
+    if not np.isfinite(by) or by >= 0:
+        return Certificate("infeasible", False, None, None, None, tol=tol, by="ray")
+    ray = y / -by
+    cones = cones_of(data.dims)
+    residual = _inf_norm(data.A.T @ ray) / (1.0 + _inf_norm(data.c))
+    cone = cones.dual_violation(ray) / (1.0 + _inf_norm(ray))
+    dual = max(residual, cone)
+    return Certificate("infeasible", bool(dual <= tol), None, dual, None, tol=tol, by="ray")
+
+
+def certify_unbounded(data: ConicData, x: NDArray[np.float64],
+                      tol: float = CERTIFICATE_TOL) -> Certificate:
+    """Check an improving ray x: P x = 0, -A x in K, c'x < 0 (scaled to c'x = -1)."""
+    cx = float(data.c @ x)
+    if not np.isfinite(cx) or cx >= 0:
+        return Certificate("unbounded", False, None, None, None, tol=tol, by="ray")
+    ray = x / -cx
+    cones = cones_of(data.dims)
+    primal = cones.primal_violation(-(data.A @ ray)) / (1.0 + _inf_norm(ray))
+    if data.P is not None:
+        primal = max(primal, _inf_norm(data.P @ ray) / (1.0 + _inf_norm(ray)))
+    return Certificate("unbounded", bool(primal <= tol), primal, None, None, tol=tol, by="ray")
+
+
+def polish_dual(data: ConicData, x: NDArray[np.float64], hint: NDArray[np.float64] | None = None,
+                active_tol: float = ACTIVE_TOL) -> NDArray[np.float64] | None:
+    """Multipliers of the constraints active at x, recomputed (LP and QP only).
+
+    The active set: the zero rows, and the non-negative rows whose slack is
+    within ``active_tol * (1 + ||b||)``.  The multipliers solve
+    min ||A_act' y_act + P x + c|| with y >= 0 on the inequalities; the other
+    rows get zero.  Tried in order: least squares on the rows where the
+    back-end's own dual ``hint`` is nonzero (its working set: exact where the
+    hint was only slightly off), least squares on the whole active set, then
+    non-negative least squares on it (degenerate vertices).  Returns ``None``
+    for a problem with second-order cones.  The result is certified like any
+    dual: a residual left over fails the check.
+    """
+    dims = data.dims
+    if not dims.linear:
+        return None
+    s = data.b - data.A @ x
+    cutoff = active_tol * (1.0 + _inf_norm(data.b))
+    z = dims.zero
+    active = np.concatenate([np.arange(z), z + np.flatnonzero(s[z:] <= cutoff)])
+    rhs = -(data.c + (data.P @ x if data.P is not None else 0.0))
+    candidates = []
+    if hint is not None:
+        big = 1e-9 * max(_inf_norm(hint), 1e-300)
+        inner = active[z:] if active.size > z else active[:0]
+        candidates.append(np.concatenate([np.arange(z), inner[np.abs(hint[inner]) > big]]))
+    candidates.append(active)
+    for rows in candidates:
+        y = _least_squares(data, rows, rhs)
+        if y[z:].min(initial=0.0) >= -cutoff:
+            return np.maximum(y, np.concatenate([np.full(z, -np.inf), np.zeros(data.m - z)]))
+    return _nonnegative_least_squares(data, active, rhs, z)
+
+
+def _least_squares(data: ConicData, rows: NDArray[np.int64],
+                   rhs: NDArray[np.float64]) -> NDArray[np.float64]:
+    y = np.zeros(data.m)
+    if rows.size:
+        M = data.A[rows].toarray().T  # (n, active)
+        y[rows] = np.linalg.lstsq(M, rhs, rcond=None)[0]
+    return y
+
+
+def _nonnegative_least_squares(data: ConicData, rows: NDArray[np.int64],
+                               rhs: NDArray[np.float64], zero: int) -> NDArray[np.float64]:
+    """min ||M y - rhs|| with y >= 0 on the inequality rows (free rows split as u - v)."""
+    from scipy.optimize import nnls
+
+    y = np.zeros(data.m)
+    if not rows.size:
+        return y
+    M = data.A[rows].toarray().T
+    free = rows < zero
+    system = np.hstack([M, -M[:, free]])
+    sol, _ = nnls(system, rhs, maxiter=50 * system.shape[1])
+    y[rows] = sol[: rows.size]
+    y[rows[free]] -= sol[rows.size:]
+    return y

@@ -1,0 +1,385 @@
+"""The native compiler: a parametrised cvxpy problem in, a parameter-to-data map out.
+
+cvxpy compiles a DPP problem once into a parametrised cone program
+(``ParamConeProg``): a sparse tensor that maps the stacked parameter vector p
+(with a constant 1) to the nonzeros of the conic data
+
+    minimise  1/2 x'P x + c'x + d   subject to   A x + s = b,  s in K,
+
+with K = {0}^zero x R+^nonneg x SOC(q_1) x ... x SOC(q_k) (Clarabel's form).
+:func:`compile_problem` keeps that tensor and what turns the answer back into
+the problem's variables and constraints, so that a re-solve needs no cvxpy
+call: the parameter vector (:meth:`NativeProblem.parameter_vector`), one sparse
+product (:meth:`NativeProblem.data`), a back-end, and index maps
+(:meth:`NativeProblem.variable_value`, :meth:`NativeProblem.dual_value`).
+
+The index maps are found once, by *probing* cvxpy's own inversion: an answer
+x = (1, 2, ..., n) and y = (1, 2, ..., m) is passed back through the chain's
+reductions; each variable's value (each constraint's dual) then reads off the
+canonical indices and signs it is made of.  A second, random probe checks
+that the inversion is that signed selection and nothing else; a problem
+whose inversion is not (none of forcedist's) is refused with
+:class:`NotNative`, and its routes go through cvxpy instead.
+
+The compiler knows no stance: it serves any DPP problem (formulations,
+tie-breaks, margins, support regions).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Any
+
+import cvxpy as cp
+import cvxpy.settings as cps
+import numpy as np
+import scipy.sparse as sp
+from cvxpy.lin_ops import lin_op
+from cvxpy.reductions.dcp2cone.cone_matrix_stuffing import ParamConeProg
+from cvxpy.reductions.solution import Solution as CvxpySolution
+from numpy.typing import NDArray
+
+log = logging.getLogger(__name__)
+
+__all__ = ["ConicData", "Dims", "NativeProblem", "NotNative", "compile_problem"]
+
+
+class NotNative(Exception):
+    """The problem cannot be compiled for the native path (its routes use cvxpy)."""
+
+
+@dataclass(frozen=True)
+class Dims:
+    """The cone K: ``zero`` equality rows, ``nonneg`` inequality rows, then second-order cones.
+
+    Attributes
+    ----------
+    zero, nonneg
+        Row counts of the zero cone and the non-negative orthant.
+    soc
+        Dimension of each second-order cone, in row order ({(t, u): ||u|| <= t}).
+    """
+
+    zero: int
+    nonneg: int
+    soc: tuple[int, ...] = ()
+
+    @property
+    def rows(self) -> int:
+        """Total number of rows m."""
+        return self.zero + self.nonneg + sum(self.soc)
+
+    @property
+    def linear(self) -> bool:
+        """True without second-order cones (an LP or QP)."""
+        return not self.soc
+
+
+@dataclass
+class ConicData:
+    """One instance of the conic data (see the module docstring); arrays are reused.
+
+    Attributes
+    ----------
+    P
+        Quadratic objective (n, n) CSC, full symmetric; ``None`` for a linear objective.
+    c, offset
+        Linear objective and its constant.
+    A, b
+        Constraint matrix (m, n) CSC and right-hand side (m,).
+    dims
+        The cone.
+    """
+
+    P: sp.csc_array | None
+    c: NDArray[np.float64]
+    offset: float
+    A: sp.csc_array
+    b: NDArray[np.float64]
+    dims: Dims
+
+    @property
+    def n(self) -> int:
+        """Number of (canonical) variables."""
+        return int(self.A.shape[1])
+
+    @property
+    def m(self) -> int:
+        """Number of rows."""
+        return int(self.A.shape[0])
+
+    def objective(self, x: NDArray[np.float64]) -> float:
+        """1/2 x'P x + c'x + offset."""
+        value = float(self.c @ x) + self.offset
+        if self.P is not None:
+            value += 0.5 * float(x @ (self.P @ x))
+        return value
+
+
+@dataclass(frozen=True)
+class _Selection:
+    """A signed selection of a canonical vector: value = sign * vector[index], reshaped."""
+
+    index: NDArray[np.int64]
+    sign: NDArray[np.float64]
+    shape: tuple[int, ...]
+
+    def take(self, vector: NDArray[np.float64]) -> NDArray[np.float64]:
+        out = self.sign * vector[self.index]
+        return out.reshape(self.shape, order="F") if self.shape else out
+
+
+def _probe_selection(values: Any, probe: NDArray[np.float64], shape: tuple[int, ...]
+                     ) -> _Selection:
+    """Read a signed selection off the values a probe vector (1, 2, ...) produced."""
+    flat = np.concatenate([np.ravel(np.asarray(v, dtype=float), order="F")
+                           for v in (values if isinstance(values, list) else [values])])
+    index = np.rint(np.abs(flat)).astype(np.int64) - 1
+    if (np.any(np.abs(np.abs(flat) - (index + 1)) > 1e-9) or np.any(index < 0)
+            or np.any(index >= len(probe))):
+        raise NotNative("an inversion step is not a signed selection")
+    return _Selection(index, np.sign(flat), shape)
+
+
+class NativeProblem:
+    """A compiled DPP problem: parameter vector -> conic data -> answer (see the module docstring).
+
+    Parameters
+    ----------
+    problem
+        A DPP cvxpy problem whose parameters all have values (the first compile
+        needs them; later solves only change them).
+
+    Raises
+    ------
+    NotNative
+        When the problem is not DPP, not a cone program cvxpy can stuff
+        (LP, QP, SOCP), or its inversion is not a signed selection.
+    """
+
+    def __init__(self, problem: cp.Problem) -> None:
+        if not problem.is_dcp(dpp=True):
+            raise NotNative("the problem is not DPP")
+        self.problem = problem
+        try:
+            _, chain, inverse = problem.get_problem_data(cp.CLARABEL, enforce_dpp=True)
+        except Exception as exn:  # cvxpy's own errors: the cvxpy routes will report them
+            raise NotNative(f"cvxpy cannot compile it for a cone solver: {exn}") from exn
+        pp = problem._cache.param_prog
+        if not isinstance(pp, ParamConeProg) or not pp.formatted:
+            raise NotNative("no formatted parametrised cone program")
+        if pp.lb_tensor is not None or pp.ub_tensor is not None:
+            raise NotNative("parametric variable bounds")
+        dims = pp.cone_dims
+        if dims.exp or dims.psd or dims.p3d or getattr(dims, "pnd", None):
+            raise NotNative("cones other than zero, non-negative and second-order")
+        self.dims = Dims(int(dims.zero), int(dims.nonneg), tuple(int(q) for q in dims.soc))
+        self.minimize = isinstance(problem.objective, cp.Minimize)
+        self._setup_tensors(pp)
+        self._setup_parameters(pp)
+        self._setup_maps(problem, chain, list(inverse[:-1]), pp)
+        log.debug("compiled %d variables, %d rows (%s) for the native path", self.n,
+                  self.dims.rows, self.dims)
+
+    # ----- compile time ------------------------------------------------------
+    def _setup_tensors(self, pp: ParamConeProg) -> None:
+        # The reduced tensor has a row per entry that any parameter value can make
+        # nonzero: one sparsity structure for every stance.
+        pp.reduced_A.cache(False)
+        index = pp.reduced_A.problem_data_index
+        if index is None:
+            raise NotNative("cvxpy's reduced tensor has no fixed structure")
+        indices, indptr, shape = index
+        m, width = int(shape[0]), int(shape[1])
+        n = width - 1
+        if n != pp.x.size or m != self.dims.rows:
+            raise NotNative("unexpected tensor shape")
+        self.n, self.m = n, m
+        nnz = int(indptr[n])
+        self._A_tensor = sp.csr_array(pp.reduced_A.reduced_mat)
+        self._A_nnz = nnz
+        self._b_rows = np.asarray(indices[nnz:], dtype=np.int64)
+        self._A = sp.csc_array((np.zeros(nnz), np.asarray(indices[:nnz], dtype=np.int32),
+                                np.asarray(indptr[: n + 1], dtype=np.int32)), shape=(m, n))
+        self._b = np.zeros(m)
+        q = sp.csr_array(pp.q)
+        if q.shape[0] != n + 1:
+            raise NotNative("unexpected objective tensor")
+        self._q_tensor = q
+        self._P: sp.csc_array | None = None
+        self._P_tensor = None
+        if pp.P is not None:
+            pp.reduced_P.cache(False)
+            pindex = pp.reduced_P.problem_data_index
+            if pindex is None:
+                raise NotNative("cvxpy's quadratic tensor has no fixed structure")
+            pind, pptr, pshape = pindex
+            self._P_tensor = sp.csr_array(pp.reduced_P.reduced_mat)
+            self._P = sp.csc_array((np.zeros(len(pind)), np.asarray(pind, dtype=np.int32),
+                                    np.asarray(pptr, dtype=np.int32)), shape=pshape)
+        self.data_view = ConicData(self._P, np.zeros(n), 0.0, self._A, self._b, self.dims)
+
+    def _setup_parameters(self, pp: ParamConeProg) -> None:
+        self.width = int(pp.total_param_size) + 1
+        self.constant_column: int | None = None
+        #: (parameter, first column, size) of each parameter in the parameter vector.
+        self.columns: list[tuple[cp.Parameter, int, int]] = []
+        for pid, col in pp.param_id_to_col.items():
+            if pid == lin_op.CONSTANT_ID:
+                self.constant_column = int(col)
+            else:
+                self.columns.append((pp.id_to_param[pid], int(col),
+                                     int(pp.param_id_to_size[pid])))
+        self.slots = {param.id: (col, size) for param, col, size in self.columns}
+
+    def _setup_maps(self, problem: cp.Problem, chain: Any, inverse: list[Any],
+                    pp: ParamConeProg) -> None:
+        reductions = chain.reductions[:-1]
+        if len(reductions) != len(inverse):
+            raise NotNative("unexpected solving chain")
+
+        def invert(x: NDArray[np.float64], y: NDArray[np.float64]) -> CvxpySolution:
+            duals: dict[int, Any] = {}
+            offset = 0
+            for con in pp.constraints:
+                duals[con.id] = y[offset: offset + con.size]
+                offset += con.size
+            solution = CvxpySolution(cps.OPTIMAL, 0.0, {pp.x.id: x}, duals, {})
+            for reduction, data in reversed(list(zip(reductions, inverse, strict=True))):
+                solution = reduction.invert(solution, data)
+            return solution
+
+        px, py = np.arange(1.0, self.n + 1), np.arange(1.0, self.m + 1)
+        first = invert(px, py)
+        self.variables: dict[int, _Selection] = {}
+        for var in problem.variables():
+            if var.id not in first.primal_vars:
+                raise NotNative(f"variable {var.name()} is not in the canonical answer")
+            self.variables[var.id] = _probe_selection(first.primal_vars[var.id], px, var.shape)
+        self.duals: dict[int, _Selection] = {}
+        for con in problem.constraints:
+            if con.id in first.dual_vars:
+                self.duals[con.id] = _probe_selection(first.dual_vars[con.id], py, ())
+        # a second, random probe: the inversion must be exactly these signed selections
+        rng = np.random.default_rng(0)
+        rx, ry = rng.normal(size=self.n), rng.normal(size=self.m)
+        second = invert(rx, ry)
+        for var in problem.variables():
+            got = np.ravel(np.asarray(second.primal_vars[var.id], dtype=float), order="F")
+            if not np.allclose(got, np.ravel(self.variables[var.id].take(rx), order="F")):
+                raise NotNative(f"variable {var.name()} is not a selection of x")
+        for con in problem.constraints:
+            if con.id in self.duals:
+                value = second.dual_vars[con.id]
+                parts = value if isinstance(value, list) else [value]
+                got = np.concatenate([np.ravel(np.asarray(v, dtype=float), order="F")
+                                      for v in parts])
+                if not np.allclose(got, self.duals[con.id].take(ry).ravel()):
+                    raise NotNative("a dual is not a selection of y")
+        self._constraints = {con.id: con for con in problem.constraints}
+        self._variables = {var.id: var for var in problem.variables()}
+
+    # ----- per solve -------------------------------------------------------------
+    def parameter_vector(self, out: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        """The parameter vector from the cvxpy parameters' current values."""
+        vec = np.zeros(self.width) if out is None else out
+        if self.constant_column is not None:
+            vec[self.constant_column] = 1.0
+        for param, col, size in self.columns:
+            value = param.value
+            if value is None:
+                raise ValueError(f"parameter {param.name()} has no value")
+            vec[col: col + size] = np.ravel(value, order="F")
+        return vec
+
+    def new_parameter_vector(self) -> NDArray[np.float64]:
+        """A zero parameter vector with the constant column set (fill the slots yourself)."""
+        vec = np.zeros(self.width)
+        if self.constant_column is not None:
+            vec[self.constant_column] = 1.0
+        return vec
+
+    def slot(self, vec: NDArray[np.float64], param: cp.Parameter) -> NDArray[np.float64]:
+        """A writable view of ``param``'s values inside ``vec``, in the parameter's shape.
+
+        cvxpy stacks a parameter column-major: the view is the transposed C-ordered
+        block, so ``slot(vec, p)[...] = value`` writes the value in place.
+        """
+        col, size = self.slots[param.id]
+        block = vec[col: col + size]
+        shape = param.shape
+        if len(shape) == 2:
+            return block.reshape(shape[1], shape[0]).T
+        return block.reshape(shape) if shape else block
+
+    def data(self, vec: NDArray[np.float64]) -> ConicData:
+        """The conic data for a parameter vector (written into kept arrays; one product each)."""
+        flat = self._A_tensor @ vec
+        np.negative(flat[: self._A_nnz], out=self._A.data)
+        self._b[:] = 0.0
+        self._b[self._b_rows] = flat[self._A_nnz:]
+        cd = self._q_tensor @ vec
+        view = self.data_view
+        view.c = cd[:-1]
+        view.offset = float(cd[-1])
+        if self._P is not None and self._P_tensor is not None:
+            self._P.data[:] = self._P_tensor @ vec
+        return view
+
+    def data_batch(self, vecs: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+        """Conic data of many parameter vectors (width, N) at once: (A values, b, c, offset, P).
+
+        A values are (nnz, N) in the structure of :attr:`data_view`'s A; P values
+        are (nnz_P, N) or an empty array for a linear objective.
+        """
+        flat = self._A_tensor @ vecs
+        A_values = -flat[: self._A_nnz]
+        b = np.zeros((self.m, vecs.shape[1]))
+        b[self._b_rows] = flat[self._A_nnz:]
+        cd = self._q_tensor @ vecs
+        P_values = (self._P_tensor @ vecs if self._P_tensor is not None
+                    else np.zeros((0, vecs.shape[1])))
+        return A_values, b, cd[:-1], cd[-1], P_values
+
+    def objective_value(self, data: ConicData, x: NDArray[np.float64]) -> float:
+        """The problem's objective (its own sense: a maximum is positive) at canonical x."""
+        value = data.objective(x)
+        return value if self.minimize else -value
+
+    def variable_value(self, var: cp.Variable, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """A variable's value in the canonical answer x (its own shape)."""
+        return self.variables[var.id].take(x)
+
+    def dual_value(self, con: cp.Constraint, y: NDArray[np.float64]) -> NDArray[np.float64]:
+        """A constraint's dual value in the canonical dual y, as cvxpy reports it (flat)."""
+        return self.duals[con.id].take(y)
+
+    def write_back(self, x: NDArray[np.float64] | None, y: NDArray[np.float64] | None,
+                   status: str, value: float | None) -> None:
+        """Fill the cvxpy problem's variables, duals, status and value, as ``problem.solve`` would.
+
+        ``x`` or ``y`` ``None`` clears them (no answer).
+        """
+        for vid, var in self._variables.items():
+            if x is None:
+                var.save_value(None)
+            else:
+                var.save_value(self.variables[vid].take(x))
+        for cid, con in self._constraints.items():
+            if cid not in self.duals:
+                continue
+            if y is None:
+                con.save_dual_value(None)
+            else:
+                dual = self.duals[cid].take(y)
+                con.save_dual_value(dual.reshape(con.shape, order="F")
+                                    if not isinstance(con, cp.constraints.SOC) else dual)
+        problem = self.problem
+        problem._status = status
+        problem._value = value
+
+
+def compile_problem(problem: cp.Problem) -> NativeProblem:
+    """Compile ``problem`` for the native path (see :class:`NativeProblem`)."""
+    return NativeProblem(problem)

@@ -13,6 +13,11 @@ parameters themselves.
 The problem is nondimensional (:class:`Scaling`): forces are divided by the
 load |f| and lengths by the stance size, about the contacts' centroid, so
 that solver tolerances mean the same at 2.5 kg and at 3,175 kg.
+
+A stance's parameter values go into a plain dict (:attr:`StanceProblem.values`),
+computed from the stance's cached arrays in a few vectorised operations; a
+:class:`~forcedist.formulations.program.Program` then feeds them to the native
+path or to the cvxpy parameters.
 """
 
 from __future__ import annotations
@@ -25,10 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from forcedist.errors import OptionError
-from forcedist.model.frames import foot_frames
 from forcedist.model.friction import Cone, FrictionModel, Polyhedral
-from forcedist.model.grasp import shift_wrench
-from forcedist.model.metrics import load_scale
 from forcedist.model.stance import Stance
 
 
@@ -52,7 +54,7 @@ class Scaling:
 
     @classmethod
     def of(cls, stance: Stance) -> Scaling:
-        return cls(load_scale(stance), max(stance.size, 1e-12), stance.centroid)
+        return cls(stance.load_scale, max(stance.size, 1e-12), stance.centroid)
 
     def to_dict(self) -> dict[str, object]:
         """The scale factors as kept in ``Result.extras["scale"]``."""
@@ -87,7 +89,8 @@ class Structure:
                 f"friction model {friction.name!r} is neither polyhedral nor the cone; "
                 "the optimisation formulations take pyramid, polyhedral-K[-outer] or cone"
             )
-        limited = tuple(int(i) for i in np.flatnonzero(np.isfinite(stance.max_normal_forces)))
+        limited = (tuple(int(i) for i in np.flatnonzero(np.isfinite(stance.max_normal_forces)))
+                   if stance.has_limits else ())
         lc = stance.linear_constraints
         return cls(stance.n, friction, limited, 0 if lc is None else int(lc.A.shape[0]))
 
@@ -96,38 +99,10 @@ class Structure:
         return (self.n, self.friction.name, self.limited, self.n_linear)
 
 
-_LEVI_CIVITA = np.zeros((3, 3, 3))
-for _a, _b, _c in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
-    _LEVI_CIVITA[_a, _b, _c], _LEVI_CIVITA[_a, _c, _b] = 1.0, -1.0
-
-
-def set_value(param: cp.Parameter, value: Any) -> None:
-    """``param.value = value`` without cvxpy's check where that check cannot fail.
-
-    cvxpy's setter projects the value onto the parameter's attributes (nonneg,
-    symmetric ...) and compares (about 50 us a parameter, more than the rest of
-    :meth:`StanceProblem.set_stance`).  For a parameter without attributes the
-    projection is the identity, so a finite float array of the right shape is
-    stored as it is (the value cvxpy would store); anything else goes through the
-    setter, which raises as before.
-    """
-    array = np.asarray(value, dtype=float)
-    if (array.shape == param.shape and np.isfinite(array).all()
-            and not any(v for v in param.attributes.values() if v is not None)):
-        param.save_value(array)
-    else:
-        param.value = value
-
-
 def _unit_rows(A: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     norms = np.linalg.norm(A, axis=1)
     norms = np.where(norms > 0, norms, 1.0)
     return A / norms[:, None], norms
-
-
-def foot_frames_T(normals: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Stacked R_Ci^E.T (n, 3, 3): the rows of each block are the foot frame's x, y, z axes."""
-    return np.transpose(foot_frames(normals), (0, 2, 1))
 
 
 class StanceProblem:
@@ -138,8 +113,13 @@ class StanceProblem:
     (equation (10), the pyramid and its k-facet generalisations) or
     ||T_i F_i|| <= mu_i n_i·F_i (the cone of Table 1); normal-force limits
     n_i·F_i <= max_normal_force_i; linear constraints A q <= b with unit rows.
-    Per-contact data are stacked in a few parameters (row blocks), because
-    setting a cvxpy parameter's value costs more than the arithmetic.
+    Per-contact data are stacked in a few parameters (row blocks).
+
+    Attributes
+    ----------
+    values
+        Parameter id -> value for the current stance (:meth:`set_stance`, and the
+        formulation's own parameters through :meth:`assign`).
     """
 
     def __init__(self, structure: Structure) -> None:
@@ -157,13 +137,15 @@ class StanceProblem:
         #: Unit friction rows C_i R_i^T stacked (k rows a contact), or mu_i n_i (cone).
         self.rows = cp.Parameter((self.k * n, 3), name="C") if self.k else None
         self.mu_normal = None if self.k else cp.Parameter((n, 3), name="mun")
+        #: sqrt(1 + mu_i^2): the cone's margin is the Euclidean distance to its surface.
+        self.cone_root = None if self.k else cp.Parameter(n, name="root")
         m = len(s.limited)
         self.limit_normals = cp.Parameter((m, 3), name="n_lim") if m else None
         self.limit_values = cp.Parameter(m, name="fmax") if m else None
         self.A = cp.Parameter((s.n_linear, 3 * n), name="A") if s.n_linear else None
         self.b = cp.Parameter(s.n_linear, name="b") if s.n_linear else None
         self.R_T = np.zeros((n, 3, 3))
-        self.used: set[int] = set()
+        self.values: dict[int, Any] = {}
         force_rows = np.tile(np.eye(3), n)
         self.equilibrium = cp.hstack([force_rows @ self.q, self.G @ self.q]) == self.w
         self.limits: list[cp.Constraint] = []
@@ -178,13 +160,9 @@ class StanceProblem:
     def n(self) -> int:
         return self.structure.n
 
-    def mark_used(self, problem: cp.Problem) -> None:
-        """Record the parameters ``problem`` uses: :meth:`set_stance` sets only those."""
-        self.used |= {p.id for p in problem.parameters()}
-
-    def _set(self, param: cp.Parameter | None, value: Any) -> None:
-        if param is not None and param.id in self.used:
-            set_value(param, value)
+    def assign(self, param: cp.Parameter, value: Any) -> None:
+        """Set a formulation parameter's value for the current stance."""
+        self.values[param.id] = value
 
     @property
     def linear(self) -> bool:
@@ -212,7 +190,8 @@ class StanceProblem:
 
         Polyhedral: C_i R_i^T F_i + margin <= 0 with unit rows, so the margin is
         the Euclidean distance from each side plane (method (d)).  Cone:
-        mu_i F_n - ||F_t|| >= margin (issue 3's definition for the cone).
+        (mu_i F_n - ||F_t||) / sqrt(1 + mu_i^2) >= margin, the Euclidean distance
+        from the cone's surface.
         """
         out: list[cp.Constraint] = []
         if self.rows is not None:
@@ -221,11 +200,13 @@ class StanceProblem:
                              for i in range(self.n)])
             out.append(lhs <= 0 if margin is None else lhs + margin <= 0)
             return out
-        assert self.mu_normal is not None
+        assert self.mu_normal is not None and self.cone_root is not None
         for i in range(self.n):
             f = self.force(i)
             normal = self.mu_normal[i, :] @ f
-            out.append(cp.SOC(normal if margin is None else normal - margin, self.tangent(i) @ f))
+            if margin is not None:
+                normal = normal - self.cone_root[i] * margin
+            out.append(cp.SOC(normal, self.tangent(i) @ f))
         return out
 
     def constraints(self, margin: cp.Expression | None = None) -> list[cp.Constraint]:
@@ -233,48 +214,57 @@ class StanceProblem:
         return [self.equilibrium, *self.friction(margin), *self.limits]
 
     def set_stance(self, stance: Stance, scale: Scaling) -> None:
-        """Set the used parameters from ``stance`` in the units of ``scale``."""
+        """Compute every shared parameter's value from ``stance`` in the units of ``scale``."""
         s = self.structure
         if stance.n != s.n:
             raise OptionError(f"problem built for {s.n} contacts, stance has {stance.n}")
         F, L = scale.force, scale.length
-        r = (stance.positions - scale.origin) / L
-        # moment rows of G (equation (3)): [R_1 ... R_n], R_i r_i × (skew), vectorised
-        self._set(self.G, np.einsum("abc,nb->anc", _LEVI_CIVITA, r).reshape(3, 3 * s.n))
-        w = shift_wrench(stance.wrench, scale.origin)  # type: ignore[arg-type]
-        self._set(self.w, np.concatenate([w[:3] / F, w[3:] / (F * L)]))
-        self.R_T = R_T = foot_frames_T(stance.normals)
-        self._set(self.frames, R_T.reshape(3 * s.n, 3))
-        if self.rows is not None and self.rows.id in self.used:
+        values = self.values
+        # moment rows of G about the centroid (equation (3)), lengths over L
+        values[self.G.id] = stance.moment_rows / L
+        w = stance.centroid_wrench
+        wv = np.empty(6)
+        wv[:3] = w[:3] / F
+        wv[3:] = w[3:] / (F * L)
+        values[self.w.id] = wv
+        self.R_T = R_T = stance.axes
+        values[self.frames.id] = R_T.reshape(3 * s.n, 3)
+        mus = stance.mus
+        if self.rows is not None:
             assert isinstance(s.friction, Polyhedral)
-            mu = s.friction.coefficient(stance.mus)  # rows [u_j, -mu'] of eq. (10) in world axes
-            rows = (np.einsum("kj,njc->nkc", self.directions, R_T[:, :2, :])
-                    - mu[:, None, None] * stance.normals[:, None, :])
-            rows /= np.linalg.norm(rows, axis=2, keepdims=True)
-            set_value(self.rows, rows.reshape(-1, 3))
-        self._set(self.mu_normal, stance.mus[:, None] * stance.normals)
-        if self.limit_values is not None:
-            self._set(self.limit_normals, stance.normals[list(s.limited)])
-            self._set(self.limit_values, stance.max_normal_forces[list(s.limited)] / F)
+            mu = s.friction.coefficient(mus)
+            # rows [u_j, -mu'] of eq. (10) in world axes, unit length: the foot axes are
+            # orthonormal and |u_j| = 1, so every row of contact i has norm sqrt(1 + mu_i'^2)
+            rows = np.matmul(self.directions, R_T[:, :2, :])
+            rows -= mu[:, None, None] * stance.normals[:, None, :]
+            rows /= np.sqrt(1.0 + mu * mu)[:, None, None]
+            values[self.rows.id] = rows.reshape(-1, 3)
+        else:
+            assert self.mu_normal is not None and self.cone_root is not None
+            values[self.mu_normal.id] = mus[:, None] * stance.normals
+            values[self.cone_root.id] = np.sqrt(1.0 + mus * mus)
+        if self.limit_values is not None and self.limit_normals is not None:
+            values[self.limit_normals.id] = stance.normals[list(s.limited)]
+            values[self.limit_values.id] = stance.max_normal_forces[list(s.limited)] / F
         if self.A is not None and self.b is not None:
             lc = stance.linear_constraints
             assert lc is not None
             A, norms = _unit_rows(np.asarray(lc.A))
-            self._set(self.A, A)
-            self._set(self.b, np.asarray(lc.b) / (norms * F))
+            values[self.A.id] = A
+            values[self.b.id] = np.asarray(lc.b) / (norms * F)
 
-    def forces(self, scale: Scaling) -> NDArray[np.float64] | None:
-        """The solved forces (n, 3) in newtons, world frame, or ``None``."""
-        if self.q.value is None:
-            return None
-        return np.asarray(self.q.value, dtype=float).reshape(self.n, 3) * scale.force
+    def forces_of(self, run: Any, scale: Scaling) -> NDArray[np.float64] | None:
+        """The forces (n, 3) of a solve's answer in newtons, world frame, or ``None``."""
+        q = run.value(self.q)
+        return None if q is None else np.asarray(q, dtype=float).reshape(self.n, 3) * scale.force
 
-    def limit_multipliers(self, scale: Scaling) -> dict[str, list[float]]:
-        """Dual values of the normal limits and linear constraints after a solve (unit rows)."""
+    def limit_multipliers(self, run: Any) -> dict[str, list[float]]:
+        """Dual values of the normal limits and linear constraints in a solve (unit rows)."""
         out: dict[str, list[float]] = {}
         s = self.structure
         for con, key in zip(self.limits, (["normal_limits"] if s.limited else [])
                             + (["linear_constraints"] if s.n_linear else []), strict=True):
-            if con.dual_value is not None:
-                out[key] = np.atleast_1d(np.asarray(con.dual_value, dtype=float)).tolist()
+            dual = run.dual(con)
+            if dual is not None:
+                out[key] = np.atleast_1d(np.asarray(dual, dtype=float)).tolist()
         return out

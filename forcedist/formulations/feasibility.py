@@ -1,26 +1,39 @@
-"""Phase I: does any valid force set exist?  Method (e) of Kumar & Waldron (1990).
+"""Can this stance hold its load?  Method (e) of Kumar & Waldron (1990), decided by a signed margin.
 
 The paper runs Phase I of the simplex method: any force set meeting
 equilibrium and the friction constraints, "the vehicle is stable if and only
-if a feasible ... solution can be found".  Here that is a zero-objective
-problem: ``optimal`` with forces, or ``infeasible`` (the stability verdict).
+if a feasible ... solution can be found".  A feasibility problem's status
+word is a poor verdict near the limit (solvers accept forces that break
+friction by less than their tolerance), so the verdict here comes from the
+stance's signed stability margin, in newtons, and one solve gives both: the
+margin problem of :mod:`forcedist.formulations.max_margin`, max t s.t. G q = w
+and every force at least t inside its friction set (the Euclidean distance to
+its pyramid's side planes, or to the cone's surface), the stance's
+``max_normal_force`` limits and ``linear_constraints`` kept hard.
 
-With ``margin=True`` a second, separately timed problem measures how stable:
-the largest uniform slack t on the unit friction rows (solver units, i.e.
-normalised by the load |f|), max t s.t. G q = w, C_i R_i^T F_i + t <= 0
-(cone: mu_i F_n - ||F_t|| >= t), with the stance's limits kept hard.  t < 0
-means unstable; t is unbounded (``null``, ``force_closure: true``) when
-internal forces can lie strictly inside every friction set.  When t < 0 the
-dual vector y of the equilibrium rows is a Farkas certificate: y·w < 0 while
+- ``extras["margin_N"]`` is the margin (N) and ``extras["margin"]`` the same
+  over the load |f|; ``extras["verdict"]`` is ``stable``, ``unstable`` or
+  ``marginal`` (only where |margin_N| <= 1e-9 |f| after certification).
+- ``status`` is ``optimal`` only for a stable stance, with its certificate: the
+  returned forces, balanced exactly, are inside every friction set by more
+  than the tolerance; ``infeasible`` only for an unstable one, with its
+  certificate: a dual bound below zero (the Farkas ray, with ``margin=True``);
+  ``inaccurate`` (verdict ``marginal``) otherwise.
+- Under force closure the margin is unbounded: ``margin_N`` is ``null`` with
+  ``force_closure`` true, verdict ``stable``, and the forces of the margin
+  problem capped at t = |f|.
+
+With ``margin=True`` the answer also carries the Farkas certificate of an
+unstable stance: the dual vector y of the equilibrium rows, y·w < 0 while
 y·G q >= 0 for every force set inside the friction sets (minus the terms of
 any active limit, whose multipliers are reported).  y = (v, ω) is a twist
 about the centroid: the motion along which the load does work that no valid
 contact force can resist, i.e. the axis the vehicle would tip or slide about.
+forcedist checks the ray itself (:func:`forcedist.model.certificates.check_farkas`).
 """
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
 import cvxpy as cp
@@ -29,18 +42,18 @@ from numpy.typing import NDArray
 
 from forcedist.errors import OptionError
 from forcedist.formulations.base import Result, register
-from forcedist.formulations.convex import Scaling, StanceProblem
-from forcedist.formulations.parametrised import (
-    PROFILE_OPTION,
-    TIE_BREAK_OPTION,
-    Built,
-    ConvexFormulation,
-)
+from forcedist.formulations.convex import Scaling
+from forcedist.formulations.max_margin import MarginFormulation, MarginVerdict
+from forcedist.formulations.parametrised import PROFILE_OPTION, TIE_BREAK_OPTION, Ask, Built
+from forcedist.formulations.program import Run
+from forcedist.model.certificates import check_farkas
 from forcedist.model.friction import FrictionModel
 from forcedist.model.stance import Stance
 
 #: |ω| below this (solver units) makes the certificate a pure sliding motion.
 PURE_TRANSLATION_TOL = 1e-9
+#: Under force closure the forces come from the margin problem capped at t = this (|f| units).
+FORCE_CLOSURE_CAP = 1.0
 
 
 def twist_of(y: NDArray[np.float64], scale: Scaling) -> dict[str, Any]:
@@ -63,15 +76,15 @@ def twist_of(y: NDArray[np.float64], scale: Scaling) -> dict[str, Any]:
 
 
 @register
-class Feasibility(ConvexFormulation):
-    """Phase I: any force set meeting equilibrium, friction and limits (stability verdict)."""
+class Feasibility(MarginFormulation):
+    """Stability verdict by signed margin: any force set that balances the load (method e)."""
 
     name = "feasibility"
     paper = "Kumar & Waldron (1990), method (e), Phase I of the simplex method"
     problem_class = "LP"
     options = {
-        "margin": "true: add the stability margin (and, when unstable, the certificate) "
-                  "to extras from a separate, separately timed solve; default false",
+        "margin": "true: also report the Farkas certificate (a twist) of an unstable "
+                  "stance; default false (the margin itself is always reported)",
         **TIE_BREAK_OPTION,
         **PROFILE_OPTION,
     }
@@ -83,45 +96,76 @@ class Feasibility(ConvexFormulation):
             raise OptionError(f"margin must be true or false, got {opts['margin']!r}")
         return opts
 
-    def declare(self, sp: StanceProblem, opts: dict[str, Any]) -> Built:
-        zero = cp.Constant(0.0)
-        problem = cp.Problem(cp.Minimize(zero), sp.constraints())
-        return Built(sp, problem, zero, minimise=True, build_time_s=0.0)
-
     def evaluate(self, stance: Stance, friction: FrictionModel, forces: NDArray[np.float64],
                  **options: Any) -> float:
         return 0.0
 
-    def run(self, built: Built, stance: Stance, scale: Scaling, solver: str | None,
+    def run(self, built: Built, stance: Stance, scale: Scaling, ask: Ask,
             problem_class: str, opts: dict[str, Any], settings: dict[str, Any]) -> Result:
-        result = super().run(built, stance, scale, solver, problem_class, opts, settings)
-        if opts["margin"]:
-            result.extras.update(self.margin(built, scale, solver, problem_class, opts, settings))
+        run, result, verdict = self.solve_margin(built, stance, scale, ask, problem_class,
+                                                 opts, settings)
+        extras = verdict.to_extras()
+        extras["margin"] = None if verdict.margin_N is None else verdict.margin_N / scale.force
+        result.extras.update(extras)
+        result.objective = None if result.forces is None else 0.0
+        if verdict.force_closure:
+            self.force_closure_forces(built, scale, result, ask, problem_class, opts,
+                                      settings)
+            return result
+        if verdict.verdict == "unstable":
+            result.status, result.forces, result.objective = "infeasible", None, None
+            result.message = result.message if run.status == "infeasible" else None
+            if opts["margin"]:
+                result.extras["certificate"] = self.farkas(built, stance, scale, run)
+            return result
+        if verdict.verdict == "marginal":
+            if result.forces is not None:
+                result.status = "inaccurate"
+            result.message = (result.message or
+                              "marginal: the margin is zero to the tolerance (1e-9 |f|)")
+            return result
+        result.status, result.message = "optimal", None  # the forces prove it
+        if opts.get("tie_break") and run.objective is not None:
+            self.break_tie(built, scale, result, run.objective, ask, problem_class, opts,
+                           settings)
         return result
 
-    def margin(self, built: Built, scale: Scaling, solver: str | None, problem_class: str,
-               opts: dict[str, Any], settings: dict[str, Any]) -> dict[str, Any]:
-        """The stability margin and, when unstable, the certificate (see the module docstring)."""
+    def force_closure_forces(self, built: Built, scale: Scaling, result: Result, ask: Ask,
+                             problem_class: str, opts: dict[str, Any],
+                             settings: dict[str, Any]) -> None:
+        """Forces of the margin problem capped at t = |f| (the margin is unbounded)."""
+        program = built.programs.get("capped")
+        if program is None:
+            t = built.objective
+            capped = cp.Problem(cp.Maximize(t), [*built.problem.constraints,
+                                                 t <= FORCE_CLOSURE_CAP])
+            program = built.program("capped", capped)
+        run = self._solve(program, ask, problem_class, opts, settings)
+        result.solve_time_s += run.solve_time_s
+        forces = built.sp.forces_of(run, scale)
+        if run.status == "optimal" and forces is not None:
+            result.status, result.forces, result.objective = "optimal", forces, 0.0
+            result.message = None
+        else:
+            result.status, result.forces, result.objective = "inaccurate", forces, None
+            result.message = f"force closure, but the capped margin problem gave {run.status}"
+
+    def farkas(self, built: Built, stance: Stance, scale: Scaling, run: Run
+               ) -> dict[str, Any]:
+        """The Farkas certificate of an unstable stance (see the module docstring)."""
         sp = built.sp
-        build = 0.0
-        if "margin" not in built.extra:
-            start = time.perf_counter()
-            t = cp.Variable(name="margin")
-            built.extra["margin"] = (cp.Problem(cp.Maximize(t), sp.constraints(margin=t)), t)
-            build = time.perf_counter() - start
-        problem, t = built.extra["margin"]
-        outcome = self._solve(problem, solver, problem_class, opts, settings)
-        out: dict[str, Any] = {"margin_status": outcome.status, "margin_build_time_s": build,
-                               "margin_solve_time_s": outcome.solve_time_s,
-                               "force_closure": outcome.status == "unbounded", "margin": None}
-        if outcome.status not in ("optimal", "inaccurate") or t.value is None:
-            return out
-        out["margin"] = float(t.value)
-        dual = problem.constraints[0].dual_value
-        if out["margin"] < 0 and dual is not None:
-            y = np.asarray(dual, dtype=float)
-            if float(y @ sp.w.value) > 0:
-                y = -y
-            out["certificate"] = {"farkas": y.tolist(), "twist": twist_of(y, scale),
-                                  "multipliers": sp.limit_multipliers(scale)}
-        return out
+        dual = run.dual(sp.equilibrium)
+        if dual is None:
+            return {"farkas": None, "note": "the route gave no dual"}
+        y = np.asarray(dual, dtype=float)
+        w = np.asarray(sp.values[sp.w.id], dtype=float)
+        if float(y @ w) > 0:
+            y = -y
+        twist = twist_of(y, scale)
+        check = check_farkas(stance, sp.structure.friction,
+                             np.concatenate([twist["linear"], twist["angular"]]))
+        return {"farkas": y.tolist(), "twist": twist, "multipliers": sp.limit_multipliers(run),
+                "check": check}
+
+
+_ = MarginVerdict  # re-exported for callers of the verdict

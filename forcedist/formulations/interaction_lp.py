@@ -72,8 +72,9 @@ class InteractionLP(NormedFormulation):
             raise GeometryError(
                 "method (a)'s equilibrating forces do not exist for these contacts; "
                 "interaction-lp needs three non-collinear contacts") from exn
-        built.extra["q_e"].value = q_e.reshape(-1)
-        built.extra["zeta_e"].value = np.einsum("nij,nj->ni", built.sp.R_T, q_e).reshape(-1)
+        built.sp.assign(built.extra["q_e"], q_e.reshape(-1))
+        built.sp.assign(built.extra["zeta_e"],
+                        np.einsum("nij,nj->ni", built.sp.R_T, q_e).reshape(-1))
 
     def evaluate(self, stance: Stance, friction: FrictionModel, forces: NDArray[np.float64],
                  **options: Any) -> float:

@@ -20,6 +20,13 @@ U T_i - r n_i (cone: r n_i) are the parameters.  The bracket starts at
 absolute on the ratio): 12 steps after the first solve for mu = 0.4.  The
 objective is the largest ratio of the returned forces, which lies in the
 final bracket (up to the solver's tolerance).
+
+The bracket is certified: its upper end by the returned forces themselves
+(verified, their largest ratio is the objective), its lower end by a dual
+bound showing that the slack problem at r = lo has a negative optimum (the
+certificate of the step that set lo on a native route; otherwise one more
+solve on the reliable native route).  ``extras["bracket_certified"]`` says so;
+an uncertified lower end makes the answer ``inaccurate``.
 """
 
 from __future__ import annotations
@@ -33,11 +40,12 @@ from numpy.typing import NDArray
 from forcedist.errors import OptionError
 from forcedist.formulations.base import Result, register
 from forcedist.formulations.convex import Scaling, StanceProblem
-from forcedist.formulations.parametrised import PROFILE_OPTION, Built, ConvexFormulation
-from forcedist.model.frames import foot_frames, to_foot_components
+from forcedist.formulations.parametrised import PROFILE_OPTION, Ask, Built, ConvexFormulation
+from forcedist.formulations.program import Run
 from forcedist.model.friction import FrictionModel, Polyhedral
-from forcedist.model.metrics import LOADED_FRACTION, load_scale, normal_forces
+from forcedist.model.metrics import LOADED_FRACTION
 from forcedist.model.stance import Stance
+from forcedist.solvers import reliable_solver
 
 DEFAULT_TOL = 1e-4
 
@@ -84,62 +92,74 @@ class MinFrictionAngle(ConvexFormulation):
         caps = np.minimum(r, friction.coefficient(stance.mus))
         if isinstance(friction, Polyhedral):
             T = built.sp.R_T[:, :2, :]  # (n, 2, 3) foot x, y axes
-            rows = (np.einsum("kj,njc->nkc", friction.directions, T)
-                    - caps[:, None, None] * stance.normals[:, None, :])
-            rows /= np.linalg.norm(rows, axis=2, keepdims=True)
-            built.extra["ratio"].value = rows.reshape(-1, 3)
+            rows = np.matmul(friction.directions, T)
+            rows -= caps[:, None, None] * stance.normals[:, None, :]
+            rows /= np.sqrt(1.0 + caps * caps)[:, None, None]  # unit rows (orthonormal axes)
+            built.sp.assign(built.extra["ratio"], rows.reshape(-1, 3))
         else:
-            built.extra["ratio"].value = caps[:, None] * stance.normals
+            built.sp.assign(built.extra["ratio"], caps[:, None] * stance.normals)
 
-    def step(self, built: Built, stance: Stance, scale: Scaling, r: float, solver: str | None,
+    def step(self, built: Built, stance: Stance, scale: Scaling, r: float, ask: Ask,
              problem_class: str, opts: dict[str, Any], settings: dict[str, Any]
-             ) -> tuple[Any, bool | None, NDArray[np.float64] | None]:
-        """One bisection step: the outcome, whether r is feasible (None: unknown), the forces."""
+             ) -> tuple[Run, bool | None, NDArray[np.float64] | None]:
+        """One bisection step: the solve, whether r is feasible (None: unknown), the forces."""
         self.set_ratio(built, stance, r)
-        outcome = self._solve(built.problem, solver, problem_class, opts, settings)
-        value = built.objective.value
-        if outcome.status != "optimal" or value is None:
-            return outcome, None, None
-        feasible = float(np.asarray(value)) >= 0.0
-        return outcome, feasible, built.sp.forces(scale) if feasible else None
+        run = self._solve(built.program(), ask, problem_class, opts, settings)
+        value = run.objective
+        if run.status != "optimal" or value is None:
+            return run, None, None
+        feasible = value >= 0.0
+        return run, feasible, built.sp.forces_of(run, scale) if feasible else None
 
-    def run(self, built: Built, stance: Stance, scale: Scaling, solver: str | None,
+    def run(self, built: Built, stance: Stance, scale: Scaling, ask: Ask,
             problem_class: str, opts: dict[str, Any], settings: dict[str, Any]) -> Result:
         friction = built.sp.structure.friction
         lo, hi = 0.0, float(np.max(friction.coefficient(stance.mus)))
-        args = (solver, problem_class, opts, settings)
-        outcome, feasible, best = self.step(built, stance, scale, hi, *args)
-        total, solves = outcome.solve_time_s, 1
+        args = (ask, problem_class, opts, settings)
+        run, feasible, best = self.step(built, stance, scale, hi, *args)
+        total, solves = run.solve_time_s, 1
         if feasible is None or best is None:
-            status = "infeasible" if feasible is False else outcome.status
-            forces = built.sp.forces(scale) if status == "inaccurate" else None
+            status = "infeasible" if feasible is False else run.status
+            forces = built.sp.forces_of(run, scale) if status == "inaccurate" else None
             if status == "optimal" or (status == "inaccurate" and forces is None):
                 status = "error"
             value = None if forces is None else self.evaluate(stance, friction, forces)
-            return Result(status, forces, value, solver=outcome.solver, solve_time_s=total,
-                          message=outcome.message)
+            return Result(status, forces, value, solver=run.solver, solve_time_s=total,
+                          message=run.message)
         status, message = "optimal", None
+        lo_bound: float | None = None  # the dual bound on the slack at r = lo
         while hi - lo > opts["tol"]:
             mid = 0.5 * (lo + hi)
-            outcome, feasible, forces = self.step(built, stance, scale, mid, *args)
-            total += outcome.solve_time_s
+            run, feasible, forces = self.step(built, stance, scale, mid, *args)
+            total += run.solve_time_s
             solves += 1
             if feasible and forces is not None:
                 hi, best = mid, forces
             elif feasible is False:
-                lo = mid
+                lo, lo_bound = mid, run.dual_bound
             else:
                 status = "inaccurate"
-                message = f"bisection stopped: solver status {outcome.status} at ratio {mid:.6g}"
+                message = f"bisection stopped: solver status {run.status} at ratio {mid:.6g}"
                 break
+        certified = lo == 0.0 or (lo_bound is not None and lo_bound < 0.0)
+        if not certified and status == "optimal":
+            self.set_ratio(built, stance, lo)
+            check = built.program().solve(reliable_solver(problem_class), problem_class,
+                                          opts.get("profile", "default"), settings)
+            bound = check.dual_bound
+            certified = check.status == "optimal" and bound is not None and bound < 0.0
+            if not certified:
+                status = "inaccurate"
+                message = f"the bracket's lower end {lo:.6g} could not be certified"
         value = self.evaluate(stance, friction, best)
-        return Result(status, best, value, outcome.solver, solve_time_s=total, message=message,
+        return Result(status, best, value, run.solver, solve_time_s=total, message=message,
                       extras={"bracket": [lo, hi], "tol": opts["tol"], "solves": solves,
+                              "bracket_certified": certified,
                               "min_cos_friction_angle": float(1.0 / np.sqrt(1.0 + value**2))})
 
     def evaluate(self, stance: Stance, friction: FrictionModel, forces: NDArray[np.float64],
                  **options: Any) -> float:
-        zeta = to_foot_components(forces, foot_frames(stance.normals))
-        loaded = normal_forces(stance, forces) > LOADED_FRACTION * load_scale(stance)
+        zeta = np.matmul(stance.axes, np.asarray(forces, dtype=float)[:, :, None])[:, :, 0]
+        loaded = zeta[:, 2] > LOADED_FRACTION * stance.load_scale
         ratios = friction.ratio(zeta)[loaded]
         return float(ratios.max()) if ratios.size else 0.0

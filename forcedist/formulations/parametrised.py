@@ -5,13 +5,26 @@ A subclass of :class:`ConvexFormulation` implements :meth:`~ConvexFormulation.de
 and :meth:`~ConvexFormulation.evaluate` (the same objective recomputed from
 forces, in newtons), and registers itself with ``@register``.  The base does
 the rest: it builds the cvxpy problem once per structure and structural
-options (cached), sets the stance's parameters, solves through
-:func:`forcedist.solvers.solve_cvxpy`, scales the answer back and, for LPs,
-optionally breaks ties among optima with a second, lexicographic solve.
+options (cached), computes the stance's parameter values, solves the problem
+as a :class:`~forcedist.formulations.program.Program` (on the native path by
+default, or through any route asked for), certifies the answer, scales it
+back and, where an LP's optimum is not unique, breaks ties among the optima
+with a second, lexicographic solve.
 
-A built problem holds the last stance's parameter values and solution, so a
-formulation instance must not be used from two threads at once (use processes
-or one instance per thread).
+Certification: a native route's answer is certified by its own primal-dual
+pair (:mod:`forcedist.solvers.native.certify`).  Any other route's
+``optimal`` is certified against the reliable native route's certified
+optimum: its forces' own objective (:meth:`ConvexFormulation.evaluate`) must lie
+within :data:`CROSS_CERTIFICATE_TOL` of it; otherwise it is ``inaccurate``.
+``extras["certified_by"]`` says which.  With ``solver=None`` the route is
+chosen by problem class and contact count
+(:func:`forcedist.solvers.default_solver`), and an answer it cannot certify
+is replaced by the reliable route's (``solver`` names it, ``extras["asked"]``
+the first).
+
+A built problem holds the last stance's parameter values, so a formulation
+instance must not be used from two threads at once (use processes or one
+instance per thread).
 """
 
 from __future__ import annotations
@@ -30,20 +43,24 @@ from numpy.typing import NDArray
 from forcedist.errors import OptionError, SolverError
 from forcedist.formulations.base import Formulation, Result
 from forcedist.formulations.convex import Scaling, StanceProblem, Structure
-from forcedist.model.frames import foot_frames, to_foot_components
+from forcedist.formulations.program import Program, Run
+from forcedist.model.frames import to_foot_components
 from forcedist.model.friction import FrictionModel
 from forcedist.model.stance import Stance
-from forcedist.solvers import capable_solvers, default_solver, get_route, solve_cvxpy
+from forcedist.solvers import default_solver, reliable_solver
 
 #: The tie-break keeps the first objective within this (relative, solver units) of its optimum.
-TIE_BREAK_TOL = 1e-6
+TIE_BREAK_TOL = 1e-7
+#: A non-native route's optimum is certified when its forces' objective lies within this
+#: (relative to 1 + |optimum|, solver units) of the reliable native route's certified optimum.
+CROSS_CERTIFICATE_TOL = 1e-6
 #: Built problems kept per formulation (least recently used dropped first).
 CACHE_SIZE = 64
 
 PROFILE_OPTION = {"profile": "solver settings profile: default (default) or high_accuracy"}
 TIE_BREAK_OPTION = {
-    "tie_break": "true: among the optima, return the minimum-norm force set "
-                 "(a second, lexicographic QP solve); default false",
+    "tie_break": "true (default): among the optima, return the minimum-norm force set "
+                 "(a second, lexicographic QP solve); false: the first optimum found",
 }
 NORM_OPTION = {
     "norm": "inf (largest foot-frame component), 1 (foot-frame 1-norm) or 2 (Euclidean)",
@@ -53,6 +70,8 @@ NORM_OPTION = {
 def parse_norm(value: Any) -> str:
     """Normalise a ``norm`` option to ``"inf"``, ``"1"`` or ``"2"``."""
     text = str(value).lower()
+    if isinstance(value, bool):
+        raise OptionError(f"norm must be inf, 1 or 2, got {value!r}")
     if text in ("inf", "infinity") or (isinstance(value, float) and math.isinf(value)):
         return "inf"
     if text in ("1", "1.0", "2", "2.0"):
@@ -75,7 +94,20 @@ def numeric_norm(zeta: NDArray[np.float64], norm: str) -> NDArray[np.float64]:
 
 @dataclass
 class Built:
-    """A declared cvxpy problem and what the base needs to run it."""
+    """A declared cvxpy problem and what the base needs to run it.
+
+    Attributes
+    ----------
+    sp
+        The shared variables and parameters.
+    problem, objective, minimise
+        The main problem, its objective expression and sense.
+    extra
+        The formulation's own parameters and state, by name.
+    programs
+        The structure's :class:`Program` objects, by name (``"main"``,
+        ``"tie_break"``...); made on first use by :meth:`program`.
+    """
 
     sp: StanceProblem
     problem: cp.Problem
@@ -83,7 +115,30 @@ class Built:
     minimise: bool
     build_time_s: float
     extra: dict[str, Any] = field(default_factory=dict)
-    tie_break: tuple[cp.Problem, cp.Parameter] | None = None
+    programs: dict[str, Program] = field(default_factory=dict)
+
+    def program(self, name: str = "main", problem: cp.Problem | None = None) -> Program:
+        """The program ``name`` (``problem`` declares it the first time; ``main`` is ours)."""
+        found = self.programs.get(name)
+        if found is None:
+            if problem is None:
+                if name != "main":
+                    raise KeyError(name)
+                problem = self.problem
+            found = self.programs[name] = Program(problem, self.sp.values)
+        return found
+
+
+@dataclass(frozen=True)
+class Ask:
+    """Which route a solve was asked to use: a name, or ``None`` for the default."""
+
+    solver: str | None
+    contacts: int
+
+    def route(self, problem_class: str) -> str:
+        """The route to try first for ``problem_class``."""
+        return self.solver or default_solver(problem_class, self.contacts)
 
 
 class ConvexFormulation(Formulation):
@@ -105,7 +160,7 @@ class ConvexFormulation(Formulation):
     structural_options: ClassVar[tuple[str, ...]] = ()
     objective_unit: ClassVar[str] = "N"
     single_solve: ClassVar[bool] = True
-    defaults: ClassVar[dict[str, Any]] = {"profile": "default", "tie_break": False}
+    defaults: ClassVar[dict[str, Any]] = {"profile": "default", "tie_break": True}
 
     def __init__(self) -> None:
         self._cache: OrderedDict[tuple[object, ...], Built] = OrderedDict()
@@ -122,7 +177,7 @@ class ConvexFormulation(Formulation):
 
     def set_parameters(self, built: Built, stance: Stance, scale: Scaling,
                        opts: dict[str, Any]) -> None:
-        """Set formulation-specific parameters (the shared ones are set already)."""
+        """Set formulation-specific parameters (``built.sp.assign``; the shared ones are set)."""
 
     def objective_scale(self, scale: Scaling) -> float:
         """Factor from the solver-unit objective to :attr:`objective_unit`."""
@@ -155,7 +210,6 @@ class ConvexFormulation(Formulation):
             return self._cache[key], True
         start = time.perf_counter()
         built = self.declare(StanceProblem(structure), opts)
-        built.sp.mark_used(built.problem)
         built.build_time_s = time.perf_counter() - start
         if cache:
             self._cache[key] = built
@@ -164,7 +218,7 @@ class ConvexFormulation(Formulation):
         return built, False
 
     def clear_cache(self) -> None:
-        """Forget every built problem."""
+        """Forget every built problem (and with them their compiled forms and sessions)."""
         self._cache.clear()
 
     # ----- solving --------------------------------------------------------------
@@ -176,7 +230,8 @@ class ConvexFormulation(Formulation):
                     **options: Any) -> Result:
         """Build and solve a new, uncached problem, compiled with parameters as constants.
 
-        The benchmark's baseline: what a fresh cvxpy problem per stance costs.
+        The benchmark's baseline: what a fresh cvxpy problem per stance costs (a
+        cvxpy route).
         """
         return self.solve_with(stance, friction, solver, options, cache=False,
                                settings={"ignore_dpp": True})
@@ -191,141 +246,175 @@ class ConvexFormulation(Formulation):
         built, cached = self.built_for(stance, friction, opts, cache)
         built.sp.set_stance(stance, scale)
         self.set_parameters(built, stance, scale, opts)
-        result = self.run(built, stance, scale, solver, problem_class, opts, settings or {})
+        ask = Ask(solver, stance.n)
+        result = self.run(built, stance, scale, ask, problem_class, opts, settings or {})
         result.build_time_s = 0.0 if cached else built.build_time_s
         result.extras.setdefault("scale", scale.to_dict())
         result.extras["cached"] = cached
         return result
 
-    def _solve(self, problem: cp.Problem, solver: str | None, problem_class: str,
-               opts: dict[str, Any], settings: dict[str, Any]) -> Any:
-        return solve_cvxpy(problem, solver, problem_class, opts.get("profile", "default"),
-                           **settings)
+    def _solve(self, program: Program, ask: Ask, problem_class: str, opts: dict[str, Any],
+               settings: dict[str, Any]) -> Run:
+        """Solve a program through the asked route; an uncertified default gives way.
 
-    def run(self, built: Built, stance: Stance, scale: Scaling, solver: str | None,
+        With ``ask.solver`` ``None`` the default route of the class and size runs
+        first; when its answer is not a definite, certified one (``inaccurate`` or
+        ``error``) the reliable route answers instead, named in ``solver`` with the
+        first in ``asked``.
+        """
+        profile = opts.get("profile", "default")
+        route = ask.route(problem_class)
+        try:
+            run = program.solve(route, problem_class, profile, settings)
+        except SolverError:
+            if ask.solver is not None:
+                raise
+            run = Run("error", route, 0.0, "the default route failed")
+        reliable = reliable_solver(problem_class)
+        if ask.solver is None and run.status in ("inaccurate", "error") and route != reliable:
+            second = program.solve(reliable, problem_class, profile, settings)
+            second.asked = route
+            second.solve_time_s += run.solve_time_s
+            return second
+        return run
+
+    def run(self, built: Built, stance: Stance, scale: Scaling, ask: Ask,
             problem_class: str, opts: dict[str, Any], settings: dict[str, Any]) -> Result:
-        """One solve (plus the optional tie-break); statuses passed through."""
-        outcome = self._solve(built.problem, solver, problem_class, opts, settings)
-        result = self.result_from(built, scale, outcome)
-        if result.status == "optimal" and opts.get("tie_break"):
-            self.break_tie(built, scale, result, problem_class, opts, settings)
+        """One solve, certified, plus the tie-break where the optimum may not be unique."""
+        run = self._solve(built.program(), ask, problem_class, opts, settings)
+        result = self.result_from(built, scale, run)
+        optimum = run.objective
+        if result.status == "optimal" and not run.native:
+            optimum = self.certify(built, stance, scale, run, result, problem_class, opts,
+                                   settings)
+        if result.status == "optimal" and opts.get("tie_break") and optimum is not None:
+            self.break_tie(built, scale, result, optimum, ask, problem_class, opts, settings)
         return result
 
-    def result_from(self, built: Built, scale: Scaling, outcome: Any) -> Result:
-        """A :class:`Result` from a solver outcome: forces and objective back in SI units."""
-        result = Result(outcome.status, solver=outcome.solver, solve_time_s=outcome.solve_time_s,
-                        message=outcome.message)
-        if outcome.status in ("optimal", "inaccurate"):
-            result.forces = built.sp.forces(scale)
-            value = built.objective.value
+    def result_from(self, built: Built, scale: Scaling, run: Run) -> Result:
+        """A :class:`Result` from a solve: forces and objective back in SI units."""
+        result = Result(run.status, solver=run.solver, solve_time_s=run.solve_time_s,
+                        message=run.message)
+        if run.asked:
+            result.extras["asked"] = run.asked
+        if run.certificate is not None and run.status in ("optimal", "inaccurate"):
+            result.extras["certificate"] = run.certificate.to_dict()
+            if run.status == "optimal":
+                result.extras["certified_by"] = f"{run.solver} ({run.certificate.by})"
+        if run.has_answer:
+            result.forces = built.sp.forces_of(run, scale)
+            value = run.objective
             if result.forces is None or value is None:
                 result.status = "error"
-                result.message = outcome.message or "the solver returned no solution"
+                result.message = run.message or "the solver returned no solution"
                 result.forces = None
             else:
                 result.objective = float(value) * self.objective_scale(scale)
         return result
 
-    def reference_optimum(self, built: Built, result: Result, problem_class: str,
-                          opts: dict[str, Any], settings: dict[str, Any]) -> float | None:
-        """The optimum from the class's reliable default route, when the first route is not.
+    def certify(self, built: Built, stance: Stance, scale: Scaling, run: Run, result: Result,
+                problem_class: str, opts: dict[str, Any], settings: dict[str, Any]
+                ) -> float | None:
+        """Certify a non-native route's optimum by the reliable native route's.
 
-        The tie-break's set of optima is bounded by the first objective's optimum; a
-        first-order route's optimum can be 1e-5 off (OSQP on the ASV LPs), and a set
-        bounded by it has another minimum-norm point (up to 379 N apart on a 31 kN
-        load).  Bounding by the reliable route's optimum makes the tie-break's forces
-        the same whichever route ran first.  ``None`` when the first route is reliable
-        for the class or the reference solve fails.
+        The forces' own objective (:meth:`evaluate`, in solver units) must lie within
+        :data:`CROSS_CERTIFICATE_TOL` of the certified optimum; otherwise the answer
+        is ``inaccurate``, with both values in ``extras["certificate"]``.  Returns
+        the certified optimum (solver units), or ``None``.
         """
-        if result.solver and problem_class in get_route(result.solver).reliable:
-            return None
-        route = default_solver(problem_class)
-        # A problem of its own (same variables and parameters): cvxpy keeps one solving
-        # chain per problem, and switching routes on one problem recompiles it each time.
-        if "reference" not in built.extra:
-            built.extra["reference"] = cp.Problem(built.problem.objective,
-                                                  built.problem.constraints)
+        reliable = reliable_solver(problem_class)
+        start = time.perf_counter()
         try:
-            outcome = self._solve(built.extra["reference"], route, problem_class, opts,
-                                  settings)
-        except SolverError:
+            reference = built.program().solve(reliable, problem_class,
+                                              opts.get("profile", "default"), settings)
+        except SolverError as exn:
+            reference = Run("error", reliable, 0.0, str(exn))
+        elapsed = time.perf_counter() - start
+        assert result.forces is not None
+        achieved = self.evaluate(stance, built.sp.structure.friction, result.forces,
+                                 **opts) / self.objective_scale(scale)
+        optimum = reference.objective if reference.status == "optimal" else None
+        record: dict[str, Any] = {"kind": "cross", "by": reliable,
+                                  "reference_status": reference.status,
+                                  "optimum": optimum, "achieved": achieved,
+                                  "tol": CROSS_CERTIFICATE_TOL, "solve_time_s": elapsed}
+        result.extras["certificate"] = record
+        if optimum is None:
+            result.status = "inaccurate"
+            result.message = (f"not certified: the reliable route {reliable} gave "
+                              f"{reference.status}")
+            record["certified"] = False
             return None
-        result.extras["tie_break_reference"] = {"solver": route, "status": outcome.status,
-                                                "solve_time_s": outcome.solve_time_s}
-        if outcome.status != "optimal" or built.objective.value is None:
+        gap = abs(achieved - optimum) / (1.0 + abs(optimum))
+        record["gap"] = gap
+        record["certified"] = gap <= CROSS_CERTIFICATE_TOL
+        if gap > CROSS_CERTIFICATE_TOL:
+            result.status = "inaccurate"
+            result.message = (f"not certified: its forces' objective {achieved:.9g} is "
+                              f"{gap:.2g} (relative) from the certified optimum "
+                              f"{optimum:.9g} of {reliable}")
             return None
-        return float(np.asarray(built.objective.value))
+        result.extras["certified_by"] = f"{reliable} (dual bound)"
+        return optimum
 
-    def break_tie(self, built: Built, scale: Scaling, result: Result, problem_class: str,
-                  opts: dict[str, Any], settings: dict[str, Any]) -> None:
+    def break_tie(self, built: Built, scale: Scaling, result: Result, optimum: float,
+                  ask: Ask, problem_class: str, opts: dict[str, Any],
+                  settings: dict[str, Any]) -> None:
         """Among the optima, the minimum-norm force set: a second, lexicographic solve.
 
-        The first objective is kept within ``TIE_BREAK_TOL * (1 + |opt|)`` of its optimum
-        (solver units), the reliable route's optimum where the first route is not reliable
-        for the class (:meth:`reference_optimum`); ``extras["tie_break"]`` says what happened.
+        The first objective is kept within ``TIE_BREAK_TOL * (1 + |opt|)`` of its
+        certified optimum (solver units); the second problem runs on the default
+        route of its class (a QP under polyhedral friction, an SOCP under the cone),
+        whatever route the first solve took, so the forces do not depend on it.
+        ``extras["tie_break"]`` says what happened; its time is kept apart from the
+        method's ``solve_time_s``.
         """
-        if built.tie_break is None:
+        program = built.programs.get("tie_break")
+        if program is None:
             bound = cp.Parameter(name="objective_bound")
             keep = built.objective <= bound if built.minimise else built.objective >= bound
             cons = [*built.problem.constraints, keep]
-            built.tie_break = (cp.Problem(cp.Minimize(cp.sum_squares(built.sp.q)), cons), bound)
-        problem, bound = built.tie_break
-        opt = float(np.asarray(built.objective.value))
-        reference = self.reference_optimum(built, result, problem_class, opts, settings)
-        if reference is not None:
-            opt = reference
-        slack = TIE_BREAK_TOL * (1.0 + abs(opt))
-        bound.value = opt + slack if built.minimise else opt - slack
+            tie = cp.Problem(cp.Minimize(cp.sum_squares(built.sp.q)), cons)
+            built.extra["objective_bound"] = bound
+            program = built.program("tie_break", tie)
+        slack = TIE_BREAK_TOL * (1.0 + abs(optimum))
+        built.sp.assign(built.extra["objective_bound"],
+                        np.array(optimum + slack if built.minimise else optimum - slack))
         second_class = "QP" if problem_class in ("LP", "QP") else "SOCP"
-        fallback = default_solver(second_class)
-        # The first solve's route breaks the tie only where it is trusted on the second
-        # class: HiGHS's QP solver can stall on these QPs (seen hanging for minutes on an
-        # ASV interaction-lp tie-break), so it and the first-order routes hand over.
-        own = result.solver if result.solver and second_class in get_route(
-            result.solver).reliable else None
-        routes = [r for r in (own, fallback) if r and r in capable_solvers(second_class)]
-        tried: list[str] = []
-        # The tie-break is a study device, not the method: its time is kept apart in
-        # extras["tie_break"]["solve_time_s"], so solve_time_s times the method's own solve.
-        spent = 0.0
-        # HiGHS's QP solver fails on some of these QPs ("claims optimality, but with ...
-        # primal infeasibilities"): the reliable default route is tried next.
-        for route in dict.fromkeys(routes or [fallback]):
-            try:
-                outcome = self._solve(problem, route, second_class, opts, settings)
-            except SolverError as exn:
-                tried.append(f"{route}: error ({exn})")
-                continue
-            spent += outcome.solve_time_s
-            if outcome.status == "optimal" and built.sp.q.value is not None:
-                result.forces = built.sp.forces(scale)
-                result.extras["tie_break"] = {"status": "optimal", "solver": outcome.solver,
-                                              "tried": tried, "solve_time_s": spent}
+        run = self._solve(program, Ask(None, ask.contacts), second_class, opts, settings)
+        info: dict[str, Any] = {"status": run.status, "solver": run.solver,
+                                "solve_time_s": run.solve_time_s}
+        if run.status == "optimal":
+            forces = built.sp.forces_of(run, scale)
+            if forces is not None:
+                result.forces = forces
+                result.extras["tie_break"] = info
                 return
-            tried.append(f"{route}: {outcome.status}")
-        result.extras["tie_break"] = {"status": "failed", "tried": tried, "solve_time_s": spent,
-                                      "note": "kept the first solve's forces"}
+        info["note"] = "kept the first solve's forces"
+        if run.message:
+            info["message"] = run.message
+        result.extras["tie_break"] = info
 
 
 class NormedFormulation(ConvexFormulation):
     """A formulation with a ``norm`` option on foot-frame force components.
 
     ``norm`` is ``inf`` (largest component), ``1`` or ``2`` (Euclidean); when it is
-    not given, :attr:`linear_norm` applies under polyhedral friction and ``2``
-    under the cone.  The problem is an LP unless the norm or the friction model
-    is Euclidean, then an SOCP.
+    not given, :attr:`linear_norm` applies under every friction model, so that a
+    comparison of friction models compares one objective.  The problem is an LP
+    unless the norm or the friction model is Euclidean, then an SOCP.
     """
 
     structural_options = ("norm",)
     options = {**NORM_OPTION, **TIE_BREAK_OPTION, **PROFILE_OPTION}
-    #: The default norm under polyhedral friction.
+    #: The default norm (under every friction model).
     linear_norm: ClassVar[str] = "inf"
 
     def default_norm(self, friction: FrictionModel, options: dict[str, Any]) -> str:
-        """The ``norm`` option, or its default for the friction model."""
+        """The ``norm`` option, or the method's default (the same under every friction model)."""
         if options.get("norm") is not None:
             return parse_norm(options["norm"])
-        return self.linear_norm if friction.linear else "2"
+        return self.linear_norm
 
     def resolve(self, friction: FrictionModel, options: dict[str, Any]) -> dict[str, Any]:
         opts = super().resolve(friction, options)
@@ -339,5 +428,5 @@ class NormedFormulation(ConvexFormulation):
     def force_norms(self, stance: Stance, friction: FrictionModel,
                     forces: NDArray[np.float64], **options: Any) -> NDArray[np.float64]:
         """The chosen norm of each force's foot-frame components (N), shape (n,)."""
-        zeta = to_foot_components(forces, foot_frames(stance.normals))
+        zeta = to_foot_components(forces, np.transpose(stance.axes, (0, 2, 1)))
         return numeric_norm(zeta, self.default_norm(friction, options))

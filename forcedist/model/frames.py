@@ -46,6 +46,30 @@ def foot_frames(normals: ArrayLike) -> NDArray[np.float64]:
     return np.stack([x, np.cross(n, x), n], axis=2)
 
 
+def foot_axes(unit_normals: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The foot frames' axes as rows: ``axes[i]`` is R_Ci^E.T (x, y, z axes of frame i).
+
+    The same frames as :func:`foot_frames` (transposed), from unit normals, with
+    the cross products written out (a handful of array operations for any n).
+    """
+    n = unit_normals
+    nx, ny, nz = n[:, 0], n[:, 1], n[:, 2]
+    s = np.sqrt(nx * nx + nz * nz)
+    out = np.empty((len(n), 3, 3))
+    if np.all(s >= _PARALLEL_TOL):
+        # x = (nz, 0, -nx) / s; y = n × x = (-nx ny, s², -ny nz) / s
+        inv = 1.0 / s
+        out[:, 0, 0] = nz * inv
+        out[:, 0, 1] = 0.0
+        out[:, 0, 2] = -nx * inv
+        out[:, 1, 0] = -nx * ny * inv
+        out[:, 1, 1] = s
+        out[:, 1, 2] = -ny * nz * inv
+        out[:, 2, :] = n
+        return out
+    return np.transpose(foot_frames(n), (0, 2, 1))
+
+
 def foot_frame(normal: ArrayLike) -> NDArray[np.float64]:
     """The foot frame R_Ci^E (3, 3) of one contact: :func:`foot_frames` of one normal."""
     return foot_frames(np.asarray(normal, dtype=float)[None, :])[0]

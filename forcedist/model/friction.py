@@ -15,6 +15,7 @@ from __future__ import annotations
 import re
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -86,13 +87,15 @@ class Polyhedral(FrictionModel):
             return "pyramid"
         return f"polyhedral-{self.facets}" + ("-outer" if self.outer else "")
 
-    @property
+    @cached_property
     def directions(self) -> NDArray[np.float64]:
         """Outward tangent directions u_j of the facets, shape (k, 2)."""
         theta = 2 * np.pi * np.arange(self.facets) / self.facets
-        return np.column_stack([np.cos(theta), np.sin(theta)])
+        out = np.column_stack([np.cos(theta), np.sin(theta)])
+        out.setflags(write=False)
+        return out
 
-    @property
+    @cached_property
     def scale(self) -> float:
         """mu' / mu: cos(π/k) inscribed, 1 circumscribed (1/sqrt 2 for the pyramid)."""
         return 1.0 if self.outer else float(np.cos(np.pi / self.facets))
@@ -114,11 +117,11 @@ class Polyhedral(FrictionModel):
 
     def violation(self, zeta: ArrayLike, mu: ArrayLike) -> NDArray[np.float64]:
         z = np.asarray(zeta, dtype=float)
-        m = self.scale * np.broadcast_to(np.asarray(mu, dtype=float), (len(z),))
-        # distance beyond each facet: (u_j·ζ_t - mu' ζ_z) / |(u_j, -mu')|, |u_j| = 1
-        signed = z[:, :2] @ self.directions.T - (m * z[:, 2])[:, None]
-        signed /= np.sqrt(1.0 + m**2)[:, None]
-        return np.maximum(signed.max(axis=1), 0.0)
+        m = self.scale * np.asarray(mu, dtype=float)
+        # distance beyond each facet: (u_j·ζ_t - mu' ζ_z) / |(u_j, -mu')|, |u_j| = 1;
+        # the largest u_j·ζ_t over the facets first (the row's norm is the same for all)
+        tangential = (z[:, :2] @ self.directions.T).max(axis=1)
+        return np.maximum((tangential - m * z[:, 2]) / np.sqrt(1.0 + m * m), 0.0)
 
 
 @dataclass(frozen=True, repr=False)

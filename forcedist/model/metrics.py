@@ -9,12 +9,11 @@ carry load.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-
-from forcedist.model.grasp import shift_wrench
 
 if TYPE_CHECKING:
     from forcedist.model.stance import Stance
@@ -34,23 +33,31 @@ METRIC_NAMES = (
 
 def load_scale(stance: Stance) -> float:
     """|f|, or the moment over the stance size when the force part is zero (N)."""
-    f = stance.load
-    if f > 0:
-        return f
-    return max(float(np.linalg.norm(stance.moment)) / max(stance.size, 1e-12), 1e-12)
+    return stance.load_scale
+
+
+def residual_wrench(stance: Stance, forces: NDArray[np.float64]) -> NDArray[np.float64]:
+    """G q - w about the centroid (6,): the force and moment the forces leave unbalanced."""
+    F = np.asarray(forces, dtype=float)
+    out = np.empty(6)
+    out[:3] = F.sum(axis=0)
+    out[3:] = stance.moment_rows @ F.reshape(-1)
+    out -= stance.centroid_wrench
+    return out
 
 
 def residuals(stance: Stance, forces: ArrayLike) -> tuple[float, float]:
-    """Relative force and moment residuals of ``forces`` (n, 3) against the stance's wrench."""
-    F = np.asarray(forces, dtype=float)
-    r = stance.positions - stance.centroid
-    w = shift_wrench(stance.wrench, stance.centroid)  # type: ignore[arg-type]
-    scale = load_scale(stance)
-    force_res = np.linalg.norm(F.sum(axis=0) - w[:3]) / scale
-    moment_res = np.linalg.norm(np.cross(r, F).sum(axis=0) - w[3:]) / (
-        scale * max(stance.size, 1e-12)
-    )
-    return float(force_res), float(moment_res)
+    """Relative force and moment residuals of ``forces`` (n, 3) against the stance's wrench.
+
+    The force residual over |f|, the moment residual about the centroid over |f|
+    times the stance size (neither depends on the world origin).
+    """
+    r = residual_wrench(stance, np.asarray(forces, dtype=float)).tolist()
+    scale = stance.load_scale
+    force_res = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) / scale
+    moment_res = math.sqrt(r[3] * r[3] + r[4] * r[4] + r[5] * r[5]) / (
+        scale * max(stance.size, 1e-12))
+    return force_res, moment_res
 
 
 def normal_forces(stance: Stance, forces: ArrayLike) -> NDArray[np.float64]:
@@ -100,17 +107,25 @@ def interaction_forces(stance: Stance, forces: ArrayLike) -> NDArray[np.float64]
     return out
 
 
-def compute_metrics(stance: Stance, forces: ArrayLike) -> dict[str, float | None]:
-    """The metrics block of the solve output for a force set (n, 3), world frame."""
+def compute_metrics(stance: Stance, forces: ArrayLike,
+                    zeta: NDArray[np.float64] | None = None) -> dict[str, float | None]:
+    """The metrics block of the solve output for a force set (n, 3), world frame.
+
+    ``zeta``, the forces' foot-frame components, when the caller has them.
+    """
     F = np.asarray(forces, dtype=float)
-    mags = np.linalg.norm(F, axis=1)
-    eps = friction_ratios(stance, F)
+    if zeta is None:
+        zeta = np.matmul(stance.axes, F[:, :, None])[:, :, 0]
+    mags = np.sqrt(np.einsum("ij,ij->i", F, F))
+    fn = zeta[:, 2]
+    ft = np.sqrt(zeta[:, 0] * zeta[:, 0] + zeta[:, 1] * zeta[:, 1])
+    loaded = fn > LOADED_FRACTION * stance.load_scale
     force_res, moment_res = residuals(stance, F)
     return {
         "max_force": float(mags.max()),
         "sum_force": float(mags.sum()),
-        "max_friction_ratio": None if np.all(np.isnan(eps)) else float(np.nanmax(eps)),
-        "min_normal_force": float(normal_forces(stance, F).min()),
+        "max_friction_ratio": float((ft[loaded] / fn[loaded]).max()) if loaded.any() else None,
+        "min_normal_force": float(fn.min()),
         "force_residual": force_res,
         "moment_residual": moment_res,
     }

@@ -14,9 +14,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from forcedist.model.frames import foot_frames, to_foot_components
 from forcedist.model.friction import FrictionModel
-from forcedist.model.metrics import compute_metrics, load_scale, normal_forces, residuals
+from forcedist.model.metrics import compute_metrics
 
 if TYPE_CHECKING:
     from forcedist.model.stance import Stance
@@ -45,15 +44,22 @@ DEFAULT_TOLERANCES = Tolerances()
 
 
 def violations(
-    stance: Stance, forces: NDArray[np.float64], friction: FrictionModel
+    stance: Stance, forces: NDArray[np.float64], friction: FrictionModel,
+    zeta: NDArray[np.float64] | None = None,
 ) -> dict[str, float]:
-    """Largest violation (N) of friction, normal-force limits and linear constraints."""
-    zeta = to_foot_components(forces, foot_frames(stance.normals))
+    """Largest violation (N) of friction, normal-force limits and linear constraints.
+
+    ``zeta``, the forces' foot-frame components, when the caller has them.
+    """
+    F = np.asarray(forces, dtype=float)
+    if zeta is None:
+        zeta = np.matmul(stance.axes, F[:, :, None])[:, :, 0]
     fric = float(friction.violation(zeta, stance.mus).max())
-    over = normal_forces(stance, forces) - stance.max_normal_forces
-    limits = float(max(0.0, np.max(over)))
+    limits = 0.0
+    if stance.has_limits:
+        limits = float(max(0.0, np.max(zeta[:, 2] - stance.max_normal_forces)))
     lc = stance.linear_constraints
-    linear = lc.violation(forces) if lc is not None else 0.0
+    linear = lc.violation(F) if lc is not None else 0.0
     return {"friction": fric, "normal_limits": limits, "linear_constraints": linear}
 
 
@@ -63,15 +69,19 @@ def verify(
     friction: FrictionModel,
     tolerances: Tolerances = DEFAULT_TOLERANCES,
 ) -> tuple[bool, dict[str, float], dict[str, float | None]]:
-    """Check a force set: returns (verified, violations, metrics)."""
-    metrics = compute_metrics(stance, forces)
-    viol = violations(stance, forces, friction)
-    force_res, moment_res = residuals(stance, forces)
-    scale = load_scale(stance)
+    """Check a force set: returns (verified, violations, metrics).
+
+    Verified: both relative residuals within ``tolerances.residual`` and every
+    violation within ``tolerances.force`` times the load.
+    """
+    F = np.asarray(forces, dtype=float)
+    zeta = np.matmul(stance.axes, F[:, :, None])[:, :, 0]
+    metrics = compute_metrics(stance, F, zeta)
+    viol = violations(stance, F, friction, zeta)
     ok = (
-        force_res <= tolerances.residual
-        and moment_res <= tolerances.residual
-        and max(viol.values()) <= tolerances.force * scale
+        metrics["force_residual"] <= tolerances.residual  # type: ignore[operator]
+        and metrics["moment_residual"] <= tolerances.residual  # type: ignore[operator]
+        and max(viol.values()) <= tolerances.force * stance.load_scale
     )
     return bool(ok), viol, metrics
 

@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from forcedist.errors import StanceError, StanceFormatError
 from forcedist.model.body import RigidBody
+from forcedist.model.frames import foot_axes
 
 #: Two contacts closer than this fraction of the stance size (or 1e-9 m) coincide.
 COINCIDENT_TOL = 1e-9
@@ -231,6 +232,11 @@ class Stance:
             [np.inf if c.max_normal_force is None else c.max_normal_force for c in self.contacts]
         )
 
+    @cached_property
+    def has_limits(self) -> bool:
+        """True when some contact has a ``max_normal_force``."""
+        return bool(np.isfinite(self.max_normal_forces).any())
+
     @property
     def names(self) -> list[str]:
         """Contact names in order."""
@@ -262,6 +268,52 @@ class Stance:
     def load(self) -> float:
         """Magnitude |f| of the force part of the wrench (N)."""
         return float(np.linalg.norm(self.force))
+
+    @cached_property
+    def load_scale(self) -> float:
+        """|f|, or the moment over the stance size when the force part is zero (N)."""
+        f = self.load
+        if f > 0:
+            return f
+        return max(float(np.linalg.norm(self.moment)) / max(self.size, 1e-12), 1e-12)
+
+    @cached_property
+    def axes(self) -> NDArray[np.float64]:
+        """Foot-frame axes (n, 3, 3): ``axes[i]`` rows are frame i's x, y, z (R_Ci^E.T)."""
+        a = foot_axes(self.normals)
+        a.setflags(write=False)
+        return a
+
+    @cached_property
+    def arms(self) -> NDArray[np.float64]:
+        """Contact positions relative to the centroid (n, 3), m."""
+        return self.positions - self.centroid
+
+    @cached_property
+    def moment_rows(self) -> NDArray[np.float64]:
+        """The moment rows of the grasp matrix about the centroid (3, 3n): [R_1 ... R_n].
+
+        ``moment_rows @ q`` is the moment of the stacked forces q about the
+        centroid (equation (3) with the origin moved to the centroid).
+        """
+        x, y, z = self.arms.T
+        rows = np.zeros((3, self.n, 3))
+        rows[0, :, 1], rows[0, :, 2] = -z, y
+        rows[1, :, 0], rows[1, :, 2] = z, -x
+        rows[2, :, 0], rows[2, :, 1] = -y, x
+        out = rows.reshape(3, 3 * self.n)
+        out.setflags(write=False)
+        return out
+
+    @cached_property
+    def centroid_wrench(self) -> NDArray[np.float64]:
+        """The load wrench with its moment about the centroid (6,)."""
+        assert self.wrench is not None
+        f = self.wrench[:3]
+        c = self.centroid
+        m = self.wrench[3:] - np.array([c[1] * f[2] - c[2] * f[1], c[2] * f[0] - c[0] * f[2],
+                                        c[0] * f[1] - c[1] * f[0]])
+        return np.concatenate([f, m])
 
     # ----- construction and I/O -------------------------------------------
     @classmethod

@@ -22,6 +22,7 @@ from forcedist.solvers.routes import (
     get_route,
     register_route,
     registered,
+    reliable_solver,
     route_names,
 )
 
@@ -37,6 +38,7 @@ __all__ = [
     "get_route",
     "register_route",
     "registered",
+    "reliable_solver",
     "route_names",
     "solve_cvxpy",
 ]

@@ -1,9 +1,11 @@
 """The built-in solver routes, as one table of data.
 
 Plain names are cvxpy's interfaces; ``qpsolvers:NAME`` go through qpsolvers
-(QP standard form, an LP being a QP with P = 0) and ``scipy:highs`` through
-:func:`scipy.optimize.linprog`.  ``reliable`` lists the classes for which a
-route's ``infeasible`` stands without a second opinion: interior-point
+(QP standard form, an LP being a QP with P = 0), ``scipy:highs`` through
+:func:`scipy.optimize.linprog` and ``native:NAME`` call the back-end's own
+Python API on data compiled once (:mod:`forcedist.solvers.native`).
+``reliable`` lists the classes for which a route's ``infeasible`` stands
+without a second opinion: interior-point
 Clarabel for all three, HiGHS for LPs.
 """
 
@@ -11,6 +13,7 @@ from __future__ import annotations
 
 from forcedist.solvers import highs_
 from forcedist.solvers.cvxpy_ import cvxpy_backend
+from forcedist.solvers.native.route import native_backend
 from forcedist.solvers.qpsolvers_ import QpsolversInterface
 from forcedist.solvers.routes import (
     LP_ONLY,
@@ -53,6 +56,16 @@ def _qpsolvers(name: str, classes: frozenset[str], module: str, pkg: str,
     )
 
 
+def _native(key: str, classes: frozenset[str], module: str, pkg: str,
+            reliable: frozenset[str] = frozenset(),
+            refuses: tuple[tuple[str, str], ...] = (_SOCP_NO,)) -> Route:
+    return Route(
+        f"native:{key}", classes, native_backend(key), f"native:{key}", reliable,
+        modules=(module,), package=pkg, install=f"pip install {pkg}", refuses=refuses,
+        native=True,
+    )
+
+
 BUILTIN_ROUTES: tuple[Route, ...] = (
     _cvxpy("clarabel", LP_QP_SOCP, "clarabel", LP_QP_SOCP),
     _cvxpy("ecos", LP_SOCP, "ecos", install="pip install 'forcedist[ecos]'  (ECOS is GPL-3.0)",
@@ -75,6 +88,15 @@ BUILTIN_ROUTES: tuple[Route, ...] = (
     Route("scipy:highs", LP_ONLY, cvxpy_backend(ScipyHighsInterface()), "scipy:highs",
           modules=("scipy",), package="scipy", install="pip install scipy",
           refuses=(_QP_NO, ("SOCP", "an LP solver: no cones"))),
+    # The native routes (forcedist.solvers.native): the back-end's own API on data
+    # compiled once from the same declaration; statuses decided by certificates.
+    _native("clarabel", LP_QP_SOCP, "clarabel", "clarabel", LP_QP_SOCP, refuses=()),
+    _native("daqp", LP_QP, "daqp", "daqp"),
+    _native("highs", LP_QP, "highspy", "highspy", LP_ONLY),
+    _native("osqp", LP_QP, "osqp", "osqp"),
+    _native("piqp", LP_QP, "piqp", "piqp"),
+    _native("proxqp", LP_QP, "proxsuite", "proxsuite"),
+    _native("quadprog", QP_ONLY, "quadprog", "quadprog", refuses=(_QUADPROG_LP, _SOCP_NO)),
 )
 
 for _route in BUILTIN_ROUTES:

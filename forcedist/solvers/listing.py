@@ -5,11 +5,34 @@ from __future__ import annotations
 import importlib.metadata
 from typing import Any
 
-from forcedist.solvers.routes import DEFAULTS, PROBLEM_CLASSES, get_route, route_names
+from forcedist.solvers.routes import (
+    DEFAULTS,
+    PROBLEM_CLASSES,
+    RELIABLE,
+    get_route,
+    route_names,
+)
+
+
+def default_for(name: str) -> list[str]:
+    """Where route ``name`` is the default: ``"LP (up to 16 contacts)"``, ``"SOCP"``..."""
+    out = []
+    for cls in PROBLEM_CLASSES:
+        lower = 0
+        for bound, route in DEFAULTS[cls]:
+            if route == name:
+                out.append(f"{cls} ({lower + 1}-{bound} contacts)" if lower else
+                           f"{cls} (up to {bound} contacts)")
+            lower = bound
+        if RELIABLE[cls] == name:
+            out.append(f"{cls} (beyond {lower} contacts)" if lower else cls)
+    return out
 
 
 def _via(name: str) -> str:
     """The interface a route goes through, with its version (``cvxpy 1.9.3``)."""
+    if name.startswith("native:"):
+        return "native"
     package = name.split(":")[0] if ":" in name else "cvxpy"
     try:
         return f"{package} {importlib.metadata.version(package)}"
@@ -27,7 +50,7 @@ def route_rows() -> list[dict[str, Any]]:
             "route": name,
             "classes": [c for c in PROBLEM_CLASSES if c in route.classes],
             "reliable": [c for c in PROBLEM_CLASSES if c in route.reliable],
-            "default_for": [c for c in PROBLEM_CLASSES if DEFAULTS.get(c) == name],
+            "default_for": default_for(name),
             "installed": installed,
             "package": route.package,
             "version": route.version if installed else None,

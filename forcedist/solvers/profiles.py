@@ -81,6 +81,21 @@ FAMILIES: dict[str, Family] = {
                                {"check_duality_gap": True, "eps_abs": 1e-10, "eps_rel": 0.0,
                                 "eps_duality_gap_abs": 1e-10, "eps_duality_gap_rel": 0.0}),
     "qpsolvers:quadprog": Family(),
+    # Native routes: tolerances tight enough for forcedist's certificate (1e-7).
+    "native:daqp": Family({"primal_tol": 1e-9}, {"primal_tol": 1e-11}, "time_limit"),
+    "native:highs": Family({}, {k: v for k, v in _HIGHS_TOL.items()}, "time_limit"),
+    "native:clarabel": Family({}, _CLARABEL_TOL, "time_limit"),
+    "native:piqp": Family({}, {"eps_abs": 1e-10, "eps_rel": 1e-10}),
+    # ProxQP's infeasibility test (eps_primal_inf, default 1e-4) calls feasible
+    # six-contact LPs infeasible; at 1e-10 it does not.
+    "native:proxqp": Family({"eps_abs": 1e-9, "eps_rel": 0.0, "eps_primal_inf": 1e-10,
+                             "eps_dual_inf": 1e-10},
+                            {"eps_abs": 1e-10, "eps_rel": 0.0, "eps_primal_inf": 1e-12,
+                             "eps_dual_inf": 1e-12}),
+    "native:osqp": Family({"polishing": True, "eps_abs": 1e-6, "eps_rel": 1e-6},
+                          {"polishing": True, "eps_abs": 1e-9, "eps_rel": 1e-9,
+                           "max_iter": 100_000}, "time_limit"),
+    "native:quadprog": Family(),
     "scipy:highs": Family({}, {"primal_feasibility_tolerance": 1e-10,
                                "dual_feasibility_tolerance": 1e-10,
                                "ipm_optimality_tolerance": 1e-10}, "time_limit"),
@@ -88,9 +103,9 @@ FAMILIES: dict[str, Family] = {
 
 #: The solver layer's own gates per profile (see the module docstring).
 GATES = {
-    "default": {"feasibility_tol": 1e-4, "gap_tol": 1e-4},
+    "default": {"feasibility_tol": 1e-4, "gap_tol": 1e-4, "certificate_tol": 1e-7},
     # HiGHS's QP solver leaves gaps near 3e-7 relative whatever its tolerances.
-    "high_accuracy": {"feasibility_tol": 1e-7, "gap_tol": 1e-6},
+    "high_accuracy": {"feasibility_tol": 1e-7, "gap_tol": 1e-6, "certificate_tol": 1e-9},
 }
 
 

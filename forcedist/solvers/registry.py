@@ -25,6 +25,7 @@ from forcedist.errors import (
 from forcedist.solvers import builtin  # noqa: F401  (registers the built-in routes)
 from forcedist.solvers.checks import Verdict, check
 from forcedist.solvers.cvxpy_ import needs_confirmation
+from forcedist.solvers.native.route import TOL_OPTION
 from forcedist.solvers.profiles import settings_for
 from forcedist.solvers.routes import (
     CONFIRMERS,
@@ -82,6 +83,9 @@ class Outcome:
         Part of :attr:`solve_time_s` spent confirming.
     backend_time_s
         Part of :attr:`solve_time_s` spent in the route's own call.
+    certificate, proved
+        A native route's certificate (:class:`forcedist.solvers.native.Certificate`)
+        and whether a ray proved its ``infeasible``/``unbounded``.
     """
 
     status: str
@@ -94,6 +98,10 @@ class Outcome:
     gap: float | None = None
     confirm_time_s: float = 0.0
     backend_time_s: float = 0.0
+    #: Native routes: forcedist's certificate of the answer (``None`` otherwise).
+    certificate: Any = None
+    #: Native routes: an ``infeasible``/``unbounded`` proved by a certified ray.
+    proved: bool = False
 
 
 class RouteCapabilityError(CapabilityError):
@@ -111,6 +119,8 @@ def _run(route: Route, problem: cp.Problem, profile: str,
     options, gates = settings_for(route.profile_key, profile, settings)
     if "time_limit_ignored" in gates:
         log.warning("%s has no time limit setting; time_limit ignored", route.name)
+    if route.native:
+        options[TOL_OPTION] = gates["certificate_tol"]
     try:
         raw = route.backend(problem, options)
     except (ForcedistError, *_NOT_BACKEND):
@@ -139,7 +149,7 @@ def _confirm(problem: cp.Problem, problem_class: str, route: Route, raw: RawOutc
         except SolverError as exn:
             log.warning("confirming with %s failed: %s", name, exn)
             continue
-        verdict = check(problem, second, gates)
+        verdict = _verdict(other, problem, second, gates, problem_class)
         if verdict.status == claim and not needs_confirmation(second):
             return Verdict(claim, f"{said}; confirmed by {name}", None, None), name
         if verdict.status in ("optimal", "inaccurate", "unbounded", "infeasible") and not (
@@ -192,9 +202,9 @@ def solve_cvxpy(
     start = time.perf_counter()
     raw, gates = _run(route, problem, profile, settings)
     backend_time = time.perf_counter() - start
-    verdict = check(problem, raw, gates, residuals=problem_class not in route.reliable)
+    verdict = _verdict(route, problem, raw, gates, problem_class)
     confirmed_by, confirm_time = None, 0.0
-    if verdict.status in ("infeasible", "unbounded") and (
+    if verdict.status in ("infeasible", "unbounded") and not raw.proved and (
         problem_class not in route.reliable or needs_confirmation(raw)
     ):
         begin = time.perf_counter()
@@ -206,4 +216,12 @@ def solve_cvxpy(
                  verdict.message)
     return Outcome(verdict.status, name, time.perf_counter() - start, verdict.message,
                    raw.raw_status, confirmed_by, verdict.violation, verdict.gap, confirm_time,
-                   backend_time)
+                   backend_time, raw.certificate, raw.proved)
+
+
+def _verdict(route: Route, problem: cp.Problem, raw: RawOutcome, gates: dict[str, float],
+             problem_class: str) -> Verdict:
+    """The checked status: a native route's certificate has decided it already."""
+    if route.native:
+        return Verdict(raw.status, raw.message, None, raw.gap)
+    return check(problem, raw, gates, residuals=problem_class not in route.reliable)

@@ -53,6 +53,13 @@ class RawOutcome:
     raw_status: str
     gap: float | None = None
     message: str | None = None
+    #: Native routes: forcedist's certificate of the answer (or of the ray).
+    certificate: Any = None
+    #: Native routes: an ``infeasible``/``unbounded`` proved by a certified ray.
+    proved: bool = False
+    #: Native routes: time of the back-end's own calls, and its iteration count.
+    backend_time_s: float | None = None
+    iterations: int | None = None
 
 
 #: Runs ``problem`` with back-end options ``settings`` and leaves the cvxpy
@@ -88,6 +95,8 @@ class Route:
     cvxpy_solver
         For cvxpy's own interfaces, cvxpy's solver name: the route is installed
         only when cvxpy also lists it in ``cvxpy.installed_solvers()``.
+    native
+        True for the native routes (:mod:`forcedist.solvers.native`).
     """
 
     name: str
@@ -100,6 +109,8 @@ class Route:
     install: str = ""
     refuses: tuple[tuple[str, str], ...] = ()
     cvxpy_solver: str | None = None
+    #: True for a ``native:`` route: its status is decided by forcedist's certificate.
+    native: bool = False
 
     @property
     def installed(self) -> bool:
@@ -130,11 +141,22 @@ def _cvxpy_installed() -> frozenset[str]:
 
 _ROUTES: dict[str, Route] = {}
 
-#: Reliable default route per problem class (see :func:`default_solver`).
-DEFAULTS = {"LP": "highs", "QP": "clarabel", "SOCP": "clarabel"}
+#: The default route per problem class, by contact count: (largest count, route), in
+#: order; beyond the last bound the reliable route of :data:`RELIABLE` (see
+#: :func:`default_solver`; the crossovers are measured by ``forcedist bench``).
+DEFAULTS: dict[str, tuple[tuple[int, str], ...]] = {
+    "LP": ((16, "native:daqp"),),
+    "QP": ((16, "native:daqp"),),
+    "SOCP": (),
+}
+
+#: The reliable route per class: the default beyond the crossovers, the route that
+#: answers when a default's answer cannot be certified, and the first confirmer.
+RELIABLE = {"LP": "native:highs", "QP": "native:clarabel", "SOCP": "native:clarabel"}
 
 #: Routes asked, in order, to confirm an ``infeasible`` or ``unbounded`` from an unreliable one.
-CONFIRMERS = {"LP": ("highs", "clarabel"), "QP": ("clarabel",), "SOCP": ("clarabel",)}
+CONFIRMERS = {"LP": ("native:highs", "native:clarabel"), "QP": ("native:clarabel",),
+              "SOCP": ("native:clarabel",)}
 
 
 @contextmanager
@@ -188,10 +210,24 @@ def capable_solvers(problem_class: str) -> list[str]:
     ]
 
 
-def default_solver(problem_class: str) -> str:
-    """A reliable default route for the class (HiGHS for LPs, Clarabel otherwise)."""
-    if problem_class not in DEFAULTS:
+def default_solver(problem_class: str, contacts: int | None = None) -> str:
+    """The default route for a class and a contact count (:data:`DEFAULTS`).
+
+    Without a contact count, the reliable route (:data:`RELIABLE`).  A default
+    whose back-end is not installed gives way to the next one.
+    """
+    if problem_class not in RELIABLE:
         raise InputError(
             f"unknown problem class {problem_class!r}; valid: {', '.join(PROBLEM_CLASSES)}"
         )
-    return DEFAULTS[problem_class]
+    if contacts is not None:
+        for bound, name in DEFAULTS[problem_class]:
+            route = _ROUTES.get(name)
+            if contacts <= bound and route is not None and route.installed:
+                return name
+    return RELIABLE[problem_class]
+
+
+def reliable_solver(problem_class: str) -> str:
+    """The reliable route of a class (:data:`RELIABLE`)."""
+    return default_solver(problem_class)

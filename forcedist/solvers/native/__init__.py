@@ -1,0 +1,205 @@
+"""The native path: a cvxpy declaration compiled once, then solved without cvxpy in the loop.
+
+:func:`compile_problem` turns a DPP problem into a :class:`NativeProblem`
+(the parameter-to-data map and index maps; :mod:`.compiler`).  A
+:class:`Session` keeps one back-end's own data for it (:mod:`.session` and
+one module per back-end).  :func:`solve_data` runs a session on one instance
+of the data and decides the status from forcedist's own certificate
+(:mod:`.certify`), never from the back-end's word: ``optimal`` only when the
+primal-dual pair is certified (after a polish of the dual where the
+back-end's was off), ``infeasible`` or ``unbounded`` as claimed, with
+``certified`` telling whether the back-end's ray proved it (otherwise the
+solver layer has a reliable route confirm it).
+
+:func:`native_backend` serves the route registry: ``solve_cvxpy(problem,
+"native:daqp", ...)`` compiles ``problem`` once (kept per problem object),
+reads its parameters' values, solves natively and writes the answer back
+into the cvxpy variables and constraints, as ``problem.solve`` would.
+Formulations can skip even that (:mod:`forcedist.formulations.parametrised`).
+"""
+
+from __future__ import annotations
+
+import logging
+import weakref
+from dataclasses import dataclass, field
+from typing import Any
+
+import cvxpy as cp
+import numpy as np
+from numpy.typing import NDArray
+
+from forcedist.solvers.native.certify import (
+    CERTIFICATE_TOL,
+    Certificate,
+    certify_infeasible,
+    certify_optimal,
+    certify_unbounded,
+    polish_dual,
+)
+from forcedist.solvers.native.clarabel_ import ClarabelSession
+from forcedist.solvers.native.compiler import (
+    ConicData,
+    Dims,
+    NativeProblem,
+    NotNative,
+    compile_problem,
+)
+from forcedist.solvers.native.daqp_ import DaqpSession
+from forcedist.solvers.native.highs_ import HighsSession
+from forcedist.solvers.native.osqp_ import OsqpSession
+from forcedist.solvers.native.piqp_ import PiqpSession
+from forcedist.solvers.native.proxqp_ import ProxqpSession
+from forcedist.solvers.native.quadprog_ import QuadprogSession
+from forcedist.solvers.native.session import Answer, Session
+
+log = logging.getLogger(__name__)
+
+__all__ = [
+    "SESSIONS",
+    "Answer",
+    "Certificate",
+    "Compiled",
+    "ConicData",
+    "Dims",
+    "NativeOutcome",
+    "NativeProblem",
+    "NotNative",
+    "Session",
+    "compile_problem",
+    "compiled_for",
+    "solve_data",
+]
+
+#: Back-end key (the part after ``native:``) -> its session class.
+SESSIONS: dict[str, type[Session]] = {
+    "clarabel": ClarabelSession,
+    "daqp": DaqpSession,
+    "highs": HighsSession,
+    "osqp": OsqpSession,
+    "piqp": PiqpSession,
+    "proxqp": ProxqpSession,
+    "quadprog": QuadprogSession,
+}
+
+
+@dataclass
+class NativeOutcome:
+    """A native solve, checked: the status forcedist decides and why.
+
+    Attributes
+    ----------
+    status
+        ``optimal`` (certified), ``inaccurate`` (an answer that fails the
+        certificate), ``infeasible``, ``unbounded`` or ``error``.
+    answer
+        The back-end's raw answer (y replaced by the polished dual when that
+        certified it).
+    certificate
+        The check that decided (``None`` for an error or an unproved claim).
+    certified
+        For ``infeasible``/``unbounded``: True when the back-end's ray proved it.
+    message
+        Why the status differs from the back-end's claim, when it does.
+    """
+
+    status: str
+    answer: Answer
+    certificate: Certificate | None
+    certified: bool
+    message: str | None = None
+
+
+def solve_data(session: Session, data: ConicData, tol: float = CERTIFICATE_TOL,
+               polish: bool = True) -> NativeOutcome:
+    """Solve one instance and decide its status by forcedist's own certificate."""
+    answer = session.solve(data)
+    claim = answer.status
+    if claim in ("optimal", "inaccurate"):
+        x, y = answer.x, answer.y
+        if x is None or not np.isfinite(x).all():
+            return NativeOutcome("error", answer, None, False,
+                                 f"the back-end said {answer.raw_status} but returned no "
+                                 "finite solution")
+        cert = None
+        if y is not None and np.isfinite(y).all():
+            cert = certify_optimal(data, x, y, tol)
+        if (cert is None or not cert.certified) and polish:
+            polished = polish_dual(data, x, y)
+            if polished is not None:
+                second = certify_optimal(data, x, polished, tol, by="polish")
+                if second.certified or cert is None:
+                    cert, answer.y = second, polished
+        if cert is not None and cert.certified:
+            return NativeOutcome("optimal", answer, cert, True)
+        detail = ("no dual to certify it" if cert is None else
+                  f"not certified: primal {cert.primal:.2g}, dual {cert.dual:.2g}, "
+                  f"gap {cert.gap:.2g} (tolerance {tol:g})")
+        return NativeOutcome("inaccurate", answer, cert, False,
+                             f"the back-end said {answer.raw_status}; {detail}")
+    if claim == "infeasible":
+        cert = certify_infeasible(data, answer.ray, tol) if answer.ray is not None else None
+        return NativeOutcome("infeasible", answer, cert, bool(cert and cert.certified),
+                             None if cert and cert.certified else
+                             f"the back-end said {answer.raw_status} without a certified ray")
+    if claim == "unbounded":
+        cert = certify_unbounded(data, answer.ray, tol) if answer.ray is not None else None
+        return NativeOutcome("unbounded", answer, cert, bool(cert and cert.certified),
+                             None if cert and cert.certified else
+                             f"the back-end said {answer.raw_status} without a certified ray")
+    return NativeOutcome("error", answer, None, False,
+                         answer.message or f"the back-end stopped: {answer.raw_status}")
+
+
+@dataclass(eq=False)
+class Compiled:
+    """A problem's native form and the sessions kept for it.
+
+    Attributes
+    ----------
+    native
+        The compiled problem.
+    vector
+        A parameter vector kept for it (written in place each solve).
+    sessions
+        Back-end key -> its session, made at the first solve with that back-end.
+    """
+
+    native: NativeProblem
+    vector: NDArray[np.float64]
+    sessions: dict[str, Session] = field(default_factory=dict)
+    options: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def session(self, key: str, data: ConicData, options: dict[str, Any]) -> Session:
+        """The kept session of back-end ``key`` (made now when missing), with ``options``."""
+        session = self.sessions.get(key)
+        if session is None:
+            session = self.sessions[key] = SESSIONS[key](data, options)
+            self.options[key] = dict(options)
+        elif self.options.get(key) != options:
+            session.configure(options)
+            self.options[key] = dict(options)
+        return session
+
+
+#: Per cvxpy problem: its native form, or ``None`` when it cannot have one.
+_COMPILED: weakref.WeakKeyDictionary[cp.Problem, Compiled | None] = weakref.WeakKeyDictionary()
+
+
+def compiled_for(problem: cp.Problem) -> Compiled | None:
+    """The kept native form of ``problem`` (compiled at the first call), ``None`` if not native."""
+    if problem in _COMPILED:
+        return _COMPILED[problem]
+    try:
+        native = compile_problem(problem)
+        entry: Compiled | None = Compiled(native, native.new_parameter_vector())
+    except NotNative as exn:
+        log.info("not native: %s", exn)
+        entry = None
+    _COMPILED[problem] = entry
+    return entry
+
+
+def forget(problem: cp.Problem) -> None:
+    """Drop ``problem``'s native form and sessions (recompiled at the next native solve)."""
+    _COMPILED.pop(problem, None)

@@ -50,7 +50,7 @@ class ClarabelSession(Session):
         if data.P is not None:
             self.P, self.p_index = triu_map(data.P)
         else:
-            self.P, self.p_index = sp.csc_array((data.n, data.n)), None
+            self.P, self.p_index = sp.csc_array((data.n, data.n)), None  # type: ignore[assignment]
         self.solver: Any = None
 
     def _settings(self) -> Any:

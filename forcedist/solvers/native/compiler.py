@@ -127,7 +127,7 @@ class _Selection:
 
     def take(self, vector: NDArray[np.float64]) -> NDArray[np.float64]:
         out = self.sign * vector[self.index]
-        return out.reshape(self.shape, order="F") if self.shape else out
+        return out.reshape(self.shape, order="F")
 
 
 def _probe_selection(values: Any, probe: NDArray[np.float64], shape: tuple[int, ...]
@@ -158,8 +158,18 @@ class NativeProblem:
         (LP, QP, SOCP), or its inversion is not a signed selection.
     """
 
+    _A_tensor: Any
+    _A_nnz: int
+    _A: sp.csc_array
+    _b: NDArray[np.float64]
+    _b_rows: NDArray[np.int64]
+    _q_tensor: Any
+    _P_tensor: Any
+    _P: sp.csc_array | None
+    data_view: ConicData
+
     def __init__(self, problem: cp.Problem) -> None:
-        if not problem.is_dcp(dpp=True):
+        if not problem.is_dpp():
             raise NotNative("the problem is not DPP")
         self.problem = problem
         try:
@@ -175,7 +185,7 @@ class NativeProblem:
         if dims.exp or dims.psd or dims.p3d or getattr(dims, "pnd", None):
             raise NotNative("cones other than zero, non-negative and second-order")
         self.dims = Dims(int(dims.zero), int(dims.nonneg), tuple(int(q) for q in dims.soc))
-        self.minimize = isinstance(problem.objective, cp.Minimize)
+        self.minimize: bool = isinstance(problem.objective, cp.Minimize)
         self._setup_tensors(pp)
         self._setup_parameters(pp)
         self._setup_maps(problem, chain, list(inverse[:-1]), pp)
@@ -195,7 +205,8 @@ class NativeProblem:
         n = width - 1
         if n != pp.x.size or m != self.dims.rows:
             raise NotNative("unexpected tensor shape")
-        self.n, self.m = n, m
+        self.n: int = n
+        self.m: int = m
         nnz = int(indptr[n])
         self._A_tensor = sp.csr_array(pp.reduced_A.reduced_mat)
         self._A_nnz = nnz
@@ -207,7 +218,7 @@ class NativeProblem:
         if q.shape[0] != n + 1:
             raise NotNative("unexpected objective tensor")
         self._q_tensor = q
-        self._P: sp.csc_array | None = None
+        self._P = None
         self._P_tensor = None
         if pp.P is not None:
             pp.reduced_P.cache(False)
@@ -260,7 +271,7 @@ class NativeProblem:
         self.duals: dict[int, _Selection] = {}
         for con in problem.constraints:
             if con.id in first.dual_vars:
-                self.duals[con.id] = _probe_selection(first.dual_vars[con.id], py, ())
+                self.duals[con.id] = _probe_selection(first.dual_vars[con.id], py, (-1,))
         # a second, random probe: the inversion must be exactly these signed selections
         rng = np.random.default_rng(0)
         rx, ry = rng.normal(size=self.n), rng.normal(size=self.m)
@@ -375,7 +386,7 @@ class NativeProblem:
                 dual = self.duals[cid].take(y)
                 con.save_dual_value(dual.reshape(con.shape, order="F")
                                     if not isinstance(con, cp.constraints.SOC) else dual)
-        problem = self.problem
+        problem: Any = self.problem
         problem._status = status
         problem._value = value
 

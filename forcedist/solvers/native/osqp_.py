@@ -44,7 +44,7 @@ class OsqpSession(Session):
         if data.P is not None:
             self.P, self.p_index = triu_map(data.P)
         else:
-            self.P, self.p_index = sp.csc_array((data.n, data.n)), None
+            self.P, self.p_index = sp.csc_array((data.n, data.n)), None  # type: ignore[assignment]
         self.l = np.full(data.m, -np.inf)
         self.solver: Any = None
 

@@ -1,0 +1,293 @@
+"""One cvxpy problem of a formulation, solved through any route: :class:`Program`.
+
+A formulation declares its problems once per structure (the main one, its
+tie-break, a margin problem...).  Each is a :class:`Program`: the cvxpy
+problem, and the parameter values of the current stance in a plain dict
+(shared by every program of a structure, filled by
+:meth:`forcedist.formulations.convex.StanceProblem.set_stance`), so that no
+cvxpy object is touched on the native path:
+
+- a ``native:`` route copies the values into the compiled problem's parameter
+  vector (:mod:`forcedist.solvers.native`), applies the map, runs the kept
+  session and reads the answer through index maps;
+- any other route writes the values into the cvxpy parameters and runs
+  :func:`forcedist.solvers.solve_cvxpy`.
+
+Either way the solve returns a :class:`Run`, which reads variables, duals and
+the objective the same way.  An ``infeasible`` or ``unbounded`` from a native
+route that no certified ray proves, and that the route is not reliable for,
+is confirmed by the reliable native routes on the same data.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import cvxpy as cp
+import numpy as np
+from numpy.typing import NDArray
+
+from forcedist.errors import CapabilityError, SolverError, SolverNotInstalledError
+from forcedist.solvers import get_route, solve_cvxpy
+from forcedist.solvers.native import Compiled, NativeOutcome, compiled_for, solve_data
+from forcedist.solvers.native.compiler import ConicData
+from forcedist.solvers.native.session import Answer
+from forcedist.solvers.profiles import settings_for
+from forcedist.solvers.registry import RouteCapabilityError
+from forcedist.solvers.routes import CONFIRMERS
+
+
+def set_value(param: cp.Parameter, value: Any) -> None:
+    """``param.value = value`` without cvxpy's check where that check cannot fail.
+
+    cvxpy's setter projects the value onto the parameter's attributes (nonneg,
+    symmetric ...) and compares (about 50 us a parameter).  For a parameter
+    without attributes the projection is the identity, so a finite float
+    array of the right shape is stored as it is (the value cvxpy would
+    store); anything else goes through the setter, which raises as before.
+    """
+    array = np.asarray(value, dtype=float)
+    if (array.shape == param.shape and np.isfinite(array).all()
+            and not any(v for v in param.attributes.values() if v is not None)):
+        param.save_value(array)
+    else:
+        param.value = value
+
+
+@dataclass
+class Run:
+    """The outcome of one :meth:`Program.solve`, whatever the route.
+
+    Attributes
+    ----------
+    status
+        ``optimal`` (certified on native routes), ``inaccurate``, ``infeasible``,
+        ``unbounded`` or ``error``.
+    solver
+        The route whose answer this is (a confirming route when it overturned).
+    solve_time_s
+        The whole solve (data, back-end, checks, confirmation).
+    message
+        Why the status differs from the back-end's claim, or who confirmed it.
+    certificate
+        forcedist's certificate (native routes), else ``None``.
+    proved
+        ``infeasible``/``unbounded`` proved by a certified ray.
+    confirmed_by
+        The route that confirmed or overturned an ``infeasible``/``unbounded``.
+    asked
+        The route asked, when another one supplied the answer.
+    """
+
+    status: str
+    solver: str
+    solve_time_s: float
+    message: str | None = None
+    certificate: Any = None
+    proved: bool = False
+    confirmed_by: str | None = None
+    asked: str | None = None
+    backend_time_s: float = 0.0
+    _program: Program | None = field(default=None, repr=False)
+    _x: NDArray[np.float64] | None = field(default=None, repr=False)
+    _y: NDArray[np.float64] | None = field(default=None, repr=False)
+    _data: ConicData | None = field(default=None, repr=False)
+    _objective: float | None = field(default=None, repr=False)
+
+    @property
+    def native(self) -> bool:
+        """True when the answer came through the native path (x and y are kept)."""
+        return self._x is not None
+
+    @property
+    def has_answer(self) -> bool:
+        return self.status in ("optimal", "inaccurate")
+
+    def value(self, var: cp.Variable) -> NDArray[np.float64] | None:
+        """A variable's value in this answer (``None`` without one)."""
+        if not self.has_answer:
+            return None
+        if self._x is not None and self._program is not None:
+            entry = self._program.compiled
+            assert entry is not None
+            return entry.native.variable_value(var, self._x)
+        value = var.value
+        return None if value is None else np.asarray(value, dtype=float)
+
+    def dual(self, con: cp.Constraint) -> NDArray[np.float64] | None:
+        """A constraint's dual value in this answer (flat; ``None`` without one)."""
+        if not self.has_answer:
+            return None
+        if self._y is not None and self._program is not None:
+            entry = self._program.compiled
+            assert entry is not None
+            return entry.native.dual_value(con, self._y)
+        value = con.dual_value
+        return None if value is None else np.ravel(np.asarray(value, dtype=float))
+
+    @property
+    def objective(self) -> float | None:
+        """The problem's objective at the answer (solver units, the problem's own sense)."""
+        if not self.has_answer:
+            return None
+        return self._objective
+
+    @property
+    def dual_bound(self) -> float | None:
+        """The certified bound on the optimum from the dual (native, optimal): an upper
+        bound for a maximisation, a lower bound for a minimisation; ``None`` otherwise."""
+        cert = self.certificate
+        if not self.native or cert is None or cert.dual_objective is None or self._program is None:
+            return None
+        return cert.dual_objective if self._program.minimise else -cert.dual_objective
+
+
+class Program:
+    """A formulation's cvxpy problem with the values it is solved for (see the module docstring).
+
+    Parameters
+    ----------
+    problem
+        A DPP cvxpy problem over the structure's variables and parameters.
+    values
+        Parameter id -> value, shared by the structure's programs.
+    """
+
+    def __init__(self, problem: cp.Problem, values: dict[int, Any]) -> None:
+        self.problem = problem
+        self.values = values
+        self.minimise = isinstance(problem.objective, cp.Minimize)
+        self.parameters = problem.parameters()
+        self._compiled: Compiled | None = None
+        self._tried = False
+        self._views: list[tuple[int, NDArray[np.float64]]] = []
+
+    # ----- the two paths ---------------------------------------------------------
+    def write_parameters(self) -> None:
+        """Copy the values into the cvxpy parameters (for cvxpy routes and compiling)."""
+        for param in self.parameters:
+            set_value(param, self.values[param.id])
+
+    @property
+    def compiled(self) -> Compiled | None:
+        """The native form (compiled at the first call; ``None`` if the problem has none)."""
+        if not self._tried:
+            self._tried = True
+            self.write_parameters()
+            self._compiled = compiled_for(self.problem)
+            if self._compiled is not None:
+                native = self._compiled.native
+                self._views = [(param.id, native.slot(self._compiled.vector, param))
+                               for param, _, _ in native.columns]
+        return self._compiled
+
+    def native_data(self) -> ConicData:
+        """The conic data of the current values (the program must be native)."""
+        entry = self.compiled
+        assert entry is not None
+        values = self.values
+        for pid, view in self._views:
+            view[...] = values[pid]
+        return entry.native.data(entry.vector)
+
+    def solve(self, route: str, problem_class: str, profile: str = "default",
+              settings: dict[str, Any] | None = None) -> Run:
+        """Solve for the current values through ``route`` (see the module docstring).
+
+        Raises
+        ------
+        UnknownSolverError, CapabilityError, SolverNotInstalledError
+            For a bad route choice.
+        SolverError
+            When the back-end raises (its message kept).
+        """
+        settings = settings or {}
+        info = get_route(route)
+        if info.native:
+            return self._solve_native(route, problem_class, profile, settings)
+        self.write_parameters()
+        start = time.perf_counter()
+        outcome = solve_cvxpy(self.problem, route, problem_class, profile, **settings)
+        run = Run(outcome.status, route, outcome.solve_time_s, outcome.message,
+                  confirmed_by=outcome.confirmed_by, backend_time_s=outcome.backend_time_s,
+                  _program=self)
+        if outcome.confirmed_by and outcome.status in ("optimal", "inaccurate"):
+            run.solver, run.asked = outcome.confirmed_by, route  # the confirmer's answer
+        if run.has_answer:
+            value = self.problem.objective.value
+            run._objective = None if value is None else float(np.asarray(value))
+        run.solve_time_s = time.perf_counter() - start
+        return run
+
+    def _solve_native(self, route: str, problem_class: str, profile: str,
+                      settings: dict[str, Any]) -> Run:
+        info = get_route(route)
+        if problem_class not in info.classes:
+            raise RouteCapabilityError(info, problem_class)
+        if not info.installed:
+            raise SolverNotInstalledError(route, f"not installed; install it with "
+                                                 f"`{info.install}`")
+        start = time.perf_counter()
+        entry = self.compiled
+        if entry is None:
+            raise SolverError(route, "this problem has no native form; use a cvxpy route")
+        data = self.native_data()
+        outcome = self._native_outcome(entry, route, data, profile, settings)
+        run = self._run_of(route, outcome, data)
+        if (outcome.status in ("infeasible", "unbounded") and not outcome.certified
+                and problem_class not in info.reliable):
+            run = self._confirm(entry, run, outcome, data, problem_class, profile, settings)
+        run.solve_time_s = time.perf_counter() - start
+        return run
+
+    def _native_outcome(self, entry: Compiled, route: str, data: ConicData, profile: str,
+                        settings: dict[str, Any]) -> NativeOutcome:
+        info = get_route(route)
+        options, gates = settings_for(info.profile_key, profile, settings)
+        key = route.split(":", 1)[1]
+        try:
+            session = entry.session(key, data, options)
+            return solve_data(session, data, gates["certificate_tol"])
+        except (CapabilityError, SolverError):
+            raise
+        except Exception as exn:  # the back-end's own exception, kept
+            raise SolverError(route, f"{type(exn).__name__}: {exn}") from exn
+
+    def _run_of(self, route: str, outcome: NativeOutcome, data: ConicData) -> Run:
+        answer: Answer = outcome.answer
+        run = Run(outcome.status, route, 0.0, outcome.message, outcome.certificate,
+                  outcome.certified, backend_time_s=answer.time_s, _program=self)
+        if outcome.status in ("optimal", "inaccurate") and answer.x is not None:
+            entry = self.compiled
+            assert entry is not None
+            run._x, run._y, run._data = answer.x, answer.y, data
+            run._objective = entry.native.objective_value(data, answer.x)
+        return run
+
+    def _confirm(self, entry: Compiled, run: Run, outcome: NativeOutcome, data: ConicData,
+                 problem_class: str, profile: str, settings: dict[str, Any]) -> Run:
+        """Ask the reliable native routes whether the claim stands (same data)."""
+        claim = outcome.status
+        said = f"{run.solver} said {claim} ({outcome.answer.raw_status})"
+        keep = {k: v for k, v in settings.items() if k == "time_limit"}
+        for name in CONFIRMERS[problem_class]:
+            other = get_route(name)
+            if name == run.solver or not other.installed or problem_class not in other.classes:
+                continue
+            try:
+                second = self._native_outcome(entry, name, data, profile, keep)
+            except SolverError:
+                continue
+            if second.status == claim:
+                run.message, run.confirmed_by = f"{said}; confirmed by {name}", name
+                return run
+            if second.status in ("optimal", "inaccurate", "infeasible", "unbounded"):
+                new = self._run_of(name, second, data)
+                new.asked, new.confirmed_by = run.solver, name
+                new.message = f"{said}; overturned by {name}: {second.status}"
+                return new
+        run.status = "error"
+        run.message = f"{said}; no reliable route could confirm it"
+        return run

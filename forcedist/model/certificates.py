@@ -1,0 +1,162 @@
+"""Stability certificates on a stance: signed friction margins, balanced force sets, Farkas rays.
+
+The *friction margin* of a contact force is its signed Euclidean distance to
+the boundary of its friction set, in newtons: positive inside.  For a
+polyhedral cone with unit side rows c_j (equation (10) and its k-facet
+generalisations) it is min_j -c_j·F; for the exact cone it is
+(mu F_n - ||F_t||) / sqrt(1 + mu^2), the distance to the cone's surface.  The
+margin of a stance is the largest, over the force sets that balance its load
+(and meet its hard limits), of the smallest margin over its contacts: the
+radius of the largest ball of force perturbations every contact can take and
+stay inside its friction set.  It is positive exactly when the stance is
+stable (can hold its load with every force strictly inside), negative when it
+is not.
+
+A stability verdict needs a proof either way:
+
+- *stable*: a force set, moved onto the equilibrium manifold exactly
+  (:func:`balance`: the minimum-norm correction G+ r of its residual r), whose
+  smallest margin is positive and which meets the hard limits;
+- *unstable*: a Farkas ray, a twist y = (v, ω) about the centroid whose
+  contact velocities u_i = v + ω × r_i lie in the dual cones of the friction
+  sets (so y·G q >= 0 for every admissible force set) while y·w < 0: the load
+  does work along a motion no admissible contact force resists
+  (:func:`check_farkas`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from forcedist.model.friction import Cone, FrictionModel, Polyhedral
+
+if TYPE_CHECKING:
+    from forcedist.model.stance import Stance
+
+
+def foot_components(stance: Stance, forces: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Foot-frame components ζ (n, 3) of world forces (n, 3)."""
+    return np.matmul(stance.axes, np.asarray(forces, dtype=float)[:, :, None])[:, :, 0]
+
+
+def friction_margins(stance: Stance, friction: FrictionModel,
+                     forces: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Signed distance (N) of each force to the boundary of its friction set, shape (n,).
+
+    See the module docstring; positive inside, negative outside.
+    """
+    zeta = foot_components(stance, forces)
+    mus = stance.mus
+    if isinstance(friction, Polyhedral):
+        mu = friction.coefficient(mus)
+        tangential = (zeta[:, :2] @ friction.directions.T).max(axis=1)
+        return np.asarray((mu * zeta[:, 2] - tangential) / np.sqrt(1.0 + mu * mu))
+    if isinstance(friction, Cone):
+        t = np.sqrt(zeta[:, 0] ** 2 + zeta[:, 1] ** 2)
+        return np.asarray((mus * zeta[:, 2] - t) / np.sqrt(1.0 + mus * mus))
+    raise TypeError(f"no margin for friction model {friction.name!r}")
+
+
+def balance(stance: Stance, forces: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The force set moved onto G q = w by the minimum-norm correction of its residual.
+
+    q' = q + G+ (w - G q), with G and w about the centroid (equation (3)); in
+    floating point the residual of q' is at the rounding level, so margins
+    computed from q' hold for an exactly balanced force set to that level.
+    """
+    F = np.asarray(forces, dtype=float)
+    n = stance.n
+    G = np.vstack([np.tile(np.eye(3), n), stance.moment_rows])
+    residual = stance.centroid_wrench - G @ F.reshape(-1)
+    correction = np.linalg.lstsq(G, residual, rcond=None)[0]
+    return (F.reshape(-1) + correction).reshape(n, 3)
+
+
+def hard_violation(stance: Stance, forces: NDArray[np.float64]) -> float:
+    """Largest violation (N) of the normal-force limits and the linear constraints (0 if none)."""
+    F = np.asarray(forces, dtype=float)
+    worst = 0.0
+    if stance.has_limits:
+        normal = np.einsum("ij,ij->i", F, stance.normals)
+        worst = max(worst, float(np.max(normal - stance.max_normal_forces)))
+    lc = stance.linear_constraints
+    if lc is not None:
+        worst = max(worst, lc.violation(F))
+    return worst
+
+
+@dataclass(frozen=True)
+class PrimalProof:
+    """What a balanced force set proves: its smallest friction margin and limit violation (N)."""
+
+    margin_N: float
+    hard_violation_N: float
+    residual: float
+
+    def proves_stable(self, threshold_N: float) -> bool:
+        """True when the smallest margin exceeds ``threshold_N`` and the limits hold to it."""
+        return self.margin_N > threshold_N and self.hard_violation_N <= threshold_N
+
+
+def primal_proof(stance: Stance, friction: FrictionModel,
+                 forces: NDArray[np.float64]) -> PrimalProof:
+    """Balance ``forces`` exactly (:func:`balance`) and measure what they prove."""
+    from forcedist.model.metrics import residuals
+
+    balanced = balance(stance, forces)
+    margin = float(friction_margins(stance, friction, balanced).min())
+    force_res, moment_res = residuals(stance, balanced)
+    return PrimalProof(margin, hard_violation(stance, balanced), max(force_res, moment_res))
+
+
+def dual_cone_violation(stance: Stance, friction: FrictionModel,
+                        velocities: NDArray[np.float64]) -> NDArray[np.float64]:
+    """How far each contact velocity u_i (n, 3) lies outside the dual cone of its friction set.
+
+    The dual of the exact cone ||F_t|| <= mu F_n is ||u_t|| <= u_n / mu; the dual
+    of a polyhedral cone is the cone of its inward facet normals, i.e. u·e >= 0 for
+    every edge e.  Returned as a distance-like measure (same units as u), 0 inside.
+    """
+    w = foot_components(stance, velocities)
+    mus = stance.mus
+    if isinstance(friction, Cone):
+        t = np.sqrt(w[:, 0] ** 2 + w[:, 1] ** 2)
+        return np.maximum(mus * t - w[:, 2], 0.0) / np.sqrt(1.0 + mus * mus)
+    if isinstance(friction, Polyhedral):
+        mu = friction.coefficient(mus)
+        k = friction.facets
+        # edges sit between consecutive facets, at tangential radius mu' / cos(pi / k)
+        theta = 2 * np.pi * (np.arange(k) + 0.5) / k
+        radius = mu / np.cos(np.pi / k)
+        ex, ey = np.cos(theta), np.sin(theta)
+        dots = (w[:, 0:1] * ex + w[:, 1:2] * ey) * radius[:, None] + w[:, 2:3]
+        norms = np.sqrt(1.0 + radius * radius)[:, None]
+        return np.asarray(np.maximum(-(dots / norms).min(axis=1), 0.0))
+    raise TypeError(f"no dual cone for friction model {friction.name!r}")
+
+
+def check_farkas(stance: Stance, friction: FrictionModel, twist: NDArray[np.float64],
+                 tol: float = 1e-9) -> dict[str, Any]:
+    """Check a Farkas ray: a twist y = (v, ω) about the centroid that proves instability.
+
+    Without limits: y·w < 0 and every contact velocity v + ω × r_i in the dual
+    cone of its friction set.  Returned: ``work`` (y·w, normalised by |y| and
+    the load), the largest dual-cone violation (relative to |u|), and
+    ``checked`` when the violation is within ``tol`` and the work negative.
+    The stance's hard limits (normal-force limits, linear constraints) can make
+    a stance unstable without such a ray; then ``checked`` is false and the
+    margin's dual bound is the proof.
+    """
+    y = np.asarray(twist, dtype=float)
+    v, omega = y[:3], y[3:]
+    velocities = v + np.cross(omega, stance.arms)
+    w = stance.centroid_wrench
+    scale = max(float(np.linalg.norm(velocities, axis=1).max()), 1e-300)
+    work = float(v @ w[:3] + omega @ w[3:]) / (scale * stance.load_scale)
+    violation = float(dual_cone_violation(stance, friction, velocities).max()) / scale
+    return {"work": work, "dual_cone_violation": violation,
+            "checked": bool(work < 0 and violation <= tol)}

@@ -124,7 +124,7 @@ class Feasibility(MarginFormulation):
             result.message = (result.message or
                               "marginal: the margin is zero to the tolerance (1e-9 |f|)")
             return result
-        result.status, result.message = "optimal", None  # the forces prove it
+        result.status = "optimal"  # the forces prove it
         if opts.get("tie_break") and run.objective is not None:
             self.break_tie(built, scale, result, run.objective, ask, problem_class, opts,
                            settings)

@@ -127,12 +127,15 @@ class MinFrictionAngle(ConvexFormulation):
             return Result(status, forces, value, solver=run.solver, solve_time_s=total,
                           message=run.message)
         status, message = "optimal", None
+        asked = None
         lo_bound: float | None = None  # the dual bound on the slack at r = lo
         while hi - lo > opts["tol"]:
             mid = 0.5 * (lo + hi)
             run, feasible, forces = self.step(built, stance, scale, mid, *args)
             total += run.solve_time_s
             solves += 1
+            if run.asked:  # another route supplied this step's answer: say so
+                asked, message = run.asked, run.message
             if feasible and forces is not None:
                 hi, best = mid, forces
             elif feasible is False:
@@ -152,10 +155,13 @@ class MinFrictionAngle(ConvexFormulation):
                 status = "inaccurate"
                 message = f"the bracket's lower end {lo:.6g} could not be certified"
         value = self.evaluate(stance, friction, best)
+        extras: dict[str, Any] = {"bracket": [lo, hi], "tol": opts["tol"], "solves": solves,
+                                  "bracket_certified": certified,
+                                  "min_cos_friction_angle": float(1.0 / np.sqrt(1.0 + value**2))}
+        if asked:
+            extras["asked"] = asked
         return Result(status, best, value, run.solver, solve_time_s=total, message=message,
-                      extras={"bracket": [lo, hi], "tol": opts["tol"], "solves": solves,
-                              "bracket_certified": certified,
-                              "min_cos_friction_angle": float(1.0 / np.sqrt(1.0 + value**2))})
+                      extras=extras)
 
     def evaluate(self, stance: Stance, friction: FrictionModel, forces: NDArray[np.float64],
                  **options: Any) -> float:

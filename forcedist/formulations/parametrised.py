@@ -298,7 +298,7 @@ class ConvexFormulation(Formulation):
         if run.asked:
             result.extras["asked"] = run.asked
         if run.certificate is not None and run.status in ("optimal", "inaccurate"):
-            result.extras["certificate"] = run.certificate.to_dict()
+            result.extras["kkt"] = run.certificate.to_dict()
             if run.status == "optimal":
                 result.extras["certified_by"] = f"{run.solver} ({run.certificate.by})"
         if run.has_answer:
@@ -319,7 +319,7 @@ class ConvexFormulation(Formulation):
 
         The forces' own objective (:meth:`evaluate`, in solver units) must lie within
         :data:`CROSS_CERTIFICATE_TOL` of the certified optimum; otherwise the answer
-        is ``inaccurate``, with both values in ``extras["certificate"]``.  Returns
+        is ``inaccurate``, with both values in ``extras["kkt"]``.  Returns
         the certified optimum (solver units), or ``None``.
         """
         reliable = reliable_solver(problem_class)
@@ -338,7 +338,7 @@ class ConvexFormulation(Formulation):
                                   "reference_status": reference.status,
                                   "optimum": optimum, "achieved": achieved,
                                   "tol": CROSS_CERTIFICATE_TOL, "solve_time_s": elapsed}
-        result.extras["certificate"] = record
+        result.extras["kkt"] = record
         if optimum is None:
             result.status = "inaccurate"
             result.message = (f"not certified: the reliable route {reliable} gave "

@@ -36,6 +36,7 @@ from forcedist.solvers.native.compiler import ConicData
 from forcedist.solvers.native.session import Answer
 from forcedist.solvers.profiles import settings_for
 from forcedist.solvers.registry import RouteCapabilityError
+from forcedist.solvers.resolve import CVXPY_KEYWORDS
 from forcedist.solvers.routes import CONFIRMERS
 
 
@@ -231,8 +232,15 @@ class Program:
                                                  f"`{info.install}`")
         start = time.perf_counter()
         entry = self.compiled
-        if entry is None:
-            raise SolverError(route, "this problem has no native form; use a cvxpy route")
+        if entry is None:  # the route's own fallback to cvxpy (forcedist.solvers.native.route)
+            self.write_parameters()
+            outcome = solve_cvxpy(self.problem, route, problem_class, profile, **settings)
+            run = Run(outcome.status, route, outcome.solve_time_s, outcome.message,
+                      confirmed_by=outcome.confirmed_by, _program=self)
+            if run.has_answer:
+                value = self.problem.objective.value
+                run._objective = None if value is None else float(np.asarray(value))
+            return run
         data = self.native_data()
         outcome = self._native_outcome(entry, route, data, profile, settings)
         run = self._run_of(route, outcome, data)
@@ -245,7 +253,8 @@ class Program:
     def _native_outcome(self, entry: Compiled, route: str, data: ConicData, profile: str,
                         settings: dict[str, Any]) -> NativeOutcome:
         info = get_route(route)
-        options, gates = settings_for(info.profile_key, profile, settings)
+        own = {k: v for k, v in settings.items() if k not in CVXPY_KEYWORDS}
+        options, gates = settings_for(info.profile_key, profile, own)
         key = route.split(":", 1)[1]
         try:
             session = entry.session(key, data, options)

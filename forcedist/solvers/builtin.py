@@ -92,7 +92,10 @@ BUILTIN_ROUTES: tuple[Route, ...] = (
     # compiled once from the same declaration; statuses decided by certificates.
     _native("clarabel", LP_QP_SOCP, "clarabel", "clarabel", LP_QP_SOCP, refuses=()),
     _native("daqp", LP_QP, "daqp", "daqp"),
-    _native("highs", LP_QP, "highspy", "highspy", LP_ONLY),
+    _native("highs", LP_ONLY, "highspy", "highspy", LP_ONLY,
+            refuses=(("QP", "HiGHS's QP solver stops about 1e-6 short of the optimum on "
+                            "these problems (measured), which forcedist cannot certify; "
+                            "its LPs are exact"), _SOCP_NO)),
     _native("osqp", LP_QP, "osqp", "osqp"),
     _native("piqp", LP_QP, "piqp", "piqp"),
     _native("proxqp", LP_QP, "proxsuite", "proxsuite"),

@@ -85,7 +85,8 @@ FAMILIES: dict[str, Family] = {
     "native:daqp": Family({"primal_tol": 1e-9}, {"primal_tol": 1e-11}, "time_limit"),
     "native:highs": Family({}, {k: v for k, v in _HIGHS_TOL.items()}, "time_limit"),
     "native:clarabel": Family({}, _CLARABEL_TOL, "time_limit"),
-    "native:piqp": Family({}, {"eps_abs": 1e-10, "eps_rel": 1e-10}),
+    "native:piqp": Family({}, {"eps_abs": 1e-11, "eps_rel": 1e-11,
+                               "eps_duality_gap_abs": 1e-12, "eps_duality_gap_rel": 1e-12}),
     # ProxQP's infeasibility test (eps_primal_inf, default 1e-4) calls feasible
     # six-contact LPs infeasible; at 1e-10 it does not.
     "native:proxqp": Family({"eps_abs": 1e-9, "eps_rel": 0.0, "eps_primal_inf": 1e-10,

@@ -221,7 +221,12 @@ def solve_cvxpy(
 
 def _verdict(route: Route, problem: cp.Problem, raw: RawOutcome, gates: dict[str, float],
              problem_class: str) -> Verdict:
-    """The checked status: a native route's certificate has decided it already."""
-    if route.native:
+    """The checked status: a native route's certificate has decided it already.
+
+    (A native route that fell back to cvxpy for a problem without a native form
+    returns no certificate: its answer is checked like any cvxpy route's.)
+    """
+    if route.native and (raw.certificate is not None or raw.proved
+                         or raw.status not in ("optimal", "inaccurate")):
         return Verdict(raw.status, raw.message, None, raw.gap)
     return check(problem, raw, gates, residuals=problem_class not in route.reliable)

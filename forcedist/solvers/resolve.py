@@ -38,14 +38,14 @@ from cvxpy.reductions.solvers.solver_inverse_data import SolverInverseData
 from cvxpy.reductions.solvers.solving_chain import SolvingChain
 from numpy.typing import NDArray
 
-__all__ = ["FAST_PATH", "clear", "solve_problem", "uses_fast_path"]
+__all__ = ["CVXPY_KEYWORDS", "FAST_PATH", "clear", "solve_problem", "uses_fast_path"]
 
 #: Set to False to send every solve through ``problem.solve`` (for comparisons).
 FAST_PATH = True
 
 #: ``problem.solve`` keywords that are cvxpy's, not the back-end's: any of them
 #: sends the solve through ``problem.solve``.
-_CVXPY_KEYWORDS = frozenset({
+CVXPY_KEYWORDS = frozenset({
     "method", "solver_path", "warm_start", "verbose", "solver_verbose", "bibtex", "gp", "qcp",
     "requires_grad", "enforce_dpp", "ignore_dpp", "canon_backend", "nlp", "use_quad_obj",
 })
@@ -142,7 +142,7 @@ def solve_problem(problem: cp.Problem, solver: str, settings: dict[str, Any]) ->
     fails, ``ParameterError`` for a parameter without a value ...).
     """
     name = solver.upper()
-    if not FAST_PATH or _CVXPY_KEYWORDS.intersection(settings):
+    if not FAST_PATH or CVXPY_KEYWORDS.intersection(settings):
         problem.solve(solver=solver, **settings)
         return
     entry = _COMPILED.get(problem)

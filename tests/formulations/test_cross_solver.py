@@ -84,15 +84,17 @@ def test_tie_break_gives_the_same_forces(method: str) -> None:
 
 @pytest.mark.parametrize("method", ["min-max-force", "min-sum-force"])
 def test_tie_break_forces_do_not_depend_on_the_route(method: str) -> None:
-    """Every route, first-order ones included: the tie-break's set of optima is bounded by
-    the reliable route's optimum, so the minimum-norm forces agree to 1e-5 of the load
-    (measured: 0.08 N of 31 kN on ASV walk stances; 379 N with OSQP's own optimum)."""
+    """Every route whose optimum is certified: the tie-break's set of optima is bounded by
+    the certified optimum and solved on the default route, so the minimum-norm forces agree
+    to 1e-5 of the load (measured: 0.08 N of 31 kN on ASV walk stances; 379 N with OSQP's
+    own optimum before certification).  A first-order route whose optimum cannot be
+    certified (OSQP's is 1e-5 off) is ``inaccurate`` and breaks no tie."""
     stance = STANCES["hexapod-6"]
     forces = {}
     for route in capable_solvers("LP"):
         sol = forcedist.solve(stance, method, friction="pyramid", solver=route, tie_break=True)
         if sol.status == "optimal" and sol.extras.get("tie_break", {}).get("status") == "optimal":
             forces[route] = sol.forces
-    assert {"osqp", "scs", "clarabel"} <= set(forces)
+    assert {"clarabel", "highs", "native:daqp", "native:highs", "native:clarabel"} <= set(forces)
     for route, f in forces.items():
         np.testing.assert_allclose(f, forces["clarabel"], atol=1e-5 * stance.load, err_msg=route)

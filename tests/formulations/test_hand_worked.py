@@ -56,12 +56,14 @@ def test_min_norm_friction_is_the_pseudo_inverse_when_that_is_valid() -> None:
 
 @pytest.mark.parametrize("friction", ["pyramid", "cone"])
 def test_max_margin_square(friction: str) -> None:
-    """Vertical forces f_i: slack m f_i/√(1+m²) (unit pyramid rows) or mu f_i (cone).
+    """Vertical forces f_i: slack m f_i/√(1+m²) (unit pyramid rows) or mu f_i/√(1+mu²)
+    (the Euclidean distance to the cone's surface).
 
     Tangential forces only lower one of each pair of rows, so the optimum is f_i = W/4.
     """
     sol = forcedist.solve(square(), "max-margin", friction=friction)
-    expected = M * W / 4 / np.sqrt(1 + M**2) if friction == "pyramid" else MU * W / 4
+    m = M if friction == "pyramid" else MU
+    expected = m * W / 4 / np.sqrt(1 + m**2)
     assert sol.objective == pytest.approx(expected, rel=1e-7)
 
 
@@ -70,8 +72,11 @@ def test_feasibility_margin_square(friction: str) -> None:
     """The margin is max-margin's optimum divided by the load."""
     sol = forcedist.solve(square(), "feasibility", friction=friction, margin=True)
     assert sol.status == "optimal"
-    expected = M / 4 / np.sqrt(1 + M**2) if friction == "pyramid" else MU / 4
+    m = M if friction == "pyramid" else MU
+    expected = m / 4 / np.sqrt(1 + m**2)
     assert sol.extras["margin"] == pytest.approx(expected, rel=1e-7)
+    assert sol.extras["margin_N"] == pytest.approx(expected * W, rel=1e-7)
+    assert sol.extras["verdict"] == "stable"
     assert sol.extras["force_closure"] is False and "certificate" not in sol.extras
 
 

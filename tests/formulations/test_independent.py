@@ -154,7 +154,7 @@ def test_pyramid_feasible_implies_cone_feasible(seed: int) -> None:
 def test_polyhedral_inner_cone_converges_to_cone() -> None:
     """min-max-force (norm 2): inner k-facet >= cone >= outer k-facet, gap shrinking with k."""
     stance = quadruped(5, lateral=0.35, tilt=0.3)
-    cone = forcedist.solve(stance, "min-max-force", friction="cone").objective
+    cone = forcedist.solve(stance, "min-max-force", friction="cone", norm=2).objective
     gaps = []
     for k in (4, 8, 16, 64):
         inner = forcedist.solve(stance, "min-max-force", friction=f"polyhedral-{k}", norm=2)

@@ -32,11 +32,15 @@ def _not_borderline(stance: Stance, friction: str) -> None:
     assume(margin.extras["margin"] is None or abs(margin.extras["margin"]) > 1e-5)
 
 
-def _assert_same(a: Stance, b: Stance, friction: str, factor: float = 1.0) -> None:
+def _assert_same(a: Stance, b: Stance, friction: str, factor: float = 1.0,
+                 euclidean: bool = False) -> None:
     for method in optimisers():
         formulation = get_formulation(method)
-        sa = forcedist.solve(a, method, friction=friction)
-        sb = forcedist.solve(b, method, friction=friction)
+        # The foot frames' x axes follow the world y axis (stance format), so only the
+        # Euclidean norm is invariant under a rigid rotation of the whole scene.
+        options = {"norm": "2"} if euclidean and "norm" in formulation.options else {}
+        sa = forcedist.solve(a, method, friction=friction, **options)
+        sb = forcedist.solve(b, method, friction=friction, **options)
         assert sa.status == sb.status, method
         if sa.status != "optimal":
             continue
@@ -76,7 +80,7 @@ def test_rigid_rotation_cone(stance: Stance, seed: int) -> None:
     w = np.asarray(stance.wrench)
     rotated = Stance.from_arrays(stance.positions @ R.T, stance.normals @ R.T, stance.mus,
                                  np.concatenate([R @ w[:3], R @ w[3:]]))
-    _assert_same(stance, rotated, "cone")
+    _assert_same(stance, rotated, "cone", euclidean=True)
 
 
 @SETTINGS

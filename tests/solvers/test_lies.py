@@ -47,8 +47,8 @@ def test_false_infeasible_is_overturned_by_reliable_route() -> None:
     with registered(fakes.proxqp_infeasible_route()):
         outcome = solve_cvxpy(case.problem, "fake:proxqp-infeasible", "LP")
     assert outcome.raw_status == "infeasible"
-    assert outcome.status == "optimal" and outcome.confirmed_by == "highs"
-    assert "overturned by highs" in (outcome.message or "")
+    assert outcome.status == "optimal" and outcome.confirmed_by == "native:highs"
+    assert "overturned by native:highs" in (outcome.message or "")
     assert case.problem.value == pytest.approx(1.0, abs=1e-8)  # the reliable route's answer
     # The confirmation is part of what the caller waits for (not a speed assertion).
     assert 0 < outcome.confirm_time_s
@@ -59,8 +59,8 @@ def test_true_infeasible_is_confirmed() -> None:
     problem = infeasible_lp()
     with registered(fakes.proxqp_infeasible_route()):
         outcome = solve_cvxpy(problem, "fake:proxqp-infeasible", "LP")
-    assert outcome.status == "infeasible" and outcome.confirmed_by == "highs"
-    assert "confirmed by highs" in (outcome.message or "")
+    assert outcome.status == "infeasible" and outcome.confirmed_by == "native:highs"
+    assert "confirmed by native:highs" in (outcome.message or "")
 
 
 def test_false_infeasible_end_to_end(asv: Stance, reference: forcedist.Solution) -> None:
@@ -164,7 +164,9 @@ def test_small_residual_caught_by_finalize(asv: Stance) -> None:
         assert outcome.status == "optimal"  # within the solver layer's 1e-4 gate
         solution = forcedist.solve(asv, "min-max-force", solver="fake:perturbed")
     assert solution.status == "inaccurate" and not solution.verified
-    assert solution.message == "the solver's answer fails forcedist's checks"
+    # certified against the native dual bound, or caught by the verification after it
+    assert ("not certified" in (solution.message or "")
+            or "fails forcedist's checks" in (solution.message or ""))
 
 
 # ----- the real back-ends: whatever they claim, "optimal" means accurate ----------------
@@ -197,8 +199,9 @@ def test_false_unbounded_is_overturned_and_true_one_confirmed() -> None:
     case = _lp(3.0)
     with registered(route):
         outcome = solve_cvxpy(case.problem, "fake:unbounded", "LP")
-        assert outcome.status == "optimal" and "overturned by highs" in (outcome.message or "")
+        assert outcome.status == "optimal"
+        assert "overturned by native:highs" in (outcome.message or "")
         assert case.problem.value == pytest.approx(1.0, abs=1e-8)
         truly = solve_cvxpy(unbounded_lp(), "fake:unbounded", "LP")
-    assert truly.status == "unbounded" and truly.confirmed_by in ("highs", "clarabel")
+    assert truly.status == "unbounded" and truly.confirmed_by in ("native:highs", "native:clarabel")
     assert "confirmed by" in (truly.message or "")

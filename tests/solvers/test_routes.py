@@ -47,7 +47,8 @@ VALUES = (1.0, 2.5)
 
 #: (route, case) pairs that must fail, and how: cvxpy's QP form of ||x - p||^2 with p a
 #: parameter has auxiliary variables without quadratic cost, so P is singular.
-REFUSED = {("qpsolvers:quadprog", "qp-projection"): "positive definite"}
+REFUSED = {("qpsolvers:quadprog", "qp-projection"): "positive definite",
+           ("native:quadprog", "qp-projection"): "positive definite"}
 
 
 def _tolerance(route: str, profile: str, optimum: float) -> float:
@@ -88,8 +89,10 @@ def test_route_matches_closed_form(route: str, case: Case, profile: str) -> None
 def test_infeasible_lp_reported_infeasible(route: str) -> None:
     outcome = solve_cvxpy(infeasible_lp(), route, "LP")
     assert outcome.status == "infeasible", outcome
-    if "LP" not in get_route(route).reliable:
-        assert outcome.confirmed_by in ("highs", "clarabel")
+    if outcome.proved:  # a native route's certified Farkas ray is the proof
+        assert outcome.certificate is not None and outcome.certificate.certified
+    elif "LP" not in get_route(route).reliable:
+        assert outcome.confirmed_by in ("native:highs", "native:clarabel")
         assert "confirmed by" in (outcome.message or "")
 
 

@@ -18,7 +18,9 @@ def test_table_lists_every_route(capsys: pytest.CaptureFixture[str]) -> None:
     assert lines[0].split()[:4] == ["route", "classes", "installed", "version"]
     body = {line.split()[0]: line for line in lines[1:]}
     assert sorted(body) == route_names()
-    assert "LP QP SOCP" in body["clarabel"] and "default for QP, SOCP" in body["clarabel"]
+    assert "LP QP SOCP" in body["clarabel"] and "default" not in body["clarabel"]
+    assert "default for" in body["native:clarabel"] and "SOCP" in body["native:clarabel"]
+    assert "default for LP (up to" in body["native:daqp"]
     quadprog = body["qpsolvers:quadprog"].split()
     assert quadprog[1:4] == ["QP", "yes", importlib.metadata.version("quadprog")]
     assert f"qpsolvers {importlib.metadata.version('qpsolvers')}" in body["qpsolvers:daqp"]

@@ -76,7 +76,7 @@ class Certificate:
     by: str = "duals"
 
     def to_dict(self) -> dict[str, Any]:
-        """The certificate as kept in ``extras["certificate"]``."""
+        """The certificate as kept in ``extras["kkt"]``."""
         return {"kind": self.kind, "certified": self.certified, "primal": self.primal,
                 "dual": self.dual, "gap": self.gap, "tol": self.tol, "by": self.by}
 

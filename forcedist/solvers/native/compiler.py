@@ -380,8 +380,9 @@ class NativeProblem:
         for cid, con in self._constraints.items():
             if cid not in self.duals:
                 continue
-            if y is None:
-                con.save_dual_value(None)
+            if y is None:  # SOC.save_dual_value cannot take None: clear its parts
+                for dual_var in con.dual_variables:
+                    dual_var.save_value(None)
             else:
                 dual = self.duals[cid].take(y)
                 con.save_dual_value(dual.reshape(con.shape, order="F")

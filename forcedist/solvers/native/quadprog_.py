@@ -48,9 +48,9 @@ class QuadprogSession(Session):
                 self.G, -data.c, C, rhs, form.zero)
         except ValueError as exn:  # "constraints are inconsistent" or "G not positive definite"
             text = str(exn)
-            claim = "infeasible" if "inconsistent" in text else "error"
-            return Answer(claim, text, time_s=self.timed() - start,
-                          message=None if claim == "infeasible" else f"quadprog: {text}")
+            if "inconsistent" not in text:
+                raise  # the solver layer reports it as the back-end's error
+            return Answer("infeasible", text, time_s=self.timed() - start)
         elapsed = self.timed() - start
         y = np.array(lagrangian, dtype=float)
         y[: form.zero] *= -1.0

@@ -23,6 +23,11 @@ from forcedist.solvers.routes import Backend, RawOutcome
 #: The option that carries the certificate's tolerance to a native back-end.
 TOL_OPTION = "certificate_tol"
 
+#: The cvxpy route of the same back-end, for a problem that has no native form (a
+#: variable with bounds, which cvxpy's inversion clips, or a non-DPP problem).
+EQUIVALENT = {"clarabel": "clarabel", "daqp": "daqp", "highs": "highs", "osqp": "osqp",
+              "piqp": "piqp", "proxqp": "proxqp", "quadprog": "qpsolvers:quadprog"}
+
 _CVXPY_STATUS = {"optimal": cps.OPTIMAL, "inaccurate": cps.OPTIMAL_INACCURATE,
                  "infeasible": cps.INFEASIBLE, "unbounded": cps.UNBOUNDED,
                  "error": cps.SOLVER_ERROR}
@@ -33,11 +38,10 @@ def native_backend(key: str) -> Backend:
 
     def run(problem: cp.Problem, settings: dict[str, Any]) -> RawOutcome:
         entry = compiled_for(problem)
-        if entry is None:
-            raise SolverError(f"native:{key}", "this problem has no native form (not a DPP "
-                                               "cone program); use a cvxpy route")
         options = dict(settings)
         tol = float(options.pop(TOL_OPTION, CERTIFICATE_TOL))
+        if entry is None:
+            return _through_cvxpy(key, problem, options)
         native = entry.native
         vector = native.parameter_vector(entry.vector)
         data = native.data(vector)
@@ -56,3 +60,20 @@ def native_backend(key: str) -> Backend:
                           backend_time_s=answer.time_s, iterations=answer.iterations)
 
     return run
+
+
+def _through_cvxpy(key: str, problem: cp.Problem, options: dict[str, Any]) -> RawOutcome:
+    """A problem without a native form: the same back-end through cvxpy (checked as such)."""
+    from forcedist.solvers.profiles import settings_for
+    from forcedist.solvers.routes import get_route
+
+    name = EQUIVALENT[key]
+    route = get_route(name)
+    own, _ = settings_for(route.profile_key, "default", {})
+    if not route.installed:
+        raise SolverError(f"native:{key}", f"this problem has no native form and {name} is "
+                                           "not installed")
+    raw = route.backend(problem, own)
+    note = f"no native form: solved through {name}"
+    raw.message = f"{note}; {raw.message}" if raw.message else note
+    return raw

@@ -234,9 +234,9 @@ class Program:
         entry = self.compiled
         if entry is None:  # the route's own fallback to cvxpy (forcedist.solvers.native.route)
             self.write_parameters()
-            outcome = solve_cvxpy(self.problem, route, problem_class, profile, **settings)
-            run = Run(outcome.status, route, outcome.solve_time_s, outcome.message,
-                      confirmed_by=outcome.confirmed_by, _program=self)
+            via = solve_cvxpy(self.problem, route, problem_class, profile, **settings)
+            run = Run(via.status, route, via.solve_time_s, via.message,
+                      confirmed_by=via.confirmed_by, _program=self)
             if run.has_answer:
                 value = self.problem.objective.value
                 run._objective = None if value is None else float(np.asarray(value))

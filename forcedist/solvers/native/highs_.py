@@ -106,7 +106,7 @@ class HighsSession(Session):
         if model_status == S.kInfeasible:
             ray = None
             try:
-                has, values = h.getDualRay()
+                has, values = h.getDualRay()  # type: ignore[attr-defined]
                 if has:
                     ray = -np.asarray(values, dtype=float)
             except Exception:  # no ray from this HiGHS build: the claim is confirmed instead
@@ -117,7 +117,7 @@ class HighsSession(Session):
             ray = None
             if status == "unbounded":
                 try:
-                    has, values = h.getPrimalRay()
+                    has, values = h.getPrimalRay()  # type: ignore[attr-defined]
                     if has:
                         ray = np.asarray(values, dtype=float)
                 except Exception:

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from forcedist.model.friction import FrictionModel
-from forcedist.model.metrics import compute_metrics
+from forcedist.model.metrics import LOADED_FRACTION
 
 if TYPE_CHECKING:
     from forcedist.model.stance import Stance
@@ -72,17 +72,39 @@ def verify(
     """Check a force set: returns (verified, violations, metrics).
 
     Verified: both relative residuals within ``tolerances.residual`` and every
-    violation within ``tolerances.force`` times the load.
+    violation within ``tolerances.force`` times the load.  The quantities are
+    those of :func:`violations` and :func:`forcedist.model.metrics.compute_metrics`,
+    computed here from one pass over the forces (this runs on every answer).
     """
     F = np.asarray(forces, dtype=float)
+    scale = stance.load_scale
     zeta = np.matmul(stance.axes, F[:, :, None])[:, :, 0]
-    metrics = compute_metrics(stance, F, zeta)
-    viol = violations(stance, F, friction, zeta)
-    ok = (
-        metrics["force_residual"] <= tolerances.residual  # type: ignore[operator]
-        and metrics["moment_residual"] <= tolerances.residual  # type: ignore[operator]
-        and max(viol.values()) <= tolerances.force * stance.load_scale
-    )
+    fn = zeta[:, 2]
+    # residuals of equation (3), about the centroid
+    r = np.concatenate((F.sum(axis=0), stance.moment_rows @ F.reshape(-1)))
+    r -= stance.centroid_wrench
+    r0, r1, r2, r3, r4, r5 = r.tolist()
+    force_res = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) / scale
+    moment_res = math.sqrt(r3 * r3 + r4 * r4 + r5 * r5) / (scale * max(stance.size, 1e-12))
+    # magnitudes and the paper's epsilon (tangential over normal, loaded contacts)
+    mags = np.sqrt(np.einsum("ij,ij->i", F, F)).tolist()
+    ft = np.sqrt(zeta[:, 0] * zeta[:, 0] + zeta[:, 1] * zeta[:, 1])
+    loaded = fn > LOADED_FRACTION * scale
+    eps = float((ft[loaded] / fn[loaded]).max()) if loaded.any() else None
+    fric = float(friction.violation(zeta, stance.mus).max())
+    limits = 0.0
+    if stance.has_limits:
+        limits = max(0.0, float(np.max(fn - stance.max_normal_forces)))
+    lc = stance.linear_constraints
+    linear = lc.violation(F) if lc is not None else 0.0
+    viol = {"friction": fric, "normal_limits": limits, "linear_constraints": linear}
+    metrics: dict[str, float | None] = {
+        "max_force": max(mags), "sum_force": math.fsum(mags), "max_friction_ratio": eps,
+        "min_normal_force": float(fn.min()), "force_residual": force_res,
+        "moment_residual": moment_res,
+    }
+    ok = (force_res <= tolerances.residual and moment_res <= tolerances.residual
+          and max(fric, limits, linear) <= tolerances.force * scale)
     return bool(ok), viol, metrics
 
 

@@ -9,6 +9,7 @@ creation, so a stance that exists is a valid one.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -191,6 +192,8 @@ class Stance:
         wrench = _array(self.wrench, (6,), "wrench")
         object.__setattr__(self, "wrench", wrench)
         pos = np.array([c.position for c in contacts])
+        pos.setflags(write=False)
+        self.__dict__["positions"] = pos  # the cached property, computed here anyway
         tol = COINCIDENT_TOL * max(1.0, float(np.ptp(pos, axis=0).max()))
         for i in range(len(contacts)):
             d = np.linalg.norm(pos[i + 1 :] - pos[i], axis=1)
@@ -218,7 +221,10 @@ class Stance:
     @cached_property
     def normals(self) -> NDArray[np.float64]:
         """Unit normals, shape (n, 3)."""
-        return np.array([c.unit_normal for c in self.contacts])
+        raw = np.array([c.normal for c in self.contacts])
+        out = raw / np.sqrt(np.einsum("ij,ij->i", raw, raw))[:, None]
+        out.setflags(write=False)
+        return out
 
     @cached_property
     def mus(self) -> NDArray[np.float64]:
@@ -257,17 +263,19 @@ class Stance:
     @cached_property
     def centroid(self) -> NDArray[np.float64]:
         """Centroid of the contact positions."""
-        return self.positions.mean(axis=0)
+        return self.positions.sum(axis=0) / self.n
 
     @cached_property
     def size(self) -> float:
         """Length scale: the largest distance of a contact from the centroid (m)."""
-        return float(np.linalg.norm(self.positions - self.centroid, axis=1).max())
+        arms = self.arms
+        return math.sqrt(float(np.einsum("ij,ij->i", arms, arms).max()))
 
     @property
     def load(self) -> float:
         """Magnitude |f| of the force part of the wrench (N)."""
-        return float(np.linalg.norm(self.force))
+        fx, fy, fz = self.force.tolist()
+        return math.sqrt(fx * fx + fy * fy + fz * fz)
 
     @cached_property
     def load_scale(self) -> float:

@@ -28,6 +28,7 @@ multipliers that make the stationarity residual vanish on them (LP and QP).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -108,12 +109,14 @@ class Cones:
     def primal_violation(self, s: NDArray[np.float64]) -> float:
         """How far s lies outside K (absolute)."""
         zero = float(np.abs(s[self.zero]).max(initial=0.0))
-        nonneg = float(-s[self.nonneg].min(initial=0.0))
-        return max(zero, nonneg, self.soc_violation(s))
+        nonneg = -float(s[self.nonneg].min(initial=0.0))
+        worst = zero if zero > nonneg else nonneg
+        return max(worst, self.soc_violation(s)) if self.soc else worst
 
     def dual_violation(self, y: NDArray[np.float64]) -> float:
         """How far y lies outside K* (absolute; the zero rows are free)."""
-        return max(float(-y[self.nonneg].min(initial=0.0)), self.soc_violation(y))
+        nonneg = -float(y[self.nonneg].min(initial=0.0))
+        return max(nonneg, self.soc_violation(y)) if self.soc else nonneg
 
 
 _CONES: dict[Dims, Cones] = {}
@@ -135,21 +138,23 @@ def certify_optimal(data: ConicData, x: NDArray[np.float64], y: NDArray[np.float
                     tol: float = CERTIFICATE_TOL, by: str = "duals") -> Certificate:
     """Check a primal-dual pair (x, y) for optimality (see the module docstring)."""
     cones = cones_of(data.dims)
-    Ax = data.A @ x
-    s = data.b - Ax
-    primal = cones.primal_violation(s) / (1.0 + _inf_norm(data.b))
+    s = data.b - data.matvec(x)
+    residual = data.rmatvec(y)
+    residual += data.c
     Px = data.P @ x if data.P is not None else None
-    residual = data.c + data.A.T @ y
     if Px is not None:
         residual += Px
-    dual = max(_inf_norm(residual) / (1.0 + _inf_norm(data.c)),
-               cones.dual_violation(y) / (1.0 + _inf_norm(y)))
+    b_norm = float(np.abs(data.b).max(initial=0.0))
+    c_norm = float(np.abs(data.c).max(initial=0.0))
+    primal = cones.primal_violation(s) / (1.0 + b_norm)
+    dual = max(float(np.abs(residual).max(initial=0.0)) / (1.0 + c_norm),
+               cones.dual_violation(y) / (1.0 + float(np.abs(y).max(initial=0.0))))
     quad = float(x @ Px) if Px is not None else 0.0
     linear = float(data.c @ x)
     primal_objective = 0.5 * quad + linear
     dual_objective = -0.5 * quad - float(data.b @ y)
     gap = abs(primal_objective - dual_objective) / (1.0 + abs(primal_objective))
-    ok = bool(primal <= tol and dual <= tol and gap <= tol and np.isfinite(gap))
+    ok = primal <= tol and dual <= tol and gap <= tol and math.isfinite(gap)
     return Certificate("optimal", ok, primal, dual, gap, primal_objective + data.offset,
                        dual_objective + data.offset, tol, by)
 
@@ -162,7 +167,7 @@ def certify_infeasible(data: ConicData, y: NDArray[np.float64],
         return Certificate("infeasible", False, None, None, None, tol=tol, by="ray")
     ray = y / -by
     cones = cones_of(data.dims)
-    residual = _inf_norm(data.A.T @ ray) / (1.0 + _inf_norm(data.c))
+    residual = _inf_norm(data.rmatvec(ray)) / (1.0 + _inf_norm(data.c))
     cone = cones.dual_violation(ray) / (1.0 + _inf_norm(ray))
     dual = max(residual, cone)
     return Certificate("infeasible", bool(dual <= tol), None, dual, None, tol=tol, by="ray")
@@ -176,7 +181,7 @@ def certify_unbounded(data: ConicData, x: NDArray[np.float64],
         return Certificate("unbounded", False, None, None, None, tol=tol, by="ray")
     ray = x / -cx
     cones = cones_of(data.dims)
-    primal = cones.primal_violation(-(data.A @ ray)) / (1.0 + _inf_norm(ray))
+    primal = cones.primal_violation(-data.matvec(ray)) / (1.0 + _inf_norm(ray))
     if data.P is not None:
         primal = max(primal, _inf_norm(data.P @ ray) / (1.0 + _inf_norm(ray)))
     return Certificate("unbounded", bool(primal <= tol), primal, None, None, tol=tol, by="ray")
@@ -199,7 +204,7 @@ def polish_dual(data: ConicData, x: NDArray[np.float64], hint: NDArray[np.float6
     dims = data.dims
     if not dims.linear:
         return None
-    s = data.b - data.A @ x
+    s = data.b - data.matvec(x)
     cutoff = active_tol * (1.0 + _inf_norm(data.b))
     z = dims.zero
     active = np.concatenate([np.arange(z), z + np.flatnonzero(s[z:] <= cutoff)])

@@ -76,6 +76,11 @@ class Dims:
         return not self.soc
 
 
+#: Problems with at most this many entries in A also keep A dense (products on small
+#: matrices cost less dense than through scipy.sparse's dispatch).
+DENSE_ENTRIES = 20_000
+
+
 @dataclass
 class ConicData:
     """One instance of the conic data (see the module docstring); arrays are reused.
@@ -90,6 +95,12 @@ class ConicData:
         Constraint matrix (m, n) CSC and right-hand side (m,).
     dims
         The cone.
+    dense
+        The same A as a dense C-ordered (m, n) array for small problems
+        (:data:`DENSE_ENTRIES`), else ``None``.
+    AT
+        A's transpose as a CSR array sharing A's data (for A'y), ``None`` when
+        ``dense`` is kept.
     """
 
     P: sp.csc_array | None
@@ -98,6 +109,19 @@ class ConicData:
     A: sp.csc_array
     b: NDArray[np.float64]
     dims: Dims
+    dense: NDArray[np.float64] | None = None
+    AT: sp.csr_array | None = None
+
+    def matvec(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """A x."""
+        return self.dense @ x if self.dense is not None else self.A @ x
+
+    def rmatvec(self, y: NDArray[np.float64]) -> NDArray[np.float64]:
+        """A' y."""
+        if self.dense is not None:
+            return y @ self.dense
+        assert self.AT is not None
+        return self.AT @ y
 
     @property
     def n(self) -> int:
@@ -230,6 +254,15 @@ class NativeProblem:
             self._P = sp.csc_array((np.zeros(len(pind)), np.asarray(pind, dtype=np.int32),
                                     np.asarray(pptr, dtype=np.int32)), shape=pshape)
         self.data_view = ConicData(self._P, np.zeros(n), 0.0, self._A, self._b, self.dims)
+        if m * n <= DENSE_ENTRIES:
+            self._dense: NDArray[np.float64] | None = np.zeros((m, n))
+            cols = np.repeat(np.arange(n), np.diff(self._A.indptr))
+            self._dense_index = self._A.indices.astype(np.int64) * n + cols
+            self.data_view.dense = self._dense
+        else:
+            self._dense = None
+            self.data_view.AT = sp.csr_array((self._A.data, self._A.indices, self._A.indptr),
+                                             shape=(n, m))
 
     def _setup_parameters(self, pp: ParamConeProg) -> None:
         self.width = int(pp.total_param_size) + 1
@@ -328,7 +361,8 @@ class NativeProblem:
         """The conic data for a parameter vector (written into kept arrays; one product each)."""
         flat = self._A_tensor @ vec
         np.negative(flat[: self._A_nnz], out=self._A.data)
-        self._b[:] = 0.0
+        if self._dense is not None:
+            self._dense.ravel()[self._dense_index] = self._A.data
         self._b[self._b_rows] = flat[self._A_nnz:]
         cd = self._q_tensor @ vec
         view = self.data_view

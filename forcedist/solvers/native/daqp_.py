@@ -4,9 +4,10 @@ DAQP solves min 1/2 x'Hx + f'x s.t. blower <= A x <= bupper with dense data;
 equalities have ``sense`` 5.  An LP is passed with H = None (DAQP's LP mode:
 proximal iterations ending on an exact vertex, so its multipliers are exact).
 The dense arrays are kept and overwritten in place through the structure's
-index map; each solve starts from the previous answer (``primal_start``: the
-constraints nearly active there form the initial working set), one or two
-iterations on a sequence of similar stances.
+index map.  Each solve starts cold: warm-starting from the previous answer
+(``primal_start``) saved nothing on stances 2 % apart (41.2 us against 39.6 us
+for the six-contact LP (c), measured), and a cold start makes every answer
+independent of the solves before it.
 
 DAQP's ``daqp.Model`` workspace was tried and not used: it cannot take an LP
 (H = None is refused, H = 0 is a singular QP) and, warm-started on H = 0, it
@@ -58,7 +59,6 @@ class DaqpSession(Session):
         self.blower = np.full(m, -BIG)
         self.sense = np.zeros(m, dtype=np.int32)
         self.sense[: form.zero] = 5
-        self.previous: NDArray[np.float64] | None = None
         self.configure(options)
 
     def configure(self, options: dict[str, Any]) -> None:
@@ -67,28 +67,22 @@ class DaqpSession(Session):
 
     def solve(self, data: ConicData) -> Answer:
         form = self.form
-        self.A.ravel()[form.c_index] = data.A.data
-        self.bupper[:] = data.b
+        A = data.dense if data.dense is not None else self.A
+        if data.dense is None:
+            A.ravel()[form.c_index] = data.A.data
         self.blower[: form.zero] = data.b[: form.zero]
         if self.H is not None:
             self.dense_P.write(data, self.H)
         start = self.timed()
-        if self.previous is not None:
-            x, _, flag, info = self.daqp_solve(self.H, data.c, self.A, self.bupper, self.blower,
-                                               self.sense, primal_start=self.previous,
-                                               **self.settings)
-        else:
-            x, _, flag, info = self.daqp_solve(self.H, data.c, self.A, self.bupper, self.blower,
-                                               self.sense, **self.settings)
+        x, _, flag, info = self.daqp_solve(self.H, data.c, A, data.b, self.blower, self.sense,
+                                           **self.settings)
         elapsed = self.timed() - start
         flag = int(flag)
         status = STATUS.get(flag, "error")
         raw = RAW.get(flag, f"exit flag {flag}")
         iterations = int(info.get("iterations", 0))
         if status not in ("optimal", "inaccurate"):
-            self.previous = None
             return Answer(status, raw, iterations=iterations, time_s=elapsed)
-        x = np.array(x, dtype=float)
-        self.previous = x if np.isfinite(x).all() else None
-        return Answer(status, raw, x, np.array(info["lam"], dtype=float),
-                      iterations=iterations, time_s=elapsed)
+        return Answer(status, raw, np.asarray(x, dtype=float),
+                      np.asarray(info["lam"], dtype=float), iterations=iterations,
+                      time_s=elapsed)

@@ -190,6 +190,7 @@ class NativeProblem:
     _q_tensor: Any
     _P_tensor: Any
     _P: sp.csc_array | None
+    _dense_index: NDArray[np.int64]
     data_view: ConicData
 
     def __init__(self, problem: cp.Problem) -> None:
@@ -257,7 +258,7 @@ class NativeProblem:
         if m * n <= DENSE_ENTRIES:
             self._dense: NDArray[np.float64] | None = np.zeros((m, n))
             cols = np.repeat(np.arange(n), np.diff(self._A.indptr))
-            self._dense_index = self._A.indices.astype(np.int64) * n + cols
+            self._dense_index = np.asarray(self._A.indices, dtype=np.int64) * n + cols
             self.data_view.dense = self._dense
         else:
             self._dense = None

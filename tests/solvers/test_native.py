@@ -1,0 +1,160 @@
+"""Native routes answer as the cvxpy route of the same back-end does (issue 10).
+
+On seeded stances of 3 to 64 contacts, each ``native:X`` route is compared with the
+cvxpy route of the same back-end on the same declared problem (a formulation's
+cached problem, parameters set by the stance):
+
+- the QP (``min-norm-friction``, pyramid) has a unique optimum: primal, objective and
+  the duals of every constraint agree (stated tolerances below);
+- the LP (``min-max-force``, pyramid, norm inf) has many optima: the objectives agree,
+  and the native route's dual certifies the cvxpy route's primal (their duality gap
+  is within the certificate tolerance), which is what "the same answer" can mean;
+- the SOCP (``min-norm-friction`` under the cone) through native:clarabel: primal,
+  objective and duals against cvxpy's clarabel.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from forcedist import Stance, get_formulation
+from forcedist.formulations.convex import Scaling
+from forcedist.formulations.parametrised import ConvexFormulation
+from forcedist.model.friction import get_friction
+from forcedist.solvers import get_route, solve_cvxpy
+from forcedist.solvers.native import compiled_for
+from forcedist.solvers.native.certify import certify_optimal
+
+#: native route -> the cvxpy route of the same back-end
+PAIRS = {"native:clarabel": "clarabel", "native:daqp": "daqp", "native:highs": "highs",
+         "native:piqp": "piqp", "native:proxqp": "proxqp", "native:osqp": "osqp",
+         "native:quadprog": "qpsolvers:quadprog"}
+SIZES = (3, 6, 16, 64)
+#: Relative agreement (to 1 + |value|) of objectives, primals and duals, per problem class.
+TOL = {"LP": 1e-6, "QP": 1e-6, "SOCP": 1e-6}
+
+
+def ring(n: int, seed: int) -> Stance:
+    """n feet on a rough ring under a 3 t body: stable, uneven, not symmetric."""
+    rng = np.random.default_rng(seed)
+    angles = 2 * np.pi * np.arange(n) / n + rng.uniform(-0.2, 0.2, n)
+    radius = rng.uniform(1.0, 1.6, n)
+    pos = np.column_stack([radius * np.cos(angles), radius * np.sin(angles),
+                           rng.normal(0, 0.08, n)])
+    normals = np.column_stack([rng.normal(0, 0.15, (n, 2)), np.ones(n)])
+    mass = 3000.0
+    force = mass * np.array([0.3, -0.2, 9.81])
+    com = np.array([*rng.normal(0, 0.1, 2), 1.2])
+    return Stance.from_arrays(pos, normals, 0.6, np.concatenate([force, np.cross(com, force)]))
+
+
+def _problem(method: str, friction: str, stance: Stance, **options: object):
+    formulation = get_formulation(method)
+    assert isinstance(formulation, ConvexFormulation)
+    model = get_friction(friction)
+    opts = formulation.resolve(model, dict(options))
+    built, _ = formulation.built_for(stance, model, opts)
+    built.sp.set_stance(stance, Scaling.of(stance))
+    program = built.program()
+    program.write_parameters()
+    return built, program.problem
+
+
+def _flat(value: object) -> np.ndarray:
+    parts = value if isinstance(value, list) else [value]  # an SOC's dual is [t, u]
+    return np.concatenate([np.ravel(np.asarray(p, dtype=float)) for p in parts])
+
+
+def _snapshot(problem):
+    return ([np.array(v.value, dtype=float) for v in problem.variables()],
+            [_flat(c.dual_value) for c in problem.constraints], float(problem.value))
+
+
+def _close(a: np.ndarray, b: np.ndarray, tol: float) -> None:
+    np.testing.assert_allclose(a, b, atol=tol * (1.0 + float(np.abs(b).max(initial=0.0))))
+
+
+def _routes(problem_class: str) -> list[str]:
+    return [n for n in PAIRS if problem_class in get_route(n).classes
+            and get_route(n).installed and problem_class in get_route(PAIRS[n]).classes]
+
+
+@pytest.mark.parametrize("n", SIZES)
+@pytest.mark.parametrize("native", _routes("QP"))
+def test_qp_primal_objective_and_duals(native: str, n: int) -> None:
+    if native == "native:osqp" and n == 64:
+        pytest.skip("OSQP at 64 contacts needs more iterations than its default to "
+                    "converge to 1e-6 (a first-order method); checked up to 16")
+    _, problem = _problem("min-norm-friction", "pyramid", ring(n, seed=n))
+    reference = solve_cvxpy(problem, PAIRS[native], "QP", "high_accuracy")
+    assert reference.status == "optimal", reference
+    want = _snapshot(problem)
+    outcome = solve_cvxpy(problem, native, "QP", "high_accuracy")
+    assert outcome.status == "optimal", outcome
+    assert outcome.certificate is not None and outcome.certificate.certified
+    got = _snapshot(problem)
+    tol = TOL["QP"]
+    assert got[2] == pytest.approx(want[2], abs=tol * (1 + abs(want[2])))
+    for a, b in zip(got[0], want[0], strict=True):
+        _close(a, b, tol)
+    for a, b in zip(got[1], want[1], strict=True):
+        _close(a, b, tol)
+
+
+@pytest.mark.parametrize("n", SIZES)
+@pytest.mark.parametrize("native", [r for r in _routes("LP") if r != "native:osqp"])
+def test_lp_objective_and_cross_certificate(native: str, n: int) -> None:
+    """(OSQP is left out: a first-order method, its LP answers are not certified through
+    either route; its ``inaccurate`` is tested in test_routes and test_lies.)"""
+    built, problem = _problem("min-max-force", "pyramid", ring(n, seed=100 + n), norm="inf")
+    reference = solve_cvxpy(problem, PAIRS[native], "LP", "high_accuracy")
+    assert reference.status == "optimal", reference
+    want_value = float(problem.value)
+    cvxpy_q = np.array(built.sp.q.value, dtype=float)
+    cvxpy_t = float(built.objective.value)
+    outcome = solve_cvxpy(problem, native, "LP", "high_accuracy")
+    assert outcome.status == "optimal", outcome
+    assert float(problem.value) == pytest.approx(want_value, abs=TOL["LP"] * (1 + want_value))
+    # the cvxpy route's primal (its q is feasible: checked by cvxpy's own residual gate)
+    # reaches the native route's certified dual bound: both are optima of one LP
+    assert np.isfinite(cvxpy_q).all()
+    cert = outcome.certificate
+    assert cert is not None and cert.certified and cert.dual_objective is not None
+    gap = abs(cvxpy_t - cert.dual_objective) / (1.0 + abs(cvxpy_t))
+    assert gap <= TOL["LP"], (native, n, gap)
+
+
+@pytest.mark.parametrize("n", SIZES)
+def test_socp_through_native_clarabel(n: int) -> None:
+    _, problem = _problem("min-norm-friction", "cone", ring(n, seed=200 + n))
+    reference = solve_cvxpy(problem, "clarabel", "SOCP", "high_accuracy")
+    assert reference.status == "optimal", reference
+    want = _snapshot(problem)
+    outcome = solve_cvxpy(problem, "native:clarabel", "SOCP", "high_accuracy")
+    assert outcome.status == "optimal", outcome
+    got = _snapshot(problem)
+    tol = TOL["SOCP"]
+    assert got[2] == pytest.approx(want[2], abs=tol * (1 + abs(want[2])))
+    for a, b in zip(got[0], want[0], strict=True):
+        _close(a, b, tol)
+    for a, b in zip(got[1], want[1], strict=True):
+        _close(a, b, tol)
+
+
+def test_certificate_catches_a_wrong_dual() -> None:
+    """The certificate is forcedist's own: flip one multiplier and it fails."""
+    _, problem = _problem("min-norm-friction", "pyramid", ring(6, seed=1))
+    assert solve_cvxpy(problem, "native:clarabel", "QP").status == "optimal"
+    entry = compiled_for(problem)
+    assert entry is not None
+    data = entry.native.data(entry.native.parameter_vector(entry.vector))
+    session = entry.sessions["clarabel"]
+    answer = session.solve(data)
+    assert answer.x is not None and answer.y is not None
+    assert certify_optimal(data, answer.x, answer.y).certified
+    wrong = answer.y.copy()
+    wrong[np.argmax(np.abs(wrong))] *= -1.0
+    assert not certify_optimal(data, answer.x, wrong).certified
+    nudged = answer.x + 1e-3
+    assert not certify_optimal(data, nudged, answer.y).certified

@@ -68,8 +68,9 @@ class UnknownNameError(InputError):
         self.kind = kind
         self.name = name
         self.valid = sorted(valid)
+        plural = kind[:-1] + "ies" if kind.endswith("y") else kind + "s"
         super().__init__(
-            f"unknown {kind} {name!r}; valid {kind}s: {', '.join(self.valid) or '(none)'}"
+            f"unknown {kind} {name!r}; valid {plural}: {', '.join(self.valid) or '(none)'}"
         )
 
 

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from forcedist.errors import StanceError, StanceFormatError
+from forcedist.model.limits import number, numbers
 
 STANDARD_GRAVITY = 9.80665
 
@@ -32,21 +33,6 @@ def quaternion_matrix(q: NDArray[np.float64]) -> NDArray[np.float64]:
             [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
         ]
     )
-
-
-def _vector(value: Any, shape: tuple[int, ...], name: str) -> NDArray[np.float64]:
-    try:
-        if np.asarray(value).dtype.kind not in "fiub":
-            raise TypeError("not numbers")
-        a = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exn:
-        raise StanceFormatError(f"body.{name} must be numbers of shape {shape}") from exn
-    if a.shape != shape:
-        raise StanceFormatError(f"body.{name} must have shape {shape}, got {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise StanceError(f"body.{name} has non-finite values")
-    a.setflags(write=False)
-    return a
 
 
 def _zeros() -> NDArray[np.float64]:
@@ -83,25 +69,22 @@ class RigidBody:
     gravity: float = STANDARD_GRAVITY
 
     def __post_init__(self) -> None:
-        mass = float(self.mass)
-        if not np.isfinite(mass) or mass <= 0:
-            raise StanceError(f"body.mass must be a positive finite number, got {self.mass!r}")
-        object.__setattr__(self, "mass", mass)
-        object.__setattr__(self, "gravity", float(self.gravity))
-        if not np.isfinite(self.gravity):
-            raise StanceError("body.gravity must be finite")
-        for name, shape in [
-            ("com", (3,)),
-            ("inertia", (3, 3)),
-            ("orientation", (4,)),
-            ("angular_velocity", (3,)),
-            ("acceleration", (3,)),
-            ("angular_acceleration", (3,)),
+        object.__setattr__(self, "mass", number(self.mass, "body.mass", "mass"))
+        object.__setattr__(self, "gravity",
+                           number(self.gravity, "body.gravity", "gravity", positive=False))
+        for name, shape, kind in [
+            ("com", (3,), "length"),
+            ("inertia", (3, 3), "inertia"),
+            ("orientation", (4,), None),
+            ("angular_velocity", (3,), "rate"),
+            ("acceleration", (3,), "rate"),
+            ("angular_acceleration", (3,), "rate"),
         ]:
-            object.__setattr__(self, name, _vector(getattr(self, name), shape, name))
+            object.__setattr__(self, name, numbers(getattr(self, name), shape, f"body.{name}",
+                                                   kind))
         if not np.allclose(self.inertia, self.inertia.T, rtol=1e-9, atol=1e-12):
             raise StanceError("body.inertia must be symmetric")
-        norm = np.linalg.norm(self.orientation)
+        norm = np.linalg.norm(self.orientation) if np.abs(self.orientation).max() < 2 else np.inf
         if abs(norm - 1.0) > 1e-6:
             raise StanceError(f"body.orientation must be a unit quaternion, its norm is {norm:g}")
 

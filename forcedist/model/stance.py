@@ -1,4 +1,4 @@
-"""Contacts and stances, and the stance file format of ``shared/stance-format.md``.
+"""Contacts and stances, and the stance file format of ``docs/stance-format.md``.
 
 A :class:`Stance` is one instant of a legged vehicle or a grasp: the contacts
 and the load wrench (f, m) that the contact forces must sum to, in one world
@@ -20,38 +20,21 @@ from numpy.typing import ArrayLike, NDArray
 
 from forcedist.errors import StanceError, StanceFormatError
 from forcedist.model.body import RigidBody
+from forcedist.model.limits import (
+    MAX_CONSTRAINT_ROWS,
+    MAX_CONTACTS,
+    MAX_FILE_BYTES,
+    MIN_NORMAL_LENGTH,
+    contact_name,
+    number,
+    numbers,
+)
 
 #: Two contacts closer than this fraction of the stance size (or 1e-9 m) coincide.
 COINCIDENT_TOL = 1e-9
 
 _CONTACT_KEYS = {"name", "position", "normal", "mu", "max_normal_force"}
 _STANCE_KEYS = {"contacts", "mu", "wrench", "body", "linear_constraints"}
-
-
-def _array(value: Any, shape: tuple[int, ...], what: str, contact: int | None = None
-           ) -> NDArray[np.float64]:
-    try:
-        if np.asarray(value).dtype.kind not in "fiub":
-            raise TypeError("not numbers")
-        a = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exn:
-        raise StanceFormatError(f"{what} must be numbers of shape {shape}", contact) from exn
-    if a.shape != shape:
-        raise StanceFormatError(f"{what} must have shape {shape}, got {a.shape}", contact)
-    if not np.all(np.isfinite(a)):
-        raise StanceError(f"{what} has non-finite values", contact)
-    a.setflags(write=False)
-    return a
-
-
-def _positive(value: Any, what: str, contact: int | None) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError) as exn:
-        raise StanceFormatError(f"{what} must be a number, got {value!r}", contact) from exn
-    if not np.isfinite(x) or x <= 0:
-        raise StanceError(f"{what} must be positive and finite, got {value!r}", contact)
-    return x
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,17 +63,18 @@ class Contact:
     max_normal_force: float | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "name", str(self.name))
-        object.__setattr__(self, "position", _array(self.position, (3,), "position"))
-        object.__setattr__(self, "normal", _array(self.normal, (3,), "normal"))
-        if np.linalg.norm(self.normal) < 1e-12:
-            raise StanceError("normal is zero; give the outward terrain normal")
+        name = self.name if isinstance(self.name, str) else str(self.name)
+        object.__setattr__(self, "name", contact_name(name))
+        object.__setattr__(self, "position", numbers(self.position, (3,), "position", "length"))
+        object.__setattr__(self, "normal", numbers(self.normal, (3,), "normal", "normal"))
+        if np.linalg.norm(self.normal) < MIN_NORMAL_LENGTH:
+            raise StanceError(f"normal is zero (length below {MIN_NORMAL_LENGTH:g}); "
+                              "give the outward terrain normal")
         if self.mu is not None:
-            object.__setattr__(self, "mu", _positive(self.mu, "mu", None))
+            object.__setattr__(self, "mu", number(self.mu, "mu", "mu"))
         if self.max_normal_force is not None:
-            object.__setattr__(
-                self, "max_normal_force", _positive(self.max_normal_force, "max_normal_force", None)
-            )
+            object.__setattr__(self, "max_normal_force",
+                               number(self.max_normal_force, "max_normal_force", "force"))
 
     @property
     def unit_normal(self) -> NDArray[np.float64]:
@@ -119,19 +103,16 @@ class LinearConstraints:
     b: NDArray[np.float64]
 
     def __post_init__(self) -> None:
-        try:
-            A = np.array(self.A, dtype=float, ndmin=2)
-            b = np.array(self.b, dtype=float, ndmin=1)
-        except (TypeError, ValueError) as exn:
-            raise StanceFormatError("linear_constraints A and b must be numbers") from exn
-        if A.ndim != 2 or b.ndim != 1 or A.shape[0] != b.shape[0]:
+        A = numbers(self.A, ("k", "3n"), "linear_constraints.A", "constraint_row")
+        b = numbers(self.b, ("k",), "linear_constraints.b", "constraint_bound")
+        if A.shape[0] != b.shape[0] or A.shape[0] == 0:
             raise StanceFormatError(
-                f"linear_constraints: A must be (k, 3n) and b (k,), got {A.shape} and {b.shape}"
+                f"linear_constraints: A must be (k, 3n) and b (k,) with k >= 1, "
+                f"got {A.shape} and {b.shape}"
             )
-        if not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):
-            raise StanceError("linear_constraints have non-finite values")
-        A.setflags(write=False)
-        b.setflags(write=False)
+        if A.shape[0] > MAX_CONSTRAINT_ROWS:
+            raise StanceError(f"linear_constraints has {A.shape[0]} rows, beyond the limit "
+                              f"{MAX_CONSTRAINT_ROWS} (docs/stance-format.md, Limits)")
         object.__setattr__(self, "A", A)
         object.__setattr__(self, "b", b)
 
@@ -172,8 +153,11 @@ class Stance:
         object.__setattr__(self, "contacts", contacts)
         if len(contacts) < 2:
             raise StanceError(f"a stance needs at least 2 contacts, got {len(contacts)}")
+        if len(contacts) > MAX_CONTACTS:
+            raise StanceError(f"a stance has at most {MAX_CONTACTS} contacts, got "
+                              f"{len(contacts)} (docs/stance-format.md, Limits)")
         if self.mu is not None:
-            object.__setattr__(self, "mu", _positive(self.mu, "mu", None))
+            object.__setattr__(self, "mu", number(self.mu, "mu", "mu"))
         for i, c in enumerate(contacts):
             if not isinstance(c, Contact):
                 raise StanceError("not a Contact", i)
@@ -187,7 +171,10 @@ class Stance:
             raise StanceFormatError("give exactly one of wrench and body")
         if self.body is not None:
             object.__setattr__(self, "wrench", self.body.wrench())
-        wrench = _array(self.wrench, (6,), "wrench")
+        what = "wrench (from body)" if self.body is not None else "wrench"
+        wrench = numbers(self.wrench, (6,), what, None)
+        numbers(wrench[:3], (3,), f"{what}: the force part", "force")
+        numbers(wrench[3:], (3,), f"{what}: the moment part", "moment")
         object.__setattr__(self, "wrench", wrench)
         pos = np.array([c.position for c in contacts])
         tol = COINCIDENT_TOL * max(1.0, float(np.ptp(pos, axis=0).max()))
@@ -328,6 +315,9 @@ class Stance:
             )
         if "contacts" not in data or not isinstance(data["contacts"], list):
             raise StanceFormatError("'contacts' must be a list of contact objects")
+        if len(data["contacts"]) > MAX_CONTACTS:
+            raise StanceError(f"a stance has at most {MAX_CONTACTS} contacts, got "
+                              f"{len(data['contacts'])} (docs/stance-format.md, Limits)")
         contacts = []
         for i, c in enumerate(data["contacts"]):
             if not isinstance(c, dict):
@@ -343,7 +333,8 @@ class Stance:
                     raise StanceFormatError(f"missing {key!r}", i)
             try:
                 contacts.append(Contact(
-                    c.get("name", f"c{i}"), c["position"], c["normal"],
+                    contact_name(c["name"]) if "name" in c else f"c{i}",
+                    c["position"], c["normal"],
                     c.get("mu"), c.get("max_normal_force"),
                 ))
             except StanceError as exn:
@@ -360,18 +351,17 @@ class Stance:
 
     @classmethod
     def from_json(cls, source: str | Path) -> Stance:
-        """Read a stance file (a path) or a JSON string starting with ``{``."""
+        """Read a stance file (a path) or a JSON string starting with ``{``.
+
+        A file must be UTF-8 JSON (RFC 8259) of at most
+        :data:`~forcedist.model.limits.MAX_FILE_BYTES`: a byte-order mark, another
+        encoding, ``NaN``/``Infinity`` and a key given twice in one object are
+        refused (:class:`~forcedist.errors.StanceFormatError`).
+        """
         text = str(source)
         if not text.lstrip().startswith("{"):
-            try:
-                text = Path(source).read_text()
-            except OSError as exn:
-                raise StanceFormatError(f"cannot read stance file {source}: {exn}") from exn
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exn:
-            raise StanceFormatError(f"malformed JSON: {exn}") from exn
-        return cls.from_dict(data)
+            text = read_json_text(source)
+        return cls.from_dict(parse_json(text))
 
     def to_json(self, path: str | Path | None = None, indent: int | None = 2) -> str:
         """The stance as JSON text; written to ``path`` too when given."""
@@ -385,3 +375,76 @@ class Stance:
 
     def __hash__(self) -> int:
         return hash(json.dumps(self.to_dict(), sort_keys=True))
+
+
+_BOMS = {b"\xef\xbb\xbf": "UTF-8", b"\xff\xfe": "UTF-16", b"\xfe\xff": "UTF-16"}
+
+
+def read_json_text(source: str | Path) -> str:
+    """The text of a stance file: a regular file, at most MAX_FILE_BYTES, UTF-8 without BOM."""
+    path = Path(source)
+    try:
+        if not path.is_file():
+            reason = "no such file" if not path.exists() else "not a regular file"
+            raise StanceFormatError(f"cannot read stance file {source}: {reason}")
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise StanceFormatError(f"stance file {source} has {size} bytes, beyond the limit "
+                                    f"{MAX_FILE_BYTES} (docs/stance-format.md, Limits)")
+        raw = path.read_bytes()
+    except OSError as exn:
+        raise StanceFormatError(f"cannot read stance file {source}: {exn.strerror or exn}") from exn
+    for bom, encoding in _BOMS.items():
+        if raw.startswith(bom):
+            raise StanceFormatError(f"stance file {source} starts with a {encoding} byte-order "
+                                    "mark; stance files are UTF-8 JSON without one "
+                                    "(RFC 8259): save it as UTF-8")
+    if b"\x00" in raw:
+        raise StanceFormatError(f"stance file {source} holds NUL bytes (UTF-16, UTF-32 or "
+                                "binary?); stance files are UTF-8 JSON text: save it as UTF-8")
+    if not raw.strip():
+        raise StanceFormatError(f"stance file {source} is empty")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exn:
+        raise StanceFormatError(f"stance file {source} is not UTF-8 (byte 0x{raw[exn.start]:02x} "
+                                f"at offset {exn.start}); stance files are UTF-8 JSON: "
+                                "save it as UTF-8") from exn
+
+
+def _no_constant(name: str) -> Any:
+    raise StanceFormatError(f"{name} is not a JSON number (RFC 8259); stance numbers are finite")
+
+
+def _float(text: str) -> float:
+    x = float(text)
+    if not np.isfinite(x):
+        raise StanceFormatError(f"number {text} is out of range of a double")
+    return x
+
+
+def _int(text: str) -> int:
+    if len(text.lstrip("-")) > 20:
+        raise StanceFormatError(f"integer {text[:12]}... ({len(text)} digits) is out of range")
+    return int(text)
+
+
+def _object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    d: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in d:
+            raise StanceFormatError(f"key {key!r} is given twice in one object; "
+                                    "give each key once")
+        d[key] = value
+    return d
+
+
+def parse_json(text: str) -> Any:
+    """Strict JSON (RFC 8259): no NaN or Infinity, no repeated keys, no huge integers."""
+    try:
+        return json.loads(text, parse_constant=_no_constant, parse_float=_float,
+                          parse_int=_int, object_pairs_hook=_object)
+    except json.JSONDecodeError as exn:
+        raise StanceFormatError(f"malformed JSON: {exn}") from exn
+    except RecursionError as exn:
+        raise StanceFormatError("malformed JSON: nested too deeply") from exn

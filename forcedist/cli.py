@@ -1,9 +1,11 @@
 """The ``forcedist`` command.
 
 Each sub-command is a pair of functions, ``_add_NAME(subparsers)`` and
-``_run_NAME(args) -> int``, listed in :data:`COMMANDS`.  Errors of the
-:mod:`forcedist.errors` hierarchy end the command with a one-line message
-and exit status 2; never a traceback.
+``_run_NAME(args) -> int``, listed in :data:`COMMANDS`.  Flags are checked
+before any work (:mod:`forcedist.arguments`).  Exit statuses (:data:`EXIT_CODES`):
+0 for a definite answer, 3 when an answer is ``inaccurate`` or ``error``, 2 for
+bad input (one line, ``forcedist: error: ...``), 1 for an internal error (one
+line; ``-v`` adds the traceback).  Never a traceback otherwise, never a warning.
 """
 
 from __future__ import annotations
@@ -11,22 +13,43 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
+import traceback
+import warnings
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, NoReturn
 
-from forcedist.errors import ForcedistError
+from forcedist import __version__
+from forcedist import arguments as arg
+from forcedist.errors import ForcedistError, InputError
 from forcedist.formulations.base import get_formulation, method_names
 from forcedist.model.solution import Solution
 from forcedist.model.stance import Stance
 from forcedist.solve import solve
 
+log = logging.getLogger(__name__)
+
 Adder = Callable[[Any], argparse.ArgumentParser]
 Runner = Callable[[argparse.Namespace], int]
+
+#: The exit statuses, as ``forcedist --help`` and the README list them.
+EXIT_CODES = {
+    0: "a definite answer (every status optimal, infeasible or unbounded)",
+    3: "an answer is inaccurate or error (a solver failed or fails forcedist's checks)",
+    2: "bad input: a file, flag or name (one line on stderr: forcedist: error: ...)",
+    1: "an internal error, a bug in forcedist (one line; -v shows the traceback)",
+}
+#: Statuses that are not a definite answer: the command exits 3.
+NOT_DEFINITE = ("inaccurate", "error")
 
 
 def _out(text: str = "") -> None:
     sys.stdout.write(text + "\n")
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
 
 
 # ----- solve ---------------------------------------------------------------
@@ -34,42 +57,43 @@ def _add_solve(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser(
         "solve", help="distribute a stance file's load over its contacts"
     )
-    p.add_argument("stance", help="stance file (JSON, see shared/stance-format.md)")
+    p.add_argument("stance", help="stance file (UTF-8 JSON, format and limits in "
+                   "docs/stance-format.md), or the JSON text itself")
     p.add_argument("--method", "-m", required=True, help="formulation name (forcedist methods)")
     p.add_argument("--friction", "-f", default=None,
-                   help="pyramid (default), cone, polyhedral-K or polyhedral-K-outer")
-    p.add_argument("--solver", "-s", default=None, help="solver route, or 'all'")
+                   help="pyramid (default), cone, polyhedral-K or polyhedral-K-outer (K 3-64)")
+    p.add_argument("--solver", "-s", default=None,
+                   help="solver route (forcedist solvers), or 'all'; closed-form methods "
+                        "take none")
     p.add_argument("--option", "-o", action="append", default=[], metavar="KEY=VALUE",
-                   help="method option (VALUE parsed as JSON when it can be)")
+                   help="method option (forcedist methods --options; VALUE parsed as JSON "
+                        "when it can be)")
     p.add_argument("--json", action="store_true", help="print the solve output as JSON")
     return p
 
 
-def _parse_options(pairs: Sequence[str]) -> dict[str, Any]:
-    from forcedist.errors import OptionError
-
-    options: dict[str, Any] = {}
-    for pair in pairs:
-        if "=" not in pair:
-            raise OptionError(f"option {pair!r} must be KEY=VALUE")
-        key, value = pair.split("=", 1)
-        try:
-            options[key.strip()] = json.loads(value)
-        except json.JSONDecodeError:
-            options[key.strip()] = value
-    return options
-
-
-def _solver_routes(method: str, friction: str | None, solver: str | None) -> list[str | None]:
-    if solver != "all":
-        return [solver]
-    formulation = get_formulation(method)
-    if not formulation.optimiser:
-        return [None]
+def _solver_routes(method: str, friction: str | None, solver: str | None,
+                   options: dict[str, Any]) -> list[str | None]:
+    """The routes to run, each flag checked before the stance is read."""
+    from forcedist.formulations.parametrised import ConvexFormulation
     from forcedist.model.friction import get_friction
-    from forcedist.solvers import capable_solvers
+    from forcedist.solvers import capable_solvers, get_route
 
-    return list(capable_solvers(formulation.problem_class_for(get_friction(friction))))
+    formulation = get_formulation(method)
+    model = get_friction(friction)
+    formulation.check_options(options)
+    arg.check_option_values(options)
+    if solver is not None and not formulation.optimiser and solver != "all":
+        raise InputError(f"method {method!r} is closed-form: it takes no solver "
+                         f"(drop --solver {solver})")
+    if solver is not None and solver != "all":
+        get_route(solver)  # an unknown name fails here, with the valid ones
+        return [solver]
+    if solver is None or not formulation.optimiser:
+        return [None]
+    if isinstance(formulation, ConvexFormulation):
+        return list(capable_solvers(formulation.problem_class_for(model, **options)))
+    return list(capable_solvers(formulation.problem_class_for(model)))
 
 
 def _table(solutions: Sequence[Solution], stance: Stance) -> str:
@@ -102,23 +126,26 @@ def _table(solutions: Sequence[Solution], stance: Stance) -> str:
 
 
 def _run_solve(args: argparse.Namespace) -> int:
+    options = arg.key_values(args.option, "option")
+    routes = _solver_routes(args.method, args.friction, args.solver, options)
     stance = Stance.from_json(args.stance)
-    options = _parse_options(args.option)
     solutions = [
         solve(stance, args.method, friction=args.friction, solver=route, **options)
-        for route in _solver_routes(args.method, args.friction, args.solver)
+        for route in routes
     ]
     if args.json:
         payload: Any = [s.to_dict() for s in solutions]
         _out(json.dumps(payload[0] if args.solver != "all" else payload, indent=2))
     else:
         _out(_table(solutions, stance))
-    return 0
+    return 3 if any(s.status in NOT_DEFINITE for s in solutions) else 0
 
 
 # ----- methods ---------------------------------------------------------------
 def _add_methods(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser("methods", help="list the registered methods")
+    p.add_argument("--options", action="store_true",
+                   help="also list each method's options (solve -o KEY=VALUE)")
     return p
 
 
@@ -131,6 +158,12 @@ def _run_methods(args: argparse.Namespace) -> int:
     for name, f in rows:
         classes = "/".join(dict.fromkeys([f.problem_class_for(PYRAMID), f.problem_class_for(CONE)]))
         _out(f"{name:<{width}}  {classes:<14}  {f.paper}: {f.description}")
+        if args.options:
+            key_width = max((len(k) for k in f.options), default=0)
+            for key, text in sorted(f.options.items()):
+                _out(f"{'':<{width}}    -o {key:<{key_width}}  {text}")
+            if not f.options:
+                _out(f"{'':<{width}}    (no options)")
     return 0
 
 
@@ -209,36 +242,44 @@ def _add_walk(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser(
         "walk", help="write the stances of a robot's walk over terrain (stance files + index)"
     )
+    limits = arg.WALK_LIMITS
     p.add_argument("--robot", "-r", default="asv", help="robot name (forcedist robots) or URDF")
     p.add_argument("--terrain", "-t", default="rough", help="flat, slope, steps or rough")
-    p.add_argument("--seed", type=int, default=0, help="rough terrain seed")
+    p.add_argument("--seed", type=arg.integer(0, arg.MAX_SEED), default=0,
+                   help="rough terrain seed (default 0)")
     p.add_argument("--terrain-param", action="append", default=[], metavar="KEY=VALUE",
-                   help="terrain parameter, e.g. rms=0.1 (repeatable)")
+                   help="terrain parameter, e.g. rms=0.05 (repeatable; names and ranges in "
+                        "forcedist/robots/README.md)")
     p.add_argument("--gait", "-g", default="wave", help="wave, crawl, trot or stand")
     p.add_argument("--trajectory", default="paper",
                    help="paper, paper-quintic, constant-velocity, turning or rest")
-    p.add_argument("--duration", type=float, default=3.0, help="seconds (default 3)")
-    p.add_argument("--mu", type=float, default=0.4, help="friction coefficient (default 0.4)")
-    p.add_argument("--grid-dt", type=float, default=None, help="also sample every DT seconds")
-    p.add_argument("--duty-factor", default=None, type=_duty_factor,
-                   help="gait duty factor, or 'variable' (constant stroke as the body accelerates)")
-    p.add_argument("--period", type=float, default=1.5, help="gait cycle time (s)")
+    p.add_argument("--duration", type=arg.number(*limits["duration"], lo_open=True, unit="s"),
+                   default=3.0, help="seconds, up to 600 (default 3)")
+    p.add_argument("--mu", type=arg.number(*limits["mu"], lo_open=True), default=0.4,
+                   help="friction coefficient in (0, 100] (default 0.4)")
+    p.add_argument("--grid-dt", type=arg.number(*limits["grid_dt"], unit="s"), default=None,
+                   help="also sample every DT seconds (at least 0.001)")
+    p.add_argument("--duty-factor", default=None, type=arg.duty_factor,
+                   help="gait duty factor in (0, 1], or 'variable' (constant stroke as the "
+                        "body accelerates)")
+    p.add_argument("--period", type=arg.number(*limits["period"], unit="s"), default=1.5,
+                   help="gait cycle time, 0.1-60 s (default 1.5)")
     p.add_argument("--no-torque-limits", action="store_true",
                    help="omit the joint-torque rows (linear_constraints)")
-    p.add_argument("--out", "-o", required=True, help="output folder")
+    p.add_argument("--out", "-o", required=True, type=arg.output_folder,
+                   help="output folder (created if missing; its stance-*.json are replaced)")
     return p
-
-
-def _duty_factor(value: str) -> float | str:
-    """``--duty-factor``: a number or ``variable``."""
-    return value if value == "variable" else float(value)
 
 
 def _run_walk(args: argparse.Namespace) -> int:
     from forcedist.robots import load, make_terrain, walk, walk_scale, write_walk
+    from forcedist.robots.terrain import check_terrain_params
 
+    arg.check_walk(args.duration, args.period, args.grid_dt)
+    params = check_terrain_params(args.terrain,
+                                  arg.key_values(args.terrain_param, "terrain parameter"))
     robot = load(args.robot)
-    terrain = make_terrain(args.terrain, seed=args.seed, **_parse_options(args.terrain_param))
+    terrain = make_terrain(args.terrain, seed=args.seed, **params)
     samples = walk(robot, terrain, gait=args.gait, trajectory=args.trajectory,
                    duration=args.duration, mu=args.mu, grid_dt=args.grid_dt,
                    duty_factor=args.duty_factor, period=args.period,
@@ -250,7 +291,10 @@ def _run_walk(args: argparse.Namespace) -> int:
             "duration": args.duration, "mu": args.mu, "grid_dt": args.grid_dt,
             "duty_factor": args.duty_factor, "period": args.period,
             "torque_limits": not args.no_torque_limits}
-    index = write_walk(samples, args.out, meta)
+    try:
+        index = write_walk(samples, args.out, meta)
+    except OSError as exn:
+        raise InputError(f"cannot write the walk to {args.out}: {exn.strerror or exn}") from exn
     counts = sorted({len(s.support) for s in samples})
     _out(f"{len(samples)} stances of {robot.name} on {terrain.name} terrain "
          f"({min(counts)}-{max(counts)} contacts, peak load "
@@ -280,19 +324,40 @@ def _run_robots(args: argparse.Namespace) -> int:
 def _add_bench(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser(
         "bench", help="time cached parametrised re-solves against fresh cvxpy builds")
-    p.add_argument("--json", metavar="FILE", help="also write the table as JSON")
-    p.add_argument("--repeats", type=int, default=30, help="perturbed stances per row")
-    p.add_argument("--fresh", type=int, default=10, help="fresh builds per row")
+    p.add_argument("--json", metavar="FILE", type=arg.output_file,
+                   help="also write the table as JSON")
+    p.add_argument("--repeats", type=arg.integer(*arg.BENCH_LIMITS["repeats"]), default=30,
+                   help="perturbed stances per row (2-10000, default 30)")
+    p.add_argument("--fresh", type=arg.integer(*arg.BENCH_LIMITS["fresh"]), default=10,
+                   help="fresh builds per row (1-1000, default 10)")
     p.add_argument("--method", action="append", help="only this formulation (repeatable)")
     p.add_argument("--solver", action="append", help="only this route (repeatable)")
     p.add_argument("--friction", action="append", help="friction models (default pyramid, cone)")
     return p
 
 
+def _check_bench(args: argparse.Namespace) -> None:
+    """Method, solver and friction names of ``forcedist bench``, before it starts."""
+    from forcedist.formulations.parametrised import ConvexFormulation
+    from forcedist.model.friction import get_friction
+    from forcedist.solvers import get_route
+
+    for method in args.method or ():
+        if not isinstance(get_formulation(method), ConvexFormulation):
+            raise InputError(f"bench times optimisation formulations; {method!r} is "
+                             "closed-form")
+    for route in args.solver or ():
+        get_route(route)
+    for friction in args.friction or ():
+        get_friction(friction)
+
+
 def _run_bench(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from forcedist import bench
+
+    _check_bench(args)
 
     _out(bench.HEADER + "   (ms)")
     rows = bench.run(args.repeats, args.fresh, args.method, args.friction or ("pyramid", "cone"),
@@ -320,28 +385,79 @@ COMMANDS: dict[str, tuple[Adder, Runner]] = {
 }
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line: ``forcedist: error: ...``."""
+
+    def error(self, message: str) -> NoReturn:
+        command = self.prog.removeprefix("forcedist").strip()
+        where = f"{command}: " if command else ""
+        self.exit(2, f"forcedist: error: {where}{_one_line(message)} "
+                     f"(see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
-    parser = argparse.ArgumentParser(
-        prog="forcedist", description="Force distribution for walking vehicles and grasps."
+    epilog = "exit status:\n" + "\n".join(f"  {code}  {text}" for code, text in EXIT_CODES.items())
+    parser = _Parser(
+        prog="forcedist", description="Force distribution for walking vehicles and grasps.",
+        epilog=epilog + "\n\nStance files: docs/stance-format.md (format, limits).",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("--verbose", "-v", action="store_true", help="log at INFO level")
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser.add_argument("--verbose", "-v", action="store_true",
+                        help="log at INFO level; show the traceback of an internal error")
+    parser.add_argument("--version", action="version", version=f"forcedist {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for add, _ in COMMANDS.values():
         add(sub)
     return parser
 
 
+def _run(args: argparse.Namespace) -> int:
+    """Run the command; warnings are logged (shown with -v), never printed."""
+    with warnings.catch_warnings(record=True) as caught:
+        try:
+            return COMMANDS[args.command][1](args)
+        finally:
+            for w in caught:
+                log.log(logging.WARNING if args.verbose else logging.DEBUG,
+                        "%s: %s (%s:%s)", w.category.__name__, w.message, w.filename, w.lineno)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``forcedist`` command; returns the exit status."""
-    args = build_parser().parse_args(argv)
+    """Entry point of the ``forcedist`` command; returns the exit status (:data:`EXIT_CODES`)."""
+    for stream in (sys.stdout, sys.stderr):
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exn:  # --help, --version and usage errors
+        return exn.code if isinstance(exn.code, int) else 2
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
     try:
-        return COMMANDS[args.command][1](args)
-    except ForcedistError as exn:
-        sys.stderr.write(f"forcedist: error: {exn}\n")
+        return _run(args)
+    except InputError as exn:
+        sys.stderr.write(f"forcedist: error: {_one_line(str(exn))}\n")
         return 2
+    except ForcedistError as exn:  # a back-end failed: no definite answer
+        sys.stderr.write(f"forcedist: error: {_one_line(str(exn))}\n")
+        return 3
+    except KeyboardInterrupt:
+        sys.stderr.write("forcedist: interrupted\n")
+        return 130
+    except BrokenPipeError:  # the reader left (forcedist methods | head): stop quietly
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+        return 0
+    except Exception as exn:
+        if args.verbose:
+            traceback.print_exc()
+        sys.stderr.write(f"forcedist: internal error: {type(exn).__name__}: "
+                         f"{_one_line(str(exn))[:500]} (a bug in forcedist: please report it; "
+                         "-v shows the traceback)\n")
+        return 1
 
 
 if __name__ == "__main__":

@@ -46,7 +46,7 @@ def solve(
         ``"polyhedral-K[-outer]"``; closed-form methods are checked against it.
     solver
         A solver route name, or ``None`` for a reliable default for the problem
-        class; ignored by closed-form methods.
+        class; closed-form methods take none (a name is an ``InputError``).
     tolerances
         What "verified" means; :class:`forcedist.model.Tolerances` defaults.
     **options
@@ -60,12 +60,16 @@ def solve(
     Raises
     ------
     InputError
-        Bad input: an unknown method, solver, friction model or option, or a
-        stance the method cannot handle (e.g. collinear contacts).
+        Bad input: an unknown method, solver, friction model or option, a solver
+        for a closed-form method, or a stance the method cannot handle (e.g.
+        collinear contacts).
     """
     if not isinstance(stance, Stance):
         raise InputError(f"stance must be a forcedist.Stance, got {type(stance).__name__}")
     formulation = get_formulation(method)
+    if solver is not None and not formulation.optimiser:
+        raise InputError(f"method {method!r} is closed-form: it takes no solver "
+                         f"(got solver={solver!r}; leave it out)")
     model = get_friction(friction)
     formulation.check_options(options)
     try:

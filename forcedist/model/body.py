@@ -84,7 +84,8 @@ class RigidBody:
                                                    kind))
         if not np.allclose(self.inertia, self.inertia.T, rtol=1e-9, atol=1e-12):
             raise StanceError("body.inertia must be symmetric")
-        norm = np.linalg.norm(self.orientation) if np.abs(self.orientation).max() < 2 else np.inf
+        big = float(np.abs(self.orientation).max()) >= 2  # and whose square might overflow
+        norm = np.inf if big else float(np.linalg.norm(self.orientation))
         if abs(norm - 1.0) > 1e-6:
             raise StanceError(f"body.orientation must be a unit quaternion, its norm is {norm:g}")
 

@@ -156,6 +156,9 @@ PYRAMID = Polyhedral(4)
 CONE = Cone()
 
 _NAME = re.compile(r"^polyhedral-(\d+)(-outer)?$")
+#: Facet counts a polyhedral cone may have (``polyhedral-K``): beyond 64 facets the
+#: inscribed cone is within 0.12 % of the exact one; use ``cone`` instead.
+MIN_FACETS, MAX_FACETS = 3, 64
 
 
 def friction_names() -> list[str]:
@@ -166,7 +169,13 @@ def friction_names() -> list[str]:
 def get_friction(model: str | FrictionModel | None) -> FrictionModel:
     """A friction model from its name: ``pyramid``, ``cone``, ``polyhedral-K[-outer]``.
 
-    ``None`` gives the paper's pyramid.
+    ``None`` gives the paper's pyramid; K runs from 3 to 64
+    (:data:`MIN_FACETS`, :data:`MAX_FACETS`).
+
+    Raises
+    ------
+    UnknownFrictionError
+        An unknown name, or K out of range (the message gives the range).
     """
     if model is None:
         return PYRAMID
@@ -176,7 +185,14 @@ def get_friction(model: str | FrictionModel | None) -> FrictionModel:
         return PYRAMID
     if model == "cone":
         return CONE
+    if not isinstance(model, str):
+        raise UnknownFrictionError(repr(model), friction_names())
     m = _NAME.match(model)
-    if m and int(m.group(1)) >= 3:
-        return Polyhedral(int(m.group(1)), outer=bool(m.group(2)))
-    raise UnknownFrictionError(model, friction_names())
+    digits = (m.group(1).lstrip("0") or "0") if m else ""
+    if m and len(digits) <= 3 and MIN_FACETS <= int(digits) <= MAX_FACETS:
+        return Polyhedral(int(digits), outer=bool(m.group(2)))
+    exn = UnknownFrictionError(model, friction_names())
+    if m:
+        exn.args = (f"friction model {model[:40]!r}: polyhedral-K takes K from {MIN_FACETS} "
+                    f"to {MAX_FACETS} (use cone for the exact cone)",)
+    raise exn

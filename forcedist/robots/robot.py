@@ -10,10 +10,16 @@ kinematics) are in :mod:`forcedist.robots.kinematics`.
 
 from __future__ import annotations
 
+import contextlib
 import logging
+import os
 import re
+import sys
+import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 import pinocchio as pin
@@ -251,7 +257,58 @@ def build_model(urdf: str | Path) -> pin.Model:
     path = Path(urdf)
     if not path.is_file():
         raise InputError(f"no URDF file at {path}")
+    _check_urdf_xml(path)
+    with tempfile.TemporaryFile() as printed:
+        failure: Exception | None = None
+        with _file_descriptor_2(printed):
+            try:
+                model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
+            except (RuntimeError, ValueError) as exn:
+                failure = exn
+        printed.seek(0)
+        lines = printed.read().decode("utf-8", "replace").splitlines()
+    said = [line.split("Error:", 1)[1].strip() for line in lines if "Error:" in line]
+    if failure is not None:
+        detail = f" ({'; '.join(said)})" if said else ""
+        raise InputError(f"cannot read URDF {path}: {failure}{detail}") from failure
+    for line in lines:
+        log.info("urdfdom: %s", line)
+    return model
+
+
+@contextlib.contextmanager
+def _file_descriptor_2(file: IO[bytes]) -> Iterator[None]:
+    """Send what C++ code prints on file descriptor 2 (urdfdom's errors) to ``file``."""
+    sys.stderr.flush()
+    saved = os.dup(2)
     try:
-        return pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
-    except (RuntimeError, ValueError) as exn:
-        raise InputError(f"cannot read URDF {path}: {exn}") from exn
+        os.dup2(file.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+#: Largest URDF file read (bytes).
+MAX_URDF_BYTES = 64 * 2**20
+
+
+def _check_urdf_xml(path: Path) -> None:
+    """Refuse a file that is not XML with a ``<robot>`` root before Pinocchio reads it.
+
+    urdfdom prints its parse errors straight to the terminal (file descriptor 2),
+    around any message of ours: checked here first, a bad file gives one clean line.
+    """
+    import xml.etree.ElementTree as ET
+
+    try:
+        if path.stat().st_size > MAX_URDF_BYTES:
+            raise InputError(f"URDF {path} is larger than {MAX_URDF_BYTES} bytes")
+        root = ET.parse(path).getroot()
+    except ET.ParseError as exn:
+        raise InputError(f"cannot read URDF {path}: not XML ({exn})") from exn
+    except OSError as exn:
+        raise InputError(f"cannot read URDF {path}: {exn.strerror or exn}") from exn
+    if root.tag != "robot":
+        raise InputError(f"cannot read URDF {path}: its root element is <{root.tag}>, "
+                         "not <robot>")

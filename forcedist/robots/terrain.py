@@ -238,18 +238,67 @@ class Rough(Terrain):
 
 TERRAINS: dict[str, type[Terrain]] = {t.name: t for t in (Flat, Slope, Steps, Rough)}
 
+#: The parameters :func:`make_terrain` takes per terrain: (type, lowest, highest, unit).
+#: The bounds keep every terrain a height field a walking robot can stand on and a
+#: computation that stays finite (issue 13: no parameter reaches numpy unchecked).
+PARAMETERS: dict[str, dict[str, tuple[type, float, float, str]]] = {
+    "flat": {"level": (float, -1e4, 1e4, "m")},
+    "slope": {"angle_deg": (float, -79.9, 79.9, "degrees"),
+              "direction_deg": (float, -360.0, 360.0, "degrees")},
+    "steps": {"rise": (float, -10.0, 10.0, "m"), "run": (float, 0.01, 1e3, "m"),
+              "start": (float, -1e4, 1e4, "m")},
+    "rough": {"rms": (float, 0.0, 10.0, "m"), "correlation_length": (float, 0.01, 1e3, "m"),
+              "modes": (int, 1, 4096, "")},
+}
+#: Seeds of the rough terrain (numpy's generator takes non-negative integers).
+MAX_SEED = 2**32 - 1
+
+
+def check_terrain_params(name: str, params: dict[str, Any]) -> dict[str, Any]:
+    """The parameters of terrain ``name``, checked for name, type and range.
+
+    Raises
+    ------
+    UnknownNameError
+        An unknown terrain.
+    InputError
+        An unknown parameter (the message lists the valid ones), a value that is
+        not a number (an integer for ``modes``) or lies out of its range.
+    """
+    if name not in TERRAINS:
+        raise UnknownNameError("terrain", name, TERRAINS)
+    table = PARAMETERS[name]
+    checked: dict[str, Any] = {}
+    for key, value in params.items():
+        if key not in table:
+            hint = " (the seed has a flag and a spec key of its own)" if key == "seed" else ""
+            raise InputError(f"terrain {name!r} has no parameter {key!r}{hint}; valid "
+                             f"parameters: {', '.join(sorted(table)) or '(none)'}")
+        kind, lo, hi, unit = table[key]
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if kind is int:
+            ok = ok and float(value).is_integer()
+        if not ok:
+            want = "an integer" if kind is int else "a number"
+            raise InputError(f"terrain {name!r}: {key} must be {want}, got {value!r}")
+        if not lo <= value <= hi:  # False for NaN
+            raise InputError(f"terrain {name!r}: {key} must lie in [{lo:g}, {hi:g}]"
+                             f"{' ' + unit if unit else ''}, got {value!r}")
+        checked[key] = kind(value)
+    return checked
+
 
 def make_terrain(name: str, seed: int = 0, **params: Any) -> Terrain:
     """A terrain by name: ``flat``, ``slope``, ``steps`` or ``rough`` (+ its parameters).
 
-    ``seed`` matters only for ``rough``; the others ignore it.
+    ``seed`` matters only for ``rough``; the others ignore it.  The parameters
+    (:data:`PARAMETERS`) are checked by :func:`check_terrain_params`.
     """
-    if name not in TERRAINS:
-        raise UnknownNameError("terrain", name, TERRAINS)
+    checked = check_terrain_params(name, params)
     cls = TERRAINS[name]
-    try:
-        if cls is Rough:
-            return Rough(seed=int(seed), **params)
-        return cls(**params)
-    except TypeError as exn:
-        raise InputError(f"terrain {name!r}: {exn}") from exn
+    if cls is Rough:
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) \
+                or not 0 <= seed <= MAX_SEED:
+            raise InputError(f"terrain seed must be an integer in [0, {MAX_SEED}], got {seed!r}")
+        return Rough(seed=int(seed), **checked)
+    return cls(**checked)

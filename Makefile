@@ -11,29 +11,40 @@ STAMP  := $(VENV)/.installed
 
 install: $(STAMP)
 
+# Installs into .venv only (pip inside the venv, forcedist editable with its dev extra);
+# redone when pyproject.toml changes.
 $(STAMP): pyproject.toml
+	@echo "==> install: $(VENV) (python -m venv, then pip install -e '.[dev]' into it)"
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
 	touch $(STAMP)
 
 lint: install
+	@echo "==> lint: ruff check forcedist tests"
 	$(BIN)/ruff check forcedist tests
 
 typecheck: install
+	@echo "==> types: mypy forcedist (about a minute from a cold cache)"
 	$(BIN)/mypy forcedist
 
 pytest: install
+	@echo "==> tests: pytest -rs (the whole suite; skips are listed at the end)"
 	$(BIN)/python -m pytest -rs
 
 test: install chromium lint typecheck pytest
+	@echo "==> make test: lint, types and tests passed"
 
-# The report's browser test needs headless Chromium (Debian's package).
+# The report's browser test needs headless Chromium (Debian's package). Installed only
+# when /usr/bin/chromium is missing: chromium and the packages it depends on, nothing
+# else (no recommends, no upgrade of what is installed).
 chromium:
-	@test -x /usr/bin/chromium || { \
-	  echo "installing Debian's chromium for the report's browser test"; \
+	@echo "==> chromium: for the report's browser test"
+	@test -x /usr/bin/chromium && echo "    /usr/bin/chromium is there: nothing to install" || { \
+	  echo "    installing Debian's chromium (apt-get install --no-install-recommends)"; \
 	  SUDO=$$(test "$$(id -u)" -eq 0 || echo sudo); \
-	  $$SUDO apt-get update -qq && $$SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; }
+	  $$SUDO apt-get update -qq && $$SUDO env DEBIAN_FRONTEND=noninteractive \
+	    apt-get install -y -qq --no-install-recommends --no-upgrade chromium; }
 
 study: install
 	$(BIN)/forcedist study kumar-waldron-1990 --workers 2   # renders the report at the end

@@ -1,11 +1,14 @@
 """forcedist: force distribution for walking vehicles and grasps.
 
 >>> import forcedist
->>> stance = forcedist.Stance.from_json("stance.json")      # doctest: +SKIP
->>> forcedist.solve(stance, "equilibrating").forces          # doctest: +SKIP
+>>> stance = forcedist.Stance.from_json(forcedist.data.path("asv-uneven.json"))
+>>> forcedist.solve(stance, "equilibrating").forces.shape
+(5, 3)
+
+Stance files: ``docs/stance-format.md`` (the format, its limits, the solve output).
 """
 
-from forcedist import errors
+from forcedist import data, errors
 from forcedist.formulations.base import get_formulation, method_names
 from forcedist.model import (
     Contact,
@@ -32,6 +35,7 @@ __all__ = [
     "Stance",
     "Tolerances",
     "__version__",
+    "data",
     "errors",
     "get_formulation",
     "get_friction",

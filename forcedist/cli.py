@@ -161,9 +161,9 @@ def _run_methods(args: argparse.Namespace) -> int:
         if args.options:
             key_width = max((len(k) for k in f.options), default=0)
             for key, text in sorted(f.options.items()):
-                _out(f"{'':<{width}}    -o {key:<{key_width}}  {text}")
+                _out(f"    -o {key:<{key_width}}  {text}")
             if not f.options:
-                _out(f"{'':<{width}}    (no options)")
+                _out("    (no options)")
     return 0
 
 
@@ -420,7 +420,8 @@ def _run(args: argparse.Namespace) -> int:
         finally:
             for w in caught:
                 log.log(logging.WARNING if args.verbose else logging.DEBUG,
-                        "%s: %s (%s:%s)", w.category.__name__, w.message, w.filename, w.lineno)
+                        "python warning %s: %s (%s:%s)", w.category.__name__, w.message,
+                        w.filename, w.lineno)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,4 +1,4 @@
-"""Metrics of a contact force set, as ``shared/stance-format.md`` defines them.
+"""Metrics of a contact force set, as ``docs/stance-format.md`` defines them.
 
 Residuals are relative and independent of the world origin: the force
 residual over |f|, the moment residual about the contacts' centroid over

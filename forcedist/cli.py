@@ -49,7 +49,9 @@ def _out(text: str = "") -> None:
 
 
 def _one_line(text: str) -> str:
-    return " ".join(str(text).split())
+    """A message as one line of printable text (control characters escaped)."""
+    line = " ".join(str(text).split())
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in line)
 
 
 # ----- solve ---------------------------------------------------------------

@@ -54,6 +54,12 @@ def _limit(kind: str) -> str:
     return f"{bound:g}{' ' + unit if unit else ''}"
 
 
+def _beyond(x: Any, kind: str) -> str:
+    """A value beyond a limit, with the digits that show it is."""
+    text = f"{float(x):g}"
+    return repr(float(x)) if text == f"{LIMITS[kind][0]:g}" else text
+
+
 def _is_number(x: Any) -> bool:
     return (isinstance(x, (int, float, np.integer, np.floating))
             and not isinstance(x, (bool, np.bool_)))
@@ -130,7 +136,7 @@ def numbers(value: Any, shape: Sequence[int | str], what: str, kind: str | None,
     if not np.all(np.isfinite(a)):
         raise StanceError(f"{what} has non-finite values", contact)
     if kind is not None and a.size and float(np.abs(a).max()) > LIMITS[kind][0]:
-        raise StanceError(f"{what} has a value of magnitude {float(np.abs(a).max()):g}, "
+        raise StanceError(f"{what} has a value of magnitude {_beyond(np.abs(a).max(), kind)}, "
                           f"beyond the limit {_limit(kind)} (docs/stance-format.md, Limits)",
                           contact)
     a.setflags(write=False)
@@ -151,7 +157,7 @@ def number(value: Any, what: str, kind: str, contact: int | None = None, *,
         qualifier = "positive and finite" if positive else "finite"
         raise StanceError(f"{what} must be {qualifier}, got {value!r}", contact)
     if abs(x) > LIMITS[kind][0]:
-        raise StanceError(f"{what} = {x:g} is beyond the limit {_limit(kind)} "
+        raise StanceError(f"{what} = {_beyond(x, kind)} is beyond the limit {_limit(kind)} "
                           "(docs/stance-format.md, Limits)", contact)
     return x
 

@@ -380,34 +380,41 @@ class Stance:
 _BOMS = {b"\xef\xbb\xbf": "UTF-8", b"\xff\xfe": "UTF-16", b"\xfe\xff": "UTF-16"}
 
 
+def _shown(source: str | Path) -> str:
+    """A path as messages show it: quoted, control characters escaped, at most 80 characters."""
+    text = repr(str(source))
+    return text if len(text) <= 80 else text[:60] + "..." + text[-17:]
+
+
 def read_json_text(source: str | Path) -> str:
     """The text of a stance file: a regular file, at most MAX_FILE_BYTES, UTF-8 without BOM."""
     path = Path(source)
+    shown = _shown(source)
     try:
         if not path.is_file():
             reason = "no such file" if not path.exists() else "not a regular file"
-            raise StanceFormatError(f"cannot read stance file {source}: {reason}")
+            raise StanceFormatError(f"cannot read stance file {shown}: {reason}")
         size = path.stat().st_size
         if size > MAX_FILE_BYTES:
-            raise StanceFormatError(f"stance file {source} has {size} bytes, beyond the limit "
+            raise StanceFormatError(f"stance file {shown} has {size} bytes, beyond the limit "
                                     f"{MAX_FILE_BYTES} (docs/stance-format.md, Limits)")
         raw = path.read_bytes()
     except OSError as exn:
-        raise StanceFormatError(f"cannot read stance file {source}: {exn.strerror or exn}") from exn
+        raise StanceFormatError(f"cannot read stance file {shown}: {exn.strerror or exn}") from exn
     for bom, encoding in _BOMS.items():
         if raw.startswith(bom):
-            raise StanceFormatError(f"stance file {source} starts with a {encoding} byte-order "
+            raise StanceFormatError(f"stance file {shown} starts with a {encoding} byte-order "
                                     "mark; stance files are UTF-8 JSON without one "
                                     "(RFC 8259): save it as UTF-8")
     if b"\x00" in raw:
-        raise StanceFormatError(f"stance file {source} holds NUL bytes (UTF-16, UTF-32 or "
+        raise StanceFormatError(f"stance file {shown} holds NUL bytes (UTF-16, UTF-32 or "
                                 "binary?); stance files are UTF-8 JSON text: save it as UTF-8")
     if not raw.strip():
-        raise StanceFormatError(f"stance file {source} is empty")
+        raise StanceFormatError(f"stance file {shown} is empty")
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as exn:
-        raise StanceFormatError(f"stance file {source} is not UTF-8 (byte 0x{raw[exn.start]:02x} "
+        raise StanceFormatError(f"stance file {shown} is not UTF-8 (byte 0x{raw[exn.start]:02x} "
                                 f"at offset {exn.start}); stance files are UTF-8 JSON: "
                                 "save it as UTF-8") from exn
 

@@ -93,3 +93,32 @@ def test_steps_footholds_keep_off_the_risers() -> None:
         assert abs(k - round(k)) * 1.6 >= 0.2 - 1e-12 or fx < 1.0 - 0.2
     rough = make_terrain("rough")
     assert rough.foothold(1.234, -5.0) == (1.234, -5.0)
+
+
+def test_terrain_parameters_are_checked_and_documented() -> None:
+    """Every parameter: the README's table gives its range; a bad name, type or value is an
+    InputError naming it (issue 13: `roughness=1` and `rms=abc` gave TypeErrors)."""
+    from pathlib import Path
+
+    from forcedist import arguments
+    from forcedist.robots.terrain import MAX_SEED, PARAMETERS, TERRAINS, check_terrain_params
+
+    assert set(PARAMETERS) == set(TERRAINS) and arguments.MAX_SEED == MAX_SEED
+    readme = (Path(__file__).parents[2] / "forcedist" / "robots" / "README.md").read_text()
+    for name, table in PARAMETERS.items():
+        defaults = TERRAINS[name]()
+        for key, (kind, lo, hi, _unit) in table.items():
+            assert f"| `{name}` | `{key}` | " in readme, key
+            assert lo <= getattr(defaults, key) <= hi
+            check_terrain_params(name, {key: kind(lo)})
+            check_terrain_params(name, {key: kind(hi)})
+            for bad in ("abc", True, None, [1], float("nan"), hi + 1, lo - 1):
+                with pytest.raises(InputError, match=key):
+                    check_terrain_params(name, {key: bad})
+        with pytest.raises(InputError, match="valid parameters"):
+            check_terrain_params(name, {"roughness": 1})
+    with pytest.raises(InputError, match="modes must be an integer"):
+        make_terrain("rough", modes=2.5)
+    for seed in (-1, 2**32, 1.5, True):
+        with pytest.raises(InputError, match="seed"):
+            make_terrain("rough", seed=seed)

@@ -23,8 +23,10 @@ from forcedist.errors import StanceError, StanceFormatError
 
 #: Largest stance file (bytes).
 MAX_FILE_BYTES = 16 * 2**20
-#: Most contacts in a stance.
-MAX_CONTACTS = 256
+#: Most contacts in a stance: a hexapod on soles of four corners needs 24, a grasp a few.
+#: The pairwise formulations grow fast with it (method (b) under the cone builds n (n - 1)
+#: / 2 interaction terms: 0.5 GB at 64 contacts, 1.5 GB at 96, beyond the machine at 256).
+MAX_CONTACTS = 64
 #: Most rows of ``linear_constraints``.
 MAX_CONSTRAINT_ROWS = 4096
 #: Longest contact name (characters).

@@ -298,6 +298,7 @@ DEFINITE = [
     _solve("good.json", "-f", "polyhedral-64", "--json"),
     ["solve", GOOD, "-m", "equilibrating", "-s", "all"],
     ["solve", "{big}/max-contacts.json", "-m", "min-max-force"],
+    ["solve", "{big}/max-contacts.json", "-m", "interaction-lp"],
     ["solve", "{big}/max-rows.json", "-m", "min-sum-force", "--json"],
     ["methods", "--options"],
     ["solvers", "--json"],
@@ -319,7 +320,7 @@ def big(tmp_path_factory: pytest.TempPathFactory) -> Path:
     (folder / "deep.json").write_text('{"contacts": ' + "[" * 100_000 + "]" * 100_000 + "}")
     rows = dict(good, linear_constraints={"A": [[0] * 9] * 5000, "b": [1] * 5000})
     (folder / "many-rows.json").write_text(json.dumps(rows))
-    # at the limits: 256 contacts on a circle, 4096 (loose) constraint rows
+    # at the limits: MAX_CONTACTS contacts on a circle, 4096 (loose) constraint rows
     ring = dict(good, contacts=[{"name": f"c{i}", "position": [5 * math.cos(i), 5 * math.sin(i),
                                                                0.01 * (i % 5)],
                                  "normal": [0.01 * (i % 3), 0, 1]} for i in range(MAX_CONTACTS)])

@@ -102,7 +102,7 @@ def test_within_the_limits_a_stance_loads_and_round_trips() -> None:
             "wrench": [0, 0, 1, 0, 0, 0]}
     assert Stance.from_dict(many).n == limits.MAX_CONTACTS
     many["contacts"].append({"position": [9, 9, 0], "normal": [0, 0, 1]})
-    with pytest.raises(StanceError, match="at most 256 contacts"):
+    with pytest.raises(StanceError, match=f"at most {limits.MAX_CONTACTS} contacts"):
         Stance.from_dict(many)
     assert json.loads(stance.to_json())["mu"] == 100
 

@@ -37,7 +37,8 @@ Runner = Callable[[argparse.Namespace], int]
 EXIT_CODES = {
     0: "a definite answer (every status optimal, infeasible or unbounded)",
     3: "an answer is inaccurate or error (a solver failed or fails forcedist's checks)",
-    2: "bad input: a file, flag or name (one line on stderr: forcedist: error: ...)",
+    2: "bad input (a file, flag, option or name) or an output that cannot be written; "
+       "one line on stderr: forcedist: error: ...",
     1: "an internal error, a bug in forcedist (one line; -v shows the traceback)",
 }
 #: Statuses that are not a definite answer: the command exits 3.
@@ -45,7 +46,25 @@ NOT_DEFINITE = ("inaccurate", "error")
 
 
 def _out(text: str = "") -> None:
-    sys.stdout.write(text + "\n")
+    if sys.stdout is None:  # started with its standard output closed
+        raise InputError("cannot write the output: standard output is closed")
+    try:
+        sys.stdout.write(text + "\n")
+    except BrokenPipeError:
+        raise
+    except OSError as exn:
+        raise InputError(f"cannot write the output: {exn.strerror or exn}") from exn
+
+
+def _flush() -> None:
+    """Flush standard output, so that a full disk is reported (not lost at exit)."""
+    try:
+        if sys.stdout is not None:
+            sys.stdout.flush()
+    except BrokenPipeError:
+        raise
+    except OSError as exn:
+        raise InputError(f"cannot write the output: {exn.strerror or exn}") from exn
 
 
 def _one_line(text: str) -> str:
@@ -418,7 +437,9 @@ def _run(args: argparse.Namespace) -> int:
     """Run the command; warnings are logged (shown with -v), never printed."""
     with warnings.catch_warnings(record=True) as caught:
         try:
-            return COMMANDS[args.command][1](args)
+            code = COMMANDS[args.command][1](args)
+            _flush()
+            return code
         finally:
             for w in caught:
                 log.log(logging.WARNING if args.verbose else logging.DEBUG,

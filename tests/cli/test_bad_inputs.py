@@ -513,3 +513,20 @@ def test_internal_error_in_a_real_process(tmp_path: Path) -> None:
     assert run.returncode == 1
     assert run.stderr.startswith("forcedist: internal error: KeyError")
     assert run.stderr.count("\n") == 1
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="no /dev/full on this system")
+def test_a_full_disk_is_one_line_and_exit_2() -> None:
+    with open("/dev/full", "w") as full:
+        run = subprocess.run([sys.executable, "-m", "forcedist", "methods"], stdout=full,
+                             stderr=subprocess.PIPE, text=True, check=False, timeout=120)
+    assert run.returncode == 2
+    assert run.stderr == "forcedist: error: cannot write the output: No space left on device\n"
+
+
+def test_the_readme_and_the_format_list_the_exit_codes() -> None:
+    root = Path(__file__).parents[2]
+    for doc in (root / "README.md", root / "docs" / "stance-format.md"):
+        text = doc.read_text()
+        for code in cli.EXIT_CODES:
+            assert f"\n| {code} | " in text, (doc.name, code)

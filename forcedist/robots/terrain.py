@@ -245,7 +245,9 @@ PARAMETERS: dict[str, dict[str, tuple[type, float, float, str]]] = {
     "flat": {"level": (float, -1e4, 1e4, "m")},
     "slope": {"angle_deg": (float, -79.9, 79.9, "degrees"),
               "direction_deg": (float, -360.0, 360.0, "degrees")},
-    "steps": {"rise": (float, -10.0, 10.0, "m"), "run": (float, 0.01, 1e3, "m"),
+    # a run over 10 m puts feet up to run / 8 from a riser onto one tread edge (foothold):
+    # two feet then coincide
+    "steps": {"rise": (float, -10.0, 10.0, "m"), "run": (float, 0.01, 10.0, "m"),
               "start": (float, -1e4, 1e4, "m")},
     "rough": {"rms": (float, 0.0, 10.0, "m"), "correlation_length": (float, 0.01, 1e3, "m"),
               "modes": (int, 1, 4096, "")},

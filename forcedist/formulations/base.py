@@ -22,6 +22,19 @@ from forcedist.model.friction import FrictionModel
 from forcedist.model.stance import Stance
 
 
+def option_float(value: Any, name: str) -> float:
+    """An option's value as a finite float, or an :class:`OptionError` naming it."""
+    if isinstance(value, bool):
+        raise OptionError(f"{name} must be a number, got {value!r}")
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as exn:
+        raise OptionError(f"{name} must be a number, got {value!r}") from exn
+    if not np.isfinite(number):
+        raise OptionError(f"{name} must be finite, got {value!r}")
+    return number
+
+
 @dataclass
 class Result:
     """What a formulation returns before forcedist verifies it.

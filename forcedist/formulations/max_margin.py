@@ -26,6 +26,7 @@ is reported ``unbounded``.  The stance's ``max_normal_force`` limits bound it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -108,7 +109,9 @@ def margin_verdict(stance: Stance, friction: FrictionModel, run: Run,
     """Decide a stance's stability from a solve of the margin problem.
 
     ``reference``, a certified native solve of the same problem, supplies the
-    dual bound when ``run`` (another route's) has none.
+    dual bound when ``run``'s (another route's, or a loose one) cannot decide.
+    ``unstable`` needs the bound to stay below -tol after its own error
+    (:attr:`forcedist.formulations.program.Run.dual_bound_error`).
     """
     tol = MARGINAL_TOL * stance.load_scale
     if run.status == "unbounded":
@@ -122,17 +125,20 @@ def margin_verdict(stance: Stance, friction: FrictionModel, run: Run,
     if forces is not None:
         proof = primal_proof(stance, friction, forces)
         lower = proof.margin_N if proof.hard_violation_N <= tol else None
-    bound_source = run if run.dual_bound is not None else reference
-    upper = None
-    if bound_source is not None and bound_source.dual_bound is not None:
-        upper = bound_source.dual_bound * scale.force
+    upper, error = None, math.inf
+    for source in (run, reference):
+        if source is not None and source.dual_bound is not None:
+            bound = source.dual_bound * scale.force
+            err = source.dual_bound_error * scale.force
+            if upper is None or bound + err < upper + error:
+                upper, error = bound, err
     optimum = run.objective if run.status == "optimal" else (
         reference.objective if reference is not None and reference.status == "optimal"
         else run.objective)
     margin_N = None if optimum is None else optimum * scale.force
     if lower is not None and lower > tol:
         return MarginVerdict("stable", margin_N, lower, upper, proof="primal")
-    if upper is not None and upper < -tol:
+    if upper is not None and upper + error < -tol:
         return MarginVerdict("unstable", margin_N, lower, upper, proof="dual")
     return MarginVerdict("marginal", margin_N, lower, upper)
 
@@ -155,8 +161,8 @@ class MarginFormulation(ConvexFormulation):
         reference = None
         friction = built.sp.structure.friction
         verdict = margin_verdict(stance, friction, run, result.forces, scale)
-        if verdict.verdict == "marginal" and not run.native:
-            reliable = reliable_solver(problem_class)
+        reliable = reliable_solver(problem_class)
+        if verdict.verdict == "marginal" and run.solver != reliable:
             reference = built.program().solve(reliable, problem_class,
                                               opts.get("profile", "default"), settings)
             verdict = margin_verdict(stance, friction, run, result.forces, scale, reference)

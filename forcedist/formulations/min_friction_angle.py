@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from forcedist.errors import OptionError
-from forcedist.formulations.base import Result, register
+from forcedist.formulations.base import Result, option_float, register
 from forcedist.formulations.convex import Scaling, StanceProblem
 from forcedist.formulations.parametrised import PROFILE_OPTION, Ask, Built, ConvexFormulation
 from forcedist.formulations.program import Run
@@ -64,7 +64,7 @@ class MinFrictionAngle(ConvexFormulation):
 
     def resolve(self, friction: FrictionModel, options: dict[str, Any]) -> dict[str, Any]:
         opts = super().resolve(friction, options)
-        tol = float(opts.get("tol", DEFAULT_TOL))
+        tol = option_float(opts.get("tol", DEFAULT_TOL), "tol")
         if not 1e-9 <= tol <= 0.1:
             raise OptionError(f"tol must lie in [1e-9, 0.1], got {tol}")
         opts["tol"] = tol

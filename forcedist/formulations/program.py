@@ -21,6 +21,7 @@ is confirmed by the reliable native routes on the same data.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -134,6 +135,21 @@ class Run:
         if not self.has_answer:
             return None
         return self._objective
+
+    @property
+    def dual_bound_error(self) -> float:
+        """How far :attr:`dual_bound` can be from a true bound (solver units).
+
+        Weak duality holds exactly only for an exactly dual-feasible y; with a
+        stationarity residual r (and a dual-cone violation, both in the
+        certificate's ``dual``), the bound moves by at most |r|_inf ||x*||_1, bounded
+        here by twice the answer's ||x||_1 plus one.  Infinite without a certificate.
+        """
+        cert = self.certificate
+        if cert is None or cert.dual is None or self._x is None or self._data is None:
+            return math.inf
+        c_norm = float(np.abs(self._data.c).max(initial=0.0))
+        return float(cert.dual) * (1.0 + c_norm) * 2.0 * (1.0 + float(np.abs(self._x).sum()))
 
     @property
     def dual_bound(self) -> float | None:

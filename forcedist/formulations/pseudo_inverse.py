@@ -20,6 +20,9 @@ from forcedist.model.friction import FrictionModel
 from forcedist.model.grasp import grasp_matrix, shift_wrench
 from forcedist.model.stance import Stance
 
+#: A reference force larger than this many loads is refused (it would swamp the load).
+MAX_REFERENCE_FACTOR = 1e6
+
 
 def minimum_norm_forces(stance: Stance, reference: ArrayLike | None = None) -> NDArray[np.float64]:
     """q = G+ w (+ (I - G+ G) q_a): equation (4) and its null-space variant.
@@ -42,11 +45,17 @@ def minimum_norm_forces(stance: Stance, reference: ArrayLike | None = None) -> N
     G_pinv = np.linalg.pinv(G)
     q = G_pinv @ w
     if reference is not None:
-        q_a = np.asarray(reference, dtype=float).reshape(-1)
-        if q_a.shape != (3 * stance.n,) or not np.all(np.isfinite(q_a)):
+        try:
+            q_a = np.asarray(reference, dtype=float).reshape(-1)
+        except (TypeError, ValueError) as exn:
+            raise OptionError(f"reference must be {stance.n} force vectors (N), shape "
+                              f"({stance.n}, 3), got {reference!r}") from exn
+        bound = MAX_REFERENCE_FACTOR * stance.load_scale
+        if (q_a.shape != (3 * stance.n,) or not np.all(np.isfinite(q_a))
+                or np.abs(q_a).max(initial=0.0) > bound):
             raise OptionError(
-                f"reference must be {stance.n} finite force vectors, shape ({stance.n}, 3)"
-            )
+                f"reference must be {stance.n} finite force vectors, shape ({stance.n}, 3), "
+                f"each component at most {MAX_REFERENCE_FACTOR:g} times the load")
         q = q + q_a - G_pinv @ (G @ q_a)
     return q.reshape(stance.n, 3)
 

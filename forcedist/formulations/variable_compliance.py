@@ -28,11 +28,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from forcedist.errors import OptionError
-from forcedist.formulations.base import Formulation, Result, register
+from forcedist.formulations.base import Formulation, Result, option_float, register
 from forcedist.formulations.equilibrating import equilibrating_forces
 from forcedist.model.friction import FrictionModel
 from forcedist.model.grasp import wrench_frame
 from forcedist.model.stance import Stance
+
+#: Largest ratio between two leg stiffnesses (equation (13) stays well conditioned).
+MAX_STIFFNESS_RATIO = 1e8
 
 StiffnessRule = Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]]
 
@@ -59,12 +62,18 @@ def stiffnesses(
     """Leg stiffnesses k_i for equation (13): given, from a rule, or the default rule."""
     if stiffness is None:
         return friction_margin_stiffness(axis_angles(stance), stance.mus, floor)
-    if callable(stiffness):
-        k = np.asarray(stiffness(axis_angles(stance), stance.mus), dtype=float)
-    else:
-        k = np.asarray(stiffness, dtype=float)
+    try:
+        raw = stiffness(axis_angles(stance), stance.mus) if callable(stiffness) else stiffness
+        k = np.asarray(raw, dtype=float)
+    except (TypeError, ValueError) as exn:
+        raise OptionError(f"stiffness must give {stance.n} positive finite numbers, "
+                          f"got {stiffness!r}") from exn
     if k.shape != (stance.n,) or not np.all(np.isfinite(k)) or np.any(k <= 0):
         raise OptionError(f"stiffness must give {stance.n} positive finite values")
+    if k.max() > MAX_STIFFNESS_RATIO * k.min():
+        raise OptionError(f"stiffness values must lie within a ratio of "
+                          f"{MAX_STIFFNESS_RATIO:g} of each other (equation (13) is singular "
+                          f"to working precision beyond it); got {k.min():.3g} to {k.max():.3g}")
     return k
 
 
@@ -87,7 +96,7 @@ class VariableCompliance(Formulation):
         self, stance: Stance, friction: FrictionModel, solver: str | None, **options: Any
     ) -> Result:
         start = time.perf_counter()
-        floor = float(options.get("floor", 0.05))
+        floor = option_float(options.get("floor", 0.05), "floor")
         if not 0 < floor <= 1:
             raise OptionError(f"floor must lie in (0, 1], got {floor}")
         k = stiffnesses(stance, options.get("stiffness"), floor)

@@ -110,7 +110,7 @@ def verify(
 
 @dataclass(frozen=True, eq=False)
 class Solution:
-    """A force distribution, as ``shared/stance-format.md`` defines the solve output.
+    """A force distribution, as ``docs/stance-format.md`` defines the solve output.
 
     Attributes
     ----------

@@ -42,7 +42,7 @@ STATUS_ORDER = ("optimal", "infeasible", "unbounded", "inaccurate", "error")
 PAPER_SCHEMES = {"equilibrating": "a", "interaction-lp": "b", "min-max-force": "c",
                  "max-margin": "d", "feasibility": "e", "variable-compliance": "f"}
 
-#: What the paper's text reports of its Fig. 4, per method (see shared/paper/READING.md).
+#: What the paper's text reports of its Fig. 4, per method (see docs/paper-reading.md).
 PAPER_FIG4 = {
     "a": "peak leg load 40 % of the peak load (leg 2); epsilon up to almost 0.6 "
          "(legs 2, 4, 5)",

@@ -14,10 +14,10 @@ install: $(STAMP)
 # Installs into .venv only (pip inside the venv, forcedist editable with its dev extra);
 # redone when pyproject.toml changes.
 $(STAMP): pyproject.toml
-	@echo "==> install: $(VENV) (python -m venv, then pip install -e '.[dev]' into it)"
+	@echo "==> install: $(VENV) (python -m venv, then pip install -e '.[dev,peers]' into it)"
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	$(BIN)/python -m pip install --quiet -e ".[dev,peers]"
 	touch $(STAMP)
 
 lint: install

@@ -40,12 +40,13 @@ json.dump(out, sys.stdout)
 
 
 def _prefix() -> Path | None:
-    spec = importlib.util.find_spec("cmeel")
+    if importlib.util.find_spec("hpp_centroidal_dynamics") is None:
+        return None
     for root in map(Path, sys.path):
         candidate = root / "cmeel.prefix" / "lib"
         if candidate.is_dir() and any(candidate.glob("libhpp-centroidal-dynamics*")):
             return candidate
-    return None if spec is None else None
+    return None
 
 
 def available() -> str | None:

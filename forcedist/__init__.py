@@ -21,6 +21,7 @@ from forcedist.model import (
     get_friction,
 )
 from forcedist.model.batch import Solutions
+from forcedist.model.stance_batch import StanceBatch
 from forcedist.solve import solve, solve_many
 
 __version__ = "0.1.0"
@@ -33,6 +34,7 @@ __all__ = [
     "Solution",
     "Solutions",
     "Stance",
+    "StanceBatch",
     "Tolerances",
     "__version__",
     "data",

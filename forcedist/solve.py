@@ -14,12 +14,14 @@ from typing import Any
 
 import numpy as np
 
-from forcedist.errors import InputError, SolverError
-from forcedist.formulations.base import Formulation, Result, get_formulation
+from forcedist.errors import InputError, SolverError, StanceError
+from forcedist.formulations.base import BatchResult, Formulation, Result, get_formulation
 from forcedist.model.batch import Solutions
 from forcedist.model.friction import FrictionModel, get_friction
+from forcedist.model.metrics import METRIC_NAMES
 from forcedist.model.solution import DEFAULT_TOLERANCES, Solution, Tolerances, verify
 from forcedist.model.stance import Stance
+from forcedist.model.stance_batch import StanceBatch, verify_batch
 
 log = logging.getLogger(__name__)
 
@@ -83,7 +85,7 @@ def solve(
 
 
 def solve_many(
-    stances: Sequence[Stance],
+    stances: Sequence[Stance] | StanceBatch,
     method: str,
     *,
     friction: str | FrictionModel | None = None,
@@ -91,33 +93,152 @@ def solve_many(
     tolerances: Tolerances | None = None,
     **options: Any,
 ) -> Solutions:
-    """Solve many stances with one method: :func:`solve` for each, as arrays.
+    """Solve many stances with one method: the answers of :func:`solve`, as arrays.
 
-    Parameters are those of :func:`solve`; ``stances`` may mix contact counts.
+    Parameters are those of :func:`solve`; ``stances`` is a sequence of
+    :class:`Stance` (contact counts may differ) or a :class:`StanceBatch`.
+    Stances are grouped by shape (contact count; stances with force limits or
+    linear constraints on their own); a group is solved by the formulation's
+    batched form where it has one (closed forms vectorised over the batch,
+    optimisers on kept native sessions with the stances' parameters computed for
+    the whole batch at once), one stance at a time otherwise.  Every answer is
+    verified (over the whole batch at once) as :func:`solve` verifies one.  A
+    stance the method cannot handle (collinear contacts for method (a)...) gets
+    status ``error`` and the reason in ``messages``; bad options raise before
+    anything is solved.
 
     Returns
     -------
     Solutions
-        Arrays over the batch in the order of ``stances`` (``forces`` padded
-        with NaN), ``solutions[i]`` the i-th :class:`Solution`.
+        Arrays over the batch in the order given (``forces`` padded with NaN),
+        ``solutions[i]`` the i-th :class:`Solution`.
 
     Raises
     ------
     InputError
-        As :func:`solve`, before any stance is solved.
+        As :func:`solve` (an unknown method, friction model, solver or option; a
+        solver for a closed form), before any stance is solved.
     """
-    stances = list(stances)
-    for i, stance in enumerate(stances):
-        if not isinstance(stance, Stance):
-            raise InputError(f"stances[{i}] must be a forcedist.Stance, "
-                             f"got {type(stance).__name__}")
     formulation = get_formulation(method)
+    if solver is not None and not formulation.optimiser:
+        raise InputError(f"method {method!r} is closed-form: it takes no solver "
+                         f"(got solver={solver!r}; leave it out)")
     model = get_friction(friction)
     formulation.check_options(options)
-    solutions = [solve(s, method, friction=model, solver=solver, tolerances=tolerances,
-                       **options) for s in stances]
-    return Solutions.from_solutions(formulation.name, model.name, solutions,
-                                    [s.n for s in stances])
+    tol = tolerances or DEFAULT_TOLERANCES
+    if isinstance(stances, StanceBatch):
+        groups: list[tuple[list[int], StanceBatch | list[Stance]]] = [
+            (list(range(len(stances))), stances)]
+        counts = [stances.n] * len(stances)
+    else:
+        stances = list(stances)
+        for i, stance in enumerate(stances):
+            if not isinstance(stance, Stance):
+                raise InputError(f"stances[{i}] must be a forcedist.Stance, "
+                                 f"got {type(stance).__name__}")
+        keyed: dict[tuple[int, bool], list[int]] = {}
+        for i, stance in enumerate(stances):
+            plain = not stance.has_limits and stance.linear_constraints is None
+            keyed.setdefault((stance.n, plain), []).append(i)
+        groups = []
+        for (_, plain), idx in keyed.items():
+            members = [stances[i] for i in idx]
+            groups.append((idx, StanceBatch.from_stances(members) if plain else members))
+        counts = [s.n for s in stances]
+    out = _Collector(formulation.name, model.name, counts)
+    for idx, group in groups:
+        result = None
+        if isinstance(group, StanceBatch):
+            result = formulation.solve_batch(group, model, solver, **options)
+        if result is not None and isinstance(group, StanceBatch):
+            out.take_batch(idx, group, formulation, model, result, tol)
+            continue
+        members = [group.stance(i) for i in range(len(group))] if isinstance(
+            group, StanceBatch) else group
+        for i, stance in zip(idx, members, strict=True):
+            try:
+                out.take(i, solve(stance, method, friction=model, solver=solver,
+                                  tolerances=tol, **options))
+            except StanceError as exn:  # this stance only (e.g. collinear contacts)
+                out.fail(i, str(exn))
+    return out.solutions()
+
+
+class _Collector:
+    """The arrays of a :class:`Solutions`, filled group by group."""
+
+    def __init__(self, method: str, friction: str, counts: list[int]) -> None:
+        self.method, self.friction = method, friction
+        N = len(counts)
+        self.n = np.asarray(counts, dtype=np.int64)
+        self.status = np.full(N, "error", dtype=object)
+        self.forces = np.full((N, int(self.n.max(initial=0)), 3), np.nan)
+        self.objective = np.full(N, np.nan)
+        self.verified = np.zeros(N, dtype=bool)
+        self.solver = np.full(N, "", dtype=object)
+        self.solve_time = np.zeros(N)
+        self.build_time = np.zeros(N)
+        self.metrics = {k: np.full(N, np.nan) for k in METRIC_NAMES}
+        self.violations = {k: np.full(N, np.nan)
+                           for k in ("friction", "normal_limits", "linear_constraints")}
+        self.extras: list[dict[str, Any]] = [{} for _ in range(N)]
+        self.messages: list[str | None] = [None] * N
+
+    def take(self, i: int, sol: Solution) -> None:
+        self.status[i] = sol.status
+        if sol.forces is not None:
+            self.forces[i, : len(sol.forces)] = sol.forces
+        self.objective[i] = np.nan if sol.objective is None else sol.objective
+        self.verified[i] = sol.verified
+        self.solver[i] = sol.solver or ""
+        self.solve_time[i], self.build_time[i] = sol.solve_time_s, sol.build_time_s
+        for k, v in sol.metrics.items():
+            self.metrics[k][i] = np.nan if v is None else v
+        for k, v in sol.violations.items():
+            self.violations[k][i] = v
+        self.extras[i], self.messages[i] = sol.extras, sol.message
+
+    def fail(self, i: int, message: str) -> None:
+        self.status[i], self.messages[i] = "error", message
+
+    def take_batch(self, idx: list[int], batch: StanceBatch, formulation: Formulation,
+                   friction: FrictionModel, result: BatchResult, tol: Tolerances) -> None:
+        rows = np.asarray(idx)
+        status = result.status.copy()
+        has = np.isin(status, ("optimal", "inaccurate"))
+        forces = np.where(has[:, None, None], result.forces, np.nan)
+        bad = has & ~np.isfinite(forces).all(axis=(1, 2))
+        status[bad] = "error"
+        has &= ~bad
+        forces[~has] = np.nan
+        verified, violations, metrics = verify_batch(batch, forces, friction, tol)
+        messages = list(result.messages)
+        for j in np.flatnonzero(bad):
+            messages[j] = "the method returned non-finite forces"
+        if formulation.optimiser:
+            demoted = (status == "optimal") & ~verified
+            status[demoted] = "inaccurate"
+            for j in np.flatnonzero(demoted):
+                messages[j] = messages[j] or "the solver's answer fails forcedist's checks"
+        n = batch.n
+        self.status[rows] = status
+        self.forces[rows, :n] = forces
+        self.objective[rows] = np.where(has, result.objective, np.nan)
+        self.verified[rows] = verified
+        self.solver[rows] = result.solver if formulation.optimiser else ""
+        self.solve_time[rows], self.build_time[rows] = result.solve_time_s, result.build_time_s
+        for k, v in metrics.items():
+            self.metrics[k][rows] = v
+        for k, v in violations.items():
+            self.violations[k][rows] = v
+        for at, row in enumerate(idx):
+            self.extras[row], self.messages[row] = result.extras[at], messages[at]
+
+    def solutions(self) -> Solutions:
+        return Solutions(self.method, self.friction, self.status.astype(str), self.n,
+                         self.forces, self.objective, self.verified, self.metrics,
+                         self.solver.astype(str), self.solve_time, self.build_time,
+                         self.violations, self.extras, self.messages)
 
 
 def finalize(

@@ -55,3 +55,46 @@ def test_solve_many_bad_input() -> None:
     with pytest.raises(InputError, match=r"stances\[1\]"):
         forcedist.solve_many([BATCH[0], "x"], "equilibrating")  # type: ignore[list-item]
     assert len(forcedist.solve_many([], "equilibrating")) == 0
+
+
+@pytest.mark.parametrize("method", ["equilibrating", "pseudo-inverse", "variable-compliance"])
+@pytest.mark.parametrize("friction", ["pyramid", "cone"])
+def test_batched_closed_forms_equal_solve(method: str, friction: str) -> None:
+    """The vectorised closed forms against the one-stance formulas (to 1e-9 of the load)."""
+    stances = [hexapod(seed=s, n=n) for s in range(12) for n in (4, 5, 6)]
+    many = forcedist.solve_many(stances, method, friction=friction)
+    for i, stance in enumerate(stances):
+        one = forcedist.solve(stance, method, friction=friction)
+        assert many.status[i] == one.status and many.verified[i] == one.verified
+        assert one.forces is not None
+        np.testing.assert_allclose(many.forces[i, : stance.n], one.forces,
+                                   atol=1e-9 * stance.load)
+        for name, value in one.metrics.items():
+            got = many.metrics[name][i]
+            if value is None:
+                assert np.isnan(got)
+            else:
+                assert got == pytest.approx(value, rel=1e-9, abs=1e-9 * stance.load)
+        for name, value in one.violations.items():
+            assert many.violations[name][i] == pytest.approx(value, abs=1e-9 * stance.load)
+        assert many[i].extras.keys() == one.extras.keys()
+
+
+def test_stance_batch_from_arrays_and_bad_rows() -> None:
+    """A StanceBatch of arrays; a degenerate stance is an error row, the others solve."""
+    base = hexapod(seed=3, n=4)
+    positions = np.stack([base.positions] * 3)
+    positions[1, :, 1:] = 0.0  # collinear feet (all on the x axis)
+    batch = forcedist.StanceBatch.from_arrays(positions, np.stack([base.normals] * 3), 0.4,
+                                              np.stack([base.wrench] * 3))
+    many = forcedist.solve_many(batch, "equilibrating")
+    assert list(many.status) == ["optimal", "error", "optimal"]
+    assert "collinear" in (many.messages[1] or "")
+    np.testing.assert_allclose(many.forces[0], forcedist.solve(base, "equilibrating").forces,
+                               atol=1e-9 * base.load)
+    assert batch.stance(2).n == 4
+    with pytest.raises(forcedist.errors.StanceError, match="coincide"):
+        bad = positions.copy()
+        bad[0, 1] = bad[0, 0]
+        forcedist.StanceBatch.from_arrays(bad, np.stack([base.normals] * 3), 0.4,
+                                          np.stack([base.wrench] * 3))

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from forcedist.errors import OptionError, UnknownMethodError
 from forcedist.model.friction import FrictionModel
 from forcedist.model.stance import Stance
+from forcedist.model.stance_batch import StanceBatch
 
 
 def option_float(value: Any, name: str) -> float:
@@ -110,6 +111,15 @@ class Formulation(ABC):
     ) -> Result:
         """Compute contact forces for ``stance`` (unverified; :func:`forcedist.solve` checks)."""
 
+    def solve_batch(self, batch: StanceBatch, friction: FrictionModel, solver: str | None,
+                    **options: Any) -> BatchResult | None:
+        """Many stances of one shape at once (:func:`forcedist.solve_many` uses it).
+
+        ``None`` (the default) means the formulation has no batched form:
+        :func:`forcedist.solve_many` then solves the stances one by one.
+        """
+        return None
+
     @property
     def description(self) -> str:
         """First line of the class docstring."""
@@ -163,3 +173,40 @@ def get_formulation(name: str) -> Formulation:
     if name not in _INSTANCES:
         _INSTANCES[name] = _REGISTRY[name]()
     return _INSTANCES[name]
+
+
+@dataclass
+class BatchResult:
+    """What a formulation's :meth:`Formulation.solve_batch` returns for N stances (unverified).
+
+    Attributes
+    ----------
+    status
+        (N,) statuses as in :class:`Result`.
+    forces
+        (N, n, 3) world-frame forces, NaN where a stance has none.
+    objective
+        (N,) objective values, NaN where none.
+    solver
+        (N,) route names (``""`` for closed forms).
+    solve_time_s, build_time_s
+        (N,) seconds (a batch's shared work is spread evenly over its stances).
+    extras, messages
+        Per stance.
+    """
+
+    status: NDArray[np.object_]
+    forces: NDArray[np.float64]
+    objective: NDArray[np.float64]
+    solver: NDArray[np.object_]
+    solve_time_s: NDArray[np.float64]
+    build_time_s: NDArray[np.float64]
+    extras: list[dict[str, Any]]
+    messages: list[str | None]
+
+    @classmethod
+    def empty(cls, count: int, n: int) -> BatchResult:
+        return cls(np.full(count, "error", dtype=object), np.full((count, n, 3), np.nan),
+                   np.full(count, np.nan), np.full(count, "", dtype=object),
+                   np.zeros(count), np.zeros(count), [{} for _ in range(count)],
+                   [None] * count)

@@ -15,10 +15,35 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from forcedist.errors import OptionError
-from forcedist.formulations.base import Formulation, Result, register
+from forcedist.formulations.base import BatchResult, Formulation, Result, register
 from forcedist.model.friction import FrictionModel
 from forcedist.model.grasp import grasp_matrix, shift_wrench
 from forcedist.model.stance import Stance
+from forcedist.model.stance_batch import StanceBatch
+
+
+def batch_minimum_norm_forces(batch: StanceBatch) -> NDArray[np.float64]:
+    """q = G+ w (equation (4)) for every stance of a batch, in closed form: (N, n, 3).
+
+    With moments about the centroid the two blocks of G G' decouple (the arms sum to
+    zero): G G' = diag(n I, M) with M = sum_i (|r_i|^2 I - r_i r_i'), so the
+    minimum-norm forces are F_i = f / n + (M^-1 m) x r_i.  Where M is singular
+    (collinear contacts) the stance goes through :func:`numpy.linalg.pinv` instead.
+    """
+    arms = batch.arms
+    w = batch.centroid_wrench
+    n = batch.n
+    sq = np.einsum("bnk,bnk->b", arms, arms)
+    M = sq[:, None, None] * np.eye(3) - np.einsum("bni,bnj->bij", arms, arms)
+    eig = np.linalg.eigvalsh(M)
+    regular = eig[:, 0] > 1e-10 * np.maximum(eig[:, 2], 1e-300)
+    safe = np.where(regular[:, None, None], M, np.eye(3))
+    v = np.linalg.solve(safe, w[:, 3:, None])[..., 0]
+    forces = w[:, None, :3] / n + np.cross(v[:, None, :], arms)
+    for i in np.flatnonzero(~regular):
+        forces[i] = minimum_norm_forces(batch.stance(int(i)))
+    return np.asarray(forces)
+
 
 #: A reference force larger than this many loads is refused (it would swamp the load).
 MAX_REFERENCE_FACTOR = 1e6
@@ -75,6 +100,17 @@ class PseudoInverse(Formulation):
         start = time.perf_counter()
         forces = minimum_norm_forces(stance)
         return Result("optimal", forces, solve_time_s=time.perf_counter() - start)
+
+    def solve_batch(self, batch: StanceBatch, friction: FrictionModel, solver: str | None,
+                    **options: Any) -> BatchResult:
+        start = time.perf_counter()
+        forces = batch_minimum_norm_forces(batch)
+        elapsed = time.perf_counter() - start
+        out = BatchResult.empty(len(batch), batch.n)
+        out.status[:] = "optimal"
+        out.forces = forces
+        out.solve_time_s[:] = elapsed / max(len(batch), 1)
+        return out
 
 
 @register

@@ -28,11 +28,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from forcedist.errors import OptionError
-from forcedist.formulations.base import Formulation, Result, option_float, register
-from forcedist.formulations.equilibrating import equilibrating_forces
+from forcedist.formulations.base import BatchResult, Formulation, Result, option_float, register
+from forcedist.formulations.equilibrating import (
+    _batch_result,
+    batch_equilibrating,
+    batch_wrench_frames,
+    equilibrating_forces,
+)
 from forcedist.model.friction import FrictionModel
 from forcedist.model.grasp import wrench_frame
 from forcedist.model.stance import Stance
+from forcedist.model.stance_batch import StanceBatch
 
 #: Largest ratio between two leg stiffnesses (equation (13) stays well conditioned).
 MAX_STIFFNESS_RATIO = 1e8
@@ -103,3 +109,21 @@ class VariableCompliance(Formulation):
         forces, _ = equilibrating_forces(stance, stiffness=k)
         return Result("optimal", forces, solve_time_s=time.perf_counter() - start,
                       extras={"stiffness": (k / k.max()).tolist()})
+
+    def solve_batch(self, batch: StanceBatch, friction: FrictionModel, solver: str | None,
+                    **options: Any) -> BatchResult | None:
+        if options.get("stiffness") is not None:
+            return None  # a given stiffness or rule: stance by stance
+        start = time.perf_counter()
+        floor = option_float(options.get("floor", 0.05), "floor")
+        if not 0 < floor <= 1:
+            raise OptionError(f"floor must lie in (0, 1], got {floor}")
+        rot = batch_wrench_frames(batch)[0]
+        cosines = np.clip(np.einsum("bnj,bj->bn", batch.normals, rot[:, :, 2]), -1.0, 1.0)
+        k = friction_margin_stiffness(np.arccos(cosines), batch.mus, floor)
+        forces, good, messages, _ = batch_equilibrating(batch, stiffness=k)
+        elapsed = time.perf_counter() - start
+        relative = (k / k.max(axis=1, keepdims=True)).tolist()
+        extras = [{"stiffness": r} if g else {} for r, g in zip(relative, good.tolist(),
+                                                                 strict=True)]
+        return _batch_result(batch, forces, good, messages, elapsed, extras)

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 from forcedist.errors import OptionError
 from forcedist.model.friction import Cone, FrictionModel, Polyhedral
 from forcedist.model.stance import Stance
+from forcedist.model.stance_batch import StanceBatch
 
 
 @dataclass(frozen=True)
@@ -252,6 +253,39 @@ class StanceProblem:
             A, norms = _unit_rows(np.asarray(lc.A))
             values[self.A.id] = A
             values[self.b.id] = np.asarray(lc.b) / (norms * F)
+
+    def batch_values(self, batch: StanceBatch) -> dict[int, NDArray[np.float64]]:
+        """:meth:`set_stance`'s values for every stance of a batch: id -> (N, *shape) arrays.
+
+        The units are each stance's own (:class:`Scaling`: load, size, centroid).
+        """
+        s = self.structure
+        if batch.n != s.n or s.limited or s.n_linear:
+            raise OptionError("a batch needs the structure's contact count and no limits")
+        count = len(batch)
+        F, L = batch.load_scale, batch.size
+        out: dict[int, NDArray[np.float64]] = {}
+        out[self.G.id] = batch.moment_rows / L[:, None, None]
+        w = batch.centroid_wrench
+        wv = np.empty((count, 6))
+        wv[:, :3] = w[:, :3] / F[:, None]
+        wv[:, 3:] = w[:, 3:] / (F * L)[:, None]
+        out[self.w.id] = wv
+        R_T = batch.axes
+        out[self.frames.id] = R_T.reshape(count, 3 * s.n, 3)
+        mus = batch.mus
+        if self.rows is not None:
+            assert isinstance(s.friction, Polyhedral)
+            mu = s.friction.coefficient(mus)
+            rows = np.einsum("kj,bnjc->bnkc", self.directions, R_T[:, :, :2, :])
+            rows -= mu[:, :, None, None] * batch.normals[:, :, None, :]
+            rows /= np.sqrt(1.0 + mu * mu)[:, :, None, None]
+            out[self.rows.id] = rows.reshape(count, -1, 3)
+        else:
+            assert self.mu_normal is not None and self.cone_root is not None
+            out[self.mu_normal.id] = mus[:, :, None] * batch.normals
+            out[self.cone_root.id] = np.sqrt(1.0 + mus * mus)
+        return out
 
     def forces_of(self, run: Any, scale: Scaling) -> NDArray[np.float64] | None:
         """The forces (n, 3) of a solve's answer in newtons, world frame, or ``None``."""

@@ -40,14 +40,16 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import NDArray
 
-from forcedist.errors import OptionError, SolverError
-from forcedist.formulations.base import Formulation, Result
+from forcedist.errors import OptionError, SolverError, StanceError
+from forcedist.formulations.base import BatchResult, Formulation, Result
+from forcedist.formulations.batched import solve_program_batch
 from forcedist.formulations.convex import Scaling, StanceProblem, Structure
 from forcedist.formulations.program import Program, Run
 from forcedist.model.frames import to_foot_components
 from forcedist.model.friction import FrictionModel
 from forcedist.model.stance import Stance
-from forcedist.solvers import default_solver, reliable_solver
+from forcedist.model.stance_batch import StanceBatch
+from forcedist.solvers import default_solver, get_route, reliable_solver
 
 #: The tie-break keeps the first objective within this (relative, solver units) of its optimum.
 TIE_BREAK_TOL = 1e-7
@@ -253,6 +255,155 @@ class ConvexFormulation(Formulation):
         result.extras["cached"] = cached
         return result
 
+    def solve_batch(self, batch: StanceBatch, friction: FrictionModel, solver: str | None,
+                    **options: Any) -> BatchResult | None:
+        """Many stances of one shape: the shared parameters for the whole batch at once.
+
+        The stances' parameter values are computed together
+        (:meth:`StanceProblem.batch_values`); then each stance runs as one
+        :meth:`solve` would (its formulation's own parameters, route, certificate,
+        verdict and tie-break), on a view of the batch's arrays
+        (:meth:`StanceBatch.view`), without building a :class:`Stance`.
+        """
+        opts = self.resolve(friction, options)
+        problem_class = self.problem_class_for(friction, **opts)
+        first = batch.view(0)
+        built, cached = self.built_for(first, friction, opts)
+        sp = built.sp
+        values = sp.batch_values(batch)
+        count = len(batch)
+        out = BatchResult.empty(count, batch.n)
+        F, L, origin = batch.load_scale.tolist(), batch.size.tolist(), batch.centroid
+        done = np.zeros(count, dtype=bool)
+        if self.batchable(friction, count):
+            done = self.solve_batched(built, batch, values, out, opts, problem_class, solver)
+        for i in range(count):
+            if done[i]:
+                continue
+            stance = first if i == 0 else batch.view(i)
+            scale = Scaling(F[i], L[i], origin[i])
+            for pid, array in values.items():
+                sp.values[pid] = array[i]
+            sp.R_T = stance.axes
+            try:
+                self.set_parameters(built, stance, scale, opts)
+                result = self.run(built, stance, scale, Ask(solver, batch.n), problem_class,
+                                  opts, {})
+            except SolverError as exn:
+                result = Result("error", solver=getattr(exn, "solver", solver),
+                                message=str(exn))
+            except StanceError as exn:
+                result = Result("error", message=str(exn))
+            out.status[i] = result.status
+            if result.forces is not None and result.status in ("optimal", "inaccurate"):
+                out.forces[i] = result.forces
+            out.objective[i] = np.nan if result.objective is None else result.objective
+            out.solver[i] = result.solver or ""
+            out.solve_time_s[i] = result.solve_time_s
+            result.extras.setdefault("scale", scale.to_dict())
+            result.extras["cached"] = cached or i > 0
+            out.extras[i], out.messages[i] = result.extras, result.message
+        out.build_time_s[0] = 0.0 if cached else built.build_time_s
+        return out
+
+    def batchable(self, friction: FrictionModel, count: int) -> bool:
+        """True when a batch can be solved on shared working sets: the base's one solve
+        (and tie-break) per stance, no parameters of the formulation's own, an LP or QP."""
+        own = type(self)
+        return (count >= 2 and friction.linear and own.run is ConvexFormulation.run
+                and own.set_parameters is ConvexFormulation.set_parameters)
+
+    def solve_batched(self, built: Built, batch: StanceBatch,
+                      values: dict[int, NDArray[np.float64]], out: BatchResult,
+                      opts: dict[str, Any], problem_class: str, solver: str | None
+                      ) -> NDArray[np.bool_]:
+        """The batch on shared working sets (:mod:`forcedist.formulations.batched`).
+
+        Fills ``out`` for the stances it certifies (and, with the tie-break, whose
+        tie-break it certifies too) and returns which; the others are left to the
+        one-by-one loop of :meth:`solve_batch`.
+        """
+        start = time.perf_counter()
+        sp, count = built.sp, len(batch)
+        route = Ask(solver, batch.n).route(problem_class)
+        if solver is None and problem_class == "LP":
+            # the working sets come from vertices: the simplex ends on one; DAQP's LP mode
+            # ends on the optimal face's point nearest its start, often not a vertex
+            route = reliable_solver("LP")
+        if not get_route(route).native:
+            return np.zeros(count, dtype=bool)
+        profile = opts.get("profile", "default")
+        program = built.program()
+
+        def set_row(i: int) -> None:
+            for pid, array in values.items():
+                sp.values[pid] = array[i]
+
+        set_row(0)
+        first = solve_program_batch(program, values, set_row, route, problem_class, profile,
+                                    count)
+        if first is None:
+            return np.zeros(count, dtype=bool)
+        entry = program.compiled
+        assert entry is not None
+        select = entry.native.variables[sp.q.id]
+        x, done = first.x, first.done.copy()
+        tie_route = None
+        if opts.get("tie_break") and done.any():
+            tie = self.tie_program(built)
+            bound = built.extra["objective_bound"]
+            rows = np.flatnonzero(done)
+            slack = TIE_BREAK_TOL * (1.0 + np.abs(first.objective[rows]))
+            bounds = first.objective[rows] + (slack if built.minimise else -slack)
+            tie_values = {pid: array[rows] for pid, array in values.items()}
+            tie_values[bound.id] = bounds
+
+            def set_tie_row(j: int) -> None:
+                set_row(int(rows[j]))
+                sp.values[bound.id] = np.array(bounds[j])
+
+            set_tie_row(0)
+            tie_class = "QP" if problem_class in ("LP", "QP") else "SOCP"
+            tie_route = Ask(None, batch.n).route(tie_class)
+            second = solve_program_batch(tie, tie_values, set_tie_row, tie_route, tie_class,
+                                         profile, len(rows))
+            if second is None:
+                done[:] = False
+            else:
+                tie_entry = tie.compiled
+                assert tie_entry is not None
+                tie_select = tie_entry.native.variables[sp.q.id]
+                q_tie = tie_select.sign * second.x[:, tie_select.index]
+                done[rows[~second.done]] = False
+                x = x.copy()
+                q_rows = select.index
+                x[rows[second.done][:, None], q_rows] = (select.sign * q_tie[second.done])
+        n = batch.n
+        F = batch.load_scale
+        q = select.sign * x[:, select.index]
+        forces = q.reshape(count, n, 3) * F[:, None, None]
+        unit = {"N": F, "N^2": F * F, "1": np.ones(count)}[self.objective_unit]
+        objective = first.objective * unit
+        elapsed = (time.perf_counter() - start) / max(int(done.sum()), 1)
+        rows_done = np.flatnonzero(done)
+        out.status[rows_done] = "optimal"
+        out.forces[rows_done] = forces[rows_done]
+        out.objective[rows_done] = objective[rows_done]
+        out.solver[rows_done] = route
+        out.solve_time_s[rows_done] = elapsed
+        lengths, origins = batch.size.tolist(), batch.centroid.tolist()
+        F_list = F.tolist()
+        for i in rows_done.tolist():
+            extras: dict[str, Any] = {
+                "certified_by": f"{route} (working set of stance {int(first.seed[i])})",
+                "scale": {"force_N": F_list[i], "length_m": lengths[i], "origin_m": origins[i]},
+                "cached": True}
+            if tie_route is not None:
+                extras["tie_break"] = {"status": "optimal", "solver": tie_route,
+                                       "solve_time_s": 0.0}
+            out.extras[i] = extras
+        return done
+
     def _solve(self, program: Program, ask: Ask, problem_class: str, opts: dict[str, Any],
                settings: dict[str, Any]) -> Run:
         """Solve a program through the asked route; an uncertified default gives way.
@@ -359,7 +510,7 @@ class ConvexFormulation(Formulation):
 
     def break_tie(self, built: Built, scale: Scaling, result: Result, optimum: float,
                   ask: Ask, problem_class: str, opts: dict[str, Any],
-                  settings: dict[str, Any]) -> None:
+                  settings: dict[str, Any]) -> Run:
         """Among the optima, the minimum-norm force set: a second, lexicographic solve.
 
         The first objective is kept within ``TIE_BREAK_TOL * (1 + |opt|)`` of its
@@ -369,17 +520,8 @@ class ConvexFormulation(Formulation):
         ``extras["tie_break"]`` says what happened; its time is kept apart from the
         method's ``solve_time_s``.
         """
-        program = built.programs.get("tie_break")
-        if program is None:
-            bound = cp.Parameter(name="objective_bound")
-            keep = built.objective <= bound if built.minimise else built.objective >= bound
-            cons = [*built.problem.constraints, keep]
-            tie = cp.Problem(cp.Minimize(cp.sum_squares(built.sp.q)), cons)
-            built.extra["objective_bound"] = bound
-            program = built.program("tie_break", tie)
-        slack = TIE_BREAK_TOL * (1.0 + abs(optimum))
-        built.sp.assign(built.extra["objective_bound"],
-                        np.array(optimum + slack if built.minimise else optimum - slack))
+        program = self.tie_program(built)
+        built.sp.assign(built.extra["objective_bound"], np.array(tie_bound(built, optimum)))
         second_class = "QP" if problem_class in ("LP", "QP") else "SOCP"
         run = self._solve(program, Ask(None, ask.contacts), second_class, opts, settings)
         info: dict[str, Any] = {"status": run.status, "solver": run.solver,
@@ -389,11 +531,30 @@ class ConvexFormulation(Formulation):
             if forces is not None:
                 result.forces = forces
                 result.extras["tie_break"] = info
-                return
+                return run
         info["note"] = "kept the first solve's forces"
         if run.message:
             info["message"] = run.message
         result.extras["tie_break"] = info
+        return run
+
+    def tie_program(self, built: Built) -> Program:
+        """The tie-break's program: min ||q||^2 over the optima (bound by a parameter)."""
+        program = built.programs.get("tie_break")
+        if program is None:
+            bound = cp.Parameter(name="objective_bound")
+            keep = built.objective <= bound if built.minimise else built.objective >= bound
+            cons = [*built.problem.constraints, keep]
+            tie = cp.Problem(cp.Minimize(cp.sum_squares(built.sp.q)), cons)
+            built.extra["objective_bound"] = bound
+            program = built.program("tie_break", tie)
+        return program
+
+
+def tie_bound(built: Built, optimum: float) -> float:
+    """The tie-break's bound on the first objective: within TIE_BREAK_TOL of its optimum."""
+    slack = TIE_BREAK_TOL * (1.0 + abs(optimum))
+    return optimum + slack if built.minimise else optimum - slack
 
 
 class NormedFormulation(ConvexFormulation):

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -122,6 +122,31 @@ class LinearConstraints:
         """Largest violation max(A q - b, 0) in the rows' units (N for force rows)."""
         q = np.asarray(forces, dtype=float).reshape(-1)
         return float(max(0.0, np.max(self.A @ q - self.b, initial=0.0)))
+
+
+class _LazyContacts(Sequence["Contact"]):
+    """The contacts of a :meth:`Stance.trusted` stance, made from its arrays when asked for."""
+
+    def __init__(self, positions: NDArray[np.float64], normals: NDArray[np.float64],
+                 mus: NDArray[np.float64], names: Sequence[str]) -> None:
+        self._arrays = (positions, normals, mus, tuple(names))
+        self._made: tuple[Contact, ...] | None = None
+
+    def _contacts(self) -> tuple[Contact, ...]:
+        if self._made is None:
+            pos, nor, mus, names = self._arrays
+            self._made = tuple(Contact(nm, p, q, float(m))
+                               for nm, p, q, m in zip(names, pos, nor, mus, strict=True))
+        return self._made
+
+    def __len__(self) -> int:
+        return len(self._arrays[0])
+
+    def __getitem__(self, index: Any) -> Any:
+        return self._contacts()[index]
+
+    def __iter__(self) -> Iterator[Contact]:
+        return iter(self._contacts())
 
 
 @dataclass(frozen=True, eq=False)
@@ -311,6 +336,25 @@ class Stance:
         return np.concatenate([f, m])
 
     # ----- construction and I/O -------------------------------------------
+    @classmethod
+    def trusted(cls, positions: NDArray[np.float64], unit_normals: NDArray[np.float64],
+                mus: NDArray[np.float64], wrench: NDArray[np.float64], names: Sequence[str],
+                cached: dict[str, Any] | None = None) -> Stance:
+        """A stance from arrays that a :class:`~forcedist.model.stance_batch.StanceBatch`
+        validated already: no check, derived arrays taken from ``cached``.
+
+        The contacts are made only when something asks for them (most solves do not).
+        """
+        stance = cls.__new__(cls)
+        d = stance.__dict__
+        d.update(contacts=_LazyContacts(positions, unit_normals, mus, names), wrench=wrench,
+                 mu=None, body=None, linear_constraints=None, positions=positions,
+                 normals=unit_normals, mus=mus, has_limits=False,
+                 max_normal_forces=np.full(len(positions), np.inf))
+        if cached:
+            d.update(cached)
+        return stance
+
     @classmethod
     def from_arrays(
         cls,

@@ -165,9 +165,17 @@ class StanceBatch:
         return int(self.positions.shape[1])
 
     def stance(self, i: int) -> Stance:
-        """The i-th stance."""
+        """The i-th stance (a full :class:`Stance`, validated)."""
         return Stance.from_arrays(self.positions[i], self.normals[i], self.mus[i],
                                   self.wrenches[i], list(self.names))
+
+    def view(self, i: int) -> Stance:
+        """The i-th stance without a second validation, its derived arrays from the batch's."""
+        cached = {"centroid": self.centroid[i], "arms": self.arms[i], "size": float(self.size[i]),
+                  "load_scale": float(self.load_scale[i]), "axes": self.axes[i],
+                  "moment_rows": self.moment_rows[i], "centroid_wrench": self.centroid_wrench[i]}
+        return Stance.trusted(self.positions[i], self.normals[i], self.mus[i], self.wrenches[i],
+                              self.names, cached)
 
     # ----- derived arrays ------------------------------------------------------------
     @cached_property

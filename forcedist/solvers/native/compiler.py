@@ -182,6 +182,7 @@ class NativeProblem:
         (LP, QP, SOCP), or its inversion is not a signed selection.
     """
 
+    dims: Dims
     _A_tensor: Any
     _A_nnz: int
     _A: sp.csc_array

@@ -1,0 +1,218 @@
+"""Many instances of one compiled LP or QP at once, on a shared working set.
+
+A batch of stances of one shape gives N instances of the same conic structure
+(:meth:`NativeProblem.data_batch`).  Neighbouring stances share their optimal
+working set, which is what lets a simplex or active-set solver restart in a
+pivot or two; here that restart is done for the whole batch at once:
+
+1. one instance is solved by a back-end, and its *working set* W (the zero
+   rows and the inequalities it keeps active, :func:`working_set`) read off its
+   certified primal-dual pair;
+2. for every instance, the equality-constrained problem on W is solved in one
+   batched linear solve of its KKT system
+   [[P, A_W'], [A_W, 0]] [x; y_W] = [-c; b_W] (:func:`solve_on_working_set`);
+3. each (x, y) is certified as any answer is (primal rows outside W feasible,
+   multipliers of W's inequalities non-negative, the stationarity residual and
+   the gap within the tolerance); an instance whose optimal working set differs
+   fails its certificate and is solved by the back-end instead.
+
+Nothing is assumed: an instance is ``optimal`` only with its certificate.
+Knows no stance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from forcedist.solvers.native.compiler import ConicData, Dims, NativeProblem
+
+
+@dataclass
+class BatchData:
+    """N instances of one linear conic structure, dense.
+
+    Attributes
+    ----------
+    A, b, c, offset
+        (N, m, n), (N, m), (N, n), (N,).
+    P
+        (N, n, n) or ``None`` for a linear objective.
+    dims
+        The cone (zero and non-negative rows only).
+    """
+
+    A: NDArray[np.float64]
+    b: NDArray[np.float64]
+    c: NDArray[np.float64]
+    offset: NDArray[np.float64]
+    P: NDArray[np.float64] | None
+    dims: Dims
+
+    def __len__(self) -> int:
+        return int(self.A.shape[0])
+
+    def instance(self, i: int, into: ConicData) -> ConicData:
+        """Write instance i into a kept :class:`ConicData` (its sparse and dense A, b, c)."""
+        A = self.A[i]
+        into.A.data[:] = A.ravel()[_csc_flat(into)]
+        if into.dense is not None:
+            into.dense[...] = A
+        into.b[:] = self.b[i]
+        into.c = self.c[i].copy()
+        into.offset = float(self.offset[i])
+        if into.P is not None and self.P is not None:
+            P = self.P[i]
+            cols = np.repeat(np.arange(P.shape[1]), np.diff(into.P.indptr))
+            into.P.data[:] = P[into.P.indices, cols]
+        return into
+
+
+def _csc_flat(data: ConicData) -> NDArray[np.int64]:
+    """Positions of a CSC matrix's nonzeros in the C-ordered dense matrix."""
+    A = data.A
+    cols = np.repeat(np.arange(A.shape[1]), np.diff(A.indptr))
+    return np.asarray(A.indices, dtype=np.int64) * A.shape[1] + cols
+
+
+def batch_data(native: NativeProblem, vectors: NDArray[np.float64]) -> BatchData:
+    """The dense data of N parameter vectors (N, width), one sparse product per block."""
+    if not native.dims.linear:
+        raise ValueError("batched working-set solves take LPs and QPs only")
+    A_values, b, c, offset, P_values = native.data_batch(vectors.T)
+    count = vectors.shape[0]
+    m, n = native.m, native.n
+    A = np.zeros((count, m * n))
+    A[:, _csc_flat(native.data_view)] = A_values.T
+    P: NDArray[np.float64] | None = None
+    if native.data_view.P is not None:
+        Pm = native.data_view.P
+        cols = np.repeat(np.arange(n), np.diff(Pm.indptr))
+        flat = np.asarray(Pm.indices, dtype=np.int64) * n + cols
+        dense_P = np.zeros((count, n * n))
+        dense_P[:, flat] = P_values.T
+        P = dense_P.reshape(count, n, n)
+    dims: Dims = native.dims
+    return BatchData(A.reshape(count, m, n), b.T.copy(), c.T.copy(), np.asarray(offset),
+                     P, dims)
+
+
+def working_set(data: ConicData, x: NDArray[np.float64], y: NDArray[np.float64],
+                active_tol: float = 1e-9) -> NDArray[np.int64] | None:
+    """The rows an optimal (x, y) keeps as equalities: a basis of the KKT system, or ``None``.
+
+    The zero rows, then the inequalities with a positive multiplier, then (for an
+    LP whose vertex is degenerate in the dual) other tight inequalities, chosen by
+    a pivoted QR so that the rows are linearly independent; an LP needs n of them.
+    """
+    from scipy.linalg import qr
+
+    dims = data.dims
+    z = dims.zero
+    A = data.dense if data.dense is not None else data.A.toarray()
+    s = data.b - A @ x
+    scale = 1.0 + float(np.abs(data.b).max(initial=0.0))
+    y_scale = max(float(np.abs(y).max(initial=0.0)), 1e-300)
+    carrying = z + np.flatnonzero(y[z:] > 1e-12 * y_scale)
+    if data.P is None and z + len(carrying) == data.n:
+        # the usual case: the multipliers name a square basis (its solve checks it)
+        return np.concatenate([np.arange(z), carrying]).astype(np.int64)
+    tight = z + np.flatnonzero((s[z:] <= active_tol * scale) & (y[z:] <= 1e-12 * y_scale))
+    order = np.concatenate([np.arange(z), carrying, tight]).astype(np.int64)
+    if order.size == 0:
+        return order
+    _, R, pivots = qr(A[order].T, mode="economic", pivoting=True)
+    diag = np.abs(np.diag(R))
+    rank = int(np.sum(diag > 1e-10 * max(float(diag.max(initial=0.0)), 1e-300)))
+    chosen = np.sort(order[pivots[:rank]])
+    # every zero row and every multiplier-carrying row must be in the basis
+    if rank < z + len(carrying) or not (pivots[:rank] < z + len(carrying)).sum() == z + len(
+            carrying):
+        return None  # the zero rows and the multiplier-carrying rows must all be in it
+    if data.P is None and rank != data.n:
+        return None  # an LP's vertex needs n independent rows
+    return chosen
+
+
+def solve_on_working_set(batch: BatchData, rows: NDArray[np.int64], tol: float
+                         ) -> tuple[NDArray[Any], NDArray[Any], NDArray[np.bool_]]:
+    """Solve every instance's problem on the working set ``rows``; certify each (see above).
+
+    Returns x (N, n), y (N, m) and which instances are certified optimal.
+    """
+    count, m, n = batch.A.shape
+    k = len(rows)
+    A_W = batch.A[:, rows, :]
+    y = np.zeros((count, m))
+    with np.errstate(all="ignore"):
+        if batch.P is None:
+            if k != n:
+                return np.full((count, n), np.nan), y, np.zeros(count, dtype=bool)
+            try:
+                x = np.linalg.solve(A_W, batch.b[:, rows, None])[..., 0]
+                y_W = np.linalg.solve(np.transpose(A_W, (0, 2, 1)), -batch.c[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                return _one_by_one(batch, rows, tol) if count > 1 else _none(batch)
+        else:
+            K = np.zeros((count, n + k, n + k))
+            K[:, :n, :n] = batch.P
+            K[:, :n, n:] = np.transpose(A_W, (0, 2, 1))
+            K[:, n:, :n] = A_W
+            rhs = np.concatenate([-batch.c, batch.b[:, rows]], axis=1)
+            try:
+                sol = np.linalg.solve(K, rhs[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                return _one_by_one(batch, rows, tol) if count > 1 else _none(batch)
+            x, y_W = sol[:, :n], sol[:, n:]
+        y[:, rows] = y_W
+        x = np.asarray(x, dtype=np.float64)
+        return x, y, _certified(batch, x, y, tol)
+
+
+def _none(batch: BatchData) -> tuple[NDArray[Any], NDArray[Any], NDArray[np.bool_]]:
+    count, m, n = batch.A.shape
+    return np.full((count, n), np.nan), np.zeros((count, m)), np.zeros(count, dtype=bool)
+
+
+def _one_by_one(batch: BatchData, rows: NDArray[np.int64], tol: float
+                ) -> tuple[NDArray[Any], NDArray[Any], NDArray[np.bool_]]:
+    """The same solve instance by instance, where one instance's system is singular."""
+    count, m, n = batch.A.shape
+    xs, ys, ok = np.full((count, n), np.nan), np.zeros((count, m)), np.zeros(count, dtype=bool)
+    for i in range(count):
+        single = BatchData(batch.A[i:i + 1], batch.b[i:i + 1], batch.c[i:i + 1],
+                           batch.offset[i:i + 1], None if batch.P is None else batch.P[i:i + 1],
+                           batch.dims)
+        x, y, good = solve_on_working_set(single, rows, tol)
+        xs[i], ys[i], ok[i] = x[0], y[0], bool(good[0])
+    return xs, ys, ok
+
+
+def _certified(batch: BatchData, x: NDArray[Any], y: NDArray[Any],
+               tol: float) -> NDArray[np.bool_]:
+    """Forcedist's certificate (:func:`forcedist.solvers.native.certify.certify_optimal`),
+    vectorised over the instances."""
+    z = batch.dims.zero
+    finite = np.isfinite(x).all(axis=1) & np.isfinite(y).all(axis=1)
+    x0, y0 = np.where(finite[:, None], x, 0.0), np.where(finite[:, None], y, 0.0)
+    s = batch.b - np.einsum("bmn,bn->bm", batch.A, x0)
+    b_norm = 1.0 + np.abs(batch.b).max(axis=1)
+    c_norm = 1.0 + np.abs(batch.c).max(axis=1)
+    y_norm = 1.0 + np.abs(y0).max(axis=1)
+    primal = np.maximum(np.abs(s[:, :z]).max(axis=1, initial=0.0),
+                        (-s[:, z:]).max(axis=1, initial=0.0)) / b_norm
+    residual = batch.c + np.einsum("bmn,bm->bn", batch.A, y0)
+    quad = np.zeros(len(batch))
+    if batch.P is not None:
+        Px = np.einsum("bij,bj->bi", batch.P, x0)
+        residual += Px
+        quad = np.einsum("bi,bi->b", x0, Px)
+    dual = np.maximum(np.abs(residual).max(axis=1) / c_norm,
+                      (-y0[:, z:]).max(axis=1, initial=0.0) / y_norm)
+    primal_objective = 0.5 * quad + np.einsum("bi,bi->b", batch.c, x0)
+    dual_objective = -0.5 * quad - np.einsum("bi,bi->b", batch.b, y0)
+    gap = np.abs(primal_objective - dual_objective) / (1.0 + np.abs(primal_objective))
+    return np.asarray(finite & (primal <= tol) & (dual <= tol) & (gap <= tol), dtype=bool)

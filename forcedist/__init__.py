@@ -18,6 +18,7 @@ from forcedist.model import (
     get_friction,
 )
 from forcedist.model.batch import Solutions
+from forcedist.regions import Region, support_region
 from forcedist.solve import solve, solve_many
 
 __version__ = "0.1.0"
@@ -26,6 +27,7 @@ __all__ = [
     "Contact",
     "FrictionModel",
     "LinearConstraints",
+    "Region",
     "RigidBody",
     "Solution",
     "Solutions",
@@ -38,4 +40,5 @@ __all__ = [
     "method_names",
     "solve",
     "solve_many",
+    "support_region",
 ]

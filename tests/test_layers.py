@@ -16,7 +16,8 @@ PACKAGE = Path(__file__).parents[1] / "forcedist"
 #: The package root re-exports layers 0-3 (forcedist.solve, Stance...): the layers above
 #: may import it, those it re-exports may not.
 LAYER = {"errors": 0, "model": 1, "solvers": 1, "formulations": 2, "robots": 3, "solve": 3,
-         "__init__": 3.5, "studies": 4, "bench": 4, "cli": 4, "__main__": 5}
+         "regions": 3, "__init__": 3.5, "studies": 4, "bench": 4, "bench_regions": 4, "cli": 4,
+         "__main__": 5}
 
 
 def _part(module: str) -> str:

@@ -7,7 +7,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test lint typecheck pytest study clean chromium
+.PHONY: install test lint typecheck pytest study clean chromium peers
 
 install: $(STAMP)
 
@@ -26,7 +26,22 @@ typecheck: install
 pytest: install
 	$(BIN)/python -m pytest -rs
 
-test: install chromium lint typecheck pytest
+test: install chromium peers lint typecheck pytest
+
+# The peers of the region cross-checks (pyproject's `peers` extra): pycddlib builds
+# against Debian's libcdd-dev.  Where they cannot be installed the tests say so and skip.
+PEERS := $(VENV)/.peers
+peers: $(PEERS)
+
+$(PEERS): $(STAMP)
+	@test -f /usr/include/cddlib/cdd.h || { \
+	  echo "installing Debian's libcdd-dev (pycddlib, for pypoman)"; \
+	  SUDO=$$(test "$$(id -u)" -eq 0 || echo sudo); \
+	  $$SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libcdd-dev libgmp-dev \
+	    || { $$SUDO apt-get update -qq && \
+	         $$SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libcdd-dev libgmp-dev; }; }
+	$(BIN)/python -m pip install --quiet -e ".[dev,peers]" && touch $(PEERS) \
+	  || echo "the peers extra did not install: the region cross-checks with peers will skip"
 
 # The report's browser test needs headless Chromium (Debian's package).
 chromium:

@@ -66,15 +66,12 @@ def walk_stances() -> tuple[Stance, ...]:
     return tuple(s.stance for s in walk(load("asv"), make_terrain("rough", seed=0)))
 
 
-@st.composite
-def body_stances(draw: st.DrawFn, min_contacts: int = 3, max_contacts: int = 8,
-                 static: bool = False) -> Stance:
-    """Random stances with a body: feet around it on uneven ground, tilted normals.
+def random_stance(seed: int, n: int, static: bool = False, mu: float | None = None,
+                  mass: float | None = None) -> Stance:
+    """A random stance with a body: feet around it on uneven ground, tilted normals.
 
     ``static``: no motion (gravity alone), one mu and unit normals (hpp's setting).
     """
-    n = draw(st.integers(min_contacts, max_contacts))
-    seed = draw(st.integers(0, 2**31 - 1))
     rng = np.random.default_rng(seed)
     angles = 2 * np.pi * np.arange(n) / n + rng.uniform(-0.4, 0.4, n)
     radius = rng.uniform(0.4, 1.5, n)
@@ -82,19 +79,30 @@ def body_stances(draw: st.DrawFn, min_contacts: int = 3, max_contacts: int = 8,
                            rng.normal(0, 0.15, n)])
     normals = np.column_stack([rng.normal(0, 0.25, (n, 2)), np.ones(n)])
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    mu = draw(st.floats(0.3, 1.0))
-    mass = draw(st.floats(1.0, 5000.0))
+    mu = float(rng.uniform(0.3, 1.0)) if mu is None else mu
+    mass = float(np.exp(rng.uniform(0.0, np.log(5000.0)))) if mass is None else mass
     com = np.array([*rng.normal(0, 0.2, 2), rng.uniform(0.3, 1.2)])
     inertia = mass * np.diag(rng.uniform(0.05, 0.3, 3))
     if static:
         body = RigidBody(mass=mass, com=com, inertia=inertia)
-        mus = [None] * n
+        mus: list[float | None] = [None] * n
     else:
         body = RigidBody(mass=mass, com=com, inertia=inertia,
                          angular_velocity=rng.normal(0, 0.3, 3),
                          acceleration=rng.normal(0, 1.0, 3),
                          angular_acceleration=rng.normal(0, 0.5, 3))
-        mus = list(mu * rng.uniform(0.8, 1.2, n))
+        mus = [float(m) for m in mu * rng.uniform(0.8, 1.2, n)]
     contacts = tuple(Contact(f"c{i}", p, q, m) for i, (p, q, m) in
                      enumerate(zip(pos, normals, mus, strict=True)))
     return Stance(contacts, body=body, mu=mu)
+
+
+@st.composite
+def body_stances(draw: st.DrawFn, min_contacts: int = 3, max_contacts: int = 8,
+                 static: bool = False) -> Stance:
+    """Hypothesis strategy over :func:`random_stance` (3 to 8 contacts by default)."""
+    n = draw(st.integers(min_contacts, max_contacts))
+    seed = draw(st.integers(0, 2**31 - 1))
+    mu = draw(st.floats(0.3, 1.0))
+    mass = draw(st.floats(1.0, 5000.0))
+    return random_stance(seed, n, static, mu, mass)

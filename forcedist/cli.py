@@ -308,6 +308,61 @@ def _run_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+# ----- region (forcedist.regions) -------------------------------------------
+def _add_region(sub: Any) -> argparse.ArgumentParser:
+    p: argparse.ArgumentParser = sub.add_parser(
+        "region", help="the CoM support region of a stance file, per friction model")
+    p.add_argument("stance", help="stance file with a body block (JSON, shared/stance-format.md)")
+    p.add_argument("--friction", "-f", action="append", default=[], metavar="MODEL",
+                   help="pyramid (default), cone, polyhedral-K or polyhedral-K-outer "
+                        "(repeatable)")
+    p.add_argument("--height", type=float, default=None,
+                   help="height (m) of the horizontal plane (default: the CoM's)")
+    p.add_argument("--solver", "-s", default=None, help="solver route (default per class)")
+    p.add_argument("--tol", type=float, default=1e-3,
+                   help="relative area gap between inner and outer polygons (default 1e-3)")
+    p.add_argument("--json", action="store_true", help="print the regions as JSON")
+    p.add_argument("--plot", metavar="FILE", help="draw the regions (.svg, .png or .pdf)")
+    return p
+
+
+def _region_table(regions: Sequence[Any]) -> str:
+    lines = [f"{'friction':<20}{'status':<11}{'area m2':>10}{'outer m2':>10}"
+             f"{'CoM margin m':>14}{'vertices':>10}{'solves':>8}{'ms':>8}"]
+    for r in regions:
+        area = f"{r.area:.4f}" if r.bounded else "inf"
+        outer = f"{r.outer_area:.4f}" if r.bounded else "inf"
+        margin = "-" if r.empty else f"{r.com_margin:+.4f}"
+        lines.append(f"{r.friction:<20}{r.status:<11}{area:>10}{outer:>10}{margin:>14}"
+                     f"{len(r.vertices):>10}{r.solves:>8}{1e3 * r.time_s:>8.1f}")
+    return "\n".join(lines)
+
+
+def _run_region(args: argparse.Namespace) -> int:
+    from forcedist.regions import support_region
+
+    stance = Stance.from_json(args.stance)
+    regions = [support_region(stance, friction=f, height=args.height, solver=args.solver,
+                              tol=args.tol) for f in (args.friction or ["pyramid"])]
+    if args.plot:
+        from forcedist.regions.plot import save
+
+        save(regions, args.plot, title=f"support region: {args.stance}")
+    if args.json:
+        _out(json.dumps({"stance": args.stance, "contacts": stance.n,
+                         "plane": regions[0].plane.to_dict(), "com": regions[0].com.tolist(),
+                         "regions": [r.to_dict() for r in regions]}, indent=2))
+        return 0
+    plane = regions[0].plane
+    _out(f"support region of {args.stance}: {stance.n} contacts, plane z = "
+         f"{plane.origin[2]:.4f} m, CoM (x, y) = ({regions[0].com[0]:.4f}, "
+         f"{regions[0].com[1]:.4f}) m")
+    _out(_region_table(regions))
+    if args.plot:
+        _out(f"drawing: {args.plot}")
+    return 0
+
+
 COMMANDS: dict[str, tuple[Adder, Runner]] = {
     "solve": (_add_solve, _run_solve),
     "methods": (_add_methods, _run_methods),
@@ -317,6 +372,7 @@ COMMANDS: dict[str, tuple[Adder, Runner]] = {
     "walk": (_add_walk, _run_walk),
     "robots": (_add_robots, _run_robots),
     "bench": (_add_bench, _run_bench),
+    "region": (_add_region, _run_region),
 }
 
 

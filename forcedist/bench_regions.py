@@ -55,8 +55,10 @@ def quadruped() -> Stance:
     """A 30 kg quadruped accelerating over uneven ground, four feet down (a body block)."""
     from forcedist.model.body import RigidBody
 
-    pos = [[0.38, 0.21, 0.02], [0.4, -0.19, -0.03], [-0.39, 0.2, 0.01], [-0.41, -0.2, 0.04]]
-    normals = [[0.05, -0.08, 1.0], [-0.1, 0.04, 1.0], [0.12, 0.02, 1.0], [-0.03, 0.1, 1.0]]
+    pos = np.array([[0.38, 0.21, 0.02], [0.4, -0.19, -0.03], [-0.39, 0.2, 0.01],
+                    [-0.41, -0.2, 0.04]])
+    normals = np.array([[0.05, -0.08, 1.0], [-0.1, 0.04, 1.0], [0.12, 0.02, 1.0],
+                        [-0.03, 0.1, 1.0]])
     body = RigidBody(mass=30.0, com=np.array([0.02, 0.01, 0.35]),
                      inertia=np.diag([0.3, 1.0, 1.1]), acceleration=np.array([0.5, 0.2, 0.0]))
     contacts = tuple(Contact(f"c{i}", p, n) for i, (p, n) in enumerate(zip(pos, normals,
@@ -139,8 +141,8 @@ def pyramid_polytope(stance: Stance) -> dict[str, list[Any]]:
     limited = np.flatnonzero(np.isfinite(stance.max_normal_forces))
     if len(limited):
         lim = np.zeros((len(limited), 3 * n + 2))
-        for k, i in enumerate(limited):
-            lim[k, 3 * i:3 * i + 3] = stance.normals[i]
+        for k, j in enumerate(limited):
+            lim[k, 3 * j:3 * j + 3] = stance.normals[j]
         rows.append(lim)
         bounds.append(stance.max_normal_forces[limited] / W)
     lc = stance.linear_constraints

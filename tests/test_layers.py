@@ -1,6 +1,6 @@
 """Imports go down the layers (DEVELOPERS.md): never back up.
 
-errors, then model and solvers, then formulations, then robots and solve, then
+errors, then model and solvers, then formulations, then robots, regions and solve, then
 studies, bench and cli.  Checked on every module's import statements, including
 those inside functions.
 """

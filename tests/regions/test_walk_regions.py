@@ -39,4 +39,4 @@ def test_torque_limits_shrink_every_region_of_the_walk() -> None:
         assert limited.area <= free.outer_area
         assert limited.com_margin > 0
         lost.append(1 - limited.area / free.area)
-    assert min(lost) > 0.01 and max(lost) < 0.5
+    assert min(lost) > 0.01 and max(lost) < 0.1  # measured on all 50: 1.8 % to 7.5 %

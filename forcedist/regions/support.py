@@ -20,7 +20,6 @@ import time
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from forcedist.errors import InputError, OptionError, SolverError
 from forcedist.formulations.convex import Structure
@@ -149,8 +148,8 @@ def region_columns(stance: Stance, friction: str | FrictionModel | None = None,
         ``region_solves``, ``region_time_s`` and ``region_converged``.
     """
     region = support_region(stance, friction=friction, **options)
-    margin: NDArray[np.float64] | float = np.nan if region.empty else region.com_margin
+    margin = float("nan") if region.empty else region.com_margin
     return {"region_status": region.status, "region_area_m2": region.area,
-            "region_outer_area_m2": region.outer_area, "com_margin_m": float(margin),
+            "region_outer_area_m2": region.outer_area, "com_margin_m": margin,
             "region_solves": region.solves, "region_time_s": region.time_s,
             "region_converged": region.converged}

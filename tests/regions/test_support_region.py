@@ -90,6 +90,16 @@ def test_friction_models_differ_where_friction_binds() -> None:
         assert region.status == "ok" and region.area == pytest.approx(4.0, rel=1e-6)
 
 
+def test_a_com_outside_its_region_has_a_negative_margin() -> None:
+    """Unstable where it stands, stable elsewhere: the CoM 0.5 m past the edge x = 1."""
+    stance = square(com=(1.5, 0.0, 1.0))
+    region = forcedist.support_region(stance)
+    assert region.status == "ok" and not region.contains(region.com)
+    assert region.com_margin == pytest.approx(-0.5, abs=1e-7)
+    assert forcedist.solve(stance, "feasibility").status == "infeasible"
+    assert region_columns(stance)["com_margin_m"] == pytest.approx(-0.5, abs=1e-7)
+
+
 def _knee_row(limit: float, lever: float) -> LinearConstraints:
     """A joint of contact 0 with axis ŷ, lever (-lever, 0, 0) to the foot: J = (0, 0, lever).
 

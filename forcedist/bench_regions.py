@@ -12,7 +12,10 @@ installed: it runs in a worker process (pypoman is GPL-3.0 and forcedist never
 imports it), timed there around its ``project_polytope`` call alone.
 
 The targets of issue 12: a pyramid region of a 4- or 6-contact stance in at
-most 5 ms, the cone region in at most 20 ms (:data:`TARGETS_MS`, :func:`target`).
+most 5 ms, the cone region in at most 20 ms (:data:`TARGETS_MS`, :func:`target`),
+judged on the median CPU time of the process (``time.process_time``, as
+``forcedist bench`` does: robust to other jobs sharing the machine); the wall
+times are reported beside it.
 """
 
 from __future__ import annotations
@@ -80,7 +83,10 @@ def standard_stances() -> dict[str, Stance]:
 
 @dataclass
 class Row:
-    """One line of the region benchmark (times in milliseconds, wall clock)."""
+    """One line of the region benchmark (times in milliseconds: wall clock, and CPU).
+
+    ``solve_ms`` is the last region's time inside :func:`forcedist.solvers.solve_cvxpy`.
+    """
 
     stance: str
     contacts: int
@@ -101,14 +107,14 @@ class Row:
 
 
 HEADER = (f"{'stance':<14}{'n':>3}{'friction':>20}{'solver':>10}{'solves':>8}{'area m2':>10}"
-          f"{'first':>9}{'median':>9}{'min':>8}{'solver':>8}{'target':>8}")
+          f"{'first':>9}{'median':>9}{'min':>8}{'cpu':>8}{'solver':>8}{'target':>8}")
 
 
 def format_row(row: Row) -> str:
     target = "-" if row.target_ms is None else f"{row.target_ms:g}"
     return (f"{row.stance:<14}{row.contacts:>3}{row.friction:>20}{row.solver:>10}"
             f"{row.solves:>8}{row.area_m2:>10.4f}{row.first_ms:>9.2f}{row.median_ms:>9.2f}"
-            f"{row.min_ms:>8.2f}{row.solve_ms:>8.2f}{target:>8}")
+            f"{row.min_ms:>8.2f}{row.median_cpu_ms:>8.2f}{row.solve_ms:>8.2f}{target:>8}")
 
 
 def pyramid_polytope(stance: Stance) -> dict[str, list[Any]]:
@@ -289,12 +295,12 @@ def run(repeats: int = 20, frictions: Iterable[str] = ("pyramid", "cone"),
             cpus = [c for _, c in times[(name, friction, route)]]
             first_ms, region = first[(name, friction, route)]
             target = TARGETS_MS[problem_class] if friction in ("pyramid", "cone") else None
-            median = statistics.median(walls)
+            cpu = statistics.median(cpus)
             row = Row(name, stance.n, 0 if stance.linear_constraints is None
                       else len(stance.linear_constraints.b), friction, route, problem_class,
-                      first_ms, median, min(walls), statistics.median(cpus),
+                      first_ms, statistics.median(walls), min(walls), cpu,
                       1e3 * region.solve_time_s, region.solves, region.area, repeats, target,
-                      None if target is None else median <= target)
+                      None if target is None else cpu <= target)
             rows.append(row)
             if progress is not None:
                 progress(row)
@@ -313,8 +319,8 @@ def run(repeats: int = 20, frictions: Iterable[str] = ("pyramid", "cone"),
 def target(rows: Sequence[Row]) -> dict[str, Any]:
     """Issue 12's targets on the rows that have one: met, and the failing rows."""
     judged = [r for r in rows if r.target_ms is not None]
-    failing = [f"{r.stance} {r.friction} {r.solver}: {r.median_ms:.2f} ms > {r.target_ms:g} ms"
-               for r in judged if not r.met]
+    failing = [f"{r.stance} {r.friction} {r.solver}: {r.median_cpu_ms:.2f} ms CPU > "
+               f"{r.target_ms:g} ms" for r in judged if not r.met]
     return {"targets_ms": TARGETS_MS, "rows": len(judged), "met": not failing and bool(judged),
             "failing": failing}
 

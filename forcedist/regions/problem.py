@@ -48,6 +48,7 @@ BOX = 1e3
 #: Built problems kept (least recently used dropped first).
 CACHE_SIZE = 64
 
+#: Built problems by (structure key..., route).
 _CACHE: OrderedDict[tuple[object, ...], RegionProblem] = OrderedDict()
 
 
@@ -135,9 +136,14 @@ class Oracle:
                                       f"{outcome.status} ({outcome.message or outcome.raw_status})")
 
 
-def problem_for(structure: Structure) -> tuple[RegionProblem, bool]:
-    """The cached problem of a structure (declared now when missing) and whether it was cached."""
-    key = structure.key
+def problem_for(structure: Structure, route: str) -> tuple[RegionProblem, bool]:
+    """The cached problem of a structure and route (declared now when missing), and whether
+    it was cached.
+
+    One problem per route: cvxpy keeps one compiled chain per problem, and a
+    problem solved by another route than its last recompiles it.
+    """
+    key = (*structure.key, route)
     if key in _CACHE:
         _CACHE.move_to_end(key)
         return _CACHE[key], True

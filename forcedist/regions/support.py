@@ -23,7 +23,7 @@ import numpy as np
 
 from forcedist.errors import InputError, OptionError, SolverError
 from forcedist.formulations.convex import Structure
-from forcedist.model.friction import FrictionModel, get_friction
+from forcedist.model.friction import FrictionModel, Polyhedral, get_friction
 from forcedist.model.stance import Stance
 from forcedist.regions.plane import Load, Plane
 from forcedist.regions.problem import BOX, ROUTES, Oracle, problem_for
@@ -105,8 +105,9 @@ def support_region(stance: Stance, *, friction: str | FrictionModel | None = Non
     model = get_friction(friction)
     where = Plane.of(plane, height, load.com)
     load.check(where)
-    rp, cached = problem_for(Structure.of(stance, model))
-    route = solver or ROUTES[rp.problem_class]
+    structure = Structure.of(stance, model)
+    route = solver or ROUTES["LP" if isinstance(model, Polyhedral) else "SOCP"]
+    rp, cached = problem_for(structure, route)
     scale = rp.set_stance(stance, load, where)
     oracle = Oracle(rp, route)
     try:

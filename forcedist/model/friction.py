@@ -15,6 +15,7 @@ from __future__ import annotations
 import re
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -86,13 +87,15 @@ class Polyhedral(FrictionModel):
             return "pyramid"
         return f"polyhedral-{self.facets}" + ("-outer" if self.outer else "")
 
-    @property
+    @cached_property
     def directions(self) -> NDArray[np.float64]:
         """Outward tangent directions u_j of the facets, shape (k, 2)."""
         theta = 2 * np.pi * np.arange(self.facets) / self.facets
-        return np.column_stack([np.cos(theta), np.sin(theta)])
+        out = np.column_stack([np.cos(theta), np.sin(theta)])
+        out.setflags(write=False)
+        return out
 
-    @property
+    @cached_property
     def scale(self) -> float:
         """mu' / mu: cos(π/k) inscribed, 1 circumscribed (1/sqrt 2 for the pyramid)."""
         return 1.0 if self.outer else float(np.cos(np.pi / self.facets))
@@ -114,11 +117,11 @@ class Polyhedral(FrictionModel):
 
     def violation(self, zeta: ArrayLike, mu: ArrayLike) -> NDArray[np.float64]:
         z = np.asarray(zeta, dtype=float)
-        m = self.scale * np.broadcast_to(np.asarray(mu, dtype=float), (len(z),))
-        # distance beyond each facet: (u_j·ζ_t - mu' ζ_z) / |(u_j, -mu')|, |u_j| = 1
-        signed = z[:, :2] @ self.directions.T - (m * z[:, 2])[:, None]
-        signed /= np.sqrt(1.0 + m**2)[:, None]
-        return np.maximum(signed.max(axis=1), 0.0)
+        m = self.scale * np.asarray(mu, dtype=float)
+        # distance beyond each facet: (u_j·ζ_t - mu' ζ_z) / |(u_j, -mu')|, |u_j| = 1;
+        # the largest u_j·ζ_t over the facets first (the row's norm is the same for all)
+        tangential = (z[:, :2] @ self.directions.T).max(axis=1)
+        return np.maximum((tangential - m * z[:, 2]) / np.sqrt(1.0 + m * m), 0.0)
 
 
 @dataclass(frozen=True, repr=False)
@@ -156,6 +159,9 @@ PYRAMID = Polyhedral(4)
 CONE = Cone()
 
 _NAME = re.compile(r"^polyhedral-(\d+)(-outer)?$")
+#: Facet counts a polyhedral cone may have (``polyhedral-K``): beyond 64 facets the
+#: inscribed cone is within 0.12 % of the exact one; use ``cone`` instead.
+MIN_FACETS, MAX_FACETS = 3, 64
 
 
 def friction_names() -> list[str]:
@@ -166,7 +172,13 @@ def friction_names() -> list[str]:
 def get_friction(model: str | FrictionModel | None) -> FrictionModel:
     """A friction model from its name: ``pyramid``, ``cone``, ``polyhedral-K[-outer]``.
 
-    ``None`` gives the paper's pyramid.
+    ``None`` gives the paper's pyramid; K runs from 3 to 64
+    (:data:`MIN_FACETS`, :data:`MAX_FACETS`).
+
+    Raises
+    ------
+    UnknownFrictionError
+        An unknown name, or K out of range (the message gives the range).
     """
     if model is None:
         return PYRAMID
@@ -176,7 +188,14 @@ def get_friction(model: str | FrictionModel | None) -> FrictionModel:
         return PYRAMID
     if model == "cone":
         return CONE
+    if not isinstance(model, str):
+        raise UnknownFrictionError(repr(model), friction_names())
     m = _NAME.match(model)
-    if m and int(m.group(1)) >= 3:
-        return Polyhedral(int(m.group(1)), outer=bool(m.group(2)))
-    raise UnknownFrictionError(model, friction_names())
+    digits = (m.group(1).lstrip("0") or "0") if m else ""
+    if m and len(digits) <= 3 and MIN_FACETS <= int(digits) <= MAX_FACETS:
+        return Polyhedral(int(digits), outer=bool(m.group(2)))
+    exn = UnknownFrictionError(model, friction_names())
+    if m:
+        exn.args = (f"friction model {model[:40]!r}: polyhedral-K takes K from {MIN_FACETS} "
+                    f"to {MAX_FACETS} (use cone for the exact cone)",)
+    raise exn

@@ -14,9 +14,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from forcedist.model.frames import foot_frames, to_foot_components
 from forcedist.model.friction import FrictionModel
-from forcedist.model.metrics import compute_metrics, load_scale, normal_forces, residuals
+from forcedist.model.metrics import LOADED_FRACTION
 
 if TYPE_CHECKING:
     from forcedist.model.stance import Stance
@@ -45,15 +44,22 @@ DEFAULT_TOLERANCES = Tolerances()
 
 
 def violations(
-    stance: Stance, forces: NDArray[np.float64], friction: FrictionModel
+    stance: Stance, forces: NDArray[np.float64], friction: FrictionModel,
+    zeta: NDArray[np.float64] | None = None,
 ) -> dict[str, float]:
-    """Largest violation (N) of friction, normal-force limits and linear constraints."""
-    zeta = to_foot_components(forces, foot_frames(stance.normals))
+    """Largest violation (N) of friction, normal-force limits and linear constraints.
+
+    ``zeta``, the forces' foot-frame components, when the caller has them.
+    """
+    F = np.asarray(forces, dtype=float)
+    if zeta is None:
+        zeta = np.matmul(stance.axes, F[:, :, None])[:, :, 0]
     fric = float(friction.violation(zeta, stance.mus).max())
-    over = normal_forces(stance, forces) - stance.max_normal_forces
-    limits = float(max(0.0, np.max(over)))
+    limits = 0.0
+    if stance.has_limits:
+        limits = float(max(0.0, np.max(zeta[:, 2] - stance.max_normal_forces)))
     lc = stance.linear_constraints
-    linear = lc.violation(forces) if lc is not None else 0.0
+    linear = lc.violation(F) if lc is not None else 0.0
     return {"friction": fric, "normal_limits": limits, "linear_constraints": linear}
 
 
@@ -63,16 +69,42 @@ def verify(
     friction: FrictionModel,
     tolerances: Tolerances = DEFAULT_TOLERANCES,
 ) -> tuple[bool, dict[str, float], dict[str, float | None]]:
-    """Check a force set: returns (verified, violations, metrics)."""
-    metrics = compute_metrics(stance, forces)
-    viol = violations(stance, forces, friction)
-    force_res, moment_res = residuals(stance, forces)
-    scale = load_scale(stance)
-    ok = (
-        force_res <= tolerances.residual
-        and moment_res <= tolerances.residual
-        and max(viol.values()) <= tolerances.force * scale
-    )
+    """Check a force set: returns (verified, violations, metrics).
+
+    Verified: both relative residuals within ``tolerances.residual`` and every
+    violation within ``tolerances.force`` times the load.  The quantities are
+    those of :func:`violations` and :func:`forcedist.model.metrics.compute_metrics`,
+    computed here from one pass over the forces (this runs on every answer).
+    """
+    F = np.asarray(forces, dtype=float)
+    scale = stance.load_scale
+    zeta = np.matmul(stance.axes, F[:, :, None])[:, :, 0]
+    fn = zeta[:, 2]
+    # residuals of equation (3), about the centroid
+    r = np.concatenate((F.sum(axis=0), stance.moment_rows @ F.reshape(-1)))
+    r -= stance.centroid_wrench
+    r0, r1, r2, r3, r4, r5 = r.tolist()
+    force_res = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) / scale
+    moment_res = math.sqrt(r3 * r3 + r4 * r4 + r5 * r5) / (scale * max(stance.size, 1e-12))
+    # magnitudes and the paper's epsilon (tangential over normal, loaded contacts)
+    mags = np.sqrt(np.einsum("ij,ij->i", F, F)).tolist()
+    ft = np.sqrt(zeta[:, 0] * zeta[:, 0] + zeta[:, 1] * zeta[:, 1])
+    loaded = fn > LOADED_FRACTION * scale
+    eps = float((ft[loaded] / fn[loaded]).max()) if loaded.any() else None
+    fric = float(friction.violation(zeta, stance.mus).max())
+    limits = 0.0
+    if stance.has_limits:
+        limits = max(0.0, float(np.max(fn - stance.max_normal_forces)))
+    lc = stance.linear_constraints
+    linear = lc.violation(F) if lc is not None else 0.0
+    viol = {"friction": fric, "normal_limits": limits, "linear_constraints": linear}
+    metrics: dict[str, float | None] = {
+        "max_force": max(mags), "sum_force": math.fsum(mags), "max_friction_ratio": eps,
+        "min_normal_force": float(fn.min()), "force_residual": force_res,
+        "moment_residual": moment_res,
+    }
+    ok = (force_res <= tolerances.residual and moment_res <= tolerances.residual
+          and max(fric, limits, linear) <= tolerances.force * scale)
     return bool(ok), viol, metrics
 
 

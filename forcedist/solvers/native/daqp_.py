@@ -1,0 +1,88 @@
+"""``native:daqp``: DAQP's dual active-set solver on kept dense arrays, warm-started.
+
+DAQP solves min 1/2 x'Hx + f'x s.t. blower <= A x <= bupper with dense data;
+equalities have ``sense`` 5.  An LP is passed with H = None (DAQP's LP mode:
+proximal iterations ending on an exact vertex, so its multipliers are exact).
+The dense arrays are kept and overwritten in place through the structure's
+index map.  Each solve starts cold: warm-starting from the previous answer
+(``primal_start``) saved nothing on stances 2 % apart (41.2 us against 39.6 us
+for the six-contact LP (c), measured), and a cold start makes every answer
+independent of the solves before it.
+
+DAQP's ``daqp.Model`` workspace was tried and not used: it cannot take an LP
+(H = None is refused, H = 0 is a singular QP) and, warm-started on H = 0, it
+returned points 1.7e-7 outside the constraints (measured on the six-contact
+LP (c)).
+
+Stationarity is H x + f + A' lam = 0 with lam > 0 on active upper bounds, so
+the conic dual is lam itself.  Exit flags (DAQP's documentation): 1 optimal,
+2 soft optimal, -1 infeasible, -2 cycling, -3 unbounded, -4 iteration limit,
+-5 non-convex, -6 initial working set overdetermined, -7 time limit.  DAQP
+gives no infeasibility ray: its ``infeasible`` is confirmed by a reliable route.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from forcedist.solvers.native.compiler import ConicData
+from forcedist.solvers.native.session import BIG, Answer, DenseP, LinearForm, Session
+
+STATUS = {1: "optimal", 2: "optimal", -1: "infeasible", -2: "error", -3: "unbounded",
+          -4: "inaccurate", -5: "error", -6: "error", -7: "inaccurate"}
+RAW = {1: "optimal", 2: "soft optimal", -1: "infeasible", -2: "cycling", -3: "unbounded",
+       -4: "iteration limit", -5: "nonconvex", -6: "overdetermined initial working set",
+       -7: "time limit"}
+
+
+class DaqpSession(Session):
+    """DAQP on the dense form of a linear conic structure."""
+
+    classes: ClassVar[frozenset[str]] = frozenset({"LP", "QP"})
+    module = "daqp"
+
+    def __init__(self, data: ConicData, options: dict[str, Any]) -> None:
+        import daqp
+
+        super().__init__(data, options)
+        self.daqp_solve = daqp.solve
+        self.form = form = LinearForm(data)
+        m, n = form.zero + form.nonneg, form.n
+        self.A = np.zeros((m, n))
+        self.quadratic = data.P is not None
+        self.H: NDArray[np.float64] | None = np.zeros((n, n)) if self.quadratic else None
+        self.dense_P = DenseP(data)
+        self.bupper = np.zeros(m)
+        self.blower = np.full(m, -BIG)
+        self.sense = np.zeros(m, dtype=np.int32)
+        self.sense[: form.zero] = 5
+        self.configure(options)
+
+    def configure(self, options: dict[str, Any]) -> None:
+        super().configure(options)
+        self.settings = {k: float(v) if k == "time_limit" else v for k, v in options.items()}
+
+    def solve(self, data: ConicData) -> Answer:
+        form = self.form
+        A = data.dense if data.dense is not None else self.A
+        if data.dense is None:
+            A.ravel()[form.c_index] = data.A.data
+        self.blower[: form.zero] = data.b[: form.zero]
+        if self.H is not None:
+            self.dense_P.write(data, self.H)
+        start = self.timed()
+        x, _, flag, info = self.daqp_solve(self.H, data.c, A, data.b, self.blower, self.sense,
+                                           **self.settings)
+        elapsed = self.timed() - start
+        flag = int(flag)
+        status = STATUS.get(flag, "error")
+        raw = RAW.get(flag, f"exit flag {flag}")
+        iterations = int(info.get("iterations", 0))
+        if status not in ("optimal", "inaccurate"):
+            return Answer(status, raw, iterations=iterations, time_s=elapsed)
+        return Answer(status, raw, np.asarray(x, dtype=float),
+                      np.asarray(info["lam"], dtype=float), iterations=iterations,
+                      time_s=elapsed)

@@ -38,7 +38,7 @@ from forcedist.model.frames import foot_frames
 from forcedist.model.friction import PYRAMID, get_friction
 from forcedist.model.grasp import skew
 from forcedist.model.stance import Contact, Stance
-from forcedist.regions import ROUTES, clear_cache, support_region
+from forcedist.regions import clear_cache, support_region
 from forcedist.regions.polygon import area, convex_hull
 from forcedist.solvers import capable_solvers
 
@@ -210,14 +210,16 @@ def pypoman_installed() -> bool:
 
 
 def _variants(frictions: Iterable[str], solvers: Sequence[str] | None
-              ) -> list[tuple[str, str, str]]:
-    out = []
+              ) -> list[tuple[str, str | None, str]]:
+    """(friction, route, class) to time; route ``None``: the regions' default per stance."""
+    out: list[tuple[str, str | None, str]] = []
+    routes: Sequence[str | None] = solvers or [None]
     for name in frictions:
         model = get_friction(name)
         problem_class = "LP" if model.linear else "SOCP"
         capable = capable_solvers(problem_class)
-        for route in (solvers or [ROUTES[problem_class]]):
-            if route in capable:
+        for route in routes:
+            if route is None or route in capable:
                 out.append((model.name, route, problem_class))
     if not out:
         raise OptionError("no friction model x installed route to benchmark")
@@ -238,7 +240,8 @@ def run(repeats: int = 20, frictions: Iterable[str] = ("pyramid", "cone"),
         Friction model names.
     solvers
         Routes to try for every model (those that cannot take its class are
-        skipped); default the regions' own route per class.
+        skipped); default the regions' own route per class and contact count
+        (:func:`forcedist.regions.route_for`).
     stances
         Name -> stance (with a body); default :func:`standard_stances`.
     pypoman
@@ -256,8 +259,8 @@ def run(repeats: int = 20, frictions: Iterable[str] = ("pyramid", "cone"),
         raise OptionError(f"repeats must be >= 1, got {repeats}")
     cases = stances or standard_stances()
     variants = _variants(frictions, solvers)
-    times: dict[tuple[str, str, str], list[tuple[float, float]]] = {}
-    first: dict[tuple[str, str, str], Any] = {}
+    times: dict[tuple[str, str, str | None], list[tuple[float, float]]] = {}
+    first: dict[tuple[str, str, str | None], Any] = {}
     clear_cache()
     for name, stance in cases.items():
         for friction, route, _ in variants:
@@ -297,7 +300,8 @@ def run(repeats: int = 20, frictions: Iterable[str] = ("pyramid", "cone"),
             target = TARGETS_MS[problem_class] if friction in ("pyramid", "cone") else None
             cpu = statistics.median(cpus)
             row = Row(name, stance.n, 0 if stance.linear_constraints is None
-                      else len(stance.linear_constraints.b), friction, route, problem_class,
+                      else len(stance.linear_constraints.b), friction, region.solver,
+                      problem_class,
                       first_ms, statistics.median(walls), min(walls), cpu,
                       1e3 * region.solve_time_s, region.solves, region.area, repeats, target,
                       None if target is None else cpu <= target)

@@ -398,17 +398,21 @@ def _run_bench(args: argparse.Namespace) -> int:
 def _add_region(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser(
         "region", help="the CoM support region of a stance file, per friction model")
-    p.add_argument("stance", help="stance file with a body block (JSON, shared/stance-format.md)")
+    p.add_argument("stance", help="stance file with a body block (UTF-8 JSON, "
+                   "docs/stance-format.md), or the JSON text itself")
     p.add_argument("--friction", "-f", action="append", default=[], metavar="MODEL",
                    help="pyramid (default), cone, polyhedral-K or polyhedral-K-outer "
-                        "(repeatable)")
-    p.add_argument("--height", type=float, default=None,
+                        "(K 3-64; repeatable)")
+    p.add_argument("--height", type=arg.number(-1e6, 1e6, unit="m"), default=None,
                    help="height (m) of the horizontal plane (default: the CoM's)")
-    p.add_argument("--solver", "-s", default=None, help="solver route (default per class)")
-    p.add_argument("--tol", type=float, default=1e-3,
+    p.add_argument("--solver", "-s", default=None,
+                   help="solver route (forcedist solvers; default forcedist.regions.ROUTES)")
+    p.add_argument("--tol", type=arg.number(0.0, 1.0, lo_open=True, hi_open=True),
+                   default=1e-3,
                    help="relative area gap between inner and outer polygons (default 1e-3)")
     p.add_argument("--json", action="store_true", help="print the regions as JSON")
-    p.add_argument("--plot", metavar="FILE", help="draw the regions (.svg, .png or .pdf)")
+    p.add_argument("--plot", metavar="FILE", type=arg.output_file,
+                   help="draw the regions (.svg, .png or .pdf)")
     return p
 
 
@@ -424,12 +428,31 @@ def _region_table(regions: Sequence[Any]) -> str:
     return "\n".join(lines)
 
 
+def _check_region_flags(args: argparse.Namespace) -> list[str]:
+    """The friction models, each with the route's class checked, before the stance is read."""
+    from forcedist.model.friction import get_friction
+    from forcedist.solvers import get_route
+    from forcedist.solvers.registry import RouteCapabilityError
+
+    models = [get_friction(f).name for f in (args.friction or ["pyramid"])]
+    if args.plot and not args.plot.lower().endswith((".svg", ".png", ".pdf")):
+        raise InputError(f"cannot draw to {args.plot!r}: give a .svg, .png or .pdf path")
+    if args.solver is not None:
+        route = get_route(args.solver)  # an unknown name fails here, with the valid ones
+        for name in models:
+            problem_class = "LP" if get_friction(name).linear else "SOCP"
+            if problem_class not in route.classes:
+                raise RouteCapabilityError(route, problem_class)
+    return models
+
+
 def _run_region(args: argparse.Namespace) -> int:
     from forcedist.regions import support_region
 
+    models = _check_region_flags(args)
     stance = Stance.from_json(args.stance)
     regions = [support_region(stance, friction=f, height=args.height, solver=args.solver,
-                              tol=args.tol) for f in (args.friction or ["pyramid"])]
+                              tol=args.tol) for f in models]
     if args.plot:
         from forcedist.regions.plot import save
 
@@ -438,15 +461,16 @@ def _run_region(args: argparse.Namespace) -> int:
         _out(json.dumps({"stance": args.stance, "contacts": stance.n,
                          "plane": regions[0].plane.to_dict(), "com": regions[0].com.tolist(),
                          "regions": [r.to_dict() for r in regions]}, indent=2))
-        return 0
-    plane = regions[0].plane
-    _out(f"support region of {args.stance}: {stance.n} contacts, plane z = "
-         f"{plane.origin[2]:.4f} m, CoM (x, y) = ({regions[0].com[0]:.4f}, "
-         f"{regions[0].com[1]:.4f}) m")
-    _out(_region_table(regions))
-    if args.plot:
-        _out(f"drawing: {args.plot}")
-    return 0
+    else:
+        plane = regions[0].plane
+        _out(f"support region of {args.stance}: {stance.n} contacts, plane z = "
+             f"{plane.origin[2]:.4f} m, CoM (x, y) = ({regions[0].com[0]:.4f}, "
+             f"{regions[0].com[1]:.4f}) m")
+        _out(_region_table(regions))
+        if args.plot:
+            _out(f"drawing: {args.plot}")
+    # not converged, or a direction solved only inaccurately: not a definite answer
+    return 3 if any(not r.converged or r.inaccurate for r in regions) else 0
 
 
 COMMANDS: dict[str, tuple[Adder, Runner]] = {

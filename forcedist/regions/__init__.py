@@ -6,7 +6,7 @@
 """
 
 from forcedist.regions.plane import Load, NoBodyError, Plane
-from forcedist.regions.problem import ROUTES, clear_cache
+from forcedist.regions.problem import ROUTES, clear_cache, route_for
 from forcedist.regions.region import Region
 from forcedist.regions.support import region_columns, support_region
 
@@ -18,5 +18,6 @@ __all__ = [
     "Region",
     "clear_cache",
     "region_columns",
+    "route_for",
     "support_region",
 ]

@@ -80,19 +80,32 @@ def convex_hull(points: ArrayLike, tol: float = 0.0) -> NDArray[np.float64]:
 
 
 def _thin(hull: list[NDArray[np.float64]], tol: float) -> NDArray[np.float64]:
-    """Drop vertices within ``tol`` of the segment between their neighbours (cyclically)."""
-    changed = True
-    while changed and len(hull) > 2:
-        changed = False
-        for i in range(len(hull)):
-            a, b, c = hull[i - 1], hull[i], hull[(i + 1) % len(hull)]
-            if _segment_distance(b[None, :], a, c)[0] <= tol:
-                del hull[i]
-                changed = True
-                break
-    if len(hull) == 2 and np.linalg.norm(hull[1] - hull[0]) <= tol:
-        hull = hull[:1]
-    return np.array(hull).reshape(-1, 2)
+    """Drop vertices within ``tol`` of the segment between their neighbours (cyclically).
+
+    Each pass drops such vertices but never two neighbours at once (a repeated
+    vertex would otherwise vanish with its twin); passes repeat until none is left.
+    """
+    h = np.array(hull, dtype=float).reshape(-1, 2)
+    while len(h) > 2:
+        prev, nxt = np.roll(h, 1, axis=0), np.roll(h, -1, axis=0)
+        ab = nxt - prev
+        length2 = np.einsum("ij,ij->i", ab, ab)
+        t = np.clip(np.einsum("ij,ij->i", h - prev, ab) / np.where(length2 > 0, length2, 1.0),
+                    0.0, 1.0)
+        dist = np.linalg.norm(h - (prev + t[:, None] * ab), axis=1)
+        flagged = np.flatnonzero(dist <= tol)
+        if not len(flagged):
+            break
+        drop: list[int] = []
+        for i in flagged:
+            if not drop or i != drop[-1] + 1:
+                drop.append(int(i))
+        if len(drop) > 1 and drop[0] == 0 and drop[-1] == len(h) - 1:
+            drop.pop()  # the first and the last are neighbours too
+        h = np.delete(h, drop, axis=0)
+    if len(h) == 2 and np.linalg.norm(h[1] - h[0]) <= tol:
+        h = h[:1]
+    return h
 
 
 def _segment_distance(points: NDArray[np.float64], a: NDArray[np.float64],

@@ -27,6 +27,7 @@ A problem holds the last stance's parameter values: not for two threads at once.
 
 from __future__ import annotations
 
+import math
 import time
 from collections import OrderedDict
 
@@ -35,14 +36,22 @@ import numpy as np
 from numpy.typing import NDArray
 
 from forcedist.errors import SolverError
-from forcedist.formulations.convex import Scaling, StanceProblem, Structure, set_value
+from forcedist.formulations.convex import Scaling, StanceProblem, Structure
+from forcedist.formulations.program import set_value
 from forcedist.model.grasp import skew
 from forcedist.model.stance import Stance
 from forcedist.regions.plane import Load, Plane
-from forcedist.solvers import solve_cvxpy
+from forcedist.solvers import Outcome, default_solver, get_route, solve_cvxpy
 
-#: The routes used when ``solver`` is not given, per problem class: the one place to change.
-ROUTES = {"LP": "highs", "SOCP": "clarabel"}
+#: The routes used when ``solver`` is not given: the one place to change.  Per problem
+#: class, (largest contact count, route) pairs tried in order; the first installed one
+#: whose bound the stance meets is used (else the solver layer's default).  Measured on
+#: regions (docs/regions.md): native DAQP is the fastest for LPs up to 16 contacts,
+#: native Clarabel beyond 16 and for SOCPs.
+ROUTES: dict[str, tuple[tuple[float, str], ...]] = {
+    "LP": ((16, "native:daqp"), (math.inf, "native:clarabel")),
+    "SOCP": ((math.inf, "native:clarabel"),),
+}
 #: Half-width of the box the CoM is kept in (solver units: stance sizes from the centroid).
 BOX = 1e3
 #: Built problems kept (least recently used dropped first).
@@ -83,21 +92,30 @@ class RegionProblem:
         constraints = [lhs == self.rhs, *sp.friction(), *sp.limits,
                        self.s <= BOX, self.s >= -BOX]
         self.problem = cp.Problem(cp.Maximize(self.direction @ self.s), constraints)
-        sp.mark_used(self.problem)
+        #: The parameters set per stance (all but the direction).
+        self.shared = [p for p in self.problem.parameters() if p.id != self.direction.id]
         self.problem_class = "LP" if sp.linear else "SOCP"
         self.scale: Scaling | None = None
         self.base = np.zeros(2)
         self.build_time_s = time.perf_counter() - start
 
     def set_stance(self, stance: Stance, load: Load, plane: Plane) -> Scaling:
-        """Set every parameter but the direction from ``stance``, its load and the plane."""
+        """Set every parameter but the direction from ``stance``, its load and the plane.
+
+        StanceProblem computes its parameters' values (``sp.values``); they are
+        written into the cvxpy parameters here, once per stance, so each
+        direction only sets its own.
+        """
         self.scale = scale = Scaling.of(stance)
-        self.sp.set_stance(stance, scale)
+        sp = self.sp
+        sp.set_stance(stance, scale)
         F, L, o = scale.force, scale.length, scale.origin
         p0 = o - float(plane.normal @ (o - plane.origin)) * plane.normal
-        set_value(self.moment_map, skew(load.force / F) @ plane.axes.T)
+        sp.assign(self.moment_map, skew(load.force / F) @ plane.axes.T)
         moment = (load.moment_com + np.cross(p0 - o, load.force)) / (F * L)
-        set_value(self.rhs, np.concatenate([load.force / F, moment]))
+        sp.assign(self.rhs, np.concatenate([load.force / F, moment]))
+        for param in self.shared:
+            set_value(param, sp.values[param.id])
         self.base = plane.coordinates(p0)[0]
         return scale
 
@@ -112,28 +130,48 @@ class Oracle:
 
     Each call sets the direction and solves through :func:`forcedist.solvers.solve_cvxpy`
     (the one place a region's problems are solved); it counts the solves and their time.
+    With ``fallback`` (the class's reliable route, for a default route), a direction the
+    route answers only ``inaccurate`` or ``error`` is solved again by it, as the
+    formulations do: the outer polygon is only as good as each support value.
     """
 
-    def __init__(self, rp: RegionProblem, route: str) -> None:
+    def __init__(self, rp: RegionProblem, route: str, fallback: str | None = None) -> None:
         self.rp, self.route = rp, route
+        self.fallback = fallback if fallback != route else None
         self.solves = 0
         self.inaccurate = 0
+        self.fallbacks = 0
         self.solve_time_s = 0.0
+
+    def _solve(self, route: str) -> Outcome:
+        outcome = solve_cvxpy(self.rp.problem, route, self.rp.problem_class)
+        self.solves += 1
+        self.solve_time_s += outcome.solve_time_s
+        return outcome
 
     def __call__(self, direction: NDArray[np.float64]) -> NDArray[np.float64] | None:
         rp = self.rp
         set_value(rp.direction, direction)
-        outcome = solve_cvxpy(rp.problem, self.route, rp.problem_class)
-        self.solves += 1
-        self.solve_time_s += outcome.solve_time_s
+        outcome, route = self._solve(self.route), self.route
+        if outcome.status in ("inaccurate", "error") and self.fallback is not None:
+            self.fallbacks += 1
+            outcome, route = self._solve(self.fallback), self.fallback
         value = rp.s.value
         if outcome.status in ("optimal", "inaccurate") and value is not None:
             self.inaccurate += outcome.status == "inaccurate"
             return np.asarray(value, dtype=float)
         if outcome.status == "infeasible":
             return None
-        raise SolverError(self.route, f"support region, direction {np.round(direction, 6)}: "
-                                      f"{outcome.status} ({outcome.message or outcome.raw_status})")
+        raise SolverError(route, f"support region, direction {np.round(direction, 6)}: "
+                                 f"{outcome.status} ({outcome.message or outcome.raw_status})")
+
+
+def route_for(problem_class: str, contacts: int) -> str:
+    """The default route of a region's problem (:data:`ROUTES`)."""
+    for bound, name in ROUTES[problem_class]:
+        if contacts <= bound and get_route(name).installed:
+            return name
+    return default_solver(problem_class, contacts)
 
 
 def problem_for(structure: Structure, route: str) -> tuple[RegionProblem, bool]:

@@ -61,7 +61,10 @@ class Region:
     solves
         Optimisations made (one per direction).
     inaccurate
-        How many of them the route could solve only inaccurately.
+        How many directions were answered only ``inaccurate`` in the end.
+    fallbacks
+        How many directions the default route answered ``inaccurate`` or
+        ``error`` and the reliable route solved again (counted in ``solves``).
     time_s
         Wall time of the whole computation (set-up, any build, the solves).
     build_time_s
@@ -87,6 +90,7 @@ class Region:
     tol: float
     solves: int
     inaccurate: int
+    fallbacks: int
     time_s: float
     build_time_s: float
     solve_time_s: float
@@ -181,7 +185,8 @@ class Region:
             "com": self.com.tolist(),
             "com_margin_m": None if self.empty else self.com_margin,
             "vertices": self.vertices.tolist(), "outer": self.outer.tolist(),
-            "solves": self.solves, "inaccurate": self.inaccurate, "solver": self.solver,
+            "solves": self.solves, "inaccurate": self.inaccurate,
+            "fallbacks": self.fallbacks, "solver": self.solver,
             "time_s": self.time_s, "build_time_s": self.build_time_s,
             "solve_time_s": self.solve_time_s, "plane": self.plane.to_dict(),
         }

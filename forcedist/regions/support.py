@@ -26,9 +26,10 @@ from forcedist.formulations.convex import Structure
 from forcedist.model.friction import FrictionModel, Polyhedral, get_friction
 from forcedist.model.stance import Stance
 from forcedist.regions.plane import Load, Plane
-from forcedist.regions.problem import BOX, ROUTES, Oracle, problem_for
+from forcedist.regions.problem import BOX, Oracle, problem_for, route_for
 from forcedist.regions.projection import project
 from forcedist.regions.region import Region
+from forcedist.solvers import reliable_solver
 
 log = logging.getLogger(__name__)
 
@@ -64,7 +65,9 @@ def support_region(stance: Stance, *, friction: str | FrictionModel | None = Non
         Where the plane is (m); default through the stance's CoM.
     solver
         A route of :mod:`forcedist.solvers` for the problem class (LP or SOCP);
-        default :data:`forcedist.regions.problem.ROUTES`.
+        default :data:`forcedist.regions.ROUTES` (native DAQP for LPs up to 16
+        contacts, native Clarabel beyond and for the cone), whose ``inaccurate``
+        or ``error`` directions the class's reliable route solves again.
     tol
         Stop when area(outer) - area(inner) <= tol area(outer) (relative, in (0, 1)).
     max_solves
@@ -106,10 +109,11 @@ def support_region(stance: Stance, *, friction: str | FrictionModel | None = Non
     where = Plane.of(plane, height, load.com)
     load.check(where)
     structure = Structure.of(stance, model)
-    route = solver or ROUTES["LP" if isinstance(model, Polyhedral) else "SOCP"]
+    problem_class = "LP" if isinstance(model, Polyhedral) else "SOCP"
+    route = solver or route_for(problem_class, stance.n)
     rp, cached = problem_for(structure, route)
     scale = rp.set_stance(stance, load, where)
-    oracle = Oracle(rp, route)
+    oracle = Oracle(rp, route, None if solver else reliable_solver(problem_class))
     try:
         proj = project(oracle, float(tol), max_solves, ABS_AREA)
     except RuntimeError as exn:  # the oracle contradicted itself
@@ -118,7 +122,7 @@ def support_region(stance: Stance, *, friction: str | FrictionModel | None = Non
     contacts = where.coordinates(stance.positions)
     common: dict[str, Any] = dict(
         friction=model.name, plane=where, com=com, contacts=contacts, tol=float(tol),
-        solves=oracle.solves, inaccurate=oracle.inaccurate,
+        solves=oracle.solves, inaccurate=oracle.inaccurate, fallbacks=oracle.fallbacks,
         build_time_s=0.0 if cached else rp.build_time_s, solve_time_s=oracle.solve_time_s,
         solver=route, length=scale.length)
     if proj is None:

@@ -69,9 +69,11 @@ def test_empty_and_unbounded_regions_draw(tmp_path: Path) -> None:
         (["WRENCH", "-f", "pyramid"], "no body"),
         ([EXAMPLE, "-f", "triangle"], "unknown friction model 'triangle'"),
         ([EXAMPLE, "-f", "cone", "-s", "highs"], "cannot solve SOCP"),
-        ([EXAMPLE, "--tol", "2"], "tol must be"),
+        ([EXAMPLE, "--tol", "2"], "argument --tol: must be a number in (0, 1)"),
+        ([EXAMPLE, "--height", "nan"], "argument --height"),
+        ([EXAMPLE, "-f", "cone", "-s", "warp"], "unknown solver 'warp'"),
         ([EXAMPLE, "--plot", "region.gif"], "give a .svg, .png or .pdf path"),
-        ([EXAMPLE, "--plot", "/no/such/dir/r.svg"], "cannot write"),
+        ([EXAMPLE, "--plot", "/no/such/dir/r.svg"], "the folder of '/no/such/dir/r.svg'"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(args: list[str], message: str, tmp_path: Path,

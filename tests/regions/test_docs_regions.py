@@ -28,5 +28,6 @@ def test_readme_region_example_runs(monkeypatch: pytest.MonkeyPatch,
 def test_docs_state_the_defaults() -> None:
     text = (ROOT / "docs" / "regions.md").read_text()
     assert "`tol = 1e-3`" in text and f"default {support.MAX_SOLVES}" in text
-    assert f"`{ROUTES['LP']}` for LPs, `{ROUTES['SOCP']}` for SOCPs" in text
+    for _bound, route in ROUTES["LP"] + ROUTES["SOCP"]:
+        assert f"`{route}`" in text
     assert f"|s_k| <= {BOX:g}" in text

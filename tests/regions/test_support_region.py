@@ -22,7 +22,7 @@ from forcedist.errors import (
     OptionError,
     UnknownFrictionError,
 )
-from forcedist.regions import NoBodyError, region_columns
+from forcedist.regions import NoBodyError, region_columns, route_for
 
 FRICTIONS = ["pyramid", "polyhedral-8", "polyhedral-8-outer", "cone"]
 #: The polygons' vertices are LP/SOCP optima: this close (m) to the exact ones.
@@ -213,10 +213,13 @@ def test_counts_times_routes_and_columns() -> None:
     first = forcedist.support_region(square(), friction="cone")
     again = forcedist.support_region(square(), friction="cone")
     assert first.build_time_s > 0 and again.build_time_s == 0.0
-    assert again.solver == "clarabel" and again.solves >= 4 and again.time_s >= again.solve_time_s
-    assert forcedist.support_region(square()).solver == "highs"
-    other = forcedist.support_region(square(), solver="clarabel")
-    assert other.area == pytest.approx(4.0, rel=1e-8)
+    assert again.solver == "native:clarabel" and again.solves >= 4
+    assert again.time_s >= again.solve_time_s
+    assert forcedist.support_region(square()).solver == route_for("LP", 4) == "native:daqp"
+    assert route_for("LP", 17) == "native:clarabel" == route_for("SOCP", 64)
+    for route in ("highs", "clarabel", "native:highs", "scipy:highs"):  # cvxpy and native routes
+        other = forcedist.support_region(square(), solver=route)
+        assert other.solver == route and other.area == pytest.approx(4.0, rel=1e-8)
     row = region_columns(square(), "pyramid")
     assert row["region_area_m2"] == pytest.approx(4.0) and row["com_margin_m"] == pytest.approx(0.8)
     assert set(row) == {"region_status", "region_area_m2", "region_outer_area_m2",
@@ -231,3 +234,26 @@ def test_max_solves_stops_unconverged(caplog: pytest.LogCaptureFixture) -> None:
     region = forcedist.support_region(hexapod(), friction="cone", max_solves=5)
     assert region.solves == 5 and not region.converged
     assert "stopped after 5 solves" in caplog.text
+
+
+def test_a_default_route_s_inaccurate_directions_are_solved_again(monkeypatch) -> None:
+    """A default route that answers every direction ``inaccurate`` (its points kept only
+    as a lie's bait): the reliable route solves each again, and the region is exact."""
+    from forcedist.regions import problem
+    from forcedist.solvers import RawOutcome, Route, registered
+    from forcedist.solvers.cvxpy_ import cvxpy_backend
+
+    real = cvxpy_backend("CLARABEL")
+
+    def shaky(prob, settings):  # the right answer, called inaccurate
+        raw = real(prob, settings)
+        return RawOutcome("inaccurate", "fake inaccurate", raw.gap, "fake")
+
+    fake = Route("fake:shaky", frozenset({"LP"}), shaky, "cvxpy:clarabel", modules=("cvxpy",))
+    with registered(fake):
+        monkeypatch.setitem(problem.ROUTES, "LP", ((np.inf, "fake:shaky"),))
+        region = forcedist.support_region(square())
+        assert region.solver == "fake:shaky" and region.fallbacks == region.solves // 2
+        assert region.inaccurate == 0 and region.area == pytest.approx(4.0, rel=1e-9)
+        asked = forcedist.support_region(square(), solver="fake:shaky")  # asked: kept as is
+        assert asked.fallbacks == 0 and asked.inaccurate == asked.solves

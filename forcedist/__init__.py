@@ -21,6 +21,7 @@ from forcedist.model import (
     get_friction,
 )
 from forcedist.model.batch import Solutions
+from forcedist.model.stance_batch import StanceBatch
 from forcedist.regions import Region, support_region
 from forcedist.solve import solve, solve_many
 
@@ -35,6 +36,7 @@ __all__ = [
     "Solution",
     "Solutions",
     "Stance",
+    "StanceBatch",
     "Tolerances",
     "__version__",
     "data",

@@ -37,7 +37,8 @@ def pypoman_polygon(stance: Stance, unit: float) -> np.ndarray:
     corners by a fraction of a percent; in centimetres that threshold is 0.1 mm.
     """
     pypoman = pytest.importorskip(
-        "pypoman", reason="pypoman (the peers extra: pip install -e '.[peers]') not installed")
+        "pypoman", reason="pypoman is not installed (`make pypoman`: the pypoman extra, "
+                          "with Debian's libcdd-dev)")
     data = region_rows(stance, "pyramid")
     E = np.zeros((2, data.A_eq.shape[1]))
     E[0, -2] = E[1, -1] = unit

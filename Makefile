@@ -7,7 +7,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test lint typecheck pytest study clean chromium
+.PHONY: install test lint typecheck pytest study clean chromium pypoman
 
 install: $(STAMP)
 
@@ -32,8 +32,26 @@ pytest: install
 	@echo "==> tests: pytest -rs (the whole suite; skips are listed at the end)"
 	$(BIN)/python -m pytest -rs
 
-test: install chromium lint typecheck pytest
+test: install chromium pypoman lint typecheck pytest
 	@echo "==> make test: lint, types and tests passed"
+
+# pypoman, a peer of the region cross-checks (pyproject's `pypoman` extra): its pycddlib
+# builds against Debian's libcdd-dev, installed only when its header is missing (no
+# recommends, no upgrade of what is installed).  Where it cannot be installed the tests
+# that need it say so and skip.
+PYPOMAN := $(VENV)/.pypoman
+pypoman: $(PYPOMAN)
+
+$(PYPOMAN): $(STAMP)
+	@echo "==> pypoman: for tests/regions (GPL-3.0, never imported by forcedist)"
+	@test -f /usr/include/cddlib/cdd.h && echo "    libcdd-dev is there: nothing to install" || { \
+	  echo "    installing Debian's libcdd-dev (apt-get install --no-install-recommends)"; \
+	  SUDO=$$(test "$$(id -u)" -eq 0 || echo sudo); \
+	  $$SUDO apt-get update -qq && $$SUDO env DEBIAN_FRONTEND=noninteractive \
+	    apt-get install -y -qq --no-install-recommends --no-upgrade libcdd-dev libgmp-dev; } \
+	  || echo "    libcdd-dev could not be installed: pypoman will not build"
+	$(BIN)/python -m pip install --quiet -e ".[dev,peers,pypoman]" && touch $(PYPOMAN) \
+	  || echo "    pypoman did not install: the region cross-checks with pypoman skip"
 
 # The report's browser test needs headless Chromium (Debian's package). Installed only
 # when /usr/bin/chromium is missing: chromium and the packages it depends on, nothing

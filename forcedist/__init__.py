@@ -22,6 +22,7 @@ from forcedist.model import (
 )
 from forcedist.model.batch import Solutions
 from forcedist.model.stance_batch import StanceBatch
+from forcedist.regions import Region, support_region
 from forcedist.solve import solve, solve_many
 
 __version__ = "0.1.0"
@@ -30,6 +31,7 @@ __all__ = [
     "Contact",
     "FrictionModel",
     "LinearConstraints",
+    "Region",
     "RigidBody",
     "Solution",
     "Solutions",
@@ -44,4 +46,5 @@ __all__ = [
     "method_names",
     "solve",
     "solve_many",
+    "support_region",
 ]

@@ -1,6 +1,6 @@
 """Imports go down the layers (DEVELOPERS.md): never back up.
 
-errors, then model and solvers, then formulations, then robots and solve, then
+errors, then model and solvers, then formulations, then robots, regions and solve, then
 studies, bench and cli.  Checked on every module's import statements, including
 those inside functions.
 """
@@ -16,7 +16,8 @@ PACKAGE = Path(__file__).parents[1] / "forcedist"
 #: The package root re-exports layers 0-3 (forcedist.solve, Stance...): the layers above
 #: may import it, those it re-exports may not.
 LAYER = {"errors": 0, "data": 0.5, "model": 1, "solvers": 1, "formulations": 2, "robots": 3,
-         "solve": 3, "__init__": 3.5, "arguments": 3.75, "studies": 4, "bench": 4, "cli": 4,
+         "solve": 3, "regions": 3, "__init__": 3.5, "arguments": 3.75, "studies": 4,
+         "bench": 4, "bench_regions": 4, "cli": 4,
          "__main__": 5}
 
 

@@ -51,6 +51,17 @@ class GeometryError(StanceError):
     """
 
 
+class NoBodyError(StanceError):
+    """A stance given by a wrench alone has no centre of mass to move: no support region."""
+
+    def __init__(self) -> None:
+        super().__init__(
+            "the stance gives a wrench but no body: a support region moves the body's centre "
+            "of mass, so give the stance a 'body' block (mass, com, inertia, accelerations) "
+            "instead of 'wrench'"
+        )
+
+
 class UnknownNameError(InputError):
     """An unknown method, solver, friction model or robot name.
 

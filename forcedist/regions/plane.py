@@ -17,22 +17,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from forcedist.errors import GeometryError, OptionError, StanceError
+from forcedist.errors import GeometryError, NoBodyError, OptionError
 from forcedist.model.stance import Stance
 
 #: |n·R| / |R| below this: the load's force lies in the plane (no region to speak of).
 IN_PLANE_TOL = 1e-6
-
-
-class NoBodyError(StanceError):
-    """A stance given by a wrench alone has no centre of mass to move: no region."""
-
-    def __init__(self) -> None:
-        super().__init__(
-            "the stance gives a wrench but no body: a support region moves the body's centre "
-            "of mass, so give the stance a 'body' block (mass, com, inertia, accelerations) "
-            "instead of 'wrench'"
-        )
 
 
 @dataclass(frozen=True, eq=False)

@@ -22,18 +22,21 @@ import numpy as np
 import hpp_centroidal_dynamics as hpp
 out = []
 for case in json.load(sys.stdin):
-    eq = hpp.Equilibrium("forcedist", case["mass"], case["generators"])
-    P, N = np.array(case["positions"]), np.array(case["normals"])
+    eq = hpp.Equilibrium("forcedist", case.get("mass", 1.0), case.get("generators", 4),
+                         hpp.SolverLP.SOLVER_LP_CLP if case.get("polytope")
+                         else hpp.SolverLP.SOLVER_LP_QPOASES)
+    P, N = np.array(case["positions"], dtype=float), np.array(case["normals"], dtype=float)
     algorithm = getattr(hpp.EquilibriumAlgorithm, case["algorithm"])
-    eq.setNewContacts(P, N, case["mu"], algorithm)
-    row = {}
-    if case.get("robustness", True):
-        status, value = eq.computeEquilibriumRobustness(np.array(case["com"]))
+    if not eq.setNewContacts(P, N, float(case["mu"]), algorithm):
+        out.append({"ok": False, "error": "setNewContacts failed (cdd)"})
+        continue
+    row = {"ok": True}
+    if "com" in case:
+        status, value = eq.computeEquilibriumRobustness(np.array(case["com"], dtype=float))
         row.update(status=str(status), robustness=float(value))
     if case.get("polytope"):
-        status, H, h = eq.getPolytopeInequalities()
-        row.update(polytope_status=str(status), H=np.asarray(H).tolist(),
-                   h=np.asarray(h).ravel().tolist())
+        H, h = eq.getPolytopeInequalities()
+        row.update(H=np.asarray(H).tolist(), h=np.asarray(h).reshape(-1).tolist())
     out.append(row)
 json.dump(out, sys.stdout)
 """
@@ -58,7 +61,12 @@ def available() -> str | None:
 
 
 def run(cases: list[dict[str, Any]], timeout: float = 300.0) -> list[dict[str, Any]]:
-    """Each case: positions, normals (unit), mu, mass, com, generators, algorithm name."""
+    """Each case: positions, normals (unit), mu, algorithm name, and mass and com for the
+    robustness, ``polytope: true`` for the polytope inequalities H w <= h (the PP algorithm).
+
+    Each answer: ``ok`` (False when cdd's double description failed), and ``status`` and
+    ``robustness`` and/or ``H`` and ``h``.
+    """
     prefix = _prefix()
     assert prefix is not None, available()
     env = dict(os.environ)

@@ -1,51 +1,22 @@
 """The peer libraries of the region tests (the ``peers`` extra), run as the tests need them.
 
 - pypoman (GPL-3.0) is imported in the test process only (never by forcedist).
-- hpp-centroidal-dynamics' wheel loads its C++ library from ``cmeel.prefix/lib``,
-  which must be on ``LD_LIBRARY_PATH`` before the process starts: it runs in a
-  subprocess (``hpp_peer.py``) with that environment, given stances as JSON on
-  stdin and answering the polytope inequalities as JSON on stdout.
+- hpp-centroidal-dynamics runs in a subprocess with its library path
+  (:mod:`peers.hpp`, shared with the margin's cross-check).
 """
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
-import sysconfig
-from functools import cache
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-
-HPP_SCRIPT = Path(__file__).with_name("hpp_peer.py")
-
-
-def cmeel_lib() -> Path:
-    """Where the cmeel wheels (pinocchio's, hpp's) keep their shared libraries."""
-    return Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix" / "lib"
+from peers import hpp
 
 
-def _env() -> dict[str, str]:
-    env = dict(os.environ)
-    env["LD_LIBRARY_PATH"] = os.pathsep.join(
-        p for p in (str(cmeel_lib()), env.get("LD_LIBRARY_PATH", "")) if p)
-    return env
-
-
-@cache
 def hpp_unavailable() -> str | None:
     """Why hpp-centroidal-dynamics cannot run here, or ``None`` when it can."""
-    done = subprocess.run([sys.executable, "-c", "import hpp_centroidal_dynamics"],
-                          env=_env(), capture_output=True, text=True, timeout=120)
-    if done.returncode == 0:
-        return None
-    last = (done.stderr.strip().splitlines() or ["(no message)"])[-1]
-    return ("hpp-centroidal-dynamics (the peers extra: pip install -e '.[peers]') does not "
-            f"import with {cmeel_lib()} on LD_LIBRARY_PATH: {last}")
+    return hpp.available()
 
 
 def hpp_polytopes(cases: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -54,12 +25,8 @@ def hpp_polytopes(cases: list[dict[str, Any]]) -> list[dict[str, Any]]:
     Returns one dict per case: ``{"ok": True, "H": ..., "h": ...}`` or
     ``{"ok": False, "error": ...}`` (cdd's double description can fail).
     """
-    done = subprocess.run([sys.executable, str(HPP_SCRIPT)], input=json.dumps(cases),
-                          env=_env(), capture_output=True, text=True, timeout=300)
-    if done.returncode != 0:
-        raise RuntimeError(f"hpp_peer.py failed: {done.stderr.strip()[-2000:]}")
-    out: list[dict[str, Any]] = json.loads(done.stdout.strip().splitlines()[-1])
-    return out
+    return hpp.run([{**case, "algorithm": "EQUILIBRIUM_ALGORITHM_PP", "polytope": True}
+                    for case in cases])
 
 
 def hpp_com_inequalities(H: NDArray[np.float64], h: NDArray[np.float64], height: float,

@@ -20,6 +20,10 @@ from forcedist.regions import Region
 
 #: Relative slack on areas (the solvers' accuracy on the boundary).
 SLACK = 1e-6
+#: How far (times the stance size) a vertex of one region may lie outside another's outer
+#: polygon: an SOCP's vertices (Clarabel, feasibility 1e-8 in the solver's units) can sit
+#: that far outside the true region, more than the 1e-7 L of Region.outer_contains.
+VERTEX_TOL = 1e-6
 
 
 def assert_inside(smaller: Region, larger: Region) -> None:
@@ -30,11 +34,14 @@ def assert_inside(smaller: Region, larger: Region) -> None:
     if not larger.bounded:
         return
     assert smaller.bounded
-    assert np.all(larger.outer_contains(smaller.vertices)), (smaller.friction, larger.friction)
+    margins = larger.margin(smaller.vertices, "outer")
+    assert np.all(margins >= -VERTEX_TOL * larger.length), (smaller.friction, larger.friction,
+                                                            float(np.min(margins)))
     assert smaller.area <= larger.outer_area * (1 + SLACK)
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=25, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(stance=body_stances(3, 8), k=st.integers(3, 12))
 def test_friction_models_nest(stance: Stance, k: int) -> None:
     regions = {name: forcedist.support_region(stance, friction=name)

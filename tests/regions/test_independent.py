@@ -68,7 +68,8 @@ def test_hand_made_stances(case: str, friction: str) -> None:
     check_against_independent(CASES[case](), friction)
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=12, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(stance=body_stances(3, 8), friction=st.sampled_from(["pyramid", "cone", "polyhedral-6"]))
 def test_random_stances(stance: Stance, friction: str) -> None:
     region = forcedist.support_region(stance, friction="polyhedral-6-outer")

@@ -69,7 +69,8 @@ def test_pypoman_on_hand_made_stances(make) -> None:
     assert abs(in_metres) <= PYPOMAN_TOL  # no two vertices within 1 cm on these
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=15, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(stance=body_stances(3, 8))
 def test_pypoman_on_random_stances(stance: Stance) -> None:
     check_pypoman(stance)

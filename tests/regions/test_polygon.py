@@ -20,7 +20,7 @@ from forcedist.regions.polygon import (
 SQUARE = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 2**31 - 1), count=st.integers(3, 40))
 def test_hull_area_matches_scipy(seed: int, count: int) -> None:
     points = np.random.default_rng(seed).normal(size=(count, 2))

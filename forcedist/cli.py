@@ -342,55 +342,116 @@ def _run_robots(args: argparse.Namespace) -> int:
 
 
 # ----- bench -----------------------------------------------------------------
+BENCH_LEGEND = (
+    "native: forcedist.solve on the default route (verified, certified); cvxpy: the same "
+    "back-end through cvxpy; floor: the fastest back-end called directly on prebuilt "
+    "matrices (named); many: forcedist.solve_many, per stance; hpp: hpp-centroidal-dynamics' "
+    "setNewContacts + computeEquilibriumRobustness; n/floor, many/fl: ratios to the floor")
+
+
 def _add_bench(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser(
-        "bench", help="time cached parametrised re-solves against fresh cvxpy builds")
+        "bench", help="time forcedist against the back-ends called directly and the peers")
     p.add_argument("--json", metavar="FILE", type=arg.output_file,
-                   help="also write the table as JSON")
-    p.add_argument("--repeats", type=arg.integer(*arg.BENCH_LIMITS["repeats"]), default=30,
-                   help="perturbed stances per row (2-10000, default 30)")
-    p.add_argument("--fresh", type=arg.integer(*arg.BENCH_LIMITS["fresh"]), default=10,
-                   help="fresh builds per row (1-1000, default 10)")
-    p.add_argument("--method", action="append", help="only this formulation (repeatable)")
-    p.add_argument("--solver", action="append", help="only this route (repeatable)")
-    p.add_argument("--friction", action="append", help="friction models (default pyramid, cone)")
+                   help="also write every figure as JSON")
+    p.add_argument("--stances", type=arg.integer(*arg.BENCH_LIMITS["repeats"]), default=60,
+                   help="perturbed stances per case (2-10000, default 60)")
+    p.add_argument("--rounds", type=arg.integer(1, 100), default=3,
+                   help="interleaved rounds (1-100, default 3)")
+    p.add_argument("--method", action="append", help="only cases of this formulation")
+    p.add_argument("--friction", action="append", help="only cases of this friction model")
+    p.add_argument("--full", action="store_true",
+                   help="every formulation and friction model, and more stances (minutes)")
+    p.add_argument("--no-growth", action="store_true", help="skip the 4-64 contact growth")
+    p.add_argument("--regions", action="store_true", help="also time support regions")
     return p
 
 
 def _check_bench(args: argparse.Namespace) -> None:
-    """Method, solver and friction names of ``forcedist bench``, before it starts."""
+    """Method and friction names of ``forcedist bench``, before it starts."""
     from forcedist.formulations.parametrised import ConvexFormulation
     from forcedist.model.friction import get_friction
-    from forcedist.solvers import get_route
 
     for method in args.method or ():
         if not isinstance(get_formulation(method), ConvexFormulation):
             raise InputError(f"bench times optimisation formulations; {method!r} is "
                              "closed-form")
-    for route in args.solver or ():
-        get_route(route)
     for friction in args.friction or ():
         get_friction(friction)
+
+
+def _bench_cases(args: argparse.Namespace) -> list[Any]:
+    from forcedist.bench import solve as bsolve
+    from forcedist.formulations.parametrised import ConvexFormulation
+
+    cases = list(bsolve.CASES)
+    if args.full:
+        for stance in ("asv-six", "quadruped"):
+            for method in method_names():
+                if not isinstance(get_formulation(method), ConvexFormulation):
+                    continue
+                for friction in ("pyramid", "cone"):
+                    cases.append(bsolve.Case(f"{method} {friction} {stance}", stance, method,
+                                             friction))
+    if args.method:
+        cases = [c for c in cases if c.method in args.method]
+    if args.friction:
+        cases = [c for c in cases if c.friction in args.friction]
+    return cases
 
 
 def _run_bench(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from forcedist import bench
+    from forcedist.bench import growth
+    from forcedist.bench import solve as bsolve
 
     _check_bench(args)
+    count = args.stances * (3 if args.full else 1)
+    _out(f"forcedist bench: medians of {count} perturbed stances x {args.rounds} interleaved "
+         "rounds, wall clock, us")
+    _out(f"({BENCH_LEGEND})")
+    _out(bsolve.HEADER)
+    rows = bsolve.run(count, args.rounds, _bench_cases(args),
+                      progress=lambda r: _out(bsolve.format_row(r)))
+    extra: dict[str, Any] = {"stances": count, "rounds": args.rounds}
+    certificate = closed = None
+    if not args.method and not args.friction:
+        certificate = bsolve.certificate_share()
+        _out(f"certificate check: {certificate['certificate_us']:.1f} us of a "
+             f"{certificate['native_solve_us']:.0f} us native solve of LP (c)")
+        closed = bsolve.closed_forms(100_000 if args.full else 20_000)
+        for method, c in closed.items():
+            _out(f"solve_many {method}: {c['per_stance_us']:.2f} us per stance over a batch "
+                 f"(numpy pinv of the same G: {c['pinv_us']:.1f} us)")
+        extra.update(certificate=certificate, closed_forms=closed)
+    if not args.no_growth and not args.method and not args.friction:
+        grown = growth.run(count=30 if args.full else 10, rounds=args.rounds)
+        _out("growth, LP (c), us per solve (d: the back-end called directly):")
+        for line in growth.format_rows(grown):
+            _out("  " + line)
+        cross = growth.crossover(grown)
+        _out(f"native:daqp is faster than native:highs up to {cross} contacts "
+             "(the LP default switches beyond: forcedist.solvers.routes.DEFAULTS)")
+        extra["growth"] = [vars(g) for g in grown]
+        extra["crossover"] = cross
+    results = bsolve.targets(rows, certificate, closed)
+    _out("targets (ratios measured in this run):")
+    for t in results:
+        value = "-" if t["value"] is None else f"{t['value']:.3g}"
+        _out(f"  {t['target']}: {value} (at most {t['bound']:g}) "
+             f"{'met' if t['met'] else 'NOT met'}; {t['note']}")
+    extra["targets"] = results
+    if args.regions:
+        from forcedist.bench import regions as bregions
 
-    _out(bench.HEADER + "   (ms)")
-    rows = bench.run(args.repeats, args.fresh, args.method, args.friction or ("pyramid", "cone"),
-                     args.solver, progress=lambda r: _out(bench.format_row(r)))
-    t = bench.target(rows)
-    _out(f"target: re-solve >= {t['ratio']:g}x faster than a fresh build with {t['solver']} "
-         f"for every single-solve LP/SOCP formulation: {'met' if t['met'] else 'NOT met'} "
-         f"({t['rows']} rows, smallest ratio {t['min_ratio'] or 0:.1f}x)")
-    for line in t["failing"]:
-        _out(f"  below target: {line}")
+        _out(bregions.HEADER)
+        region_rows, peers = bregions.run(progress=lambda r: _out(bregions.format_row(r)))
+        summary = bregions.target(region_rows)
+        _out(f"regions: {json.dumps(summary)}")
+        extra["regions"] = json.loads(bregions.to_json(region_rows, peers, {}))
     if args.json:
-        Path(args.json).write_text(bench.to_json(rows, bench.metadata(args.repeats, args.fresh)))
+        Path(args.json).write_text(bsolve.to_json(rows, extra))
     return 0
 
 

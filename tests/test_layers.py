@@ -17,7 +17,7 @@ PACKAGE = Path(__file__).parents[1] / "forcedist"
 #: may import it, those it re-exports may not.
 LAYER = {"errors": 0, "data": 0.5, "model": 1, "solvers": 1, "formulations": 2, "robots": 3,
          "solve": 3, "regions": 3, "__init__": 3.5, "arguments": 3.75, "studies": 4,
-         "bench": 4, "bench_regions": 4, "cli": 4,
+         "bench": 4, "cli": 4,
          "__main__": 5}
 
 

@@ -28,53 +28,22 @@ import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass
-from importlib import resources
 from typing import Any
 
 import numpy as np
 
+from forcedist.bench.stances import asv_six, asv_walk_four, quadruped
 from forcedist.errors import OptionError
 from forcedist.model.frames import foot_frames
 from forcedist.model.friction import PYRAMID, get_friction
 from forcedist.model.grasp import skew
-from forcedist.model.stance import Contact, Stance
+from forcedist.model.stance import Stance
 from forcedist.regions import clear_cache, support_region
 from forcedist.regions.polygon import area, convex_hull
 from forcedist.solvers import capable_solvers
 
 #: Issue 12's targets (ms) by problem class: pyramid (LP) and cone (SOCP) regions.
 TARGETS_MS = {"LP": 5.0, "SOCP": 20.0}
-
-
-def asv_six() -> Stance:
-    """The ASV stance of ``data/asv-uneven.json`` (a body block) with its sixth foot down."""
-    data = json.loads(resources.files("forcedist").joinpath("data/asv-uneven.json").read_text())
-    data["contacts"].insert(2, {"name": "R2", "position": [0.03, -1.24, 0.05],
-                                "normal": [0.06, 0.08, 0.994]})
-    return Stance.from_dict(data)
-
-
-def quadruped() -> Stance:
-    """A 30 kg quadruped accelerating over uneven ground, four feet down (a body block)."""
-    from forcedist.model.body import RigidBody
-
-    pos = np.array([[0.38, 0.21, 0.02], [0.4, -0.19, -0.03], [-0.39, 0.2, 0.01],
-                    [-0.41, -0.2, 0.04]])
-    normals = np.array([[0.05, -0.08, 1.0], [-0.1, 0.04, 1.0], [0.12, 0.02, 1.0],
-                        [-0.03, 0.1, 1.0]])
-    body = RigidBody(mass=30.0, com=np.array([0.02, 0.01, 0.35]),
-                     inertia=np.diag([0.3, 1.0, 1.1]), acceleration=np.array([0.5, 0.2, 0.0]))
-    contacts = tuple(Contact(f"c{i}", p, n) for i, (p, n) in enumerate(zip(pos, normals,
-                                                                           strict=True)))
-    return Stance(contacts, body=body, mu=0.6)
-
-
-def asv_walk_four() -> Stance:
-    """The first four-foot stance of the ASV's default walk (rough, seed 0), torque rows on."""
-    from forcedist.robots import load, make_terrain, walk
-
-    samples = walk(load("asv"), make_terrain("rough", seed=0), duration=0.6)
-    return next(s.stance for s in samples if s.stance.n == 4)
 
 
 def standard_stances() -> dict[str, Stance]:

@@ -1,4 +1,4 @@
-"""forcedist.bench_regions runs, counts and reports (no timing is asserted)."""
+"""forcedist.bench.regions runs, counts and reports (no timing is asserted)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import json
 import pytest
 from regions.rcases import square
 
-from forcedist import bench_regions
+from forcedist.bench import regions as bench_regions
 from forcedist.errors import OptionError
 
 

@@ -1,0 +1,355 @@
+"""``forcedist bench``: forcedist's solve against the floor, the cvxpy route and the peers.
+
+For each case (a stance, a formulation, a friction model, options), on perturbed
+copies of the stance, in interleaved rounds (:mod:`forcedist.bench.timing`):
+
+- ``native``: :func:`forcedist.solve` on the default route, verification and
+  certification included;
+- ``cvxpy``: the same through cvxpy's interface to the same back-end;
+- the *floor*: each back-end called directly on prebuilt matrices
+  (:mod:`forcedist.bench.floor`); the fastest is the floor;
+- ``many``: :func:`forcedist.solve_many` on all the copies, per stance;
+- ``hpp``: hpp-centroidal-dynamics' ``setNewContacts`` plus
+  ``computeEquilibriumRobustness`` on the same (gravity-only) stances, for the
+  stability verdict, when the optional peer is installed (in a subprocess).
+
+The issue's targets are judged on ratios measured in the same run
+(:func:`targets`); absolute figures depend on the machine and its load.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+import forcedist
+from forcedist.bench.floor import direct_calls, instances
+from forcedist.bench.stances import asv_six, perturbed, quadruped
+from forcedist.bench.timing import interleave, median_of_passes
+from forcedist.formulations.base import get_formulation
+from forcedist.model.friction import get_friction
+from forcedist.model.stance import Stance
+
+#: cvxpy's route to the back-end behind each native route.
+CVXPY_OF = {"native:daqp": "daqp", "native:highs": "highs", "native:clarabel": "clarabel",
+            "native:piqp": "piqp", "native:proxqp": "proxqp", "native:osqp": "osqp",
+            "native:quadprog": "qpsolvers:quadprog"}
+
+
+@dataclass(frozen=True)
+class Case:
+    """One benchmark case."""
+
+    label: str
+    stance: str
+    method: str
+    friction: str
+    options: tuple[tuple[str, Any], ...] = ()
+    peer: bool = False
+
+    @property
+    def opts(self) -> dict[str, Any]:
+        return dict(self.options)
+
+
+CASES: tuple[Case, ...] = (
+    Case("LP (c)", "asv-six", "min-max-force", "pyramid",
+         (("norm", "inf"), ("tie_break", False))),
+    Case("LP (c) + tie-break", "asv-six", "min-max-force", "pyramid",
+         (("norm", "inf"), ("tie_break", True))),
+    Case("verdict (e), 6 feet", "asv-six", "feasibility", "pyramid", (("tie_break", False),),
+         peer=True),
+    Case("verdict (e), 4 feet", "quadruped", "feasibility", "pyramid", (("tie_break", False),),
+         peer=True),
+    Case("verdict (e), cone", "asv-six", "feasibility", "cone", (("tie_break", False),)),
+    Case("QP min-norm-friction", "asv-six", "min-norm-friction", "pyramid"),
+    Case("SOCP min-max-force, cone", "asv-six", "min-max-force", "cone",
+         (("tie_break", False),)),
+)
+
+
+def gravity_only(stance: Stance) -> Stance:
+    """The stance's contacts under gravity alone at its CoM (what hpp's robustness takes)."""
+    f = np.array([0.0, 0.0, stance.load])
+    com = stance.centroid + np.array([0.05, 0.03, 1.0])
+    return Stance.from_arrays(stance.positions, stance.normals, stance.mus, np.concatenate(
+        [f, np.cross(com, f)]))
+
+
+def base_stance(name: str) -> Stance:
+    return {"asv-six": asv_six, "quadruped": quadruped}[name]()
+
+
+@dataclass
+class Row:
+    """One case's medians (microseconds) and ratios."""
+
+    label: str
+    stance: str
+    contacts: int
+    method: str
+    friction: str
+    problem_class: str
+    route: str
+    native_us: float
+    cvxpy_us: float | None
+    floor_us: float
+    floor_backend: str
+    same_backend_us: float | None
+    many_us: float
+    hpp_us: float | None
+    direct_us: dict[str, float] = field(default_factory=dict)
+    statuses: dict[str, int] = field(default_factory=dict)
+    stances: int = 0
+
+    @property
+    def native_ratio(self) -> float:
+        return self.native_us / self.floor_us
+
+    @property
+    def same_ratio(self) -> float | None:
+        return None if not self.same_backend_us else self.native_us / self.same_backend_us
+
+    @property
+    def many_ratio(self) -> float:
+        return self.many_us / self.floor_us
+
+
+def bench_case(case: Case, count: int, rounds: int, use_hpp: bool = True) -> Row:
+    """Time one case on ``count`` perturbed copies of its stance (see the module docstring)."""
+    base = base_stance(case.stance)
+    stances = perturbed(base, count, seed=base.n)
+    if case.peer:
+        stances = [gravity_only(s) for s in stances]
+    opts = case.opts
+    formulation = get_formulation(case.method)
+    problem_class = formulation.problem_class_for(get_friction(case.friction), **opts)
+    first = forcedist.solve(stances[0], case.method, friction=case.friction, **opts)
+    route = first.solver or ""
+    items = instances(stances, case.method, case.friction, **opts)
+    direct = direct_calls(items, problem_class)
+    index = {id(s): i for i, s in enumerate(stances)}
+
+    def native(s: Stance) -> Any:
+        return forcedist.solve(s, case.method, friction=case.friction, **opts)
+
+    variants: dict[str, Callable[[Any], Any]] = {"native": native}
+    cvxpy_route = CVXPY_OF.get(route)
+    if cvxpy_route:
+        variants["cvxpy"] = lambda s: forcedist.solve(s, case.method, friction=case.friction,
+                                                      solver=cvxpy_route, **opts)
+    for name, call in direct.items():
+        variants[f"direct:{name}"] = _indexed(call, index)
+    medians = interleave(variants, stances, rounds=rounds)
+    many = median_of_passes(lambda: forcedist.solve_many(stances, case.method,
+                                                         friction=case.friction, **opts),
+                            passes=rounds) / count
+    hpp_us = None
+    if case.peer and use_hpp:
+        hpp = hpp_times(stances, rounds)
+        hpp_us = None if hpp is None else 1e6 * hpp
+    direct_us = {k.split(":", 1)[1]: 1e6 * v for k, v in medians.items()
+                 if k.startswith("direct:")}
+    floor_backend = min(direct_us, key=direct_us.__getitem__)
+    backend = route.split(":", 1)[1] if route.startswith("native:") else ""
+    statuses: dict[str, int] = {}
+    for s in stances:
+        status = native(s).status
+        statuses[status] = statuses.get(status, 0) + 1
+    return Row(case.label, case.stance, base.n, case.method, case.friction, problem_class,
+               route, 1e6 * medians["native"],
+               1e6 * medians["cvxpy"] if "cvxpy" in medians else None,
+               direct_us[floor_backend], floor_backend, direct_us.get(backend), 1e6 * many,
+               hpp_us, direct_us, statuses, count)
+
+
+def _indexed(call: Callable[[int], Any], index: dict[int, int]) -> Callable[[Any], Any]:
+    """A direct call on item i, as a call on the stance whose item it is."""
+    return lambda s: call(index[id(s)])
+
+
+# ----- the peer ----------------------------------------------------------------
+_HPP_TIMER = r"""
+import json, sys, time, statistics
+import numpy as np
+import hpp_centroidal_dynamics as hpp
+cases, rounds = json.load(sys.stdin)
+eq = hpp.Equilibrium("bench", cases[0]["mass"], 4, hpp.SolverLP.SOLVER_LP_QPOASES)
+prepared = [(np.array(c["positions"]), np.array(c["normals"]), c["mu"], np.array(c["com"]))
+            for c in cases]
+algorithm = hpp.EquilibriumAlgorithm.EQUILIBRIUM_ALGORITHM_DLP
+times = []
+for _ in range(rounds):
+    for P, N, mu, com in prepared:
+        start = time.perf_counter()
+        eq.setNewContacts(P, N, mu, algorithm)
+        eq.computeEquilibriumRobustness(com)
+        times.append(time.perf_counter() - start)
+json.dump(statistics.median(times), sys.stdout)
+"""
+
+
+def hpp_available() -> bool:
+    return _hpp_lib() is not None
+
+
+def _hpp_lib() -> str | None:
+    from pathlib import Path
+
+    if importlib.util.find_spec("hpp_centroidal_dynamics") is None:
+        return None
+    for root in map(Path, sys.path):
+        lib = root / "cmeel.prefix" / "lib"
+        if lib.is_dir() and any(lib.glob("libhpp-centroidal-dynamics*")):
+            return str(lib)
+    return None
+
+
+def hpp_times(stances: Sequence[Stance], rounds: int) -> float | None:
+    """hpp's median seconds per stance for setNewContacts + computeEquilibriumRobustness."""
+    import os
+
+    lib = _hpp_lib()
+    if lib is None:
+        return None
+    cases = []
+    for s in stances:
+        f = s.force
+        com = np.cross(f, s.moment) / float(f @ f)
+        com[2] = 0.0
+        cases.append({"positions": s.positions.tolist(), "normals": s.normals.tolist(),
+                      "mu": float(s.mus[0]), "mass": float(f[2] / 9.81), "com": com.tolist()})
+    env = dict(os.environ, LD_LIBRARY_PATH=f"{lib}:{os.environ.get('LD_LIBRARY_PATH', '')}")
+    done = subprocess.run([sys.executable, "-c", _HPP_TIMER], input=json.dumps([cases, rounds]),
+                          capture_output=True, text=True, env=env, timeout=600, check=False)
+    if done.returncode != 0:
+        return None
+    return float(json.loads(done.stdout))
+
+
+# ----- certificate cost and the closed forms ----------------------------------------
+def certificate_share(count: int = 200) -> dict[str, float]:
+    """The certificate check's time against a native solve of LP (c) (issue 11: <= 20 %)."""
+    from forcedist.bench.floor import instances as _instances
+    from forcedist.solvers.native.certify import certify_optimal
+    from forcedist.solvers.native.compiler import ConicData, Dims
+
+    stances = perturbed(asv_six(), count, seed=11)
+    opts: dict[str, Any] = {"norm": "inf", "tie_break": False}
+    items = _instances(stances, "min-max-force", "pyramid", **opts)
+    import daqp
+
+    pairs = []
+    for it in items:
+        dims = Dims(it.zero, it.nonneg, it.soc)
+        data = ConicData(it.P, it.c, 0.0, it.A, it.b, dims, dense=it.dense)
+        lower = np.concatenate([it.b[: it.zero], np.full(it.nonneg, -1e20)])
+        sense = np.zeros(it.zero + it.nonneg, dtype=np.int32)
+        sense[: it.zero] = 5
+        x, _, _, info = daqp.solve(None, it.c, it.dense, it.b, lower, sense, primal_tol=1e-9)
+        pairs.append((data, np.asarray(x), np.asarray(info["lam"])))
+    cert = interleave({"certify": lambda p: certify_optimal(*p)}, pairs, rounds=3)["certify"]
+    solve = interleave({"solve": lambda s: forcedist.solve(s, "min-max-force", **opts)},
+                       stances, rounds=3)["solve"]
+    return {"certificate_us": 1e6 * cert, "native_solve_us": 1e6 * solve,
+            "share": cert / solve}
+
+
+def closed_forms(count: int = 100_000) -> dict[str, dict[str, float]]:
+    """solve_many of the closed forms per stance against one numpy pinv of the same G."""
+    from forcedist.model.grasp import grasp_matrix
+
+    base = asv_six()
+    rng = np.random.default_rng(0)
+    pos = base.positions[None] + rng.normal(0, 0.02, (count, base.n, 3))
+    nor = base.normals[None] + rng.normal(0, 0.03, (count, base.n, 3))
+    w = np.asarray(base.wrench)[None] * (1 + rng.normal(0, 0.02, (count, 6)))
+    batch = forcedist.StanceBatch.from_arrays(pos, nor, base.mus, w)
+    G = grasp_matrix(base.positions, origin=base.centroid)
+    pinv = median_of_passes(lambda: [np.linalg.pinv(G) for _ in range(2000)], 3) / 2000
+    out = {}
+    for method in ("pseudo-inverse", "equilibrating", "variable-compliance"):
+        fresh = forcedist.StanceBatch.from_arrays(pos, nor, base.mus, w)
+        forcedist.solve_many(batch, method)  # warm-up
+        start = time.perf_counter()
+        sols = forcedist.solve_many(fresh, method)
+        per = (time.perf_counter() - start) / count
+        out[method] = {"per_stance_us": 1e6 * per, "pinv_us": 1e6 * pinv,
+                       "ratio": per / pinv, "optimal": float(np.mean(sols.status == "optimal"))}
+    return out
+
+
+# ----- targets and output ------------------------------------------------------------
+def targets(rows: Sequence[Row], certificate: dict[str, float] | None,
+            closed: dict[str, dict[str, float]] | None) -> list[dict[str, Any]]:
+    """The issue's targets, each with the measured ratio and whether it holds."""
+    by = {r.label: r for r in rows}
+    out: list[dict[str, Any]] = []
+
+    def add(name: str, value: float | None, bound: float, note: str) -> None:
+        out.append({"target": name, "value": value, "bound": bound,
+                    "met": value is not None and value <= bound, "note": note})
+
+    if "LP (c)" in by:
+        r = by["LP (c)"]
+        add("LP (c) solve / fastest direct call", r.native_ratio, 1.5,
+            f"{r.native_us:.0f} us against {r.floor_backend} {r.floor_us:.0f} us")
+        add("solve_many LP (c) per stance / fastest direct call", r.many_ratio, 0.5,
+            f"{r.many_us:.0f} us per stance")
+    if "LP (c) + tie-break" in by:
+        r = by["LP (c) + tie-break"]
+        add("LP (c) with tie-break / fastest direct call", r.native_ratio, 2.5,
+            f"{r.native_us:.0f} us")
+    for r in rows:
+        if r.hpp_us:
+            add(f"{r.label}: forcedist / hpp", r.native_us / r.hpp_us, 1.0,
+                f"{r.native_us:.0f} us against hpp {r.hpp_us:.0f} us")
+        if r.problem_class in ("QP", "SOCP") and r.same_ratio is not None:
+            add(f"{r.label}: native / same back-end direct", r.same_ratio, 1.5,
+                f"{r.route} {r.native_us:.0f} us against {r.same_backend_us:.0f} us")
+    if certificate:
+        add("certificate check / native solve", certificate["share"], 0.2,
+            f"{certificate['certificate_us']:.1f} us of {certificate['native_solve_us']:.0f} us")
+    for method, c in (closed or {}).items():
+        add(f"solve_many {method} per stance / pinv", c["ratio"], 0.05,
+            f"{c['per_stance_us']:.2f} us against pinv {c['pinv_us']:.1f} us")
+    return out
+
+
+HEADER = (f"{'case':<27}{'route':<17}{'native':>8}{'cvxpy':>8}{'floor':>8} {'(back-end)':<11}"
+          f"{'many':>8}{'hpp':>7}{'n/floor':>8}{'many/fl':>8}")
+
+
+def format_row(r: Row) -> str:
+    def us(x: float | None) -> str:
+        return "-" if x is None else f"{x:.0f}"
+
+    return (f"{r.label:<27}{r.route:<17}{us(r.native_us):>8}{us(r.cvxpy_us):>8}"
+            f"{us(r.floor_us):>8} {('(' + r.floor_backend + ')'):<11}{us(r.many_us):>8}"
+            f"{us(r.hpp_us):>7}{r.native_ratio:>8.2f}{r.many_ratio:>8.2f}")
+
+
+def run(count: int = 100, rounds: int = 3, cases: Sequence[Case] = CASES,
+        progress: Callable[[Row], None] | None = None, use_hpp: bool = True) -> list[Row]:
+    rows = []
+    for case in cases:
+        row = bench_case(case, count, rounds, use_hpp)
+        rows.append(row)
+        if progress is not None:
+            progress(row)
+    return rows
+
+
+def to_json(rows: Sequence[Row], extra: dict[str, Any]) -> str:
+    payload = {"rows": [{**asdict(r), "native_ratio": r.native_ratio,
+                         "many_ratio": r.many_ratio, "same_ratio": r.same_ratio} for r in rows],
+               **extra}
+    return json.dumps(payload, indent=2, default=float)

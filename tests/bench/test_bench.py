@@ -1,0 +1,80 @@
+"""The benchmark's plumbing (no timing is asserted: ``forcedist bench`` is not a test)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import forcedist
+from forcedist.bench import growth, perturbed, standard_stances
+from forcedist.bench import solve as bsolve
+from forcedist.bench.floor import direct_calls, instances
+
+
+def test_standard_stances() -> None:
+    stances = standard_stances()
+    assert [s.n for s in stances.values()] == [6, 4]
+    for stance in stances.values():
+        assert forcedist.solve(stance, "feasibility").status == "optimal"
+    six = stances["asv-six"]
+    assert six.body is not None and six.body.mass == 3175.0
+    moved = perturbed(six, 3, seed=1)
+    assert len(moved) == 3 and all(s.n == 6 for s in moved)
+    assert not np.allclose(moved[0].positions, six.positions)
+
+
+@pytest.mark.parametrize(("method", "friction", "cls"), [
+    ("min-max-force", "pyramid", "LP"), ("min-norm-friction", "pyramid", "QP"),
+    ("min-max-force", "cone", "SOCP")])
+def test_direct_calls_solve_the_same_problem(method: str, friction: str, cls: str) -> None:
+    """Each back-end's direct call on the prebuilt data reaches forcedist's optimum."""
+    stances = perturbed(standard_stances()["asv-six"], 2, seed=3)
+    options = {} if method == "min-norm-friction" else {"tie_break": False}
+    items = instances(stances, method, friction, **options)
+    calls = direct_calls(items, cls)
+    assert "clarabel" in calls and (cls == "SOCP" or "daqp" in calls)
+    optimum = forcedist.solve(stances[0], method, friction=friction, **options)
+    assert optimum.status == "optimal"
+    if "daqp" in calls:
+        _, value, flag, _ = calls["daqp"](0)
+        assert flag == 1
+        scale = {"N": stances[0].load_scale, "N^2": stances[0].load_scale**2}[
+            forcedist.get_formulation(method).objective_unit]  # type: ignore[attr-defined]
+        assert value * scale == pytest.approx(optimum.objective, rel=1e-6)
+
+
+def test_bench_case_rows_and_targets() -> None:
+    case = bsolve.Case("QP", "quadruped", "min-norm-friction", "pyramid")
+    row = bsolve.bench_case(case, count=4, rounds=1, use_hpp=False)
+    assert row.contacts == 4 and row.problem_class == "QP" and row.route.startswith("native:")
+    assert row.statuses == {"optimal": 4} and row.floor_backend in row.direct_us
+    assert row.native_ratio == row.native_us / row.floor_us
+    assert bsolve.format_row(row).startswith("QP")
+    lp = bsolve.bench_case(bsolve.CASES[0], count=3, rounds=1, use_hpp=False)
+    results = bsolve.targets([lp, row], None, None)
+    names = [t["target"] for t in results]
+    assert "LP (c) solve / fastest direct call" in names
+    assert all(t["met"] == (t["value"] <= t["bound"]) for t in results)
+    data = json.loads(bsolve.to_json([row], {"targets": results}))
+    assert data["rows"][0]["problem_class"] == "QP"
+
+
+def test_growth_rows() -> None:
+    rows = growth.run(sizes=(4, 8), count=3, rounds=1)
+    assert [r.contacts for r in rows] == [4, 8]
+    assert set(rows[0].native_us) == set(growth.NATIVE)
+    assert growth.crossover(rows) in (None, 4, 8)
+    assert len(growth.format_rows(rows)) == 3
+
+
+def test_cli_bench_writes_json(tmp_path, capsys) -> None:
+    from forcedist.cli import main
+
+    out = tmp_path / "bench.json"
+    assert main(["bench", "--stances", "3", "--rounds", "1", "--method", "min-norm-friction",
+                 "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "min-norm-friction" in text and "targets" in text and "floor" in text
+    assert json.loads(out.read_text())["rows"][0]["method"] == "min-norm-friction"

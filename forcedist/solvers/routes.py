@@ -143,10 +143,17 @@ _ROUTES: dict[str, Route] = {}
 
 #: The default route per problem class, by contact count: (largest count, route), in
 #: order; beyond the last bound the reliable route of :data:`RELIABLE` (see
-#: :func:`default_solver`; the crossovers are measured by ``forcedist bench``).
+#: :func:`default_solver`).  The crossovers, measured by ``forcedist bench`` (growth;
+#: medians of forcedist.solve in us, ring stances, 2 cores):
+#:
+#: - LP (c): DAQP 204 / 310 / 832 / 4314 / 26240 at 4 / 8 / 16 / 32 / 64 contacts,
+#:   HiGHS 577 / 714 / 1147 / 1077 / 1613: DAQP up to 16 contacts, HiGHS beyond;
+#: - QP (min-norm-friction): DAQP 239 / 221 / 296 / 366 / 595 at 4 / 8 / 16 / 32 / 64,
+#:   Clarabel 242 / 284 / 484 / 686 / 1147: DAQP at every size forcedist takes (64);
+#: - SOCP: Clarabel, the one native route that takes cones.
 DEFAULTS: dict[str, tuple[tuple[int, str], ...]] = {
     "LP": ((16, "native:daqp"),),
-    "QP": ((16, "native:daqp"),),
+    "QP": ((64, "native:daqp"),),
     "SOCP": (),
 }
 

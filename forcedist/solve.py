@@ -241,6 +241,21 @@ class _Collector:
                          self.violations, self.extras, self.messages)
 
 
+def failed_checks(stance: Stance, violations: dict[str, float],
+                  metrics: dict[str, float | None], tolerances: Tolerances) -> str:
+    """What forcedist's verification found wrong with a force set, in the output's units."""
+    allowed = tolerances.force * stance.load_scale
+    parts = [f"{name.replace('_', ' ')} violated by {value:.3g} N" for name, value in
+             violations.items() if value > allowed]
+    for name in ("force_residual", "moment_residual"):
+        value = metrics.get(name)
+        if value is not None and value > tolerances.residual:
+            parts.append(f"{name.replace('_', ' ')} {value:.2g} (relative)")
+    detail = ", ".join(parts) or "the checks"
+    return (f"the forces fail forcedist's checks: {detail} (tolerances {allowed:.3g} N, "
+            f"{tolerances.residual:g} relative)")
+
+
 def finalize(
     stance: Stance,
     formulation: Formulation,
@@ -266,9 +281,10 @@ def finalize(
     metrics: dict[str, float | None] = {}
     if forces is not None:
         verified, violations, metrics = verify(stance, forces, friction, tolerances)
-        if status == "optimal" and formulation.optimiser and not verified:
+        if not verified and formulation.optimiser and status in ("optimal", "inaccurate"):
             status = "inaccurate"
-            message = message or "the solver's answer fails forcedist's checks"
+            failed = failed_checks(stance, violations, metrics, tolerances)
+            message = f"{message}; {failed}" if message else failed
     return Solution(
         method=formulation.name,
         friction=friction.name,

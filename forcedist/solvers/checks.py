@@ -96,8 +96,8 @@ def check(problem: cp.Problem, raw: RawOutcome, gates: dict[str, float],
         not math.isfinite(violation) or violation > gates["feasibility_tol"]
     ):
         status = "inaccurate"
-        notes.append(f"constraints violated by {violation:.3g} (relative) although the "
-                     f"back-end said {raw.raw_status}")
+        notes.append(f"the solver's own constraints (its units) violated by {violation:.3g} "
+                     f"(relative) although the back-end said {raw.raw_status}")
     gap = raw.gap
     if gap is not None:
         value = problem.value

@@ -15,7 +15,14 @@ from typing import Any
 import numpy as np
 
 from forcedist.errors import InputError, SolverError, StanceError
-from forcedist.formulations.base import BatchResult, Formulation, Result, get_formulation
+from forcedist.formulations.base import (
+    ROUTE_DTYPE,
+    STATUS_DTYPE,
+    BatchResult,
+    Formulation,
+    Result,
+    get_formulation,
+)
 from forcedist.model.batch import Solutions
 from forcedist.model.friction import FrictionModel, get_friction
 from forcedist.model.metrics import METRIC_NAMES
@@ -171,20 +178,22 @@ class _Collector:
         self.method, self.friction = method, friction
         N = len(counts)
         self.n = np.asarray(counts, dtype=np.int64)
-        self.status = np.full(N, "error", dtype=object)
+        self.status = np.full(N, "error", dtype=STATUS_DTYPE)
         self.forces = np.full((N, int(self.n.max(initial=0)), 3), np.nan)
         self.objective = np.full(N, np.nan)
         self.verified = np.zeros(N, dtype=bool)
-        self.solver = np.full(N, "", dtype=object)
+        self.solver = np.full(N, "", dtype=ROUTE_DTYPE)
         self.solve_time = np.zeros(N)
         self.build_time = np.zeros(N)
         self.metrics = {k: np.full(N, np.nan) for k in METRIC_NAMES}
         self.violations = {k: np.full(N, np.nan)
                            for k in ("friction", "normal_limits", "linear_constraints")}
-        self.extras: list[dict[str, Any]] = [{} for _ in range(N)]
+        self.extras: Sequence[dict[str, Any] | None] = [None] * N
         self.messages: list[str | None] = [None] * N
 
     def take(self, i: int, sol: Solution) -> None:
+        if not isinstance(self.extras, list):
+            self.extras = list(self.extras)
         self.status[i] = sol.status
         if sol.forces is not None:
             self.forces[i, : len(sol.forces)] = sol.forces
@@ -196,7 +205,7 @@ class _Collector:
             self.metrics[k][i] = np.nan if v is None else v
         for k, v in sol.violations.items():
             self.violations[k][i] = v
-        self.extras[i], self.messages[i] = sol.extras, sol.message
+        self.extras[i], self.messages[i] = sol.extras, sol.message  # type: ignore[index]
 
     def fail(self, i: int, message: str) -> None:
         self.status[i], self.messages[i] = "error", message
@@ -204,14 +213,20 @@ class _Collector:
     def take_batch(self, idx: list[int], batch: StanceBatch, formulation: Formulation,
                    friction: FrictionModel, result: BatchResult, tol: Tolerances) -> None:
         rows = np.asarray(idx)
-        status = result.status.copy()
-        has = np.isin(status, ("optimal", "inaccurate"))
-        forces = np.where(has[:, None, None], result.forces, np.nan)
-        bad = has & ~np.isfinite(forces).all(axis=(1, 2))
-        status[bad] = "error"
-        has &= ~bad
-        forces[~has] = np.nan
-        verified, violations, metrics = verify_batch(batch, forces, friction, tol)
+        status = result.status.astype(STATUS_DTYPE)
+        has = (status == "optimal") | (status == "inaccurate")
+        forces = result.forces
+        forces_c = result.forces_c
+        if not has.all():
+            forces[~has] = np.nan
+            forces_c = None
+        bad = has & np.isnan(forces.reshape(len(status), -1).sum(axis=1))
+        if bad.any():
+            forces[bad] = np.nan
+            status[bad] = "error"
+            has &= ~bad
+            forces_c = None
+        verified, violations, metrics = verify_batch(batch, forces, friction, tol, forces_c)
         messages = list(result.messages)
         for j in np.flatnonzero(bad):
             messages[j] = "the method returned non-finite forces"
@@ -221,23 +236,35 @@ class _Collector:
             for j in np.flatnonzero(demoted):
                 messages[j] = messages[j] or "the solver's answer fails forcedist's checks"
         n = batch.n
+        objective = np.where(has, result.objective, np.nan)
+        solver = result.solver if formulation.optimiser else np.full(len(rows), "", ROUTE_DTYPE)
+        if len(rows) == len(self.extras) and n == self.forces.shape[1]:
+            # the whole batch in one group, in order: adopt the arrays
+            self.status, self.forces, self.objective = status, forces, objective
+            self.verified, self.solver = verified, solver.astype(ROUTE_DTYPE)
+            self.solve_time, self.build_time = result.solve_time_s, result.build_time_s
+            self.metrics, self.violations = metrics, violations
+            self.extras, self.messages = result.extras, messages  # (extras may be lazy)
+            return
         self.status[rows] = status
         self.forces[rows, :n] = forces
-        self.objective[rows] = np.where(has, result.objective, np.nan)
+        self.objective[rows] = objective
         self.verified[rows] = verified
-        self.solver[rows] = result.solver if formulation.optimiser else ""
+        self.solver[rows] = solver
         self.solve_time[rows], self.build_time[rows] = result.solve_time_s, result.build_time_s
         for k, v in metrics.items():
             self.metrics[k][rows] = v
         for k, v in violations.items():
             self.violations[k][rows] = v
+        extras = self.extras if isinstance(self.extras, list) else list(self.extras)
         for at, row in enumerate(idx):
-            self.extras[row], self.messages[row] = result.extras[at], messages[at]
+            extras[row], self.messages[row] = result.extras[at], messages[at]
+        self.extras = extras
 
     def solutions(self) -> Solutions:
-        return Solutions(self.method, self.friction, self.status.astype(str), self.n,
+        return Solutions(self.method, self.friction, self.status, self.n,
                          self.forces, self.objective, self.verified, self.metrics,
-                         self.solver.astype(str), self.solve_time, self.build_time,
+                         self.solver, self.solve_time, self.build_time,
                          self.violations, self.extras, self.messages)
 
 

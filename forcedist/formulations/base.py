@@ -175,6 +175,11 @@ def get_formulation(name: str) -> Formulation:
     return _INSTANCES[name]
 
 
+#: Fixed-width dtypes of the batch arrays (the longest status is 10 characters).
+STATUS_DTYPE = "<U10"
+ROUTE_DTYPE = "<U32"
+
+
 @dataclass
 class BatchResult:
     """What a formulation's :meth:`Formulation.solve_batch` returns for N stances (unverified).
@@ -195,18 +200,20 @@ class BatchResult:
         Per stance.
     """
 
-    status: NDArray[np.object_]
+    status: NDArray[np.str_]
     forces: NDArray[np.float64]
     objective: NDArray[np.float64]
-    solver: NDArray[np.object_]
+    solver: NDArray[np.str_]
     solve_time_s: NDArray[np.float64]
     build_time_s: NDArray[np.float64]
-    extras: list[dict[str, Any]]
+    extras: list[dict[str, Any] | None]
     messages: list[str | None]
+    #: The same forces as (3, n, N) components, when the method computed them so.
+    forces_c: NDArray[np.float64] | None = None
 
     @classmethod
     def empty(cls, count: int, n: int) -> BatchResult:
-        return cls(np.full(count, "error", dtype=object), np.full((count, n, 3), np.nan),
-                   np.full(count, np.nan), np.full(count, "", dtype=object),
-                   np.zeros(count), np.zeros(count), [{} for _ in range(count)],
-                   [None] * count)
+        """Every stance ``error`` with NaN forces, no extras (``None``) and no message."""
+        return cls(np.full(count, "error", dtype=STATUS_DTYPE), np.full((count, n, 3), np.nan),
+                   np.full(count, np.nan), np.full(count, "", dtype=ROUTE_DTYPE),
+                   np.zeros(count), np.zeros(count), [None] * count, [None] * count)

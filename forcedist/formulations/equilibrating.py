@@ -13,6 +13,7 @@ minimum-norm solution of its own subsystem.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -20,10 +21,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from forcedist.errors import GeometryError
 from forcedist.formulations.base import BatchResult, Formulation, Result, register
+from forcedist.model.batch import ExtrasColumns
 from forcedist.model.friction import FrictionModel
 from forcedist.model.grasp import ZERO_FORCE_TOL, WrenchFrame, wrench_frame
 from forcedist.model.stance import Stance
-from forcedist.model.stance_batch import StanceBatch
+from forcedist.model.stance_batch import StanceBatch, from_components
 
 #: Contacts whose W-plane projections have a singular-value ratio below this are collinear.
 COLLINEAR_TOL = 1e-9
@@ -78,6 +80,106 @@ def equilibrating_forces(
     return wf.to_world(forces_w), wf
 
 
+def batch_wrench_frames(batch: StanceBatch) -> dict[str, Any]:
+    """The W frame of every stance of a batch, component by component (contacts first).
+
+    The same frame as :func:`forcedist.model.grasp.wrench_frame`: ``axes`` (3, 3, N)
+    (``axes[k]`` is the k-th W axis, x, y, z = f/|f|, in world components), ``f``
+    (N,) = |f|, ``pitch`` c, ``x_w``, ``y_w`` (N,), ``positions`` (3, n, N) in W
+    coordinates, ``ok`` (N,) where the force part is not (near) zero.
+    """
+    w = batch.centroid_wrench_c
+    f, m = w[:3], w[3:]
+    fnorm = batch.load
+    mnorm = np.sqrt(m[0] ** 2 + m[1] ** 2 + m[2] ** 2)
+    ok = fnorm > np.maximum(1e-12, ZERO_FORCE_TOL * mnorm / batch.size)
+    f_safe = np.where(ok, fnorm, 1.0)
+    z = f / f_safe
+    x = -z[0] * z
+    x[0] += 1.0
+    near = np.sqrt(x[0] ** 2 + x[1] ** 2 + x[2] ** 2) < 1e-6
+    if near.any():
+        alt = -z[1, near] * z[:, near]
+        alt[1] += 1.0
+        x[:, near] = alt
+    x /= np.sqrt(x[0] ** 2 + x[1] ** 2 + x[2] ** 2)
+    y = np.stack([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2],
+                  z[0] * x[1] - z[1] * x[0]])
+    a = batch.arms_c
+    positions = np.stack([(k[:, None, :] * a).sum(axis=0) for k in (x, y, z)])
+    return {"axes": np.stack([x, y, z]), "f": fnorm, "pitch": (z * m).sum(axis=0),
+            "x_w": -(y * m).sum(axis=0) / f_safe, "y_w": (x * m).sum(axis=0) / f_safe,
+            "positions": positions, "ok": ok}
+
+
+def batch_equilibrating(batch: StanceBatch, stiffness: NDArray[np.float64] | None = None
+                        ) -> tuple[NDArray[np.float64], NDArray[np.bool_], list[str | None],
+                                   dict[str, Any]]:
+    """Method (a) (or (f) with stiffnesses (n, N)) for a batch: forces (3, n, N), ok (N,),
+    messages, and the W frames (:func:`batch_wrench_frames`).
+
+    Equations (6)-(9) (or (12)-(14)) as in :func:`equilibrating_forces`, written over the
+    batch; the 3 x 3 system of equation (13) is solved by its adjugate.  A stance whose
+    wrench has no force part, or whose contacts are collinear seen along the wrench
+    axis, gets NaN forces and its reason.
+    """
+    frames = batch_wrench_frames(batch)
+    px, py, pz = frames["positions"]
+    fnorm, pitch, x_w, y_w, ok = (frames[k] for k in ("f", "pitch", "x_w", "y_w", "ok"))
+    n_i = (px * px + py * py).sum(axis=0)
+    n_i = np.where(n_i > 0, n_i, 1.0)
+    planar_x = -pitch * py / n_i
+    planar_y = pitch * px / n_i
+    k = np.ones_like(px) if stiffness is None else stiffness
+    # (M k M') with M = [1; y; -x]: a symmetric 3 x 3 per stance
+    s00, s01, s02 = k.sum(axis=0), (k * py).sum(axis=0), -(k * px).sum(axis=0)
+    s11, s12, s22 = (k * py * py).sum(axis=0), -(k * px * py).sum(axis=0), (
+        k * px * px).sum(axis=0)
+    c00, c11, c22 = s11 * s22 - s12 * s12, s00 * s22 - s02 * s02, s00 * s11 - s01 * s01
+    c01, c02, c12 = s02 * s12 - s01 * s22, s01 * s12 - s02 * s11, s01 * s02 - s00 * s12
+    det = s00 * c00 + s01 * c01 + s02 * c02
+    # collinear contacts (seen along the axis): the unweighted Gram matrix is singular
+    g00, g01, g02 = float(batch.n), py.sum(axis=0), -px.sum(axis=0)
+    g11, g12, g22 = (py * py).sum(axis=0), -(px * py).sum(axis=0), (px * px).sum(axis=0)
+    gram_det = (g00 * (g11 * g22 - g12 * g12) - g01 * (g01 * g22 - g12 * g02)
+                + g02 * (g01 * g12 - g11 * g02))
+    trace = g00 + g11 + g22
+    collinear = gram_det <= (COLLINEAR_TOL**2) * trace**3
+    good = np.asarray(ok, dtype=bool) & ~collinear & (det > 0)
+    inv = 1.0 / np.where(good, det, 1.0)
+    r0 = fnorm
+    r1 = fnorm * y_w + (pz * planar_y).sum(axis=0)
+    r2 = -fnorm * x_w - (pz * planar_x).sum(axis=0)
+    d0 = (c00 * r0 + c01 * r1 + c02 * r2) * inv
+    d1 = (c01 * r0 + c11 * r1 + c12 * r2) * inv
+    d2 = (c02 * r0 + c12 * r1 + c22 * r2) * inv
+    normal = k * (d0 + py * d1 - px * d2)
+    axes = frames["axes"]
+    forces = (axes[0][:, None, :] * planar_x + axes[1][:, None, :] * planar_y
+              + axes[2][:, None, :] * normal)
+    forces[:, :, ~good] = np.nan
+    messages: list[str | None] = [None] * len(batch)
+    for i in np.flatnonzero(~good):
+        messages[i] = ("the wrench has (near) zero force part, so it has no wrench axis "
+                       "(W frame); use a method that does not need it, such as "
+                       "pseudo-inverse" if not ok[i] else
+                       f"the {batch.n} contacts are collinear (seen along the wrench axis); "
+                       "this method needs three non-collinear contacts")
+    return forces, good, messages, frames
+
+
+def _batch_result(batch: StanceBatch, forces_c: NDArray[np.float64], good: NDArray[np.bool_],
+                  messages: list[str | None], elapsed: float,
+                  extras: Sequence[dict[str, Any] | None]) -> BatchResult:
+    out = BatchResult.empty(len(batch), batch.n)
+    out.status[good] = "optimal"
+    out.forces, out.forces_c = from_components(forces_c), forces_c
+    out.solve_time_s[:] = elapsed / max(len(batch), 1)
+    out.messages = messages
+    out.extras = list(extras) if not isinstance(extras, ExtrasColumns) else extras  # type: ignore[assignment]
+    return out
+
+
 @register
 class Equilibrating(Formulation):
     """Equilibrating forces in closed form, no interaction forces (method a)."""
@@ -102,88 +204,7 @@ class Equilibrating(Formulation):
         start = time.perf_counter()
         forces, good, messages, frames = batch_equilibrating(batch)
         elapsed = time.perf_counter() - start
-        pitch, x_w, y_w = frames[2].tolist(), frames[3].tolist(), frames[4].tolist()
-        extras = [{"pitch_moment": c, "wrench_axis_point": [x, y]} if g else {}
-                  for c, x, y, g in zip(pitch, x_w, y_w, good.tolist(), strict=True)]
+        extras = ExtrasColumns({"pitch_moment": frames["pitch"],
+                                "wrench_axis_point": np.stack([frames["x_w"], frames["y_w"]],
+                                                              axis=1)}, good)
         return _batch_result(batch, forces, good, messages, elapsed, extras)
-
-
-def batch_wrench_frames(batch: StanceBatch) -> tuple[Any, ...]:
-    """The W frame of every stance of a batch: (rotation (N, 3, 3), |f| (N,), pitch c (N,),
-    x_w (N,), y_w (N,), W-frame positions (N, n, 3), ok (N,) where the force part is not zero).
-
-    The same frame as :func:`forcedist.model.grasp.wrench_frame`, vectorised.
-    """
-    w = batch.centroid_wrench
-    force, moment = w[:, :3], w[:, 3:]
-    fnorm = batch.load
-    mnorm = np.sqrt(np.einsum("ij,ij->i", moment, moment))
-    ok = fnorm > np.maximum(1e-12, ZERO_FORCE_TOL * mnorm / batch.size)
-    z = force / np.where(ok, fnorm, 1.0)[:, None]
-    x = -z[:, 0:1] * z
-    x[:, 0] += 1.0
-    near = np.sqrt(np.einsum("ij,ij->i", x, x)) < 1e-6
-    if near.any():
-        alt = -z[near, 1:2] * z[near]
-        alt[:, 1] += 1.0
-        x[near] = alt
-    x /= np.sqrt(np.einsum("ij,ij->i", x, x))[:, None]
-    rot = np.stack([x, np.cross(z, x), z], axis=2)
-    m_w = np.einsum("bji,bj->bi", rot, moment)
-    f_safe = np.where(ok, fnorm, 1.0)
-    positions = np.einsum("bnj,bjk->bnk", batch.arms, rot)
-    return rot, fnorm, m_w[:, 2], -m_w[:, 1] / f_safe, m_w[:, 0] / f_safe, positions, ok
-
-
-def batch_equilibrating(batch: StanceBatch, stiffness: NDArray[np.float64] | None = None
-                        ) -> tuple[NDArray[np.float64], NDArray[np.bool_], list[str | None],
-                                   tuple[NDArray[np.float64], ...]]:
-    """Method (a) (or (f) with stiffnesses (N, n)) for a batch: forces (N, n, 3), ok (N,),
-    messages, and the W frames (:func:`batch_wrench_frames`).
-
-    Equations (6)-(9) (or (12)-(14)) as in :func:`equilibrating_forces`; a stance whose
-    wrench has no force part, or whose contacts are collinear seen along the wrench
-    axis, gets NaN forces and its reason.
-    """
-    frames = batch_wrench_frames(batch)
-    rot, fnorm, pitch, x_w, y_w, pos, ok = frames
-    x, y, z = pos[..., 0], pos[..., 1], pos[..., 2]
-    n_i = (x * x + y * y).sum(axis=1)
-    n_i = np.where(n_i > 0, n_i, 1.0)
-    planar_x = -pitch[:, None] * y / n_i[:, None]
-    planar_y = pitch[:, None] * x / n_i[:, None]
-    k = np.ones_like(x) if stiffness is None else stiffness
-    M = np.stack([np.ones_like(x), y, -x], axis=1)  # (N, 3, n)
-    gram = np.einsum("bin,bn,bjn->bij", M, k, M)
-    plain = np.einsum("bin,bjn->bij", M, M)
-    eig = np.linalg.eigvalsh(plain)
-    collinear = eig[:, 0] <= (COLLINEAR_TOL**2) * np.maximum(eig[:, 2], 1e-300)
-    rhs = np.stack([fnorm, fnorm * y_w + (z * planar_y).sum(axis=1),
-                    -fnorm * x_w - (z * planar_x).sum(axis=1)], axis=1)
-    good = np.asarray(ok, dtype=bool) & ~collinear
-    safe = np.where(good[:, None, None], gram, np.eye(3))
-    displacement = np.linalg.solve(safe, np.where(good[:, None], rhs, 0.0)[..., None])[..., 0]
-    normal = k * np.einsum("bin,bi->bn", M, displacement)
-    forces_w = np.stack([planar_x, planar_y, normal], axis=2)
-    forces = np.einsum("bnj,bkj->bnk", forces_w, rot)
-    forces[~good] = np.nan
-    messages: list[str | None] = [None] * len(batch)
-    for i in np.flatnonzero(~good):
-        messages[i] = ("the wrench has (near) zero force part, so it has no wrench axis "
-                       "(W frame); use a method that does not need it, such as "
-                       "pseudo-inverse" if not ok[i] else
-                       f"the {batch.n} contacts are collinear (seen along the wrench axis); "
-                       "this method needs three non-collinear contacts")
-    return forces, good, messages, frames
-
-
-def _batch_result(batch: StanceBatch, forces: NDArray[np.float64], good: NDArray[np.bool_],
-                  messages: list[str | None], elapsed: float,
-                  extras: list[dict[str, Any]]) -> BatchResult:
-    out = BatchResult.empty(len(batch), batch.n)
-    out.status[good] = "optimal"
-    out.forces = forces
-    out.solve_time_s[:] = elapsed / max(len(batch), 1)
-    out.messages = messages
-    out.extras = extras
-    return out

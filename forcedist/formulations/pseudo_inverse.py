@@ -19,30 +19,42 @@ from forcedist.formulations.base import BatchResult, Formulation, Result, regist
 from forcedist.model.friction import FrictionModel
 from forcedist.model.grasp import grasp_matrix, shift_wrench
 from forcedist.model.stance import Stance
-from forcedist.model.stance_batch import StanceBatch
+from forcedist.model.stance_batch import StanceBatch, from_components
 
 
 def batch_minimum_norm_forces(batch: StanceBatch) -> NDArray[np.float64]:
-    """q = G+ w (equation (4)) for every stance of a batch, in closed form: (N, n, 3).
+    """q = G+ w (equation (4)) for every stance of a batch, in closed form: (3, n, N) components.
 
     With moments about the centroid the two blocks of G G' decouple (the arms sum to
     zero): G G' = diag(n I, M) with M = sum_i (|r_i|^2 I - r_i r_i'), so the
-    minimum-norm forces are F_i = f / n + (M^-1 m) x r_i.  Where M is singular
-    (collinear contacts) the stance goes through :func:`numpy.linalg.pinv` instead.
+    minimum-norm forces are F_i = f / n + v x r_i with M v = m (the moment about the
+    centroid), solved here by M's adjugate.  Where M is singular (collinear contacts)
+    the stance goes through :func:`numpy.linalg.pinv` instead.
     """
-    arms = batch.arms
-    w = batch.centroid_wrench
+    x, y, z = batch.arms_c
+    xx, yy, zz = (x * x).sum(axis=0), (y * y).sum(axis=0), (z * z).sum(axis=0)
+    xy, xz, yz = (x * y).sum(axis=0), (x * z).sum(axis=0), (y * z).sum(axis=0)
+    a, b, c = yy + zz, xx + zz, xx + yy  # M's diagonal; its off-diagonal is -xy, -xz, -yz
+    # adjugate of M = [[a, -xy, -xz], [-xy, b, -yz], [-xz, -yz, c]]
+    c00, c11, c22 = b * c - yz * yz, a * c - xz * xz, a * b - xy * xy
+    c01, c02, c12 = xy * c + xz * yz, xy * yz + xz * b, a * yz + xy * xz
+    det = a * c00 - xy * c01 - xz * c02
+    trace = a + b + c
+    regular = det > 1e-12 * (trace / 3.0) ** 3
+    inv_det = 1.0 / np.where(regular, det, 1.0)
+    w = batch.centroid_wrench_c
+    mx, my, mz = w[3], w[4], w[5]
+    vx = (c00 * mx + c01 * my + c02 * mz) * inv_det
+    vy = (c01 * mx + c11 * my + c12 * mz) * inv_det
+    vz = (c02 * mx + c12 * my + c22 * mz) * inv_det
     n = batch.n
-    sq = np.einsum("bnk,bnk->b", arms, arms)
-    M = sq[:, None, None] * np.eye(3) - np.einsum("bni,bnj->bij", arms, arms)
-    eig = np.linalg.eigvalsh(M)
-    regular = eig[:, 0] > 1e-10 * np.maximum(eig[:, 2], 1e-300)
-    safe = np.where(regular[:, None, None], M, np.eye(3))
-    v = np.linalg.solve(safe, w[:, 3:, None])[..., 0]
-    forces = w[:, None, :3] / n + np.cross(v[:, None, :], arms)
+    forces = np.empty((3, n, len(batch)))
+    forces[0] = w[0] / n + vy * z - vz * y
+    forces[1] = w[1] / n + vz * x - vx * z
+    forces[2] = w[2] / n + vx * y - vy * x
     for i in np.flatnonzero(~regular):
-        forces[i] = minimum_norm_forces(batch.stance(int(i)))
-    return np.asarray(forces)
+        forces[:, :, i] = minimum_norm_forces(batch.stance(int(i))).T
+    return forces
 
 
 #: A reference force larger than this many loads is refused (it would swamp the load).
@@ -104,11 +116,11 @@ class PseudoInverse(Formulation):
     def solve_batch(self, batch: StanceBatch, friction: FrictionModel, solver: str | None,
                     **options: Any) -> BatchResult:
         start = time.perf_counter()
-        forces = batch_minimum_norm_forces(batch)
+        forces_c = batch_minimum_norm_forces(batch)
         elapsed = time.perf_counter() - start
         out = BatchResult.empty(len(batch), batch.n)
         out.status[:] = "optimal"
-        out.forces = forces
+        out.forces, out.forces_c = from_components(forces_c), forces_c
         out.solve_time_s[:] = elapsed / max(len(batch), 1)
         return out
 

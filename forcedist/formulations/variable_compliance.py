@@ -35,6 +35,7 @@ from forcedist.formulations.equilibrating import (
     batch_wrench_frames,
     equilibrating_forces,
 )
+from forcedist.model.batch import ExtrasColumns
 from forcedist.model.friction import FrictionModel
 from forcedist.model.grasp import wrench_frame
 from forcedist.model.stance import Stance
@@ -118,12 +119,11 @@ class VariableCompliance(Formulation):
         floor = option_float(options.get("floor", 0.05), "floor")
         if not 0 < floor <= 1:
             raise OptionError(f"floor must lie in (0, 1], got {floor}")
-        rot = batch_wrench_frames(batch)[0]
-        cosines = np.clip(np.einsum("bnj,bj->bn", batch.normals, rot[:, :, 2]), -1.0, 1.0)
-        k = friction_margin_stiffness(np.arccos(cosines), batch.mus, floor)
+        axis = batch_wrench_frames(batch)["axes"][2]  # (3, N): the wrench axis z = f / |f|
+        normals = batch.normals_c
+        cosines = np.clip((normals * axis[:, None, :]).sum(axis=0), -1.0, 1.0)
+        k = friction_margin_stiffness(np.arccos(cosines), batch.mus_c, floor)
         forces, good, messages, _ = batch_equilibrating(batch, stiffness=k)
         elapsed = time.perf_counter() - start
-        relative = (k / k.max(axis=1, keepdims=True)).tolist()
-        extras = [{"stiffness": r} if g else {} for r, g in zip(relative, good.tolist(),
-                                                                 strict=True)]
+        extras = ExtrasColumns({"stiffness": (k / k.max(axis=0)).T}, good)
         return _batch_result(batch, forces, good, messages, elapsed, extras)

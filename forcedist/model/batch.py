@@ -25,6 +25,32 @@ if TYPE_CHECKING:
     import pandas as pd
 
 
+class ExtrasColumns(Sequence[dict[str, Any] | None]):
+    """Per-stance extras kept as columns, each stance's dict made when it is asked for.
+
+    Parameters
+    ----------
+    columns
+        Name -> (N,) or (N, k) array (a row becomes a float or a list).
+    valid
+        (N,) which stances have extras (``None`` elsewhere).
+    """
+
+    def __init__(self, columns: dict[str, NDArray[np.float64]], valid: NDArray[np.bool_]) -> None:
+        self.columns, self.valid = columns, valid
+
+    def __len__(self) -> int:
+        return len(self.valid)
+
+    def __getitem__(self, index: Any) -> Any:
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(len(self)))]
+        if not self.valid[index]:
+            return None
+        return {k: (v[index].tolist() if v.ndim > 1 else float(v[index]))
+                for k, v in self.columns.items()}
+
+
 @dataclass(frozen=True, eq=False)
 class Solutions:
     """The answers of one method for a batch of stances (see the module docstring).
@@ -53,7 +79,7 @@ class Solutions:
     violations
         Each violation name -> (N,) array (N), NaN without forces.
     extras
-        Per stance, the method's extras (``{}`` where none).
+        Per stance, the method's extras (``None`` or ``{}`` where none).
     messages
         Per stance, the message or ``None``.
     """
@@ -70,7 +96,7 @@ class Solutions:
     solve_time_s: NDArray[np.float64]
     build_time_s: NDArray[np.float64]
     violations: dict[str, NDArray[np.float64]] = field(default_factory=dict)
-    extras: Sequence[dict[str, Any]] = ()
+    extras: Sequence[dict[str, Any] | None] = ()
     messages: Sequence[str | None] = ()
 
     def __len__(self) -> int:
@@ -104,7 +130,7 @@ class Solutions:
                         if has_forces else {}),
             solve_time_s=float(self.solve_time_s[i]),
             build_time_s=float(self.build_time_s[i]),
-            extras=dict(self.extras[i]) if self.extras else {},
+            extras=dict(self.extras[i] or {}) if self.extras else {},
             message=self.messages[i] if self.messages else None,
         )
 

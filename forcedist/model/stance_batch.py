@@ -178,10 +178,38 @@ class StanceBatch:
                               self.names, cached)
 
     # ----- derived arrays ------------------------------------------------------------
+    # Arrays named ``*_c`` are laid out contacts first, batch last: (3, n, N) or (n, N).
+    # Reductions over the contacts then run along a long contiguous axis (measured 10 to
+    # 20 times faster than over the short last axis of (N, n)).
+    @cached_property
+    def positions_c(self) -> NDArray[np.float64]:
+        """(3, n, N) positions, component by component."""
+        return np.ascontiguousarray(self.positions.transpose(2, 1, 0))
+
+    @cached_property
+    def normals_c(self) -> NDArray[np.float64]:
+        """(3, n, N) unit normals, component by component."""
+        return np.ascontiguousarray(self.normals.transpose(2, 1, 0))
+
+    @cached_property
+    def mus_c(self) -> NDArray[np.float64]:
+        """(n, N) friction coefficients."""
+        return np.ascontiguousarray(self.mus.T)
+
+    @cached_property
+    def centroid_c(self) -> NDArray[np.float64]:
+        """(3, N) centroids."""
+        return np.asarray(self.positions_c.sum(axis=1) / self.n)
+
+    @cached_property
+    def arms_c(self) -> NDArray[np.float64]:
+        """(3, n, N) positions relative to the centroids."""
+        return np.asarray(self.positions_c - self.centroid_c[:, None, :])
+
     @cached_property
     def centroid(self) -> NDArray[np.float64]:
         """(N, 3) centroids of the contact positions."""
-        return self.positions.sum(axis=1) / self.n
+        return np.ascontiguousarray(self.centroid_c.T)
 
     @cached_property
     def arms(self) -> NDArray[np.float64]:
@@ -191,20 +219,20 @@ class StanceBatch:
     @cached_property
     def size(self) -> NDArray[np.float64]:
         """(N,) largest distance of a contact from its centroid (m), at least 1e-12."""
-        arms = self.arms
-        return np.maximum(np.sqrt(np.einsum("ijk,ijk->ij", arms, arms).max(axis=1)), 1e-12)
+        a = self.arms_c
+        return np.maximum(np.sqrt((a[0] ** 2 + a[1] ** 2 + a[2] ** 2).max(axis=0)), 1e-12)
 
     @cached_property
     def load(self) -> NDArray[np.float64]:
         """(N,) |f|."""
-        f = self.wrenches[:, :3]
-        return np.asarray(np.sqrt(np.einsum("ij,ij->i", f, f)))
+        f = self.wrenches
+        return np.asarray(np.sqrt(f[:, 0] ** 2 + f[:, 1] ** 2 + f[:, 2] ** 2))
 
     @cached_property
     def load_scale(self) -> NDArray[np.float64]:
         """(N,) |f|, or |m| over the size where f is zero (as :attr:`Stance.load_scale`)."""
-        m = self.wrenches[:, 3:]
-        moment = np.sqrt(np.einsum("ij,ij->i", m, m)) / self.size
+        m = self.wrenches
+        moment = np.sqrt(m[:, 3] ** 2 + m[:, 4] ** 2 + m[:, 5] ** 2) / self.size
         return np.where(self.load > 0, self.load, np.maximum(moment, 1e-12))
 
     @cached_property
@@ -239,52 +267,124 @@ class StanceBatch:
     @cached_property
     def centroid_wrench(self) -> NDArray[np.float64]:
         """(N, 6) wrenches with their moments about the centroids."""
-        f = self.wrenches[:, :3]
+        f = self.wrenches
+        c = self.centroid
         out = self.wrenches.copy()
-        out[:, 3:] -= np.cross(self.centroid, f)
+        out[:, 3] -= c[:, 1] * f[:, 2] - c[:, 2] * f[:, 1]
+        out[:, 4] -= c[:, 2] * f[:, 0] - c[:, 0] * f[:, 2]
+        out[:, 5] -= c[:, 0] * f[:, 1] - c[:, 1] * f[:, 0]
         return out
+
+    @cached_property
+    def centroid_wrench_c(self) -> NDArray[np.float64]:
+        """(6, N) wrenches about the centroids."""
+        return np.ascontiguousarray(self.centroid_wrench.T)
+
+
+def foot_components_c(normals_c: NDArray[np.float64], F: NDArray[np.float64]
+                      ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Foot-frame components (ζ_x, ζ_y, ζ_z), each (n, N), of forces F (3, n, N).
+
+    From the unit normals (3, n, N) directly (the foot frame of the stance format:
+    x = (n_z, 0, -n_x)/s, y = (-n_x n_y, s^2, -n_y n_z)/s with s^2 = n_x^2 + n_z^2),
+    without building the frames; normals along y use the frames of
+    :func:`forcedist.model.frames.foot_axes`.
+    """
+    nx, ny, nz = normals_c
+    fx, fy, fz = F
+    s = np.sqrt(nx * nx + nz * nz)
+    ok = s >= 1e-9
+    inv = 1.0 / np.where(ok, s, 1.0)
+    zx = (nz * fx - nx * fz) * inv
+    zy = (s * s * fy - ny * (nx * fx + nz * fz)) * inv
+    zz = nx * fx + ny * fy + nz * fz
+    if not ok.all():
+        from forcedist.model.frames import foot_axes
+
+        bad = ~ok
+        axes = foot_axes(np.stack([nx[bad], ny[bad], nz[bad]], axis=1))
+        forces = np.stack([fx[bad], fy[bad], fz[bad]], axis=1)
+        zeta = np.einsum("kij,kj->ki", axes, forces)
+        zx[bad], zy[bad], zz[bad] = zeta[:, 0], zeta[:, 1], zeta[:, 2]
+    return zx, zy, zz
+
+
+def to_components(forces: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(N, n, 3) forces as (3, n, N) components."""
+    return np.ascontiguousarray(np.asarray(forces, dtype=float).transpose(2, 1, 0))
+
+
+def from_components(forces_c: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(3, n, N) components as (N, n, 3) forces."""
+    return np.ascontiguousarray(forces_c.transpose(2, 1, 0))
 
 
 def verify_batch(batch: StanceBatch, forces: NDArray[np.float64], friction: FrictionModel,
-                 tolerances: Tolerances) -> tuple[NDArray[np.bool_], dict[str, NDArray[np.float64]],
-                                                  dict[str, NDArray[np.float64]]]:
+                 tolerances: Tolerances, forces_c: NDArray[np.float64] | None = None
+                 ) -> tuple[NDArray[np.bool_], dict[str, NDArray[np.float64]],
+                            dict[str, NDArray[np.float64]]]:
     """:func:`forcedist.model.solution.verify` for a whole batch: (verified, violations, metrics).
 
-    Rows of ``forces`` (N, n, 3) that are NaN give NaN metrics and ``False``.
+    The same quantities (residuals of equation (3) about each centroid, friction
+    violations in newtons, the paper's epsilon over loaded contacts, magnitudes),
+    written component by component in the batch's contact-major layout
+    (``forces_c``, (3, n, N), when the caller has it).  Rows of ``forces``
+    (N, n, 3) that are NaN give NaN metrics and ``False``.
     """
     from forcedist.model.metrics import LOADED_FRACTION
 
-    F = np.asarray(forces, dtype=float)
+    F = to_components(forces) if forces_c is None else forces_c
     count = len(batch)
     scale = batch.load_scale
-    zeta = np.einsum("bnij,bnj->bni", batch.axes, F)
-    fn = zeta[..., 2]
-    residual = np.empty((count, 6))
-    residual[:, :3] = F.sum(axis=1)
-    residual[:, 3:] = np.einsum("bij,bj->bi", batch.moment_rows, F.reshape(count, -1))
-    residual -= batch.centroid_wrench
-    force_res = np.sqrt(np.einsum("ij,ij->i", residual[:, :3], residual[:, :3])) / scale
-    moment_res = (np.sqrt(np.einsum("ij,ij->i", residual[:, 3:], residual[:, 3:]))
-                  / (scale * batch.size))
-    mags = np.sqrt(np.einsum("bnj,bnj->bn", F, F))
-    ft = np.sqrt(zeta[..., 0] ** 2 + zeta[..., 1] ** 2)
-    loaded = fn > LOADED_FRACTION * scale[:, None]
+    zx, zy, zz = foot_components_c(batch.normals_c, F)
+    fx, fy, fz = F
+    ax, ay, az = batch.arms_c
+    w = batch.centroid_wrench_c
+    rf0, rf1, rf2 = fx.sum(axis=0) - w[0], fy.sum(axis=0) - w[1], fz.sum(axis=0) - w[2]
+    rm0 = (ay * fz - az * fy).sum(axis=0) - w[3]
+    rm1 = (az * fx - ax * fz).sum(axis=0) - w[4]
+    rm2 = (ax * fy - ay * fx).sum(axis=0) - w[5]
+    force_res = np.sqrt(rf0 * rf0 + rf1 * rf1 + rf2 * rf2) / scale
+    moment_res = np.sqrt(rm0 * rm0 + rm1 * rm1 + rm2 * rm2) / (scale * batch.size)
+    mags = np.sqrt(fx * fx + fy * fy + fz * fz)
+    ft = np.sqrt(zx * zx + zy * zy)
+    loaded = zz > LOADED_FRACTION * scale
     with np.errstate(invalid="ignore", divide="ignore"):
-        ratios = np.where(loaded, ft / np.where(loaded, fn, 1.0), -np.inf)
-    eps = ratios.max(axis=1)
+        ratios = np.where(loaded, ft / np.where(loaded, zz, 1.0), -np.inf)
+    eps = ratios.max(axis=0)
     eps = np.where(np.isfinite(eps), eps, np.nan)
-    flat = zeta.reshape(-1, 3)
-    fric = friction.violation(flat, batch.mus.reshape(-1)).reshape(count, -1).max(axis=1)
+    fric = _friction_violation(friction, zx, zy, zz, batch.mus_c).max(axis=0)
     zeros = np.zeros(count)
-    nan = np.isnan(F).any(axis=(1, 2))
+    nan = np.isnan(fx.sum(axis=0))
     violations = {"friction": fric, "normal_limits": zeros.copy(),
                   "linear_constraints": zeros.copy()}
-    metrics = {"max_force": mags.max(axis=1), "sum_force": mags.sum(axis=1),
-               "max_friction_ratio": eps, "min_normal_force": fn.min(axis=1),
+    metrics = {"max_force": mags.max(axis=0), "sum_force": mags.sum(axis=0),
+               "max_friction_ratio": eps, "min_normal_force": zz.min(axis=0),
                "force_residual": force_res, "moment_residual": moment_res}
-    for values in (*violations.values(), *metrics.values()):
-        values[nan] = np.nan
+    if nan.any():
+        for values in (*violations.values(), *metrics.values()):
+            values[nan] = np.nan
     with np.errstate(invalid="ignore"):
         verified = ((force_res <= tolerances.residual) & (moment_res <= tolerances.residual)
                     & (fric <= tolerances.force * scale))
     return verified & ~nan, violations, metrics
+
+
+def _friction_violation(friction: FrictionModel, zx: NDArray[np.float64],
+                        zy: NDArray[np.float64], zz: NDArray[np.float64],
+                        mus: NDArray[np.float64]) -> NDArray[np.float64]:
+    """:meth:`FrictionModel.violation` on component arrays of one shape."""
+    from forcedist.model.friction import Polyhedral
+
+    if isinstance(friction, Polyhedral):
+        m = friction.scale * mus
+        u = friction.directions
+        if friction.facets == 4 and not friction.outer:  # the paper's pyramid: u = ±x, ±y
+            tangential = np.maximum(np.abs(zx), np.abs(zy))
+        else:
+            tangential = zx * u[0, 0] + zy * u[0, 1]
+            for ux, uy in u[1:]:
+                np.maximum(tangential, zx * ux + zy * uy, out=tangential)
+        return np.asarray(np.maximum((tangential - m * zz) / np.sqrt(1.0 + m * m), 0.0))
+    flat = np.stack([zx.ravel(), zy.ravel(), zz.ravel()], axis=1)
+    return np.asarray(friction.violation(flat, mus.ravel()).reshape(zx.shape))

@@ -120,8 +120,12 @@ class Polyhedral(FrictionModel):
         m = self.scale * np.asarray(mu, dtype=float)
         # distance beyond each facet: (u_j·ζ_t - mu' ζ_z) / |(u_j, -mu')|, |u_j| = 1;
         # the largest u_j·ζ_t over the facets first (the row's norm is the same for all)
-        tangential = (z[:, :2] @ self.directions.T).max(axis=1)
-        return np.maximum((tangential - m * z[:, 2]) / np.sqrt(1.0 + m * m), 0.0)
+        if self.facets == 4 and not self.outer:  # the pyramid: u_j = ±x, ±y
+            tangential = np.maximum(np.abs(z[:, 0]), np.abs(z[:, 1]))
+        else:
+            tangential = (z[:, :2] @ self.directions.T).max(axis=1)
+        out = (tangential - m * z[:, 2]) / np.sqrt(1.0 + m * m)
+        return np.maximum(out, 0.0, out=out)
 
 
 @dataclass(frozen=True, repr=False)

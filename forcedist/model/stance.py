@@ -205,7 +205,18 @@ class Stance:
         object.__setattr__(self, "wrench", wrench)
         pos = np.array([c.position for c in contacts])
         pos.setflags(write=False)
-        self.__dict__["positions"] = pos  # the cached property, computed here anyway
+        # the per-contact arrays every solve needs, gathered in this loop over the contacts
+        # once (the cached properties of the same names)
+        d = self.__dict__
+        d["positions"] = pos
+        raw = np.array([c.normal for c in contacts])
+        normals = raw / np.sqrt(np.einsum("ij,ij->i", raw, raw))[:, None]
+        normals.setflags(write=False)
+        d["normals"] = normals
+        d["mus"] = np.array([c.mu if c.mu is not None else self.mu for c in contacts])
+        limits = [c.max_normal_force for c in contacts]
+        d["has_limits"] = any(v is not None for v in limits)
+        d["max_normal_forces"] = np.array([np.inf if v is None else v for v in limits])
         tol = COINCIDENT_TOL * max(1.0, float(np.ptp(pos, axis=0).max()))
         for i in range(len(contacts)):
             d = np.linalg.norm(pos[i + 1 :] - pos[i], axis=1)

@@ -166,6 +166,24 @@ class ConvexFormulation(Formulation):
 
     def __init__(self) -> None:
         self._cache: OrderedDict[tuple[object, ...], Built] = OrderedDict()
+        #: (friction, options) -> (resolved options, problem class): a solve's options
+        #: are checked once, not at every stance
+        self._resolved: dict[tuple[object, ...], tuple[dict[str, Any], str]] = {}
+
+    def resolved(self, friction: FrictionModel, options: dict[str, Any]
+                 ) -> tuple[dict[str, Any], str]:
+        """:meth:`resolve` and :meth:`problem_class_for`, memoised for hashable options."""
+        try:
+            key: tuple[object, ...] = (friction.name, *sorted(options.items()))
+            hash(key)
+        except TypeError:
+            opts = self.resolve(friction, options)
+            return opts, self.problem_class_for(friction, **opts)
+        found = self._resolved.get(key)
+        if found is None:
+            opts = self.resolve(friction, options)
+            found = self._resolved[key] = (opts, self.problem_class_for(friction, **opts))
+        return found
 
     # ----- what a subclass implements ---------------------------------------
     @abstractmethod
@@ -242,8 +260,7 @@ class ConvexFormulation(Formulation):
                    options: dict[str, Any], cache: bool = True,
                    settings: dict[str, Any] | None = None) -> Result:
         """Solve ``stance``: set the parameters of the (cached) problem and run it."""
-        opts = self.resolve(friction, options)
-        problem_class = self.problem_class_for(friction, **opts)
+        opts, problem_class = self.resolved(friction, options)
         scale = Scaling.of(stance)
         built, cached = self.built_for(stance, friction, opts, cache)
         built.sp.set_stance(stance, scale)

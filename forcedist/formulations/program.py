@@ -161,6 +161,24 @@ class Run:
         return cert.dual_objective if self._program.minimise else -cert.dual_objective
 
 
+_SETTINGS: dict[tuple[str, str], tuple[str, dict[str, Any], float]] = {}
+
+
+def _route_settings(route: str, profile: str, settings: dict[str, Any]
+                    ) -> tuple[str, dict[str, Any], float]:
+    """A native route's back-end key, its options and the certificate's tolerance
+    (memoised per route and profile when no per-solve settings are given)."""
+    if not settings and (route, profile) in _SETTINGS:
+        return _SETTINGS[(route, profile)]
+    info = get_route(route)
+    own = {k: v for k, v in settings.items() if k not in CVXPY_KEYWORDS}
+    options, gates = settings_for(info.profile_key, profile, own)
+    found = (route.split(":", 1)[1], options, gates["certificate_tol"])
+    if not settings:
+        _SETTINGS[(route, profile)] = found
+    return found
+
+
 class Program:
     """A formulation's cvxpy problem with the values it is solved for (see the module docstring).
 
@@ -268,13 +286,10 @@ class Program:
 
     def _native_outcome(self, entry: Compiled, route: str, data: ConicData, profile: str,
                         settings: dict[str, Any]) -> NativeOutcome:
-        info = get_route(route)
-        own = {k: v for k, v in settings.items() if k not in CVXPY_KEYWORDS}
-        options, gates = settings_for(info.profile_key, profile, own)
-        key = route.split(":", 1)[1]
+        key, options, tol = _route_settings(route, profile, settings)
         try:
             session = entry.session(key, data, options)
-            return solve_data(session, data, gates["certificate_tol"])
+            return solve_data(session, data, tol)
         except (CapabilityError, SolverError):
             raise
         except Exception as exn:  # the back-end's own exception, kept

@@ -175,10 +175,10 @@ class Compiled:
         session = self.sessions.get(key)
         if session is None:
             session = self.sessions[key] = SESSIONS[key](data, options)
-            self.options[key] = dict(options)
-        elif self.options.get(key) != options:
+            self.options[key] = options
+        elif self.options.get(key) is not options and self.options.get(key) != options:
             session.configure(options)
-            self.options[key] = dict(options)
+            self.options[key] = options
         return session
 
 

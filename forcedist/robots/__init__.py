@@ -13,12 +13,13 @@ from forcedist.robots.robot import Leg, Robot
 from forcedist.robots.sample import EVENTS, StanceSample, write_walk
 from forcedist.robots.terrain import Terrain, make_terrain
 from forcedist.robots.trajectory import make_trajectory
-from forcedist.robots.walk import walk, walk_scale
+from forcedist.robots.walk import Instant, walk, walk_instants, walk_scale
 
 __all__ = [
     "EVENTS",
     "PAPER_LEGS",
     "Gait",
+    "Instant",
     "Leg",
     "Robot",
     "StanceSample",
@@ -29,6 +30,7 @@ __all__ = [
     "make_trajectory",
     "robot_names",
     "walk",
+    "walk_instants",
     "walk_scale",
     "write_walk",
 ]

@@ -26,6 +26,7 @@ the terrain's ``trend`` under the body.
 from __future__ import annotations
 
 import logging
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -218,7 +219,49 @@ def walk(robot: Robot, terrain: Terrain, gait: str = "wave", trajectory: str = "
         Gain of the body's sway away from the swinging legs (``Gait.sway``);
         default :data:`CRAWL_SWAY` for a four-legged wave (crawl), else 0.
     """
-    if duration <= 0 or mu <= 0:
+    if mu <= 0:
+        raise InputError("walk: duration and mu must be positive")
+    g, path, s = _gait_and_path(robot, gait, trajectory, duration, grid_dt, duty_factor,
+                                period, scale)
+    if scale_terrain and s != 1.0:
+        terrain = terrain.scaled(s)
+    if sway is None:
+        sway = CRAWL_SWAY if gait in ("wave", "crawl") and len(robot.legs) == 4 else 0.0
+    walker = _Walker(robot, terrain, g, path, mu,
+                     torque_limits, leg_gravity, float(sway))
+    return [walker.sample(i.time, i.event, i.leg, i.support)
+            for i in _instants(g, duration, grid_dt)]
+
+
+class Instant(NamedTuple):
+    """A sampled instant of a walk, before any stance is built (:func:`walk_instants`)."""
+
+    time: float
+    event: str
+    leg: str | None
+    support: tuple[str, ...]
+
+
+def walk_instants(robot: Robot, gait: str = "wave", trajectory: str = "paper",
+                  duration: float = 3.0, grid_dt: float | None = None, *,
+                  duty_factor: float | str | None = None, period: float = DEFAULT_PERIOD,
+                  scale: float | None = None) -> list[Instant]:
+    """The instants :func:`walk` samples, with the legs in support, without building stances.
+
+    Cheap (no inverse kinematics, no terrain): the same times, events, legs and
+    supports as :func:`walk` with the same arguments, in the same order.  The
+    terrain does not enter: a walk's instants follow from its gait and trajectory.
+    """
+    g, _, _ = _gait_and_path(robot, gait, trajectory, duration, grid_dt, duty_factor,
+                             period, scale)
+    return _instants(g, duration, grid_dt)
+
+
+def _gait_and_path(robot: Robot, gait: str, trajectory: str, duration: float,
+                   grid_dt: float | None, duty_factor: float | str | None, period: float,
+                   scale: float | None) -> tuple[Gait, Trajectory, float]:
+    """The gait, the body trajectory and the length scale of a walk (arguments checked)."""
+    if duration <= 0:
         raise InputError("walk: duration and mu must be positive")
     if grid_dt is not None and grid_dt <= 0:
         raise InputError(f"walk: grid_dt must be positive, got {grid_dt}")
@@ -235,13 +278,12 @@ def walk(robot: Robot, terrain: Terrain, gait: str = "wave", trajectory: str = "
         raise InputError(f"duty factor must be a number or 'variable', got {duty_factor!r}")
     else:
         g = make_gait(gait, robot.leg_names, xy, duty_factor, period)
-    if scale_terrain and s != 1.0:
-        terrain = terrain.scaled(s)
-    if sway is None:
-        sway = CRAWL_SWAY if gait in ("wave", "crawl") and len(robot.legs) == 4 else 0.0
-    walker = _Walker(robot, terrain, g, path, mu,
-                     torque_limits, leg_gravity, float(sway))
-    samples: list[StanceSample] = []
+    return g, path, s
+
+
+def _instants(g: Gait, duration: float, grid_dt: float | None) -> list[Instant]:
+    """Just before and after every (merged) event, then the grid; sorted by time (stable)."""
+    out: list[Instant] = []
     events = g.events(-1e-9, duration)  # events at t = 0 included
     state: tuple[str, ...] = ()
     i = 0
@@ -257,14 +299,14 @@ def walk(robot: Robot, terrain: Terrain, gait: str = "wave", trajectory: str = "
         state = tuple(x for x in g.legs
                       if (x in before or x in legs) and not (kind == "liftoff" and x in legs))
         name = "+".join(legs)
-        samples.append(walker.sample(t, f"{kind}-before", name, before))
-        samples.append(walker.sample(t, f"{kind}-after", name, state))
+        out.append(Instant(t, f"{kind}-before", name, before))
+        out.append(Instant(t, f"{kind}-after", name, state))
         i = j
     if not events and grid_dt is None:  # a gait without events (stand): sample a grid
         grid_dt = duration / STAND_SAMPLES
     if grid_dt is not None:
         for k in range(int(np.floor(duration / grid_dt + 1e-9)) + 1):
             t = k * grid_dt
-            samples.append(walker.sample(t, "grid", None, g.support(t)))
-    samples.sort(key=lambda smp: smp.time)
-    return samples
+            out.append(Instant(t, "grid", None, g.support(t)))
+    out.sort(key=lambda inst: inst.time)
+    return out

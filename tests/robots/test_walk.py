@@ -199,3 +199,19 @@ def test_variable_duty_factor_walk(asv, rough, is_stable) -> None:
         assert s.ik_error < 1e-5 and is_stable(s.stance)
     with pytest.raises(forcedist.errors.InputError, match="variable"):
         walk(asv, rough, duty_factor="sometimes")
+
+
+@pytest.mark.parametrize(("robot", "gait", "grid_dt"), [
+    ("asv", "wave", None), ("asv", "wave", 0.25), ("solo12", "trot", None),
+    ("asv", "stand", None)])
+def test_walk_instants_are_the_walks_instants(robot: str, gait: str, grid_dt: float | None
+                                              ) -> None:
+    """The cheap schedule (no IK, no terrain) lists the instants walk() samples, in order."""
+    from forcedist.robots import load, make_terrain, walk, walk_instants
+
+    r = load(robot)
+    samples = walk(r, make_terrain("rough", seed=3), gait=gait, duration=2.0, grid_dt=grid_dt)
+    instants = walk_instants(r, gait=gait, duration=2.0, grid_dt=grid_dt)
+    assert [(i.time, i.event, i.leg) for i in instants] == [
+        (s.time, s.event, s.leg) for s in samples]
+    assert [i.support for i in instants] == [s.support for s in samples]

@@ -160,29 +160,70 @@ def _add_study(sub: Any) -> argparse.ArgumentParser:
                    help="run only this method (repeatable)")
     p.add_argument("--only-solver", action="append", default=[], metavar="S",
                    help="run only this solver route (repeatable)")
-    p.add_argument("--workers", type=int, default=1,
-                   help="local worker processes (default 1; 0 = in-process, no time limit)")
+    p.add_argument("--workers", default="1", metavar="N",
+                   help="local worker processes (default 1; 0 = in-process, no time limit); "
+                        "with --scheduler local, the cluster's size")
     p.add_argument("--scheduler", default=None,
                    help="'local' for a Dask LocalCluster, or a scheduler address tcp://HOST:PORT")
-    p.add_argument("--time-limit", type=float, default=None, metavar="SECONDS",
-                   help="per-solve time limit (default: the spec's time_limit_s)")
+    p.add_argument("--time-limit", default=None, metavar="SECONDS",
+                   help="per-solve time limit, > 0 (default: the spec's time_limit_s)")
+    p.add_argument("--csv", action=argparse.BooleanOptionalAction, default=None,
+                   help="also write results.csv (default: up to 200,000 rows)")
+    p.add_argument("--dashboard", action="store_true",
+                   help="start the Dask dashboard (--scheduler local, on :8787)")
+    p.add_argument("--no-report", action="store_true", help="do not render the report")
     return p
 
 
-def _run_study(args: argparse.Namespace) -> int:
-    from forcedist.studies import run_study, summary_table
+def _number_flag(value: str | None, flag: str, kind: type) -> Any:
+    """A numeric flag's value, or a one-line error naming the flag."""
+    from forcedist.errors import InputError
 
-    run = run_study(args.spec, args.out, only_methods=args.only_method,
-                    only_solvers=args.only_solver, workers=args.workers,
-                    scheduler=args.scheduler, time_limit_s=args.time_limit)
-    _out(summary_table(run.table))
-    _out(f"\n{len(run.table)} rows ({run.solved} solved now, {run.skipped} already done) "
+    if value is None:
+        return None
+    try:
+        return kind(value)
+    except ValueError:
+        what = "an integer" if kind is int else "a number"
+        raise InputError(f"{flag} must be {what}, got {value!r}") from None
+
+
+def _run_study(args: argparse.Namespace) -> int:
+    from forcedist.studies import SUMMARY_COLUMNS, load, run_study, summary_table
+    from forcedist.studies.runner import check_options
+
+    workers = _number_flag(args.workers, "--workers", int)
+    limit = _number_flag(args.time_limit, "--time-limit", float)
+    check_options(workers=workers, scheduler=args.scheduler, time_limit_s=limit, out=args.out)
+    try:
+        run = run_study(args.spec, args.out, only_methods=args.only_method,
+                        only_solvers=args.only_solver, workers=workers,
+                        scheduler=args.scheduler, time_limit_s=limit, csv=args.csv,
+                        dashboard=args.dashboard)
+    except KeyboardInterrupt:
+        sys.stderr.write("forcedist: interrupted; run the same command again to resume\n")
+        return 130
+    _out(summary_table(load(run.out, columns=SUMMARY_COLUMNS)))
+    _out(f"\n{run.rows:,} rows ({run.solved:,} solved now, {run.skipped:,} already done) "
          f"in {run.wall_time_s:.1f} s")
-    _out(f"results: {run.out / 'results.parquet'} and results.csv, metadata: meta.json")
+    csv = " and results.csv" if (run.out / "results.csv").is_file() else ""
+    _out(f"results: {run.out / 'results.parquet'}{csv} (dataset: results/), "
+         "metadata: meta.json")
+    if not args.no_report:
+        _render(run.out, None, run.rows)
+    return 0
+
+
+def _render(results: Any, out: Any, rows: int | None = None) -> Any:
+    """Render the report, saying so first (it takes a while for big tables)."""
     from forcedist.studies.report import render
 
-    _out(f"report: {render(run.out)} and summary.md")
-    return 0
+    what = f" of {rows:,} rows" if rows is not None else ""
+    sys.stderr.write(f"forcedist: rendering the report{what} (index.html, summary.md)...\n")
+    sys.stderr.flush()
+    page = render(results, out)
+    _out(f"report: {page} and summary.md (open it in a browser; works offline)")
+    return page
 
 
 # ----- report ----------------------------------------------------------------
@@ -190,16 +231,26 @@ def _add_report(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser(
         "report", help="render a study's results table as index.html and summary.md"
     )
-    p.add_argument("results", help="a study's output folder (results.parquet, meta.json)")
+    p.add_argument("results", help="a study's output folder (results.parquet or results/, "
+                                   "meta.json)")
     p.add_argument("--out", default=None, help="where to write (default: the results folder)")
     return p
 
 
 def _run_report(args: argparse.Namespace) -> int:
-    from forcedist.studies.report import render
+    from pathlib import Path
 
-    page = render(args.results, args.out)
-    _out(f"report: {page} (open it in a browser; works offline)")
+    from forcedist.errors import InputError
+
+    if not Path(args.results).is_dir():
+        raise InputError(f"{args.results!r} is not a study's output folder "
+                         "(forcedist study writes one)")
+    if args.out is not None and Path(args.out).exists() and not Path(args.out).is_dir():
+        raise InputError(f"--out {args.out!r} is a file; give a folder (created if missing)")
+    try:
+        page = _render(args.results, args.out)
+    except OSError as exn:
+        raise InputError(f"cannot write the report: {exn}") from None
     _out(f"tables: {page.with_name('summary.md')}")
     return 0
 

@@ -1,43 +1,52 @@
-"""Cases: the stances a study solves, from the Robots API or from a folder of stance files.
+"""Cases: what a study solves, planned cheaply in the main process, built where they are solved.
 
 A *case* is one robot walking one seeded terrain with one gait (named
-``robot/terrain-seed/gait``), or one folder of stance files.  Its samples are
-the instants the spec asks for (by default the paper's: just before and after
-each lift-off and touch-down), numbered ``stance_id`` 0, 1, ... in time order.
+``robot/terrain-seed/gait``), or one folder of stance files (``stances/NAME``).
+Its samples are the instants the spec asks for (by default the paper's: just
+before and after each lift-off and touch-down), numbered ``stance_id`` 0, 1, ...
+in time order.
+
+:func:`plan_cases` lists the cases of a spec as :class:`CaseSource` objects
+without building a walk: a walk's instants and supports follow from its gait
+(:func:`forcedist.robots.walk_instants`), so the main process knows every row
+of the study while holding no stance.  A worker builds the stances of a walk
+case itself (:meth:`CaseSource.stances`, cached for the last few cases of the
+process); a folder case carries the stances it read.
 """
 
 from __future__ import annotations
 
 import json
+from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from forcedist.model.stance import Stance
-from forcedist.studies.spec import FolderCase, SpecError, StudySpec, WalkCase
+from forcedist.studies.entries import FolderCase, SpecError, StudySpec, WalkCase
 
 #: The index file ``forcedist walk --out`` writes next to the stance files.
 INDEX_FILE = "index.json"
+#: Walk cases a process keeps built (a worker takes chunks of one case in a row).
+CACHED_CASES = 4
 
 
-@dataclass(frozen=True)
-class Sample:
-    """One stance of a case and the instant it belongs to."""
+@dataclass(frozen=True, eq=False)
+class CaseSource:
+    """One case as planned: its key columns, its instants, and how to build its stances.
 
-    stance_id: int
-    t: float
-    event: str
-    event_leg: str
-    stance: Stance
-
-    @property
-    def n_support(self) -> int:
-        return self.stance.n
-
-
-@dataclass(frozen=True)
-class Case:
-    """One case: its key columns, its legs (the robot's, in order) and its samples."""
+    Attributes
+    ----------
+    legs
+        The robot's contact names in order (a folder case: every name its stances use).
+    times, events, event_legs, n_support
+        Per sample (``stance_id`` order): instant (s), event, the event's leg(s)
+        (``""`` on the grid), number of contacts in support.
+    walk
+        The spec entry a walk case comes from (its stances are built from it).
+    folder
+        A folder case's stances (read when the case was planned).
+    """
 
     name: str
     robot: str
@@ -45,49 +54,93 @@ class Case:
     seed: int
     gait: str
     legs: tuple[str, ...]
-    samples: tuple[Sample, ...]
+    times: tuple[float, ...]
+    events: tuple[str, ...]
+    event_legs: tuple[str, ...]
+    n_support: tuple[int, ...]
+    walk: WalkCase | None = None
+    folder: tuple[Stance, ...] = ()
+
+    @property
+    def n(self) -> int:
+        """Number of samples (stances)."""
+        return len(self.times)
+
+    def stances(self) -> tuple[Stance, ...]:
+        """The case's stances, in ``stance_id`` order (a walk's are built, then cached)."""
+        if self.walk is None:
+            return self.folder
+        key = (self.walk, self.seed, self.gait)
+        if key in _BUILT:
+            _BUILT.move_to_end(key)
+            return _BUILT[key]
+        stances = _build_walk(self)
+        _BUILT[key] = stances
+        while len(_BUILT) > CACHED_CASES:
+            _BUILT.popitem(last=False)
+        return stances
 
 
-def generate_cases(spec: StudySpec) -> list[Case]:
-    """Every case of the spec, in spec order."""
-    cases: list[Case] = []
+_BUILT: OrderedDict[tuple[Any, ...], tuple[Stance, ...]] = OrderedDict()
+
+
+def plan_cases(spec: StudySpec) -> list[CaseSource]:
+    """Every case of the spec, in spec order, without building any walk."""
+    cases: list[CaseSource] = []
     for entry in spec.cases:
-        if isinstance(entry, FolderCase):
-            cases.append(folder_case(entry))
-        else:
-            cases.extend(walk_cases(entry))
+        cases.extend([folder_case(entry)] if isinstance(entry, FolderCase)
+                     else walk_cases(entry))
     names = [c.name for c in cases]
     if len(set(names)) != len(names):
         raise SpecError(f"spec {spec.name}: case names repeat: {', '.join(sorted(names))}")
     return cases
 
 
-def walk_cases(entry: WalkCase) -> list[Case]:
-    """The cases of a robot's walks: one per (seed, gait), via :func:`forcedist.robots.walk`."""
-    from forcedist.robots import load, make_terrain, walk
+def walk_cases(entry: WalkCase) -> list[CaseSource]:
+    """The cases of a robot's walks: one per (seed, gait), from the gait's instants."""
+    from forcedist.robots import load, walk_instants
 
     robot = load(entry.robot)
-    legs = tuple(str(f) for f in robot.feet)
+    contacts = {leg.name: len(leg.contacts) for leg in robot.legs}
     out = []
-    for seed in entry.seeds:
-        terrain = make_terrain(entry.terrain, seed=seed, **dict(entry.terrain_params))
-        for gait in entry.gaits:
-            samples = walk(robot, terrain, gait=gait, trajectory=entry.trajectory,
-                           duration=entry.duration, mu=entry.mu, grid_dt=entry.grid_dt)
-            chosen = [s for s in samples if s.event in entry.events]
-            chosen.sort(key=lambda s: s.time)
-            out.append(Case(
-                name=f"{entry.robot}/{entry.terrain}-{seed}/{gait}",
-                robot=entry.robot, terrain=entry.terrain, seed=seed, gait=gait, legs=legs,
-                samples=tuple(
-                    Sample(i, float(s.time), str(s.event), str(s.leg or ""), s.stance)
-                    for i, s in enumerate(chosen)
-                ),
-            ))
+    for gait in entry.gaits:
+        instants = [i for i in walk_instants(robot, gait=gait, trajectory=entry.trajectory,
+                                             duration=entry.duration, grid_dt=entry.grid_dt)
+                    if i.event in entry.events]
+        counts = tuple(sum(contacts[leg] for leg in i.support) for i in instants)
+        if any(n < 2 for n in counts):
+            raise SpecError(f"case {entry.robot} {gait}: an instant has fewer than two "
+                            "contacts in support (raise the duty factor)")
+        for seed in entry.seeds:
+            out.append(CaseSource(
+                name=f"{entry.robot}/{entry.terrain}-{seed}/{gait}", robot=entry.robot,
+                terrain=entry.terrain, seed=seed, gait=gait,
+                legs=tuple(str(f) for f in robot.feet),
+                times=tuple(float(i.time) for i in instants),
+                events=tuple(str(i.event) for i in instants),
+                event_legs=tuple(str(i.leg or "") for i in instants),
+                n_support=counts, walk=entry))
     return out
 
 
-def folder_case(entry: FolderCase) -> Case:
+def _build_walk(case: CaseSource) -> tuple[Stance, ...]:
+    """The stances of a walk case, checked against its planned instants."""
+    from forcedist.robots import load, make_terrain, walk
+
+    entry = case.walk
+    assert entry is not None
+    terrain = make_terrain(entry.terrain, seed=case.seed, **dict(entry.terrain_params))
+    samples = walk(load(entry.robot), terrain, gait=case.gait, trajectory=entry.trajectory,
+                   duration=entry.duration, mu=entry.mu, grid_dt=entry.grid_dt)
+    chosen = sorted((s for s in samples if s.event in entry.events), key=lambda s: s.time)
+    built = [(float(s.time), str(s.event), s.stance.n) for s in chosen]
+    if built != list(zip(case.times, case.events, case.n_support, strict=True)):
+        raise RuntimeError(f"case {case.name}: the walk's samples differ from its planned "
+                           "instants (forcedist.robots.walk_instants)")
+    return tuple(s.stance for s in chosen)
+
+
+def folder_case(entry: FolderCase) -> CaseSource:
     """A case read from ``entry.path``: every ``*.json`` stance file, in name order.
 
     When the folder holds an ``index.json`` (a list of objects with ``file``
@@ -100,16 +153,17 @@ def folder_case(entry: FolderCase) -> Case:
         files = [entry.path / str(item["file"]) for item in index]
     if not files:
         raise SpecError(f"case {entry.name}: no stance files (*.json) in {entry.path}")
-    samples = []
+    stances = [Stance.from_json(path) for path in files]
     legs: dict[str, None] = {}
-    for i, path in enumerate(files):
-        stance = Stance.from_json(path)
+    for stance in stances:
         legs.update(dict.fromkeys(stance.names))
-        item: dict[str, Any] = index[i] if index is not None else {}
-        samples.append(Sample(i, float(item.get("time", i)), str(item.get("event", "file")),
-                              str(item.get("leg") or ""), stance))
-    return Case(name=f"stances/{entry.name}", robot=entry.robot, terrain="", seed=-1, gait="",
-                legs=tuple(legs), samples=tuple(samples))
+    items: list[dict[str, Any]] = index if index is not None else [{}] * len(files)
+    return CaseSource(
+        name=f"stances/{entry.name}", robot=entry.robot, terrain="", seed=-1, gait="",
+        legs=tuple(legs), times=tuple(float(it.get("time", i)) for i, it in enumerate(items)),
+        events=tuple(str(it.get("event", "file")) for it in items),
+        event_legs=tuple(str(it.get("leg") or "") for it in items),
+        n_support=tuple(s.n for s in stances), folder=tuple(stances))
 
 
 def _read_index(folder: Path) -> list[dict[str, Any]] | None:
@@ -124,7 +178,7 @@ def _read_index(folder: Path) -> list[dict[str, Any]] | None:
     return data
 
 
-def study_legs(cases: list[Case]) -> list[str]:
+def study_legs(cases: list[CaseSource]) -> list[str]:
     """The union of the cases' legs, in first-seen order (the table's per-leg columns)."""
     legs: dict[str, None] = {}
     for case in cases:

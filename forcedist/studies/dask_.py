@@ -1,94 +1,163 @@
-"""The same tasks on a Dask cluster: a ``LocalCluster`` or an existing scheduler's address.
+"""The same chunks on a Dask cluster: a ``LocalCluster`` or an existing scheduler's address.
 
-Each Dask task is one chunk (:func:`forcedist.studies.tasks.make_chunks`):
-its solves run in order from empty caches, under a per-process lock (the
-formulations' cached problems are shared within a process), each in a
-thread joined with the time limit: a solve past it becomes a failed row (the
-thread cannot be killed and runs on in the background until it returns: a
-limitation of running in someone else's process; the caches are cleared so
-the next solve does not share its problem).  A worker that dies
-(a native crash) is restarted by its nanny; once Dask gives up on the task
-(``KilledWorker``) it becomes a failed row with Dask's reason.
+Each Dask task is one chunk (:func:`forcedist.studies.tasks.run_chunk`): the
+worker builds the case (a walk: from the spec entry, no shared folder needed),
+solves its cells and returns its rows as an Arrow table; the client writes
+them to the dataset.  Workers need forcedist (same version) and the spec's
+plugins importable, nothing else.
+
+- The time limit: each solve call runs in a thread joined with it; past it the
+  cell is solved one stance at a time, and a stance past it becomes a failed
+  row (the thread cannot be killed and runs on in the background until it
+  returns: a limitation of running in someone else's process).
+- A worker that dies (killed, a native crash) is restarted by its nanny and
+  its tasks go to the other workers.  Once Dask gives up on a chunk
+  (``KilledWorker``: it killed ``distributed.scheduler.allowed-failures`` + 1
+  workers) the chunk is sent again one stance a task; a stance whose task
+  Dask gives up on becomes a failed row with Dask's reason.
+- At most :data:`IN_FLIGHT` chunks per worker thread are submitted at a time.
 """
 
 from __future__ import annotations
 
 import logging
+import re
 import threading
 from collections.abc import Sequence
 from typing import Any
 
-from forcedist.studies.pool import RowSink
-from forcedist.studies.tasks import Step, failed_row, reset_caches, run_task
+import numpy as np
+import pyarrow as pa
+
+from forcedist.errors import InputError
+from forcedist.studies.pool import TableSink
+from forcedist.studies.rows import CaseArrays, block, to_table
+from forcedist.studies.tasks import Chunk, ChunkStats, cell_keys, run_chunk
 
 log = logging.getLogger(__name__)
 _LOCK = threading.Lock()
+#: Chunks submitted per worker thread at a time.
+IN_FLIGHT = 3
+#: Seconds to reach a scheduler before giving up.
+CONNECT_TIMEOUT_S = 10.0
+_ADDRESS = re.compile(r"^(tcp|tls|ws|wss|ucx|inproc)://[^\s:/]+(:\d{1,5})?/?$")
 
 
-def dask_chunk(steps: Sequence[Step], plugins: Sequence[str],
-               time_limit_s: float) -> list[dict[str, Any]]:
-    """Run one chunk with a time limit per solve (executed on a Dask worker); its new rows."""
-    from forcedist.studies.spec import import_plugin
+class SchedulerError(InputError):
+    """The Dask scheduler given cannot be used (a bad address, or it does not answer)."""
+
+
+def check_address(scheduler: str) -> None:
+    """Refuse a ``--scheduler`` that is neither ``local`` nor a scheduler address."""
+    if scheduler != "local" and not _ADDRESS.match(scheduler):
+        raise SchedulerError(f"--scheduler {scheduler!r}: give 'local' (a Dask LocalCluster) "
+                             "or a scheduler address such as tcp://HOST:8786")
+
+
+def connect(scheduler: str, workers: int, *, dashboard: bool = False,
+            quiet: bool = True, timeout_s: float = CONNECT_TIMEOUT_S) -> tuple[Any, Any]:
+    """A Dask client (and the ``LocalCluster`` it started, or ``None``).
+
+    Dask's own logging is kept at ERROR unless ``quiet`` is false; the
+    dashboard is started only when asked.
+    """
+    check_address(scheduler)
+    import dask
+    from dask.distributed import Client, LocalCluster
+
+    if quiet:
+        for name in ("distributed", "bokeh", "tornado"):
+            logging.getLogger(name).setLevel(logging.ERROR)
+    if scheduler == "local":
+        with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+            cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1,
+                                   processes=True,
+                                   dashboard_address=":8787" if dashboard else None,
+                                   silence_logs=logging.ERROR if quiet else logging.INFO)
+        return Client(cluster), cluster
+    try:
+        client = Client(scheduler, timeout=f"{timeout_s}s")
+    except (OSError, TimeoutError) as exn:
+        raise SchedulerError(f"cannot reach the Dask scheduler at {scheduler} within "
+                             f"{timeout_s:g} s ({type(exn).__name__}); start one with "
+                             "'dask scheduler' and workers with 'dask worker ADDRESS', or "
+                             "use --scheduler local") from None
+    if dashboard:
+        log.warning("dask dashboard: %s", client.dashboard_link)
+    return client, None
+
+
+def dask_chunk(chunk: Chunk, plugins: Sequence[str],
+               time_limit_s: float) -> tuple[pa.Table, ChunkStats]:
+    """Run one chunk on a Dask worker, each solve call in a thread with the time limit."""
+    from forcedist.studies.entries import import_plugin
 
     for module in plugins:
         import_plugin(module)
-    rows = []
-    with _LOCK:
-        reset_caches()
-        for step in steps:
-            box: dict[str, dict[str, Any]] = {}
-            thread = threading.Thread(target=_solve_into, args=(step, box), daemon=True)
-            thread.start()
-            thread.join(time_limit_s)
-            if "row" not in box:
-                reset_caches()
-                box["row"] = failed_row(step.task, f"time limit of {time_limit_s:g} s exceeded;"
-                                                   " the solve thread was abandoned on its "
-                                                   "Dask worker")
-            if not step.replay:
-                rows.append(box["row"])
-    return rows
+    with _LOCK:  # formulations cache their problems per process
+        return run_chunk(chunk, time_limit_s=time_limit_s)
 
 
-def _solve_into(step: Step, box: dict[str, dict[str, Any]]) -> None:
-    box["row"] = run_task(step.task)
+def run_dask(client: Any, chunks: Sequence[Chunk], sink: TableSink, time_limit_s: float,
+             plugins: Sequence[str] = ()) -> None:
+    """Send the chunks to Dask and pass each chunk's table to ``sink`` as it completes."""
+    from dask.distributed import as_completed
 
+    threads = sum(client.nthreads().values()) or 1
+    queue = list(reversed(chunks))
+    live: dict[Any, Chunk] = {}
+    retries: dict[int, dict[tuple[int, int], pa.Table | None]] = {}
+    done = as_completed()
 
-def run_dask(chunks: Sequence[Sequence[Step]], sink: RowSink, scheduler: str, workers: int,
-             time_limit_s: float, plugins: Sequence[str] = ()) -> None:
-    """Send the chunks to Dask and pass each new row to ``sink`` as its chunk completes.
+    def submit(chunk: Chunk) -> None:
+        future = client.submit(dask_chunk, chunk, tuple(plugins), time_limit_s, pure=False)
+        live[future] = chunk
+        done.add(future)
 
-    Parameters
-    ----------
-    scheduler
-        ``"local"`` to start a ``LocalCluster`` of ``workers`` single-threaded
-        processes, or the address of a running scheduler (``tcp://HOST:PORT``).
-    """
-    from dask.distributed import Client, LocalCluster, as_completed
-
-    cluster = None
-    if scheduler == "local":
-        cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
-        client = Client(cluster)
-    else:
-        client = Client(scheduler)
-    try:
-        futures = {
-            client.submit(dask_chunk, list(chunk), tuple(plugins), time_limit_s, pure=False):
-            chunk for chunk in chunks
-        }
-        for future in as_completed(futures):
-            try:
-                rows = future.result()
-            except Exception as exn:
-                log.warning("dask: a chunk failed: %s", exn)
-                rows = [failed_row(s.task, f"dask: {type(exn).__name__}: {exn}")
-                        for s in futures[future] if not s.replay]
-            for row in rows:
-                sink(row)
+    while queue and len(live) < IN_FLIGHT * threads:
+        submit(queue.pop())
+    for future in done:
+        chunk = live.pop(future)
+        try:
+            table, stats = future.result()
+        except Exception as exn:
+            reason = f"dask: {type(exn).__name__}: {exn}"
             future.release()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+            if chunk.only is None:  # the whole chunk failed: one stance a task
+                log.warning("dask: %s failed (%s); solving it one stance a task",
+                            chunk.case.name, reason)
+                retries[chunk.index] = {}
+                for ci in range(len(chunk.cells)):
+                    for si in range(chunk.case.n):
+                        retries[chunk.index][(ci, si)] = None
+                        submit(chunk.retry(only=(ci, si)))
+                continue
+            table, stats = _failed_stance(chunk, reason), ChunkStats(rows=1)
+        else:
+            future.release()
+        if chunk.only is None:
+            sink(chunk, table, stats)
+        else:
+            parts = retries[chunk.index]
+            parts[chunk.only] = table
+            if all(t is not None for t in parts.values()):
+                del retries[chunk.index]
+                whole = pa.concat_tables([parts[k] for k in sorted(parts)])  # type: ignore[misc]
+                sink(chunk.retry(only=None), whole, ChunkStats(rows=whole.num_rows))
+        while queue and len(live) < IN_FLIGHT * threads:
+            submit(queue.pop())
+
+
+def _failed_stance(chunk: Chunk, reason: str) -> pa.Table:
+    """The failed row of one stance (``chunk.only``) whose task Dask gave up on."""
+    assert chunk.only is not None
+    ci, si = chunk.only
+    log.warning("dask: %s cell %d stance %d: %s", chunk.case.name, ci, si, reason)
+    try:
+        stances = chunk.case.stances()
+    except Exception:
+        stances = None
+    arrays = CaseArrays(chunk.case, chunk.legs, stances)
+    rows = block(arrays, cell_keys(chunk, chunk.cells[ci]), np.array([si], dtype=np.int64),
+                 failed={si: reason}, extra=dict(chunk.extra))
+    return to_table([rows], chunk.columns)

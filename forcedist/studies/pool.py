@@ -1,13 +1,19 @@
 """Local worker processes that can be killed: a crash or a hang costs one row, not the study.
 
 Each worker is a spawned process that imports forcedist (and the spec's
-plugins) once, says it is ready, then works through one chunk at a time
-(:func:`forcedist.studies.tasks.make_chunks`), one task a message, clearing
-the formulations' caches when a chunk starts.  The parent
-waits on every worker's pipe and process sentinel: a worker that dies while
-solving (a native crash, SIGKILL) yields a failed row naming the exit code,
-and a solve that runs past the time limit is killed and yields a failed row
-too.  Either way a fresh worker takes the dead one's place.
+plugins) once, says it is ready, then solves one chunk at a time
+(:func:`forcedist.studies.tasks.run_chunk`) and sends back its rows as one
+Arrow table.  Before each solve call it sends a heartbeat naming the cell and
+stance (-1: the cell's batch), so the parent, which waits on every worker's
+pipe and process sentinel, knows what a death or a hang belongs to:
+
+- past the time limit, the worker is killed; a dead or killed worker is
+  replaced by a fresh one;
+- the chunk is sent again, with the cell whose batch was running marked
+  ``isolate`` (solved one stance at a time), or with the stance that was
+  running marked failed (a row naming the signal, or the time limit).
+
+The parent's own work is to hand out chunks and pass each table to ``sink``.
 """
 
 from __future__ import annotations
@@ -22,38 +28,44 @@ from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
-from forcedist.studies.tasks import Step, failed_row, reset_caches, run_task
+import pyarrow as pa
+
+from forcedist.studies.tasks import Chunk, ChunkStats, run_chunk
 
 log = logging.getLogger(__name__)
 
-RowSink = Callable[[dict[str, Any]], None]
+#: ``sink(chunk, table, stats)``: a chunk's rows, as they arrive.
+TableSink = Callable[[Chunk, pa.Table, ChunkStats], None]
 _READY = "ready"
+#: Attempts at a chunk whose worker dies outside any solve (building the case).
+MAX_ATTEMPTS = 3
 
 
 def _worker_main(conn: Connection, plugins: Sequence[str]) -> None:
-    """Body of a worker process: import the plugins, then solve tasks until told to stop.
+    """Body of a worker process: import the plugins, then solve chunks until told to stop.
 
-    A message is ``(task, reset)``; ``reset`` starts a chunk.  The worker's
-    standard output goes to ``/dev/null``: some back-ends print banners from
-    native code, and the study's own output is the parent's.
+    The worker's standard output goes to ``/dev/null``: some back-ends print
+    banners from native code, and the study's own output is the parent's.
     """
-    from forcedist.studies.spec import import_plugin
+    from forcedist.studies.entries import import_plugin
 
     os.dup2(os.open(os.devnull, os.O_WRONLY), 1)
     for module in plugins:
         import_plugin(module)
     conn.send(_READY)
+
+    def beat(cell: int, stance: int) -> None:
+        conn.send(("solve", cell, stance))
+
     while True:
         try:
-            message = conn.recv()
+            chunk = conn.recv()
         except EOFError:  # the parent is gone (killed): nothing to report to
             return
-        if message is None:
+        if chunk is None:
             return
-        task, reset = message
-        if reset:
-            reset_caches()
-        conn.send(run_task(task))
+        table, stats = run_chunk(chunk, heartbeat=beat)
+        conn.send(("done", table, stats))
 
 
 class _Worker:
@@ -64,34 +76,19 @@ class _Worker:
         self.process.start()
         child.close()
         self.ready = False
-        self.chunk: deque[Step] = deque()
-        self.step: Step | None = None
-        self.fresh = True  # the next step starts from empty caches
+        self.chunk: Chunk | None = None
+        self.solving: tuple[int, int] | None = None  # (cell, stance) of the solve call
         self.started = 0.0
 
-    @property
-    def idle(self) -> bool:
-        return self.ready and self.step is None and not self.chunk
-
-    def next_step(self) -> None:
-        """Send the chunk's next step, if any."""
-        if self.ready and self.step is None and self.chunk:
-            self.step, self.started = self.chunk.popleft(), time.monotonic()
-            self.conn.send((self.step.task, self.fresh))
-            self.fresh = False
+    def send(self, chunk: Chunk) -> None:
+        self.chunk, self.solving = chunk, None
+        self.conn.send(chunk)
 
     def kill(self) -> None:
         if self.process.is_alive():
             self.process.kill()
         self.process.join(5)
         self.conn.close()
-
-    def replace(self, ctx: Any, plugins: Sequence[str]) -> _Worker:
-        """A fresh worker that carries on with this one's chunk (from empty caches)."""
-        self.kill()
-        new = _Worker(ctx, plugins)
-        new.chunk = self.chunk
-        return new
 
 
 def _death(code: int | None) -> str:
@@ -103,44 +100,42 @@ def _death(code: int | None) -> str:
     return f"exit code {code}"
 
 
-def run_local(chunks: Sequence[Sequence[Step]], sink: RowSink, workers: int,
+def run_local(chunks: Sequence[Chunk], sink: TableSink, workers: int,
               time_limit_s: float, plugins: Sequence[str] = ()) -> None:
-    """Solve the chunks in ``workers`` killable processes, passing each new row to ``sink``.
+    """Solve the chunks in ``workers`` killable processes, passing each table to ``sink``.
 
     Parameters
     ----------
     time_limit_s
-        Wall-clock limit per solve (s), counted from when the task reaches a
-        ready worker; a solve past it is killed and recorded as an error row.
+        Wall-clock limit per solve call (s), from the worker's heartbeat; a
+        solve past it is killed (see the module docstring).
     """
     ctx = mp.get_context("spawn")
     pending = deque(chunks)
     pool = [_Worker(ctx, plugins) for _ in range(max(1, min(workers, len(chunks))))]
     try:
-        while pending or any(w.step is not None or w.chunk for w in pool):
+        while pending or any(w.chunk is not None for w in pool):
             for w in pool:
-                if w.idle and pending:
-                    w.chunk, w.fresh = deque(pending.popleft()), True
-                w.next_step()
+                if w.ready and w.chunk is None and pending:
+                    w.send(pending.popleft())
             now = time.monotonic()
-            busy = [w for w in pool if w.step is not None]
+            busy = [w for w in pool if w.solving is not None]
             timeout = min((w.started + time_limit_s - now for w in busy), default=1.0)
             handles = [w.conn for w in pool] + [w.process.sentinel for w in pool]
             ready = set(wait(handles, timeout=max(0.0, timeout)))
             for i, w in enumerate(pool):
                 if w.conn in ready or w.process.sentinel in ready:
-                    pool[i] = _collect(w, ctx, plugins, sink)
+                    pool[i] = _collect(w, ctx, plugins, sink, pending)
             now = time.monotonic()
             for i, w in enumerate(pool):
-                if w.step is not None and now - w.started > time_limit_s:
-                    log.warning("time limit: %s", w.step.task.key_dict)
-                    if not w.step.replay:
-                        sink(failed_row(w.step.task, f"time limit of {time_limit_s:g} s "
-                                                     "exceeded; the worker process was killed"))
-                    pool[i] = w.replace(ctx, plugins)
+                if w.solving is not None and now - w.started > time_limit_s:
+                    reason = (f"time limit of {time_limit_s:g} s exceeded; the worker process "
+                              "was killed")
+                    log.warning("%s: %s", w.chunk and w.chunk.case.name, reason)
+                    pool[i] = _replace(w, ctx, plugins, pending, reason)
     finally:
         for w in pool:
-            if w.process.is_alive() and w.step is None and w.ready:
+            if w.process.is_alive() and w.chunk is None and w.ready:
                 try:
                     w.conn.send(None)
                 except OSError:
@@ -148,27 +143,45 @@ def run_local(chunks: Sequence[Sequence[Step]], sink: RowSink, workers: int,
             w.kill()
 
 
-def _collect(w: _Worker, ctx: Any, plugins: Sequence[str], sink: RowSink) -> _Worker:
+def _collect(w: _Worker, ctx: Any, plugins: Sequence[str], sink: TableSink,
+             pending: deque[Chunk]) -> _Worker:
     """Read what a worker sent; replace it with a fresh one if it died."""
     try:
         while w.conn.poll():
             message = w.conn.recv()
             if message == _READY:
                 w.ready = True
-            else:
-                if w.step is not None and not w.step.replay:
-                    sink(message)
-                w.step = None
+            elif message[0] == "solve":
+                w.solving, w.started = (message[1], message[2]), time.monotonic()
+            elif w.chunk is not None:
+                chunk, w.chunk, w.solving = w.chunk, None, None
+                sink(chunk, message[1], message[2])
     except (EOFError, OSError):
         pass
     if w.process.is_alive():
         return w
     w.process.join(1)
     reason = _death(w.process.exitcode)
-    if w.step is not None:
-        log.warning("worker died (%s) solving %s", reason, w.step.task.key_dict)
-        if not w.step.replay:
-            sink(failed_row(w.step.task, f"the worker process died ({reason}) during the solve"))
-    elif not w.ready:
+    if not w.ready:
         raise RuntimeError(f"a study worker process failed to start ({reason})")
-    return w.replace(ctx, plugins)
+    log.warning("worker died (%s) on %s", reason, w.chunk.case.name if w.chunk else "-")
+    return _replace(w, ctx, plugins, pending, f"the worker process died ({reason}) during "
+                                              "the solve")
+
+
+def _replace(w: _Worker, ctx: Any, plugins: Sequence[str], pending: deque[Chunk],
+             reason: str) -> _Worker:
+    """Kill ``w``, send its chunk again (marked as the module docstring says); a fresh worker."""
+    w.kill()
+    chunk = w.chunk
+    if chunk is not None:
+        if w.solving is None:  # outside any solve (building the case): try again
+            if chunk.attempts + 1 >= MAX_ATTEMPTS:
+                raise RuntimeError(f"{chunk.case.name}: workers died {MAX_ATTEMPTS} times "
+                                   f"outside any solve ({reason})")
+            pending.appendleft(chunk.retry())
+        elif w.solving[1] < 0:
+            pending.appendleft(chunk.retry(isolate=chunk.isolate | {w.solving[0]}))
+        else:
+            pending.appendleft(chunk.retry(failed=(*chunk.failed, (*w.solving, reason))))
+    return _Worker(ctx, plugins)

@@ -1,9 +1,10 @@
 """The study report's view of the results table: which rows each section shows.
 
-The report renders from the results table alone (``results.parquet`` and its
-``meta.json`` sidecar, see the study runner).  This module reads them and
-picks, for each *variant* (method, friction model, norm), the rows the
-figures and the per-method tables show:
+The report renders from the results table alone (read through
+:func:`forcedist.studies.load`, only the columns it shows: no ``extras``) and
+its ``meta.json`` sidecar.  This module reads them and picks, for each
+*variant* (method, friction model, norm), the rows the figures and the
+per-method tables show:
 
 - one settings profile: ``default`` when the study has it, else the first name;
 - the first repetition (timing tables use every repetition);
@@ -14,7 +15,6 @@ figures and the per-method tables show:
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -29,12 +29,14 @@ KEY_COLUMNS = (
     "study", "case", "robot", "terrain", "seed", "gait", "stance_id", "t", "event",
     "event_leg", "n_support", "method", "friction", "norm", "solver", "settings", "repeat",
 )
-#: Value columns every results table has (per-leg columns come on top).
+#: The value columns the report reads (per-leg columns come on top).
 VALUE_COLUMNS = (
     "load", "status", "verified", "objective", "message", "max_force", "sum_force",
     "max_friction_ratio", "min_normal_force", "force_residual", "moment_residual",
-    "build_time_s", "solve_time_s", "solver_version", "extras",
+    "build_time_s", "solve_time_s",
 )
+#: The per-leg quantities the report reads (``fx.L`` ...).
+LEG_PREFIXES = ("fx.", "fy.", "fz.", "fn.", "eps.")
 #: Preferred reference solvers, closed forms ("") first.
 REFERENCE_SOLVERS = ("", "clarabel", "highs", "scipy:highs")
 STATUS_ORDER = ("optimal", "infeasible", "unbounded", "inaccurate", "error")
@@ -70,30 +72,32 @@ def scheme_label(variant: str) -> str:
 
 
 def load_results(results_dir: str | Path) -> tuple[pd.DataFrame, dict[str, Any]]:
-    """Read ``results.parquet`` (or ``results.csv``) and ``meta.json`` of a study.
+    """Read a study's results table (the report's columns only) and its ``meta.json``.
 
     Raises
     ------
     InputError
         When the folder holds no results table or the table lacks a column.
     """
+    from forcedist.studies.reader import load, read_meta
+
     folder = Path(results_dir)
-    parquet, csv = folder / "results.parquet", folder / "results.csv"
-    if parquet.is_file():
-        table = pd.read_parquet(parquet)
-    elif csv.is_file():
-        table = pd.read_csv(csv, keep_default_na=False, na_values=[""])
-    else:
-        raise InputError(f"{folder}: no results.parquet or results.csv (run forcedist study)")
-    missing = [c for c in (*KEY_COLUMNS, *VALUE_COLUMNS) if c not in table.columns]
+    try:
+        names = list(load(folder, lazy="arrow").schema.names)
+    except InputError:
+        if not (folder / "results.csv").is_file():
+            raise InputError(f"{folder}: no results.parquet, results dataset or results.csv "
+                             "(run forcedist study)") from None
+        names = list(pd.read_csv(folder / "results.csv", nrows=0).columns)
+    missing = [c for c in (*KEY_COLUMNS, *VALUE_COLUMNS) if c not in names]
     if missing:
         raise InputError(f"{folder}: results table lacks columns {', '.join(missing)}")
+    table = load(folder, columns=[*KEY_COLUMNS, *VALUE_COLUMNS,
+                                  *(c for c in names if c.startswith(LEG_PREFIXES))])
     for col in ("friction", "norm", "solver", "event", "event_leg", "message", "settings"):
         table[col] = table[col].fillna("").astype(str)
     table["verified"] = table["verified"].fillna(False).astype(bool)
-    meta_path = folder / "meta.json"
-    meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
-    return table, meta
+    return table, read_meta(folder)
 
 
 def legs(table: pd.DataFrame) -> list[str]:

@@ -1,59 +1,118 @@
-"""The study runner: expand a spec into tasks, skip those done, solve the rest, save as they come.
+"""The study runner: plan the cells, skip those done, solve the rest in chunks, commit as they come.
 
 ``forcedist study SPEC`` calls :func:`run_study`.  The order of events:
 
-1. the spec is validated (:mod:`forcedist.studies.spec`) and the filters
-   (``only_methods``, ``only_solvers``) are checked against it, before
-   anything runs;
-2. the cases are generated and every (case, stance, variant, repeat) task
-   is listed;
-3. rows already in ``<out>/results.parquet`` or in the journal of a killed
-   run are skipped (resume);
-4. the rest, grouped in chunks that run in order from empty caches
-   (:func:`forcedist.studies.tasks.make_chunks`: the same rows however they
-   are spread), run serially in one killable worker process, in ``workers``
-   processes, or on Dask (:mod:`forcedist.studies.pool`,
-   :mod:`forcedist.studies.dask_`); each row goes to the journal at once and
-   the table is rewritten every few seconds and at the end, with ``meta.json``.
+1. the run's options are checked (:func:`check_options`), the spec is
+   validated (:mod:`forcedist.studies.spec`) and the filters
+   (``only_methods``, ``only_solvers``) are checked against it; a Dask
+   scheduler is contacted (with a timeout), all before any work;
+2. the cases are planned without building a walk
+   (:func:`forcedist.studies.cases.plan_cases`) and every cell (case x
+   variant x repeat) is listed;
+3. the dataset ``<out>/results/`` is recovered from a killed run (parts no
+   manifest line commits are deleted) and the cells it commits are skipped;
+4. the other cells, in chunks (:mod:`forcedist.studies.tasks`), run in this
+   process (``workers=0``), in ``workers`` killable processes
+   (:mod:`forcedist.studies.pool`) or on Dask (:mod:`forcedist.studies.dask_`);
+   each chunk's table goes to the dataset writer, which writes parts of
+   thousands of rows (:mod:`forcedist.studies.dataset`);
+5. when every chunk is done, the dataset is compacted into ``results.parquet``
+   (and ``results.csv``, :mod:`forcedist.studies.compact`); ``meta.json``
+   gets this run's record whatever happened.
 """
 
 from __future__ import annotations
 
 import json
 import logging
-import sys
+import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
-from forcedist.errors import UnknownNameError
-from forcedist.studies import results as res
-from forcedist.studies.cases import Case, generate_cases, study_legs
-from forcedist.studies.meta import run_meta
+from forcedist.errors import InputError, UnknownNameError
+from forcedist.studies.cases import CaseSource, plan_cases, study_legs
+from forcedist.studies.columns import extra_columns
+from forcedist.studies.compact import compact
+from forcedist.studies.dataset import (
+    PART_ROWS,
+    DatasetWriter,
+    Manifest,
+    locked,
+    open_dataset,
+    rewrite,
+)
+from forcedist.studies.meta import run_meta, write_meta
+from forcedist.studies.progress import Progress
+from forcedist.studies.reader import load, read_meta
+from forcedist.studies.results import (
+    CSV_AUTO_ROWS,
+    DATASET,
+    META,
+    RESULTS_CSV,
+    RESULTS_PARQUET,
+    schema,
+)
 from forcedist.studies.spec import StudySpec, load_spec
-from forcedist.studies.tasks import Step, Task, make_chunks, reset_caches, run_task
+from forcedist.studies.tasks import CHUNK_ROWS, Cell, Chunk, ChunkStats, make_chunks, run_chunk
 from forcedist.studies.variants import Variant, expand
 
 log = logging.getLogger(__name__)
 
-#: Seconds between two rewrites of the table during a run (the journal has every row).
-SAVE_EVERY_S = 30.0
-
 
 @dataclass
 class StudyRun:
-    """What a run did: where the table is, how many rows it had, skipped and solved."""
+    """What a run did: where the table is, how many rows, skipped and solved, worker times.
+
+    ``table`` reads the table (:func:`forcedist.studies.load`) when first asked.
+    """
 
     out: Path
-    table: pd.DataFrame
+    rows: int
     total: int
     skipped: int
     solved: int
     wall_time_s: float
+    completed: bool
+    stats: ChunkStats = field(default_factory=ChunkStats)
+    _table: pd.DataFrame | None = field(default=None, repr=False)
+
+    @property
+    def table(self) -> pd.DataFrame:
+        if self._table is None:
+            self._table = load(self.out)
+        return self._table
+
+
+def check_options(*, workers: Any = 1, scheduler: Any = None, time_limit_s: Any = None,
+                  out: Any = None) -> None:
+    """Refuse bad run options before any work (one message naming the option).
+
+    Raises
+    ------
+    InputError
+        ``workers`` not an integer >= 0, ``time_limit_s`` not a positive finite
+        number, ``scheduler`` neither ``local`` nor an address, ``out`` an
+        existing file.
+    """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
+        raise InputError(f"--workers must be an integer >= 0 (0: in this process), "
+                         f"got {workers!r}")
+    if time_limit_s is not None and (
+            isinstance(time_limit_s, bool) or not isinstance(time_limit_s, int | float)
+            or not math.isfinite(time_limit_s) or time_limit_s <= 0):
+        raise InputError(f"--time-limit must be a positive number of seconds, "
+                         f"got {time_limit_s!r}")
+    if scheduler is not None:
+        from forcedist.studies.dask_ import check_address
+
+        check_address(str(scheduler))
+    if out is not None and Path(out).exists() and not Path(out).is_dir():
+        raise InputError(f"--out {str(out)!r} is a file; give a folder (created if missing)")
 
 
 def check_filters(variants: Sequence[Variant], only_methods: Sequence[str],
@@ -69,25 +128,6 @@ def check_filters(variants: Sequence[Variant], only_methods: Sequence[str],
             raise UnknownNameError("study solver", name, solvers)
 
 
-def build_tasks(spec: StudySpec, cases: Sequence[Case], variants: Sequence[Variant],
-                legs: Sequence[str]) -> list[Task]:
-    """Every task of the spec: case x stance x variant x repeat."""
-    tasks = []
-    for case in cases:
-        for sample in case.samples:
-            for v in variants:
-                for repeat in range(spec.repeats):
-                    key = (("study", spec.name), ("case", case.name), ("robot", case.robot),
-                           ("terrain", case.terrain), ("seed", case.seed), ("gait", case.gait),
-                           ("stance_id", sample.stance_id), ("t", sample.t),
-                           ("event", sample.event), ("event_leg", sample.event_leg),
-                           ("n_support", sample.n_support), ("method", v.method),
-                           ("friction", v.friction), ("norm", v.norm), ("solver", v.solver),
-                           ("settings", v.settings), ("repeat", repeat))
-                    tasks.append(Task(key, sample.stance, v, tuple(legs)))
-    return tasks
-
-
 def run_study(
     spec: StudySpec | str | Path,
     out: str | Path | None = None,
@@ -98,6 +138,10 @@ def run_study(
     scheduler: str | None = None,
     time_limit_s: float | None = None,
     progress: bool | None = None,
+    csv: bool | None = None,
+    dashboard: bool = False,
+    chunk_rows: int = CHUNK_ROWS,
+    part_rows: int = PART_ROWS,
 ) -> StudyRun:
     """Run (or resume) a study and write its table under ``out`` (``reports/<name>``).
 
@@ -114,94 +158,128 @@ def run_study(
         Per-solve limit; the spec's ``time_limit_s`` when ``None``.
     progress
         Show a progress bar; by default only when stderr is a terminal.
+    csv
+        Write ``results.csv`` too; by default when the table has at most
+        :data:`~forcedist.studies.results.CSV_AUTO_ROWS` rows.
+    dashboard
+        Start the Dask dashboard (``scheduler="local"``) or print its link.
+    chunk_rows, part_rows
+        Rows per chunk (work unit) and per dataset part (file).
     """
     start = time.perf_counter()
+    check_options(workers=workers, scheduler=scheduler, time_limit_s=time_limit_s, out=out)
     if not isinstance(spec, StudySpec):
         spec = load_spec(spec)
     variants = expand(spec)
     check_filters(variants, only_methods, only_solvers)
     limit = time_limit_s if time_limit_s is not None else spec.time_limit_s
-    cases = generate_cases(spec)
-    legs = study_legs(cases)
-    tasks = build_tasks(spec, cases, variants, legs)
-    wanted = {_task_key(t) for t in tasks}
     outdir = Path(out) if out is not None else Path("reports") / spec.name
-    rows = _saved_rows(outdir, wanted)
-    _check_digest(outdir, spec, bool(rows))
-    selected = [t for t in tasks if _selected(t.variant, only_methods, only_solvers)]
-    todo = [t for t in selected if _task_key(t) not in rows]
-    skipped = len(selected) - len(todo)
-    chunks = make_chunks(selected, lambda t: _task_key(t) in rows)
-    log.info("%s: %d tasks, %d done already, %d to run", spec.name, len(tasks), skipped,
-             len(todo))
-    journal = res.Journal(outdir)
-    last_save = time.monotonic()
-    bar = _Progress(len(todo), spec.name, progress)
+    check_options(out=outdir)
+    client = cluster = None
+    if scheduler:
+        from forcedist.studies.dask_ import connect
 
-    def sink(row: dict[str, Any]) -> None:
-        nonlocal last_save
-        journal.append(row)
-        rows[res.row_key(row)] = row
-        bar.advance()
-        if time.monotonic() - last_save > SAVE_EVERY_S:
-            res.write_results(res.to_frame(rows.values(), legs), outdir)
-            last_save = time.monotonic()
+        client, cluster = connect(scheduler, workers, dashboard=dashboard,
+                                  quiet=not log.isEnabledFor(logging.INFO))
+    try:
+        cases = plan_cases(spec)
+        with locked(outdir / DATASET):
+            return _run(spec, cases, outdir, variants, only_methods, only_solvers, workers,
+                        client, limit, progress, csv, chunk_rows, part_rows, start,
+                        {"workers": workers, "scheduler": scheduler or "", "time_limit_s": limit,
+                         "only_methods": list(only_methods),
+                         "only_solvers": list(only_solvers)})
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
 
+
+def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[Variant],
+         only_methods: Sequence[str], only_solvers: Sequence[str], workers: int, client: Any,
+         limit: float, progress: bool | None, csv: bool | None, chunk_rows: int,
+         part_rows: int, start: float, mode: dict[str, Any]) -> StudyRun:
+    legs = study_legs(cases)
+    extra = extra_columns(spec.columns, legs)
+    columns = schema(legs, extra)
+    cells = [Cell(v, r) for v in variants for r in range(spec.repeats)]
+    manifest = open_dataset(outdir / DATASET, columns)
+    _check_digest(outdir, spec, bool(manifest.parts))
+    _drop_stale(manifest, cases, cells, columns)
+    done = manifest.cells()
+    selected = [c for c in cells if _selected(c.variant, only_methods, only_solvers)]
+    chunks = make_chunks(cases, selected, done.__contains__, study=spec.name, legs=legs,
+                         column_sets=spec.columns, extra=extra.items(), chunk_rows=chunk_rows)
+    total = sum(case.n for case in cases) * len(selected)
+    todo = sum(c.rows for c in chunks)
+    log.info("%s: %d rows, %d done already, %d to run in %d chunks", spec.name, total,
+             total - todo, todo, len(chunks))
+    if chunks:  # the compacted table would be stale from the first new part on
+        for name in (RESULTS_PARQUET, RESULTS_CSV):
+            (outdir / name).unlink(missing_ok=True)
+    writer = DatasetWriter(manifest, columns, part_rows)
+    stats = ChunkStats()
+    bar = Progress(total, spec.name, progress, done=total - todo)
+    completed = False
+
+    def sink(chunk: Chunk, table: Any, chunk_stats: ChunkStats) -> None:
+        writer.add(table, chunk.keys())
+        stats.add(chunk_stats)
+        bar.advance(table.num_rows)
+
+    previous = read_meta(outdir)
     try:
         with bar:
-            _execute(chunks, sink, workers, scheduler, limit, spec.plugins)
+            _execute(chunks, sink, workers, client, limit, spec.plugins)
+            writer.flush()
+            if chunks or not (outdir / RESULTS_PARQUET).is_file():
+                bar.phase(f"compacting {manifest.rows:,} rows into {RESULTS_PARQUET}")
+                compact(manifest, outdir, columns,
+                        csv if csv is not None else manifest.rows <= CSV_AUTO_ROWS)
+            completed = True
     finally:
-        table = res.to_frame(rows.values(), legs)
-        res.write_results(table, outdir)
-        journal.remove()
-        mode = {"workers": workers, "scheduler": scheduler or "", "time_limit_s": limit,
-                "only_methods": list(only_methods), "only_solvers": list(only_solvers)}
-        counts = {"rows": len(table), "skipped": skipped, "solved": len(todo)}
-        res.write_meta(outdir, run_meta(spec, cases, mode, counts,
-                                        time.perf_counter() - start))
-    return StudyRun(outdir, table, len(tasks), skipped, len(todo), time.perf_counter() - start)
+        writer.flush()  # complete cells received before an interruption are kept
+        counts = {"rows": manifest.rows, "skipped": total - todo, "solved": todo,
+                  "completed": completed}
+        write_meta(outdir, run_meta(spec, cases, mode, counts, time.perf_counter() - start,
+                                    previous))
+    return StudyRun(outdir, manifest.rows, total, total - todo, todo,
+                    time.perf_counter() - start, completed, stats)
 
 
-def _execute(chunks: Sequence[Sequence[Step]], sink: Any, workers: int,
-             scheduler: str | None, limit: float, plugins: Sequence[str]) -> None:
+def _execute(chunks: Sequence[Chunk], sink: Any, workers: int, client: Any, limit: float,
+             plugins: Sequence[str]) -> None:
     if not chunks:
         return
-    if scheduler:
+    if client is not None:
         from forcedist.studies.dask_ import run_dask
 
-        run_dask(chunks, sink, scheduler, max(1, workers), limit, plugins)
+        run_dask(client, chunks, sink, limit, plugins)
     elif workers <= 0:
         for chunk in chunks:
-            reset_caches()
-            for step in chunk:
-                row = run_task(step.task)
-                if not step.replay:
-                    sink(row)
+            table, stats = run_chunk(chunk)
+            sink(chunk, table, stats)
     else:
         from forcedist.studies.pool import run_local
 
         run_local(chunks, sink, workers, limit, plugins)
 
 
-def _task_key(task: Task) -> tuple[Any, ...]:
-    return res.row_key(task.key_dict)
+def _drop_stale(manifest: Manifest, cases: Sequence[CaseSource], cells: Sequence[Cell],
+                columns: dict[str, str]) -> None:
+    """Rewrite the parts holding cells the spec no longer has (so every row is the spec's)."""
+    wanted = {c.key(case.name) for case in cases for c in cells}
+    stale = [k for k in manifest.cells() if k not in wanted]
+    if stale:
+        log.warning("%s: %d saved cells (case x variant x repeat) are not in the spec any "
+                    "more; dropped", manifest.folder.parent, len(stale))
+        rewrite(manifest, wanted.__contains__, columns)
 
 
 def _selected(v: Variant, only_methods: Sequence[str], only_solvers: Sequence[str]) -> bool:
     return (not only_methods or v.method in only_methods) and (
         not only_solvers or v.solver in only_solvers)
-
-
-def _saved_rows(outdir: Path, wanted: set[tuple[Any, ...]]) -> dict[tuple[Any, ...], Any]:
-    """Rows of earlier runs (table, then journal) that belong to the spec, by key."""
-    saved = res.read_results(outdir)
-    rows = res.frame_rows(saved) if saved is not None else []
-    rows += res.read_journal(outdir)
-    kept = {res.row_key(r): r for r in rows if res.row_key(r) in wanted}
-    dropped = len({res.row_key(r) for r in rows}) - len(kept)
-    if dropped:
-        log.warning("%s: %d saved rows are not in the spec any more; dropped", outdir, dropped)
-    return kept
 
 
 def _check_digest(outdir: Path, spec: StudySpec, resuming: bool) -> None:
@@ -210,7 +288,7 @@ def _check_digest(outdir: Path, spec: StudySpec, resuming: bool) -> None:
     Rows are matched by their key columns, which do not include a method's
     options: rows saved before an option changed would be kept.
     """
-    path = outdir / res.META
+    path = outdir / META
     if not resuming or not path.is_file():
         return
     try:
@@ -220,26 +298,3 @@ def _check_digest(outdir: Path, spec: StudySpec, resuming: bool) -> None:
     if saved != spec.digest:
         log.warning("%s: the spec changed since these rows were saved; rows whose key still "
                     "matches are kept (delete %s to start afresh)", spec.name, outdir)
-
-
-class _Progress:
-    """A rich progress bar on stderr, silent when stderr is not a terminal."""
-
-    def __init__(self, total: int, name: str, show: bool | None) -> None:
-        from rich.console import Console
-        from rich.progress import Progress
-
-        console = Console(file=sys.stderr)
-        enabled = console.is_terminal if show is None else show
-        self._progress = Progress(console=console, disable=not enabled)
-        self._task = self._progress.add_task(name, total=total)
-
-    def __enter__(self) -> _Progress:
-        self._progress.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._progress.stop()
-
-    def advance(self) -> None:
-        self._progress.advance(self._task)

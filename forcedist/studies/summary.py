@@ -5,6 +5,8 @@ from __future__ import annotations
 import pandas as pd
 
 _GROUP = ["method", "friction", "norm", "solver"]
+#: The columns the summary reads (``load(out, columns=SUMMARY_COLUMNS)``).
+SUMMARY_COLUMNS = [*_GROUP, "status", "verified", "build_time_s", "solve_time_s"]
 
 
 def summary_frame(table: pd.DataFrame) -> pd.DataFrame:

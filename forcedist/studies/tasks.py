@@ -1,178 +1,298 @@
-"""Tasks: one solve of a study, and the table row it produces.
+"""Chunks: the unit of work of a study, solved by :func:`forcedist.solve_many`, one cell at a time.
 
-A :class:`Task` carries everything a worker process needs (the stance, the
-variant, the key columns), so it can be pickled to a local worker or a Dask
-cluster.  :func:`run_task` never raises: an exception of the solve becomes a
-row with status ``error`` and the exception in ``message``.
+A *cell* is one variant x repeat of one case: every stance of the case, in
+stance order, solved by one :func:`forcedist.solve_many` call from empty
+problem caches.  Some back-ends warm-start from the previous solve of a cached
+problem (OSQP, SCS through cvxpy), so starting every cell afresh makes each
+row the same however cells are spread over processes, machines, resumed runs
+and ``--only-*`` filters.  A *chunk* is a few cells of one case (about
+:data:`CHUNK_ROWS` rows): what a worker is sent, solves and answers as one
+Arrow table.  The dataset commits whole cells, so a chunk is done or not.
+
+A solve that fails still gives its row, status ``error``, the reason in
+``message``:
+
+- an exception: the cell's batch is solved again one stance at a time (each
+  its own ``solve_many`` call), so only the stances that raise fail;
+- a crash of the process or the time limit: the worker is replaced, the chunk
+  is sent again with that cell marked ``isolate`` (one stance at a time), and
+  when the stance at fault is known, with that stance marked failed
+  (:mod:`forcedist.studies.pool`; Dask: :mod:`forcedist.studies.dask_`).  A
+  cell's batch gets the per-solve time limit as a whole; past it the cell is
+  solved one stance at a time, each stance with the limit.
 """
 
 from __future__ import annotations
 
-import json
+import dataclasses
 import logging
-import math
-from collections.abc import Callable, Sequence
+import threading
+import time
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, partial
 from importlib import metadata
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
+import pyarrow as pa
 
 from forcedist.formulations.base import get_formulation, method_names
-from forcedist.model.metrics import friction_ratios, normal_forces
-from forcedist.model.solution import Solution
+from forcedist.model.batch import Solutions
 from forcedist.model.stance import Stance
-from forcedist.solve import solve
-from forcedist.studies.results import LEG_QUANTITIES, METRIC_COLUMNS
+from forcedist.solve import solve_many
+from forcedist.studies.cases import CaseSource
+from forcedist.studies.columns import compute_columns
+from forcedist.studies.dataset import CellKey
+from forcedist.studies.results import schema
+from forcedist.studies.rows import CaseArrays, block, to_table
 from forcedist.studies.variants import Variant
 
 log = logging.getLogger(__name__)
+T = TypeVar("T")
+
+#: Rows a chunk aims at (whole cells of one case; at least one cell).
+CHUNK_ROWS = 2_000
 
 #: Python distribution of each solver back-end, for ``solver_version``.
 _PACKAGES = {"clarabel": "clarabel", "ecos": "ecos", "scs": "scs", "highs": "highspy",
              "osqp": "osqp", "piqp": "piqp", "daqp": "daqp", "quadprog": "quadprog",
              "proxqp": "proxsuite", "cvxopt": "cvxopt", "glpk": "cvxopt"}
 
-
-#: Extras that tell how a worker got the answer, not what it is (see ``build_time_s``).
-VOLATILE_EXTRAS = ("cached",)
+Heartbeat = Callable[[int, int], None]
 
 
 @dataclass(frozen=True)
-class Task:
-    """One solve: a stance of a case under one variant, one repetition."""
+class Cell:
+    """One variant x repeat (of the chunk's case)."""
 
-    key: tuple[tuple[str, Any], ...]
-    stance: Stance
     variant: Variant
+    repeat: int
+
+    def key(self, case: str) -> CellKey:
+        """The cell's key in the dataset's manifest: case and the variant's key columns."""
+        v = self.variant
+        return (case, v.method, v.friction, v.norm, v.solver, v.settings, self.repeat)
+
+
+@dataclass(frozen=True, eq=False)
+class Chunk:
+    """Cells of one case, solved in order by one worker (see the module docstring).
+
+    Attributes
+    ----------
+    isolate
+        Cells to solve one stance at a time (a crash or the time limit hit their batch).
+    failed
+        ``(cell, stance, reason)``: stances not to solve again (they crashed the
+        process or ran past the time limit); their rows are failed rows.
+    only
+        ``(cell, stance)``: solve only this stance of this cell (Dask retries).
+    """
+
+    index: int
+    study: str
+    case: CaseSource
+    cells: tuple[Cell, ...]
     legs: tuple[str, ...]
+    column_sets: tuple[str, ...] = ()
+    extra: tuple[tuple[str, str], ...] = ()
+    isolate: frozenset[int] = frozenset()
+    failed: tuple[tuple[int, int, str], ...] = ()
+    only: tuple[int, int] | None = None
+    attempts: int = 0
 
     @property
-    def key_dict(self) -> dict[str, Any]:
-        return dict(self.key)
+    def rows(self) -> int:
+        return 1 if self.only else self.case.n * len(self.cells)
+
+    def keys(self) -> list[CellKey]:
+        return [c.key(self.case.name) for c in self.cells]
+
+    @property
+    def columns(self) -> dict[str, str]:
+        return schema(self.legs, dict(self.extra))
+
+    def retry(self, **changes: Any) -> Chunk:
+        """The same chunk, to send again with ``changes`` (one more attempt)."""
+        return dataclasses.replace(self, attempts=self.attempts + 1, **changes)
 
 
-@dataclass(frozen=True)
-class Step:
-    """A task in a chunk; a *replay* runs only to rebuild the chunk's solver history."""
+@dataclass
+class ChunkStats:
+    """Where a worker's time went on a chunk (s): building the case, solving, making rows."""
 
-    task: Task
-    replay: bool = False
+    rows: int = 0
+    case_s: float = 0.0
+    solve_s: float = 0.0
+    rows_s: float = 0.0
+
+    def add(self, other: ChunkStats) -> None:
+        self.rows += other.rows
+        self.case_s += other.case_s
+        self.solve_s += other.solve_s
+        self.rows_s += other.rows_s
 
 
-def make_chunks(tasks: Sequence[Task], done: Callable[[Task], bool]) -> list[list[Step]]:
-    """Group tasks into chunks that run in order, in one process, from empty caches.
+class TimeLimitExceeded(Exception):
+    """A solve ran past the time limit (its thread is abandoned)."""
 
-    Some back-ends warm-start from the previous solve of the same cached
-    problem (OSQP, SCS through cvxpy), so a row can depend on which solves ran
-    before it in its process.  A chunk holds every task of one variant of one
-    case (method, friction, norm, solver, settings, options), in stance
-    order; the worker clears the formulations' caches when a chunk starts, so
-    each row's history is the same however the chunks are spread over workers
-    and whichever filters (``--only-solver``) chose them.  When a chunk is partly
-    done (a resumed run), the done tasks before the last pending one are
-    replayed, not saved, so the pending rows see the history of an
-    uninterrupted run.  Largest chunks first, for load balance.
-    """
-    groups: dict[tuple[Any, ...], list[Task]] = {}
-    for t in tasks:
-        v = t.variant
-        key = (t.key_dict["case"], v)
-        groups.setdefault(key, []).append(t)
-    chunks = []
-    for group in groups.values():
-        pending = [i for i, t in enumerate(group) if not done(t)]
-        if pending:
-            last = pending[-1]
-            chunks.append([Step(t, done(t)) for t in group[: last + 1]])
-    return sorted(chunks, key=len, reverse=True)
+
+def make_chunks(cases: Sequence[CaseSource], cells: Sequence[Cell],
+                done: Callable[[CellKey], bool], *, study: str, legs: Sequence[str],
+                column_sets: Sequence[str] = (), extra: Iterable[tuple[str, str]] = (),
+                chunk_rows: int = CHUNK_ROWS) -> list[Chunk]:
+    """The chunks of the cells not done: per case, consecutive cells, about ``chunk_rows`` rows."""
+    chunks: list[Chunk] = []
+    extra = tuple(extra)
+    for case in cases:
+        pending = [c for c in cells if not done(c.key(case.name))]
+        size = max(1, chunk_rows // max(1, case.n))
+        for start in range(0, len(pending), size):
+            chunks.append(Chunk(len(chunks), study, case, tuple(pending[start:start + size]),
+                                tuple(legs), tuple(column_sets), extra))
+    return chunks
 
 
 def reset_caches() -> None:
-    """Forget every formulation's cached problems (the start of a chunk)."""
+    """Forget every formulation's cached problems (the start of a cell)."""
     for name in method_names():
         clear = getattr(get_formulation(name), "clear_cache", None)
         if callable(clear):
             clear()
 
 
-def run_task(task: Task) -> dict[str, Any]:
-    """Solve the task and return its row (every column of the table)."""
-    v = task.variant
+def run_chunk(chunk: Chunk, *, heartbeat: Heartbeat | None = None,
+              time_limit_s: float | None = None) -> tuple[pa.Table, ChunkStats]:
+    """Solve a chunk; its rows as an Arrow table (cells in order, stances in order).
+
+    Parameters
+    ----------
+    heartbeat
+        Called with ``(cell, stance)`` before each solve call (``stance`` -1:
+        the cell's batch), so that a supervising process knows which solve a
+        crash or a hang belongs to.
+    time_limit_s
+        Run each solve call in a thread joined with this limit (Dask workers,
+        whose process cannot be killed); ``None``: the caller enforces it.
+    """
+    stats = ChunkStats(rows=chunk.rows)
+    start = time.perf_counter()
+    error, stances = "", None
     try:
-        solution = solve(task.stance, v.method, friction=v.friction, solver=v.solver or None,
-                         **v.solve_options())
-    except Exception as exn:
-        log.warning("%s: %s: %s", dict(task.key), type(exn).__name__, exn)
-        return failed_row(task, f"{type(exn).__name__}: {exn}")
-    return solution_row(task, solution)
+        stances = chunk.case.stances()
+    except Exception as exn:  # becomes failed rows, as a failed solve does
+        error = f"the case could not be built: {type(exn).__name__}: {exn}"
+        log.warning("%s: %s", chunk.case.name, error)
+    stats.case_s = time.perf_counter() - start
+    arrays = CaseArrays(chunk.case, chunk.legs, stances)
+    extra = dict(chunk.extra)
+    blocks = []
+    for ci, cell in enumerate(chunk.cells):
+        if chunk.only is not None and chunk.only[0] != ci:
+            continue
+        rows = (np.arange(chunk.case.n) if chunk.only is None
+                else np.array([chunk.only[1]], dtype=np.int64))
+        keys = cell_keys(chunk, cell)
+        if stances is None:
+            blocks.append(block(arrays, keys, rows, failed=dict.fromkeys(rows.tolist(), error),
+                                extra=extra))
+            continue
+        failed = {s: reason for c, s, reason in chunk.failed if c == ci}
+        batch = ci not in chunk.isolate and not failed and len(rows) > 1
+        tick = time.perf_counter()
+        solved, sols = _solve_cell(ci, cell, stances, rows, batch, failed, heartbeat,
+                                   time_limit_s)
+        stats.solve_s += time.perf_counter() - tick
+        values = (compute_columns(chunk.column_sets, [stances[i] for i in solved], sols,
+                                  cell.variant, chunk.legs)
+                  if chunk.column_sets and sols is not None else None)
+        blocks.append(block(arrays, keys, rows, sols, solved, failed, extra, values))
+    table = to_table(blocks, chunk.columns)
+    stats.rows_s = time.perf_counter() - start - stats.case_s - stats.solve_s
+    return table, stats
 
 
-def failed_row(task: Task, message: str, status: str = "error") -> dict[str, Any]:
-    """The row of a solve that gave no answer (exception, crash, time limit)."""
-    row = _base_row(task)
-    row.update(status=status, verified=False, message=message, extras="{}", extras_times="{}")
-    return row
+def cell_keys(chunk: Chunk, cell: Cell) -> dict[str, Any]:
+    """The constant columns of a cell's rows (keys and ``solver_version``)."""
+    v, case = cell.variant, chunk.case
+    return {"study": chunk.study, "case": case.name, "robot": case.robot,
+            "terrain": case.terrain, "seed": case.seed, "gait": case.gait,
+            "method": v.method, "friction": v.friction, "norm": v.norm, "solver": v.solver,
+            "settings": v.settings, "repeat": cell.repeat,
+            "solver_version": solver_version(v.solver)}
 
 
-def solution_row(task: Task, solution: Solution) -> dict[str, Any]:
-    """The row of a :class:`forcedist.Solution`: status, metrics, per-leg forces, times."""
-    row = _base_row(task)
-    d = solution.to_dict()
-    row.update(
-        status=solution.status,
-        verified=bool(solution.verified),
-        objective=_float(solution.objective),
-        message=solution.message or "",
-        build_time_s=float(solution.build_time_s),
-        solve_time_s=float(solution.solve_time_s),
-    )
-    stable, times = split_extras(d["extras"])
-    row.update(extras=json.dumps(stable, sort_keys=True),
-               extras_times=json.dumps(times, sort_keys=True))
-    for name in METRIC_COLUMNS:
-        row[name] = _float(solution.metrics.get(name))
-    forces = solution.forces
-    if forces is not None:
-        stance = task.stance
-        fn = normal_forces(stance, forces)
-        eps = friction_ratios(stance, forces)
-        for i, leg in enumerate(stance.names):
-            if f"fx.{leg}" in row:
-                row.update({f"fx.{leg}": float(forces[i, 0]), f"fy.{leg}": float(forces[i, 1]),
-                            f"fz.{leg}": float(forces[i, 2]), f"fn.{leg}": float(fn[i]),
-                            f"eps.{leg}": _float(eps[i])})
-    return row
+def _solve_cell(ci: int, cell: Cell, stances: Sequence[Stance], rows: np.ndarray,
+                batch: bool, failed: dict[int, str], heartbeat: Heartbeat | None,
+                limit: float | None) -> tuple[np.ndarray, Solutions | None]:
+    """Solve a cell's stances ``rows``: one batch, or one stance at a time on failure.
+
+    Adds to ``failed`` the stances that raised or ran past the limit; returns the
+    solved stances and their answers.
+    """
+    v = cell.variant
+
+    def solve(indices: Sequence[int]) -> Solutions:
+        return solve_many([stances[i] for i in indices], v.method, friction=v.friction,
+                          solver=v.solver or None, **v.solve_options())
+
+    reset_caches()
+    if batch:
+        if heartbeat:
+            heartbeat(ci, -1)
+        try:
+            return rows, _call(lambda: solve(rows.tolist()), limit)
+        except TimeLimitExceeded:
+            log.info("%s: the batch ran past %g s; solving one stance at a time", v, limit)
+        except Exception as exn:
+            log.info("%s: the batch raised %s; solving one stance at a time", v,
+                     type(exn).__name__)
+        reset_caches()
+    answers = []
+    for i in rows.tolist():
+        if i in failed:
+            continue
+        if heartbeat:
+            heartbeat(ci, i)
+        try:
+            answers.append((i, _call(partial(solve, [i]), limit)[0]))
+        except TimeLimitExceeded:
+            failed[i] = (f"time limit of {limit:g} s exceeded; the solve thread was "
+                         "abandoned on its Dask worker")
+            reset_caches()
+        except Exception as exn:
+            failed[i] = f"{type(exn).__name__}: {exn}"
+        if i in failed:
+            log.warning("%s stance %d: %s", v, i, failed[i])
+    if not answers:
+        return np.zeros(0, dtype=np.int64), None
+    solved = np.array([i for i, _ in answers], dtype=np.int64)
+    sols = Solutions.from_solutions(v.method, v.friction, [s for _, s in answers],
+                                    [stances[i].n for i in solved])
+    return solved, sols
 
 
-def split_extras(extras: dict[str, Any], prefix: str = ""
-                 ) -> tuple[dict[str, Any], dict[str, float]]:
-    """Extras without what depends on the run (timings at any depth, ``cached``), and those
-    timings by dotted path (the ``extras_times`` column): the table must be the same,
-    timing aside, however the tasks were spread over workers."""
-    stable: dict[str, Any] = {}
-    times: dict[str, float] = {}
-    for key, value in extras.items():
-        path = f"{prefix}{key}"
-        if key.endswith("_time_s") and isinstance(value, int | float):
-            times[path] = float(value)
-        elif isinstance(value, dict):
-            stable[key], inner = split_extras(value, f"{path}.")
-            times.update(inner)
-        elif key not in VOLATILE_EXTRAS or prefix:
-            stable[key] = value
-    return stable, times
+def _call(fn: Callable[[], T], limit: float | None) -> T:
+    """``fn()``, in a thread joined with ``limit`` seconds when there is a limit."""
+    if limit is None:
+        return fn()
+    box: dict[str, Any] = {}
 
+    def target() -> None:
+        try:
+            box["value"] = fn()
+        except BaseException as exn:
+            box["error"] = exn
 
-def _base_row(task: Task) -> dict[str, Any]:
-    row: dict[str, Any] = dict(task.key)
-    row.update(load=task.stance.load, objective=math.nan, message="",
-               build_time_s=math.nan, solve_time_s=math.nan,
-               solver_version=solver_version(task.variant.solver))
-    row.update(dict.fromkeys(METRIC_COLUMNS, math.nan))
-    row.update({f"{q}.{leg}": math.nan for leg in task.legs for q in LEG_QUANTITIES})
-    return row
+    thread = threading.Thread(target=target, daemon=True)
+    thread.start()
+    thread.join(limit)
+    if thread.is_alive():
+        raise TimeLimitExceeded
+    if "error" in box:
+        raise box["error"]
+    return box["value"]  # type: ignore[no-any-return]
 
 
 @cache
@@ -194,10 +314,3 @@ def solver_version(route: str) -> str:
         return metadata.version(package)
     except metadata.PackageNotFoundError:
         return ""
-
-
-def _float(x: Any) -> float:
-    if x is None:
-        return math.nan
-    x = float(x)
-    return x if np.isfinite(x) else math.nan

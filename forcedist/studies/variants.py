@@ -10,15 +10,13 @@ up-front validation of every name in a spec.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from forcedist.errors import InputError
 from forcedist.formulations.base import Formulation, get_formulation
 from forcedist.model.friction import FrictionModel, get_friction
 from forcedist.solvers import capable_solvers, get_route
-
-if TYPE_CHECKING:
-    from forcedist.studies.spec import FormulationSpec, StudySpec
+from forcedist.studies.entries import FolderCase, FormulationSpec, SpecError, StudySpec
 
 #: The option a formulation takes its settings profile by, when it has one.
 PROFILE_OPTION = "profile"
@@ -91,8 +89,6 @@ def problem_class(formulation: Formulation, friction: FrictionModel,
 
 def check_spec(spec: StudySpec, where: str) -> None:
     """Check every name of the spec; raise :class:`SpecError` naming the first bad one."""
-    from forcedist.studies.spec import FolderCase, SpecError
-
     for route in spec.solvers:
         if route != "all":
             _check(lambda r=route: get_route(r), where)
@@ -119,8 +115,6 @@ def check_spec(spec: StudySpec, where: str) -> None:
 
 
 def _check(call: Any, where: str) -> Any:
-    from forcedist.studies.spec import SpecError
-
     try:
         return call()
     except InputError as exn:
@@ -129,8 +123,6 @@ def _check(call: Any, where: str) -> Any:
 
 def _check_robot(robot: str, terrain: str, seed: int, params: dict[str, Any], where: str) -> None:
     """Load the robot and build the terrain once, so that a bad name fails up front."""
-    from forcedist.studies.spec import SpecError
-
     try:
         from forcedist.robots import load, make_terrain
     except ImportError as exn:  # the robots package is optional at this layer

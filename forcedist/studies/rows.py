@@ -1,0 +1,200 @@
+"""Rows of the results table built from :class:`forcedist.Solutions` arrays, one batch at a time.
+
+A *block* is the rows of one cell (case x variant x repeat), or of some of its
+stances: the columns come straight from the batch's arrays (``status``,
+``objective``, ``metrics``, ``forces`` (N, n_max, 3)...), per-leg forces are
+scattered into the table's leg columns by one index array per case, and the
+normal force and friction ratio per leg are computed for the whole batch at
+once (as :func:`forcedist.model.metrics.normal_forces` and
+:func:`~forcedist.model.metrics.friction_ratios` do for one stance).  The
+only per-row Python is the JSON of non-empty ``extras``.  Stances without an
+answer (an exception, a crash, the time limit) are failed rows: status
+``error``, the reason in ``message``, NaN elsewhere.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+
+from forcedist.model.batch import Solutions
+from forcedist.model.metrics import LOADED_FRACTION, load_scale
+from forcedist.model.stance import Stance
+from forcedist.studies.cases import CaseSource
+from forcedist.studies.results import EMPTY, LEG_QUANTITIES, METRIC_COLUMNS, arrow_schema
+
+#: Extras that tell how a worker got the answer, not what it is (see ``build_time_s``).
+VOLATILE_EXTRAS = ("cached",)
+
+Columns = dict[str, np.ndarray]
+
+
+class CaseArrays:
+    """A case's per-stance arrays for building rows: keys, loads, leg indices, normals."""
+
+    def __init__(self, case: CaseSource, legs: Sequence[str],
+                 stances: Sequence[Stance] | None = None) -> None:
+        n = case.n
+        self.case = case
+        self.stance_id = np.arange(n, dtype=np.int64)
+        self.t = np.asarray(case.times, dtype=float)
+        self.event = np.asarray(case.events, dtype=object)
+        self.event_leg = np.asarray(case.event_legs, dtype=object)
+        self.n_support = np.asarray(case.n_support, dtype=np.int64)
+        self.legs = list(legs)
+        self.load = np.full(n, math.nan)
+        if stances is None:
+            return
+        self.load = np.array([s.load for s in stances])
+        n_max = int(self.n_support.max(initial=0))
+        column = {leg: j for j, leg in enumerate(self.legs)}
+        self.leg_index = np.full((n, n_max), -1, dtype=np.int64)
+        self.normals = np.full((n, n_max, 3), math.nan)
+        for i, s in enumerate(stances):
+            self.leg_index[i, : s.n] = [column.get(name, -1) for name in s.names]
+            self.normals[i, : s.n] = s.normals
+        with np.errstate(invalid="ignore"):
+            self.unit = self.normals / np.linalg.norm(self.normals, axis=2, keepdims=True)
+        self.scale = np.array([load_scale(s) for s in stances])
+
+
+def block(arrays: CaseArrays, keys: Mapping[str, Any], rows: np.ndarray,
+          solutions: Solutions | None = None, solved: np.ndarray | None = None,
+          failed: Mapping[int, str] | None = None,
+          extra: Mapping[str, str] | None = None,
+          extra_values: Mapping[str, np.ndarray] | None = None) -> Columns:
+    """The columns of the rows ``rows`` (stance indices, ascending) of one cell.
+
+    ``solutions`` holds the answers of the stances ``solved`` (a subset of
+    ``rows``, same order); every other row is a failed row whose reason is
+    ``failed[i]``.  ``keys`` are the cell's constant columns (study, case,
+    robot, ..., repeat, solver_version); ``extra`` the extra columns' dtypes and
+    ``extra_values`` their values for the solved stances.
+    """
+    m = len(rows)
+    out: Columns = {name: _full(m, value) for name, value in keys.items()}
+    out.update(stance_id=arrays.stance_id[rows], t=arrays.t[rows], event=arrays.event[rows],
+               event_leg=arrays.event_leg[rows], n_support=arrays.n_support[rows],
+               load=arrays.load[rows])
+    out.update(status=np.full(m, "error", dtype=object), verified=np.zeros(m, dtype=bool),
+               objective=np.full(m, math.nan), message=np.full(m, "", dtype=object),
+               build_time_s=np.full(m, math.nan), solve_time_s=np.full(m, math.nan),
+               extras=np.full(m, "{}", dtype=object),
+               extras_times=np.full(m, "{}", dtype=object))
+    out.update({name: np.full(m, math.nan) for name in METRIC_COLUMNS})
+    legs = {f"{q}.{leg}": np.full(m, math.nan) for leg in arrays.legs for q in LEG_QUANTITIES}
+    out.update(legs)
+    for name, dtype in (extra or {}).items():
+        out[name] = _full(m, EMPTY[dtype], dtype)
+    for i, reason in (failed or {}).items():
+        out["message"][np.searchsorted(rows, i)] = reason
+    if solutions is not None and solved is not None and len(solved):
+        at = np.searchsorted(rows, solved)
+        _fill(out, at, arrays, solved, solutions)
+        for name, values in (extra_values or {}).items():
+            out[name][at] = values
+    return out
+
+
+def _fill(out: Columns, at: np.ndarray, arrays: CaseArrays, solved: np.ndarray,
+          sols: Solutions) -> None:
+    out["status"][at] = sols.status.astype(object)
+    out["verified"][at] = sols.verified
+    out["objective"][at] = _finite(sols.objective)
+    if len(sols.messages):
+        out["message"][at] = [m or "" for m in sols.messages]
+    out["build_time_s"][at] = sols.build_time_s
+    out["solve_time_s"][at] = sols.solve_time_s
+    for name in METRIC_COLUMNS:
+        if name in sols.metrics:
+            out[name][at] = _finite(sols.metrics[name])
+    if any(sols.extras):
+        pairs = [split_extras(_jsonable(e)) for e in sols.extras]
+        out["extras"][at] = [json.dumps(s, sort_keys=True) for s, _ in pairs]
+        out["extras_times"][at] = [json.dumps(t, sort_keys=True) for _, t in pairs]
+    n_max = arrays.leg_index.shape[1]
+    F = np.full((len(solved), n_max, 3), math.nan)
+    k = min(n_max, sols.forces.shape[1])
+    F[:, :k] = sols.forces[:, :k]
+    normals, unit = arrays.normals[solved], arrays.unit[solved]
+    fn = np.einsum("ijk,ijk->ij", F, normals)
+    along = np.einsum("ijk,ijk->ij", F, unit)
+    tangential = np.linalg.norm(F - along[..., None] * unit, axis=2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        loaded = along > LOADED_FRACTION * arrays.scale[solved][:, None]
+        eps = _finite(np.where(loaded, tangential / along, math.nan))
+    index = arrays.leg_index[solved]
+    r, c = np.nonzero(index >= 0)
+    for q, values in zip(LEG_QUANTITIES, (F[..., 0], F[..., 1], F[..., 2], fn, eps),
+                         strict=True):
+        dest = np.full((len(solved), len(arrays.legs)), math.nan)
+        dest[r, index[r, c]] = values[r, c]
+        for j, leg in enumerate(arrays.legs):
+            out[f"{q}.{leg}"][at] = dest[:, j]
+
+
+def to_table(blocks: Sequence[Columns], columns: Mapping[str, str]) -> pa.Table:
+    """Blocks as one Arrow table of the declared schema (column order of ``columns``)."""
+    schema = arrow_schema(columns)
+    if not blocks:
+        return schema.empty_table()
+    arrays = []
+    for f in schema:
+        parts = [b[f.name] for b in blocks]
+        values = parts[0] if len(parts) == 1 else np.concatenate(parts)
+        arrays.append(pa.array(values, type=f.type))
+    return pa.Table.from_arrays(arrays, schema=schema)
+
+
+def split_extras(extras: dict[str, Any], prefix: str = ""
+                 ) -> tuple[dict[str, Any], dict[str, float]]:
+    """Extras without what depends on the run (timings at any depth, ``cached``), and those
+    timings by dotted path (the ``extras_times`` column): the table must be the same,
+    timing aside, however the tasks were spread over workers."""
+    stable: dict[str, Any] = {}
+    times: dict[str, float] = {}
+    for key, value in extras.items():
+        path = f"{prefix}{key}"
+        if key.endswith("_time_s") and isinstance(value, int | float):
+            times[path] = float(value)
+        elif isinstance(value, dict):
+            stable[key], inner = split_extras(value, f"{path}.")
+            times.update(inner)
+        elif key not in VOLATILE_EXTRAS or prefix:
+            stable[key] = value
+    return stable, times
+
+
+def _jsonable(value: Any) -> Any:
+    """Extras as JSON values: arrays as lists, non-finite floats as ``None``."""
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return _jsonable(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _finite(x: np.ndarray) -> np.ndarray:
+    x = np.asarray(x, dtype=float)
+    return np.where(np.isfinite(x), x, math.nan)
+
+
+def _full(m: int, value: Any, dtype: str | None = None) -> np.ndarray:
+    if dtype == "str" or isinstance(value, str):
+        return np.full(m, value, dtype=object)
+    if dtype == "bool" or isinstance(value, bool | np.bool_):
+        return np.full(m, bool(value), dtype=bool)
+    if dtype == "int64" or isinstance(value, int | np.integer):
+        return np.full(m, int(value), dtype=np.int64)
+    return np.full(m, float(value))

@@ -243,8 +243,8 @@ def _run_report(args: argparse.Namespace) -> int:
     from forcedist.errors import InputError
 
     if not Path(args.results).is_dir():
-        raise InputError(f"{args.results!r} is not a study's output folder "
-                         "(forcedist study writes one)")
+        raise InputError(f"{args.results}: no such folder, so no results.parquet or results "
+                         "dataset (forcedist study writes one)")
     if args.out is not None and Path(args.out).exists() and not Path(args.out).is_dir():
         raise InputError(f"--out {args.out!r} is a file; give a folder (created if missing)")
     try:

@@ -73,7 +73,8 @@ def load(path: str | Path, columns: Sequence[str] | None = None, *,
     filters
         Rows to keep: a pyarrow expression (``pyarrow.dataset.field("case") ==
         "asv/rough-0/wave"``) or a list of ``(column, op, value)`` tuples as in
-        :func:`pyarrow.parquet.read_table`.
+        :func:`pyarrow.parquet.read_table` (``lazy="dask"``: the list form only;
+        ``lazy="arrow"``: on the selected columns only).
     lazy
         ``None``: a pandas DataFrame with the declared dtypes (``str``, ``int64``,
         ``float64``, ``bool``); ``"arrow"``: a lazy :class:`pyarrow.dataset.Dataset`
@@ -109,12 +110,11 @@ def load(path: str | Path, columns: Sequence[str] | None = None, *,
 
         return dd.read_parquet([str(f) for f in files], columns=names,
                                filters=filters if isinstance(filters, list) else None)
-    dataset = dataset.replace_schema(pa.schema([dataset.schema.field(c) for c in names]))
-    if expression is not None:
-        dataset = dataset.filter(expression)
     if lazy == "arrow":
-        return dataset
-    return dataset.to_table().to_pandas()
+        if expression is not None:
+            dataset = dataset.filter(expression)
+        return dataset.replace_schema(pa.schema([dataset.schema.field(c) for c in names]))
+    return dataset.to_table(columns=names, filter=expression).to_pandas()
 
 
 def _expression(filters: Any) -> Any:

@@ -1,38 +1,41 @@
-"""Chunks: the tasks of one case and variant, in stance order; replays on resume."""
+"""Chunks: consecutive cells (variant x repeat) of one case, about CHUNK_ROWS rows each."""
 
 from __future__ import annotations
 
-from forcedist.model.stance import Stance
-from forcedist.studies.tasks import Task, make_chunks
+from forcedist.studies.cases import CaseSource
+from forcedist.studies.tasks import Cell, make_chunks
 from forcedist.studies.variants import Variant
 
-STANCE = Stance.from_arrays([[1, 0, 0], [-1, 1, 0], [-1, -1, 0]], [[0, 0, 1]] * 3, 0.5,
-                            [0, 0, 100, 0, 0, 0])
+
+def _case(name: str, n: int) -> CaseSource:
+    return CaseSource(name, "", "", -1, "", ("L1",), tuple(float(i) for i in range(n)),
+                      ("file",) * n, ("",) * n, (3,) * n)
 
 
-def _task(case: str, sid: int, method: str, solver: str) -> Task:
-    key = (("case", case), ("stance_id", sid))
-    return Task(key, STANCE, Variant(method, "pyramid", "", solver, "default"), ())
+CELLS = [Cell(Variant(m, "pyramid", "", s, "default"), r)
+         for m, s in (("lp", "clarabel"), ("lp", "highs"), ("closed", "")) for r in (0, 1)]
 
 
-def test_chunks_group_by_case_and_variant_largest_first() -> None:
-    tasks = [_task(c, s, m, v) for c in ("a", "b") for s in range(3 if c == "a" else 2)
-             for m, v in (("lp", "clarabel"), ("lp", "highs"), ("closed", ""))]
-    chunks = make_chunks(tasks, lambda t: False)
-    assert [len(c) for c in chunks] == [3, 3, 3, 2, 2, 2]
-    first = chunks[0]
-    assert [(s.task.key_dict["case"], s.task.key_dict["stance_id"], s.task.variant.solver)
-            for s in first] == [("a", 0, "clarabel"), ("a", 1, "clarabel"), ("a", 2, "clarabel")]
-    assert not any(s.replay for c in chunks for s in c)
+def test_chunks_hold_consecutive_cells_of_one_case() -> None:
+    cases = [_case("a", 50), _case("b", 400)]
+    chunks = make_chunks(cases, CELLS, lambda k: False, study="s", legs=["L1"],
+                         chunk_rows=120)
+    # case a: 120 // 50 = 2 cells a chunk; case b: 400 > 120, one cell a chunk
+    assert [(c.case.name, len(c.cells)) for c in chunks] == [("a", 2)] * 3 + [("b", 1)] * 6
+    assert [c.index for c in chunks] == list(range(9))
+    assert [cell for c in chunks[:3] for cell in c.cells] == CELLS
+    assert sum(c.rows for c in chunks) == 6 * (50 + 400)
+    assert chunks[0].keys() == [("a", "lp", "pyramid", "", "clarabel", "default", 0),
+                                ("a", "lp", "pyramid", "", "clarabel", "default", 1)]
 
 
-def test_partly_done_chunks_replay_the_done_tasks_before_the_last_pending_one() -> None:
-    tasks = [_task("a", s, "lp", "clarabel") for s in range(5)]
-    done = {0, 1, 3}
-    chunks = make_chunks(tasks, lambda t: t.key_dict["stance_id"] in done)
-    assert [(s.task.key_dict["stance_id"], s.replay) for s in chunks[0]] == [
-        (0, True), (1, True), (2, False), (3, True), (4, False)]
-    tail_done = make_chunks(tasks, lambda t: t.key_dict["stance_id"] != 1)
-    assert [(s.task.key_dict["stance_id"], s.replay) for s in tail_done[0]] == [
-        (0, True), (1, False)]
-    assert make_chunks(tasks, lambda t: True) == []
+def test_done_cells_are_left_out() -> None:
+    cases = [_case("a", 10)]
+    done = {("a", "lp", "pyramid", "", "highs", "default", 1),
+            ("a", "closed", "pyramid", "", "", "default", 0)}
+    chunks = make_chunks(cases, CELLS, done.__contains__, study="s", legs=["L1"])
+    assert len(chunks) == 1
+    assert [c.key("a") for c in chunks[0].cells] == [
+        k for k in (c.key("a") for c in CELLS) if k not in done]
+    everything = {c.key("a") for c in CELLS}
+    assert make_chunks(cases, CELLS, everything.__contains__, study="s", legs=["L1"]) == []

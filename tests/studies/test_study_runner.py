@@ -13,12 +13,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from studies.study_helpers import SMALL_ROWS, write_spec
+from studies.study_helpers import SMALL_FORMULATIONS, SMALL_ROWS, write_spec
 
 import forcedist
-from forcedist.studies import results as res
-from forcedist.studies import run_study
-from forcedist.studies.results import KEY_COLUMNS, comparable, schema
+from forcedist.errors import InputError
+from forcedist.studies import load, run_study
+from forcedist.studies.dataset import read_manifest
+from forcedist.studies.reader import read_csv
+from forcedist.studies.results import KEY_COLUMNS, ROW_KEY, comparable, schema
 
 LEGS = ["L1", "R1", "L2", "L3", "R3"]
 
@@ -40,7 +42,7 @@ def test_table_has_the_schema_and_sorted_rows(serial: tuple[Path, pd.DataFrame])
     assert {c: str(t) for c, t in table.dtypes.items()} == schema(LEGS)
     saved = pd.read_parquet(out / "results.parquet")
     pd.testing.assert_frame_equal(saved, table)
-    pd.testing.assert_frame_equal(res.read_csv(out / "results.csv", LEGS), table)
+    pd.testing.assert_frame_equal(read_csv(out / "results.csv", LEGS), table)
     assert table.equals(table.sort_values(list(KEY_COLUMNS)).reset_index(drop=True))
     assert sorted(set(table.solver)) == ["", "clarabel", "highs"]
     assert set(table.status) == {"optimal"} and table.verified.all()
@@ -48,7 +50,44 @@ def test_table_has_the_schema_and_sorted_rows(serial: tuple[Path, pd.DataFrame])
     assert meta["spec"]["name"] == "small" and len(meta["spec"]["sha256"]) == 64
     assert meta["legs"] == {"stances/pair": LEGS}
     assert meta["versions"]["cvxpy"] and meta["machine"]["cpu_count"] >= 1
-    assert not (out / res.JOURNAL).exists()
+    assert [r["run"]["solved"] for r in meta["runs"]] == [SMALL_ROWS]
+
+
+def test_the_dataset_holds_every_row_once(serial: tuple[Path, pd.DataFrame]) -> None:
+    """The parts, read in the order written, are the table's rows: one part, 7 cells."""
+    spec, table = serial
+    manifest = read_manifest(spec.parent / "out" / "results")
+    assert manifest is not None and manifest.rows == SMALL_ROWS
+    cells = [c for cells, _ in manifest.parts.values() for c in cells]
+    assert len(cells) == len(set(cells)) == 7  # 2 stances per cell
+    parts = pd.concat([pd.read_parquet(spec.parent / "out" / "results" / name)
+                       for name in manifest.parts])
+    resorted = parts.sort_values(list(KEY_COLUMNS)).reset_index(drop=True)
+    pd.testing.assert_frame_equal(resorted, table)
+
+
+def test_load_prunes_columns_filters_and_is_lazy_when_asked(
+        serial: tuple[Path, pd.DataFrame]) -> None:
+    spec, table = serial
+    out = spec.parent / "out"
+    some = load(out, columns=["method", "solver", "fz.L1"])
+    pd.testing.assert_frame_equal(some, table[["method", "solver", "fz.L1"]])
+    mmf = load(out, columns=["solver", "objective"],
+               filters=[("method", "==", "min-max-force")])
+    expected = table.loc[table.method == "min-max-force", ["solver", "objective"]]
+    pd.testing.assert_frame_equal(mmf, expected.reset_index(drop=True))
+    dataset = load(out, columns=["stance_id", "objective"], lazy="arrow")
+    assert dataset.schema.names == ["stance_id", "objective"]
+    assert dataset.count_rows() == SMALL_ROWS
+    np.testing.assert_array_equal(dataset.to_table().column("objective").to_numpy(),
+                                  table["objective"].to_numpy())
+    frame = load(out, columns=["stance_id", "load"], lazy="dask")
+    assert int(frame["stance_id"].sum().compute()) == int(table["stance_id"].sum())
+    # a running (or killed) study has no results.parquet: the dataset's parts are read
+    with pytest.raises(InputError, match="no column"):
+        load(out, columns=["nope"])
+    with pytest.raises(InputError, match="no results.parquet"):
+        load(spec.parent / "nothing")
 
 
 def test_rows_match_direct_solves(serial: tuple[Path, pd.DataFrame]) -> None:
@@ -88,35 +127,43 @@ def test_rows_match_direct_solves(serial: tuple[Path, pd.DataFrame]) -> None:
             assert json.loads(times)["phase.solve_time_s"] > 0
 
 
-def test_rerun_skips_everything(serial: tuple[Path, pd.DataFrame]) -> None:
+def test_rerun_skips_everything_and_meta_keeps_both_runs(
+        serial: tuple[Path, pd.DataFrame]) -> None:
     spec, table = serial
+    first = json.loads((spec.parent / "out" / "meta.json").read_text())["runs"][0]
     run = run_study(spec, spec.parent / "out", progress=False)
     assert (run.solved, run.skipped) == (0, SMALL_ROWS)
     pd.testing.assert_frame_equal(run.table, table)
+    runs = json.loads((spec.parent / "out" / "meta.json").read_text())["runs"]
+    assert runs[0] == first and [r["run"]["solved"] for r in runs] == [SMALL_ROWS, 0]
 
 
 def test_killed_run_resumes_to_the_same_table(serial: tuple[Path, pd.DataFrame],
                                               tmp_path: Path) -> None:
+    """SIGKILL once two parts are committed (one cell a chunk, one chunk a part)."""
     spec, table = serial
     out = tmp_path / "killed"
-    env = {**os.environ, "STUDY_FAKES_DELAY": "0.5"}
-    proc = subprocess.Popen([sys.executable, "-m", "forcedist", "study", str(spec), "--out",
-                             str(out)], env=env, start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    journal = out / res.JOURNAL
+    env = {**os.environ, "STUDY_FAKES_DELAY": "0.3"}
+    code = ("from forcedist.studies import run_study; import sys; "
+            "run_study(sys.argv[1], sys.argv[2], progress=False, chunk_rows=1, part_rows=1)")
+    proc = subprocess.Popen([sys.executable, "-c", code, str(spec), str(out)], env=env,
+                            start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    manifest = out / "results" / "manifest.jsonl"
     deadline = time.monotonic() + 60
-    # Kill inside the history-dependent chunk: its first row saved, its second in flight.
-    while time.monotonic() < deadline and "study-fake-warm" not in (
-            journal.read_text() if journal.is_file() else ""):
+    while time.monotonic() < deadline and (
+            not manifest.is_file() or manifest.read_text().count('"part"') < 2):
         time.sleep(0.02)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    done = res.read_journal(out)
-    assert 3 <= len(done) < SMALL_ROWS
-    assert [(r["stance_id"], r["solver"]) for r in done if r["method"] == "study-fake-warm"
-            ] == [(0, "clarabel")]
+    saved = read_manifest(out / "results")
+    assert saved is not None and 2 <= len(saved.parts) < 7
+    assert not (out / "results.parquet").exists()
+    partial = load(out)  # the committed parts: no row twice
+    assert len(partial) == saved.rows == 2 * len(saved.parts)
+    assert not partial.duplicated(list(ROW_KEY)).any()
     run = run_study(spec, out, progress=False)
-    assert (run.skipped, run.solved) == (len(done), SMALL_ROWS - len(done))
+    assert (run.skipped, run.solved) == (saved.rows, SMALL_ROWS - saved.rows)
     pd.testing.assert_frame_equal(comparable(run.table), comparable(table))
     warm = run.table[run.table.method == "study-fake-warm"]
     load0 = warm.load.iloc[0]
@@ -133,19 +180,6 @@ def test_parallel_runs_give_the_serial_table(serial: tuple[Path, pd.DataFrame],
     pd.testing.assert_frame_equal(comparable(run.table), comparable(table))
 
 
-def test_an_existing_dask_cluster_by_address(serial: tuple[Path, pd.DataFrame],
-                                             tmp_path: Path) -> None:
-    from dask.distributed import LocalCluster
-
-    spec, table = serial
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster:
-        address = cluster.scheduler_address
-        assert address.startswith("tcp://")
-        run = run_study(spec, tmp_path / "out", scheduler=address, progress=False)
-    pd.testing.assert_frame_equal(comparable(run.table), comparable(table))
-
-
 def test_a_filtered_run_gives_the_rows_of_the_full_run(serial: tuple[Path, pd.DataFrame],
                                                        tmp_path: Path) -> None:
     spec, table = serial
@@ -153,3 +187,20 @@ def test_a_filtered_run_gives_the_rows_of_the_full_run(serial: tuple[Path, pd.Da
     assert set(run.table.solver) == {"highs"} and run.solved == 6
     expected = table[table.solver == "highs"].reset_index(drop=True)
     pd.testing.assert_frame_equal(comparable(run.table), comparable(expected))
+
+
+def test_cells_the_spec_no_longer_has_are_dropped(serial: tuple[Path, pd.DataFrame],
+                                                  tmp_path: Path) -> None:
+    spec, table = serial
+    out = tmp_path / "out"
+    run_study(spec, out, only_methods=["equilibrating", "study-fake-lp"], progress=False)
+    smaller = write_spec(tmp_path, SMALL_FORMULATIONS.replace(
+        '[[formulations]]\nmethod = "study-fake-lp"\n', ""))
+    run = run_study(smaller, out, progress=False)
+    assert run.skipped == 2 and set(run.table.method) == {
+        "equilibrating", "min-max-force", "study-fake-warm"}
+    expected = table[table.method != "study-fake-lp"].reset_index(drop=True)
+    pd.testing.assert_frame_equal(comparable(run.table), comparable(expected))
+    manifest = read_manifest(out / "results")
+    assert manifest is not None and manifest.rows == len(expected)
+    assert sorted(p.name for p in (out / "results").glob("part-*")) == sorted(manifest.parts)

@@ -9,6 +9,7 @@ sort key, so batch after batch is the whole table sorted.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 from collections.abc import Mapping
@@ -16,15 +17,18 @@ from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.compute as pc
+import pyarrow.csv as pcsv
 import pyarrow.parquet as pq
 
 from forcedist.studies.dataset import Manifest, conform
-from forcedist.studies.results import LOCAL, RESULTS_CSV, RESULTS_PARQUET, SORT_KEY, arrow_schema
+from forcedist.studies.results import LOCAL, RESULTS_CSV, RESULTS_PARQUET, ROW_KEY, arrow_schema
 
 log = logging.getLogger(__name__)
 
 #: Rows sorted in memory at once during the compaction.
 BATCH_ROWS = 100_000
+#: ``results.csv``: strings quoted where needed, NaN as ``nan``, booleans ``true``/``false``.
+CSV = pcsv.WriteOptions(quoting_style="needed")
 
 
 def compact(manifest: Manifest, out: Path, columns: Mapping[str, str], csv: bool) -> int:
@@ -42,21 +46,24 @@ def compact(manifest: Manifest, out: Path, columns: Mapping[str, str], csv: bool
             parts_of.setdefault(cell[0], set()).add(name)
     tmp_parquet, tmp_csv = out / f".{RESULTS_PARQUET}.tmp", out / f".{RESULTS_CSV}.tmp"
     written = 0
-    with pq.ParquetWriter(str(tmp_parquet), schema, filesystem=LOCAL) as writer:
+    with contextlib.ExitStack() as stack:
+        writer = stack.enter_context(pq.ParquetWriter(str(tmp_parquet), schema,
+                                                      filesystem=LOCAL))
+        text = (stack.enter_context(pcsv.CSVWriter(
+            stack.enter_context(pa.OSFile(str(tmp_csv), "wb")), schema, write_options=CSV))
+            if csv else None)
         for batch in _batches(sorted(per_case), per_case):
             names = sorted({p for case in batch for p in parts_of[case]})
             tables = [conform(pq.read_table(manifest.folder / n, filesystem=LOCAL), columns)
                       for n in names]
             table = pa.concat_tables(tables) if tables else schema.empty_table()
             table = table.filter(pc.is_in(table.column("case"), value_set=pa.array(batch)))
-            table = table.sort_by([(c, "ascending") for c in SORT_KEY]).cast(schema)
+            # the row key orders as all key columns do: the others follow from case, stance
+            table = table.sort_by([(c, "ascending") for c in ROW_KEY]).cast(schema)
             writer.write_table(table, row_group_size=BATCH_ROWS)
-            if csv:
-                table.to_pandas().to_csv(tmp_csv, index=False, header=written == 0,
-                                         mode="w" if written == 0 else "a")
+            if text is not None:
+                text.write_table(table)
             written += table.num_rows
-    if csv and written == 0:
-        schema.empty_table().to_pandas().to_csv(tmp_csv, index=False)
     if written != manifest.rows:
         raise RuntimeError(f"compaction of {manifest.folder}: {written} rows written, the "
                            f"manifest commits {manifest.rows}")

@@ -125,12 +125,12 @@ def run_dask(client: Any, chunks: Sequence[Chunk], sink: TableSink, time_limit_s
             future.release()
             if chunk.only is None:  # the whole chunk failed: one stance a task
                 log.warning("dask: %s failed (%s); solving it one stance a task",
-                            chunk.case.name, reason)
+                            chunk.name, reason)
                 retries[chunk.index] = {}
-                for ci in range(len(chunk.cells)):
-                    for si in range(chunk.case.n):
-                        retries[chunk.index][(ci, si)] = None
-                        submit(chunk.retry(only=(ci, si)))
+                for u, (case, _) in enumerate(chunk.units):
+                    for si in range(case.n):
+                        retries[chunk.index][(u, si)] = None
+                        submit(chunk.retry(only=(u, si)))
                 continue
             table, stats = _failed_stance(chunk, reason), ChunkStats(rows=1)
         else:
@@ -151,13 +151,14 @@ def run_dask(client: Any, chunks: Sequence[Chunk], sink: TableSink, time_limit_s
 def _failed_stance(chunk: Chunk, reason: str) -> pa.Table:
     """The failed row of one stance (``chunk.only``) whose task Dask gave up on."""
     assert chunk.only is not None
-    ci, si = chunk.only
-    log.warning("dask: %s cell %d stance %d: %s", chunk.case.name, ci, si, reason)
+    u, si = chunk.only
+    case, cell = chunk.units[u]
+    log.warning("dask: %s %s stance %d: %s", case.name, cell.variant, si, reason)
     try:
-        stances = chunk.case.stances()
+        stances = case.stances()
     except Exception:
         stances = None
-    arrays = CaseArrays(chunk.case, chunk.legs, stances)
-    rows = block(arrays, cell_keys(chunk, chunk.cells[ci]), np.array([si], dtype=np.int64),
+    arrays = CaseArrays(case, chunk.legs, stances)
+    rows = block(arrays, cell_keys(chunk.study, case, cell), np.array([si], dtype=np.int64),
                  failed={si: reason}, extra=dict(chunk.extra))
     return to_table([rows], chunk.columns)

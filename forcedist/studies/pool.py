@@ -3,13 +3,13 @@
 Each worker is a spawned process that imports forcedist (and the spec's
 plugins) once, says it is ready, then solves one chunk at a time
 (:func:`forcedist.studies.tasks.run_chunk`) and sends back its rows as one
-Arrow table.  Before each solve call it sends a heartbeat naming the cell and
-stance (-1: the cell's batch), so the parent, which waits on every worker's
+Arrow table.  Before each solve call it sends a heartbeat naming the unit
+(case x cell) and stance (-1: the unit's batch), so the parent, which waits on every worker's
 pipe and process sentinel, knows what a death or a hang belongs to:
 
 - past the time limit, the worker is killed; a dead or killed worker is
   replaced by a fresh one;
-- the chunk is sent again, with the cell whose batch was running marked
+- the chunk is sent again, with the unit whose batch was running marked
   ``isolate`` (solved one stance at a time), or with the stance that was
   running marked failed (a row naming the signal, or the time limit).
 
@@ -54,8 +54,8 @@ def _worker_main(conn: Connection, plugins: Sequence[str]) -> None:
         import_plugin(module)
     conn.send(_READY)
 
-    def beat(cell: int, stance: int) -> None:
-        conn.send(("solve", cell, stance))
+    def beat(unit: int, stance: int) -> None:
+        conn.send(("solve", unit, stance))
 
     while True:
         try:
@@ -77,7 +77,7 @@ class _Worker:
         child.close()
         self.ready = False
         self.chunk: Chunk | None = None
-        self.solving: tuple[int, int] | None = None  # (cell, stance) of the solve call
+        self.solving: tuple[int, int] | None = None  # (unit, stance) of the solve call
         self.started = 0.0
 
     def send(self, chunk: Chunk) -> None:
@@ -131,7 +131,7 @@ def run_local(chunks: Sequence[Chunk], sink: TableSink, workers: int,
                 if w.solving is not None and now - w.started > time_limit_s:
                     reason = (f"time limit of {time_limit_s:g} s exceeded; the worker process "
                               "was killed")
-                    log.warning("%s: %s", w.chunk and w.chunk.case.name, reason)
+                    log.warning("%s: %s", w.chunk.name if w.chunk else "-", reason)
                     pool[i] = _replace(w, ctx, plugins, pending, reason)
     finally:
         for w in pool:
@@ -164,7 +164,7 @@ def _collect(w: _Worker, ctx: Any, plugins: Sequence[str], sink: TableSink,
     reason = _death(w.process.exitcode)
     if not w.ready:
         raise RuntimeError(f"a study worker process failed to start ({reason})")
-    log.warning("worker died (%s) on %s", reason, w.chunk.case.name if w.chunk else "-")
+    log.warning("worker died (%s) on %s", reason, w.chunk.name if w.chunk else "-")
     return _replace(w, ctx, plugins, pending, f"the worker process died ({reason}) during "
                                               "the solve")
 
@@ -177,7 +177,7 @@ def _replace(w: _Worker, ctx: Any, plugins: Sequence[str], pending: deque[Chunk]
     if chunk is not None:
         if w.solving is None:  # outside any solve (building the case): try again
             if chunk.attempts + 1 >= MAX_ATTEMPTS:
-                raise RuntimeError(f"{chunk.case.name}: workers died {MAX_ATTEMPTS} times "
+                raise RuntimeError(f"{chunk.name}: workers died {MAX_ATTEMPTS} times "
                                    f"outside any solve ({reason})")
             pending.appendleft(chunk.retry())
         elif w.solving[1] < 0:

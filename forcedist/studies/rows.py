@@ -87,22 +87,24 @@ def block(arrays: CaseArrays, keys: Mapping[str, Any], rows: np.ndarray,
                extras=np.full(m, "{}", dtype=object),
                extras_times=np.full(m, "{}", dtype=object))
     out.update({name: np.full(m, math.nan) for name in METRIC_COLUMNS})
-    legs = {f"{q}.{leg}": np.full(m, math.nan) for leg in arrays.legs for q in LEG_QUANTITIES}
-    out.update(legs)
+    # every per-leg column is a contiguous view of one (m, legs, quantities) array
+    legs = np.full((m, len(arrays.legs), len(LEG_QUANTITIES)), math.nan, order="F")
+    out.update({f"{q}.{leg}": legs[:, j, k] for j, leg in enumerate(arrays.legs)
+                for k, q in enumerate(LEG_QUANTITIES)})
     for name, dtype in (extra or {}).items():
         out[name] = _full(m, EMPTY[dtype], dtype)
     for i, reason in (failed or {}).items():
         out["message"][np.searchsorted(rows, i)] = reason
     if solutions is not None and solved is not None and len(solved):
         at = np.searchsorted(rows, solved)
-        _fill(out, at, arrays, solved, solutions)
+        _fill(out, legs, at, arrays, solved, solutions)
         for name, values in (extra_values or {}).items():
             out[name][at] = values
     return out
 
 
-def _fill(out: Columns, at: np.ndarray, arrays: CaseArrays, solved: np.ndarray,
-          sols: Solutions) -> None:
+def _fill(out: Columns, legs: np.ndarray, at: np.ndarray, arrays: CaseArrays,
+          solved: np.ndarray, sols: Solutions) -> None:
     out["status"][at] = sols.status.astype(object)
     out["verified"][at] = sols.verified
     out["objective"][at] = _finite(sols.objective)
@@ -114,9 +116,9 @@ def _fill(out: Columns, at: np.ndarray, arrays: CaseArrays, solved: np.ndarray,
         if name in sols.metrics:
             out[name][at] = _finite(sols.metrics[name])
     if any(sols.extras):
-        pairs = [split_extras(_jsonable(e)) for e in sols.extras]
-        out["extras"][at] = [json.dumps(s, sort_keys=True) for s, _ in pairs]
-        out["extras_times"][at] = [json.dumps(t, sort_keys=True) for _, t in pairs]
+        pairs = [split_extras(e) for e in sols.extras]
+        out["extras"][at] = [to_json(s) for s, _ in pairs]
+        out["extras_times"][at] = [to_json(t) if t else "{}" for _, t in pairs]
     n_max = arrays.leg_index.shape[1]
     F = np.full((len(solved), n_max, 3), math.nan)
     k = min(n_max, sols.forces.shape[1])
@@ -130,12 +132,8 @@ def _fill(out: Columns, at: np.ndarray, arrays: CaseArrays, solved: np.ndarray,
         eps = _finite(np.where(loaded, tangential / along, math.nan))
     index = arrays.leg_index[solved]
     r, c = np.nonzero(index >= 0)
-    for q, values in zip(LEG_QUANTITIES, (F[..., 0], F[..., 1], F[..., 2], fn, eps),
-                         strict=True):
-        dest = np.full((len(solved), len(arrays.legs)), math.nan)
-        dest[r, index[r, c]] = values[r, c]
-        for j, leg in enumerate(arrays.legs):
-            out[f"{q}.{leg}"][at] = dest[:, j]
+    for k, values in enumerate((F[..., 0], F[..., 1], F[..., 2], fn, eps)):
+        legs[at[r], index[r, c], k] = values[r, c]
 
 
 def to_table(blocks: Sequence[Columns], columns: Mapping[str, str]) -> pa.Table:
@@ -168,6 +166,18 @@ def split_extras(extras: dict[str, Any], prefix: str = ""
         elif key not in VOLATILE_EXTRAS or prefix:
             stable[key] = value
     return stable, times
+
+
+_ENCODER = json.JSONEncoder(sort_keys=True, allow_nan=False,
+                            default=lambda v: v.tolist() if hasattr(v, "tolist") else str(v))
+
+
+def to_json(value: dict[str, Any]) -> str:
+    """Extras as sorted JSON: numpy values as lists and numbers, non-finite floats as null."""
+    try:
+        return _ENCODER.encode(value)
+    except ValueError:  # a NaN or an infinity somewhere: the slow, exact way
+        return json.dumps(_jsonable(value), sort_keys=True)
 
 
 def _jsonable(value: Any) -> Any:

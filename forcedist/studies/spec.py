@@ -145,8 +145,7 @@ def _case(entry: Any, base: Path, where: str) -> WalkCase | FolderCase:
     return WalkCase(
         robot=entry["robot"],
         terrain=entry["terrain"],
-        seeds=tuple(_number(s, f"{where}: seeds", int) for s in _list(entry.get("seeds", [0]),
-                                                                        f"{where}: seeds")),
+        seeds=_seeds(entry.get("seeds", [0]), f"{where}: seeds"),
         terrain_params=tuple(sorted(params.items())),
         gaits=tuple(_strings(entry.get("gaits", ["wave"]), f"{where}: gaits")),
         trajectory=str(entry.get("trajectory", "paper")),
@@ -155,6 +154,19 @@ def _case(entry: Any, base: Path, where: str) -> WalkCase | FolderCase:
         events=events,
         grid_dt=None if grid_dt is None else _number(grid_dt, f"{where}: grid_dt", float),
     )
+
+
+def _seeds(value: Any, where: str) -> tuple[int, ...]:
+    """A list of seeds, or ``{ start = A, stop = B }``: seeds A, A+1, ..., B-1."""
+    if isinstance(value, dict):
+        _known(value, {"start", "stop"}, where)
+        start = _number(value.get("start", 0), f"{where}: start", int, minimum=0)
+        stop = _number(value.get("stop"), f"{where}: stop", int, minimum=start + 1)
+        return tuple(range(start, stop))
+    seeds = tuple(_number(s, where, int) for s in _list(value, where))
+    if not seeds:
+        raise SpecError(f"{where}: give at least one seed")
+    return seeds
 
 
 def _formulation(entry: Any, where: str) -> FormulationSpec:

@@ -77,22 +77,25 @@ class Cell:
 
 @dataclass(frozen=True, eq=False)
 class Chunk:
-    """Cells of one case, solved in order by one worker (see the module docstring).
+    """The same cells of one or more cases, solved in order by one worker.
+
+    Its *units* are (case, cell) pairs, cases outer, numbered from 0: the
+    unit of a cell's batch (see the module docstring).
 
     Attributes
     ----------
     isolate
-        Cells to solve one stance at a time (a crash or the time limit hit their batch).
+        Units to solve one stance at a time (a crash or the time limit hit their batch).
     failed
-        ``(cell, stance, reason)``: stances not to solve again (they crashed the
+        ``(unit, stance, reason)``: stances not to solve again (they crashed the
         process or ran past the time limit); their rows are failed rows.
     only
-        ``(cell, stance)``: solve only this stance of this cell (Dask retries).
+        ``(unit, stance)``: solve only this stance of this unit (Dask retries).
     """
 
     index: int
     study: str
-    case: CaseSource
+    cases: tuple[CaseSource, ...]
     cells: tuple[Cell, ...]
     legs: tuple[str, ...]
     column_sets: tuple[str, ...] = ()
@@ -103,15 +106,26 @@ class Chunk:
     attempts: int = 0
 
     @property
+    def units(self) -> list[tuple[CaseSource, Cell]]:
+        return [(case, cell) for case in self.cases for cell in self.cells]
+
+    @property
     def rows(self) -> int:
-        return 1 if self.only else self.case.n * len(self.cells)
+        return 1 if self.only else sum(c.n for c in self.cases) * len(self.cells)
 
     def keys(self) -> list[CellKey]:
-        return [c.key(self.case.name) for c in self.cells]
+        """The dataset keys of the chunk's cells (case x cell)."""
+        return [cell.key(case.name) for case, cell in self.units]
 
     @property
     def columns(self) -> dict[str, str]:
         return schema(self.legs, dict(self.extra))
+
+    @property
+    def name(self) -> str:
+        """For messages: the first case's name, and how many more."""
+        more = f" (+{len(self.cases) - 1} cases)" if len(self.cases) > 1 else ""
+        return f"{self.cases[0].name}{more}"
 
     def retry(self, **changes: Any) -> Chunk:
         """The same chunk, to send again with ``changes`` (one more attempt)."""
@@ -142,16 +156,31 @@ def make_chunks(cases: Sequence[CaseSource], cells: Sequence[Cell],
                 done: Callable[[CellKey], bool], *, study: str, legs: Sequence[str],
                 column_sets: Sequence[str] = (), extra: Iterable[tuple[str, str]] = (),
                 chunk_rows: int = CHUNK_ROWS) -> list[Chunk]:
-    """The chunks of the cells not done: per case, consecutive cells, about ``chunk_rows`` rows."""
-    chunks: list[Chunk] = []
-    extra = tuple(extra)
+    """The chunks of the cells not done, about ``chunk_rows`` rows each.
+
+    Consecutive cases with the same pending cells share a chunk; a case with
+    more rows than ``chunk_rows`` has chunks of its own, of consecutive cells.
+    """
+    groups: list[tuple[list[CaseSource], tuple[Cell, ...]]] = []
     for case in cases:
-        pending = [c for c in cells if not done(c.key(case.name))]
+        pending = tuple(c for c in cells if not done(c.key(case.name)))
+        if not pending:
+            continue
+        rows = case.n * len(pending)
+        last = groups[-1] if groups else None
+        if (last is not None and last[1] == pending and rows <= chunk_rows
+                and sum(c.n for c in last[0]) * len(pending) + rows <= chunk_rows):
+            last[0].append(case)
+            continue
+        if rows <= chunk_rows:
+            groups.append(([case], pending))
+            continue
         size = max(1, chunk_rows // max(1, case.n))
-        for start in range(0, len(pending), size):
-            chunks.append(Chunk(len(chunks), study, case, tuple(pending[start:start + size]),
-                                tuple(legs), tuple(column_sets), extra))
-    return chunks
+        groups.extend(([case], pending[i:i + size]) for i in range(0, len(pending), size))
+        groups.append(([], ()))  # the next case starts a chunk of its own
+    extra = tuple(extra)
+    return [Chunk(i, study, tuple(group), pending, tuple(legs), tuple(column_sets), extra)
+            for i, (group, pending) in enumerate(g for g in groups if g[0])]
 
 
 def reset_caches() -> None:
@@ -178,52 +207,59 @@ def run_chunk(chunk: Chunk, *, heartbeat: Heartbeat | None = None,
     """
     stats = ChunkStats(rows=chunk.rows)
     start = time.perf_counter()
-    error, stances = "", None
-    try:
-        stances = chunk.case.stances()
-    except Exception as exn:  # becomes failed rows, as a failed solve does
-        error = f"the case could not be built: {type(exn).__name__}: {exn}"
-        log.warning("%s: %s", chunk.case.name, error)
-    stats.case_s = time.perf_counter() - start
-    arrays = CaseArrays(chunk.case, chunk.legs, stances)
-    extra = dict(chunk.extra)
     blocks = []
-    for ci, cell in enumerate(chunk.cells):
-        if chunk.only is not None and chunk.only[0] != ci:
+    extra = dict(chunk.extra)
+    unit = 0
+    for case in chunk.cases:
+        if chunk.only is not None and not unit <= chunk.only[0] < unit + len(chunk.cells):
+            unit += len(chunk.cells)
             continue
-        rows = (np.arange(chunk.case.n) if chunk.only is None
-                else np.array([chunk.only[1]], dtype=np.int64))
-        keys = cell_keys(chunk, cell)
-        if stances is None:
-            blocks.append(block(arrays, keys, rows, failed=dict.fromkeys(rows.tolist(), error),
-                                extra=extra))
-            continue
-        failed = {s: reason for c, s, reason in chunk.failed if c == ci}
-        batch = ci not in chunk.isolate and not failed and len(rows) > 1
         tick = time.perf_counter()
-        solved, sols = _solve_cell(ci, cell, stances, rows, batch, failed, heartbeat,
-                                   time_limit_s)
-        stats.solve_s += time.perf_counter() - tick
-        values = (compute_columns(chunk.column_sets, [stances[i] for i in solved], sols,
-                                  cell.variant, chunk.legs)
-                  if chunk.column_sets and sols is not None else None)
-        blocks.append(block(arrays, keys, rows, sols, solved, failed, extra, values))
+        error, stances = "", None
+        try:
+            stances = case.stances()
+        except Exception as exn:  # becomes failed rows, as a failed solve does
+            error = f"the case could not be built: {type(exn).__name__}: {exn}"
+            log.warning("%s: %s", case.name, error)
+        stats.case_s += time.perf_counter() - tick
+        arrays = CaseArrays(case, chunk.legs, stances)
+        for cell in chunk.cells:
+            u, unit = unit, unit + 1
+            if chunk.only is not None and chunk.only[0] != u:
+                continue
+            rows = (np.arange(case.n) if chunk.only is None
+                    else np.array([chunk.only[1]], dtype=np.int64))
+            keys = cell_keys(chunk.study, case, cell)
+            if stances is None:
+                blocks.append(block(arrays, keys, rows,
+                                    failed=dict.fromkeys(rows.tolist(), error), extra=extra))
+                continue
+            failed = {s: reason for c, s, reason in chunk.failed if c == u}
+            batch = u not in chunk.isolate and not failed and len(rows) > 1
+            tick = time.perf_counter()
+            solved, sols = _solve_cell(u, cell, stances, rows, batch, failed, heartbeat,
+                                       time_limit_s)
+            stats.solve_s += time.perf_counter() - tick
+            values = (compute_columns(chunk.column_sets, [stances[i] for i in solved], sols,
+                                      cell.variant, chunk.legs)
+                      if chunk.column_sets and sols is not None else None)
+            blocks.append(block(arrays, keys, rows, sols, solved, failed, extra, values))
     table = to_table(blocks, chunk.columns)
     stats.rows_s = time.perf_counter() - start - stats.case_s - stats.solve_s
     return table, stats
 
 
-def cell_keys(chunk: Chunk, cell: Cell) -> dict[str, Any]:
+def cell_keys(study: str, case: CaseSource, cell: Cell) -> dict[str, Any]:
     """The constant columns of a cell's rows (keys and ``solver_version``)."""
-    v, case = cell.variant, chunk.case
-    return {"study": chunk.study, "case": case.name, "robot": case.robot,
+    v = cell.variant
+    return {"study": study, "case": case.name, "robot": case.robot,
             "terrain": case.terrain, "seed": case.seed, "gait": case.gait,
             "method": v.method, "friction": v.friction, "norm": v.norm, "solver": v.solver,
             "settings": v.settings, "repeat": cell.repeat,
             "solver_version": solver_version(v.solver)}
 
 
-def _solve_cell(ci: int, cell: Cell, stances: Sequence[Stance], rows: np.ndarray,
+def _solve_cell(unit: int, cell: Cell, stances: Sequence[Stance], rows: np.ndarray,
                 batch: bool, failed: dict[int, str], heartbeat: Heartbeat | None,
                 limit: float | None) -> tuple[np.ndarray, Solutions | None]:
     """Solve a cell's stances ``rows``: one batch, or one stance at a time on failure.
@@ -240,7 +276,7 @@ def _solve_cell(ci: int, cell: Cell, stances: Sequence[Stance], rows: np.ndarray
     reset_caches()
     if batch:
         if heartbeat:
-            heartbeat(ci, -1)
+            heartbeat(unit, -1)
         try:
             return rows, _call(lambda: solve(rows.tolist()), limit)
         except TimeLimitExceeded:
@@ -254,7 +290,7 @@ def _solve_cell(ci: int, cell: Cell, stances: Sequence[Stance], rows: np.ndarray
         if i in failed:
             continue
         if heartbeat:
-            heartbeat(ci, i)
+            heartbeat(unit, i)
         try:
             answers.append((i, _call(partial(solve, [i]), limit)[0]))
         except TimeLimitExceeded:

@@ -1,4 +1,4 @@
-"""Chunks: consecutive cells (variant x repeat) of one case, about CHUNK_ROWS rows each."""
+"""Chunks: the same cells (variant x repeat) of consecutive cases, about CHUNK_ROWS rows."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ def test_chunks_hold_consecutive_cells_of_one_case() -> None:
     chunks = make_chunks(cases, CELLS, lambda k: False, study="s", legs=["L1"],
                          chunk_rows=120)
     # case a: 120 // 50 = 2 cells a chunk; case b: 400 > 120, one cell a chunk
-    assert [(c.case.name, len(c.cells)) for c in chunks] == [("a", 2)] * 3 + [("b", 1)] * 6
+    assert [(c.name, len(c.cells)) for c in chunks] == [("a", 2)] * 3 + [("b", 1)] * 6
     assert [c.index for c in chunks] == list(range(9))
     assert [cell for c in chunks[:3] for cell in c.cells] == CELLS
     assert sum(c.rows for c in chunks) == 6 * (50 + 400)
@@ -39,3 +39,19 @@ def test_done_cells_are_left_out() -> None:
         k for k in (c.key("a") for c in CELLS) if k not in done]
     everything = {c.key("a") for c in CELLS}
     assert make_chunks(cases, CELLS, everything.__contains__, study="s", legs=["L1"]) == []
+
+
+def test_small_cases_share_a_chunk() -> None:
+    cases = [_case(name, 10) for name in "abcd"]  # 60 rows a case
+    chunks = make_chunks(cases, CELLS, lambda k: False, study="s", legs=["L1"],
+                         chunk_rows=130)
+    assert [[c.name for c in ch.cases] for ch in chunks] == [["a", "b"], ["c", "d"]]
+    assert chunks[0].rows == 120 and chunks[0].name == "a (+1 cases)"
+    assert [u[0].name for u in chunks[0].units] == ["a"] * 6 + ["b"] * 6
+    assert chunks[0].keys()[6] == ("b", "lp", "pyramid", "", "clarabel", "default", 0)
+    # a case whose pending cells differ (resumed) starts a chunk of its own
+    done = {("b", "closed", "pyramid", "", "", "default", 1)}
+    split = make_chunks(cases, CELLS, done.__contains__, study="s", legs=["L1"],
+                        chunk_rows=130)
+    assert [[c.name for c in ch.cases] for ch in split] == [["a"], ["b"], ["c", "d"]]
+    assert len(split[1].cells) == 5

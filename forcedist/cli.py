@@ -168,7 +168,7 @@ def _add_study(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--time-limit", default=None, metavar="SECONDS",
                    help="per-solve time limit, > 0 (default: the spec's time_limit_s)")
     p.add_argument("--csv", action=argparse.BooleanOptionalAction, default=None,
-                   help="also write results.csv (default: up to 200,000 rows)")
+                   help="also write results.csv (default: for tables of up to 60,000 rows)")
     p.add_argument("--dashboard", action="store_true",
                    help="start the Dask dashboard (--scheduler local, on :8787)")
     p.add_argument("--no-report", action="store_true", help="do not render the report")
@@ -337,12 +337,17 @@ def _add_bench(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--method", action="append", help="only this formulation (repeatable)")
     p.add_argument("--solver", action="append", help="only this route (repeatable)")
     p.add_argument("--friction", action="append", help="friction models (default pyramid, cone)")
+    p.add_argument("--study", nargs="?", const="scale", default=None, metavar="SPEC",
+                   help="benchmark the study runner instead, on SPEC (default: the shipped "
+                        "'scale' spec): rows/s, runner time per row, peak memory")
     return p
 
 
 def _run_bench(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    if args.study is not None:
+        return _run_bench_study(args.study, args.json)
     from forcedist import bench
 
     _out(bench.HEADER + "   (ms)")
@@ -356,6 +361,24 @@ def _run_bench(args: argparse.Namespace) -> int:
         _out(f"  below target: {line}")
     if args.json:
         Path(args.json).write_text(bench.to_json(rows, bench.metadata(args.repeats, args.fresh)))
+    return 0
+
+
+def _run_bench_study(spec: str, json_path: str | None) -> int:
+    from pathlib import Path
+
+    from forcedist import bench_study
+    from forcedist.studies import load_spec
+
+    load_spec(spec)  # a bad spec fails here, before any run
+    _out(f"study runner benchmark: {spec}, modes {', '.join(bench_study.MODES)}, "
+         f"{bench_study.ROUNDS} rounds interleaved (times per row in microseconds)")
+    _out(bench_study.HEADER)
+    runs = bench_study.run(spec, progress=lambda r: _out(bench_study.format_row(r)))
+    for line in bench_study.targets(runs):
+        _out(line)
+    if json_path:
+        Path(json_path).write_text(bench_study.to_json(runs))
     return 0
 
 

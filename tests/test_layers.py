@@ -1,7 +1,7 @@
 """Imports go down the layers (DEVELOPERS.md): never back up.
 
 errors, then model and solvers, then formulations, then robots and solve, then
-studies, bench and cli.  Checked on every module's import statements, including
+studies, bench (and bench_study) and cli.  Checked on every module's import statements, including
 those inside functions.
 """
 
@@ -16,7 +16,7 @@ PACKAGE = Path(__file__).parents[1] / "forcedist"
 #: The package root re-exports layers 0-3 (forcedist.solve, Stance...): the layers above
 #: may import it, those it re-exports may not.
 LAYER = {"errors": 0, "model": 1, "solvers": 1, "formulations": 2, "robots": 3, "solve": 3,
-         "__init__": 3.5, "studies": 4, "bench": 4, "cli": 4, "__main__": 5}
+         "__init__": 3.5, "studies": 4, "bench": 4, "bench_study": 4, "cli": 4, "__main__": 5}
 
 
 def _part(module: str) -> str:
@@ -35,7 +35,8 @@ def _imports(path: Path) -> set[str]:
 
 
 #: Within the top layer the command sees the studies and the benchmark.
-SIDEWAYS = {("cli", "studies"), ("cli", "bench"), ("bench", "studies")}
+SIDEWAYS = {("cli", "studies"), ("cli", "bench"), ("bench", "studies"), ("cli", "bench_study"),
+            ("bench_study", "studies")}
 
 MODULES = sorted(p for p in PACKAGE.rglob("*.py"))
 

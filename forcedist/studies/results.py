@@ -56,8 +56,9 @@ RESULTS_PARQUET = "results.parquet"
 RESULTS_CSV = "results.csv"
 DATASET = "results"
 META = "meta.json"
-#: ``results.csv`` is written by default up to this many rows (``--csv`` / ``--no-csv``).
-CSV_AUTO_ROWS = 200_000
+#: ``results.csv`` is written by default up to this many rows (``--csv`` / ``--no-csv``;
+#: the paper's study, 53,700 rows, has one).
+CSV_AUTO_ROWS = 60_000
 
 _ARROW = {"str": pa.string(), "int64": pa.int64(), "float64": pa.float64(), "bool": pa.bool_()}
 #: The value a column of each dtype takes in a row without it (a failed solve).

@@ -20,11 +20,13 @@ whichever is current.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
 import pyarrow as pa
 from pyarrow.fs import LocalFileSystem
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 KEY_COLUMNS: dict[str, str] = {
     "study": "str", "case": "str", "robot": "str", "terrain": "str", "seed": "int64",

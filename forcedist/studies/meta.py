@@ -80,6 +80,17 @@ def earlier_runs(previous: dict[str, Any]) -> list[dict[str, Any]]:
     return []
 
 
+def read_meta(out: str | Path) -> dict[str, Any]:
+    """A study folder's ``meta.json`` (``{}`` when there is none or it is unreadable)."""
+    import json
+
+    try:
+        meta = json.loads((Path(out) / "meta.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return meta if isinstance(meta, dict) else {}
+
+
 def write_meta(out: Path, meta: dict[str, Any]) -> None:
     """Write ``meta.json`` atomically (temporary file, then rename)."""
     import json

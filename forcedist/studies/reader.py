@@ -17,7 +17,6 @@ reader.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal
@@ -29,7 +28,10 @@ import pyarrow.parquet as pq
 
 from forcedist.errors import InputError
 from forcedist.studies.dataset import committed_parts
-from forcedist.studies.results import DATASET, LOCAL, META, RESULTS_CSV, RESULTS_PARQUET, schema
+from forcedist.studies.meta import read_meta
+from forcedist.studies.results import DATASET, LOCAL, RESULTS_CSV, RESULTS_PARQUET, schema
+
+__all__ = ["load", "read_csv", "read_meta", "sources"]
 
 Lazy = Literal["arrow", "dask"]
 
@@ -139,13 +141,3 @@ def _read_csv(path: Path, columns: Sequence[str] | None,
                         usecols=list(columns) if columns is not None else None,
                         na_values={c: ["", "NaN", "nan"] for c in header if c not in strings})
     return frame.astype({c: t for c, t in types.items() if c in frame.columns})
-
-
-def read_meta(out: str | Path) -> dict[str, Any]:
-    """A study folder's ``meta.json`` (``{}`` when there is none or it is unreadable)."""
-    path = Path(out) / META
-    try:
-        meta = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return {}
-    return meta if isinstance(meta, dict) else {}

@@ -30,9 +30,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
-
-import pandas as pd
+from typing import TYPE_CHECKING, Any
 
 from forcedist.errors import InputError, UnknownNameError
 from forcedist.studies.cases import CaseSource, plan_cases, study_legs
@@ -46,9 +44,8 @@ from forcedist.studies.dataset import (
     open_dataset,
     rewrite,
 )
-from forcedist.studies.meta import run_meta, write_meta
+from forcedist.studies.meta import read_meta, run_meta, write_meta
 from forcedist.studies.progress import Progress
-from forcedist.studies.reader import load, read_meta
 from forcedist.studies.results import (
     CSV_AUTO_ROWS,
     DATASET,
@@ -60,6 +57,9 @@ from forcedist.studies.results import (
 from forcedist.studies.spec import StudySpec, load_spec
 from forcedist.studies.tasks import CHUNK_ROWS, Cell, Chunk, ChunkStats, make_chunks, run_chunk
 from forcedist.studies.variants import Variant, expand
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 log = logging.getLogger(__name__)
 
@@ -84,6 +84,8 @@ class StudyRun:
     @property
     def table(self) -> pd.DataFrame:
         if self._table is None:
+            from forcedist.studies.reader import load
+
             self._table = load(self.out)
         return self._table
 
@@ -228,7 +230,7 @@ def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[
         stats.add(chunk_stats)
         bar.advance(table.num_rows)
 
-    previous = read_meta(outdir)
+    previous = read_meta(outdir)  # pandas-free: the runner's process stays small
     try:
         with bar:
             _execute(chunks, sink, workers, client, limit, spec.plugins)

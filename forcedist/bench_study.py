@@ -78,6 +78,7 @@ class ModeRun:
     rows_s: float
     peak_rss_mb: float
     peak_pss_mb: float
+    phases: dict[str, float] = dataclasses.field(default_factory=dict)
 
     @property
     def rows_per_s(self) -> float:
@@ -151,7 +152,8 @@ def run_mode(spec: str, mode: str, round_: int) -> ModeRun:
     finally:
         shutil.rmtree(folder, ignore_errors=True)
     return ModeRun(mode, round_, stats["rows"], stats["wall_s"], stats["solve_s"],
-                   stats["case_s"], stats["rows_s"], m.peak_rss_mb, m.peak_pss_mb)
+                   stats["case_s"], stats["rows_s"], m.peak_rss_mb, m.peak_pss_mb,
+                   stats["phases"])
 
 
 def run(spec: str = "scale", rounds: int = ROUNDS,
@@ -168,13 +170,17 @@ def run(spec: str = "scale", rounds: int = ROUNDS,
 
 
 HEADER = (f"{'mode':<13} {'round':>5} {'rows':>9} {'wall s':>8} {'rows/s':>8} "
-          f"{'solve us':>9} {'case us':>8} {'runner us':>9} {'RSS MB':>7} {'PSS MB':>7}")
+          f"{'solve us':>9} {'case us':>8} {'runner us':>9} {'RSS MB':>7} {'PSS MB':>7}"
+          "  runner's time: prepare, rows (workers), main's share, compact (us a row)")
 
 
 def format_row(r: ModeRun) -> str:
+    p = r.phases
     return (f"{r.mode:<13} {r.round:>5} {r.rows:>9,} {r.wall_s:>8.1f} {r.rows_per_s:>8,.0f} "
             f"{r.per_row_us(r.solve_s):>9.1f} {r.per_row_us(r.case_s):>8.1f} "
-            f"{r.runner_us:>9.1f} {r.peak_rss_mb:>7.0f} {r.peak_pss_mb:>7.0f}")
+            f"{r.runner_us:>9.1f} {r.peak_rss_mb:>7.0f} {r.peak_pss_mb:>7.0f}  "
+            f"{r.per_row_us(p.get('prepare', 0)):.1f}, {r.per_row_us(r.rows_s):.1f}, "
+            f"{r.per_row_us(p.get('sink', 0)):.1f}, {r.per_row_us(p.get('compact', 0)):.1f}")
 
 
 def targets(runs: Sequence[ModeRun]) -> list[str]:
@@ -213,7 +219,8 @@ def _child(spec: str, out: str, mode: str) -> None:
     wall = time.perf_counter() - start
     s = run.stats
     sys.stdout.write(json.dumps({"rows": run.solved, "wall_s": wall, "solve_s": s.solve_s,
-                                 "case_s": s.case_s, "rows_s": s.rows_s}) + "\n")
+                                 "case_s": s.case_s, "rows_s": s.rows_s,
+                                 "phases": run.phases}) + "\n")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -55,13 +55,14 @@ def check_address(scheduler: str) -> None:
 
 
 def connect(scheduler: str, workers: int, *, dashboard: bool = False,
-            quiet: bool = True, timeout_s: float = CONNECT_TIMEOUT_S) -> tuple[Any, Any]:
+            quiet: bool = True, timeout_s: float | None = None) -> tuple[Any, Any]:
     """A Dask client (and the ``LocalCluster`` it started, or ``None``).
 
     Dask's own logging is kept at ERROR unless ``quiet`` is false; the
     dashboard is started only when asked.
     """
     check_address(scheduler)
+    timeout_s = CONNECT_TIMEOUT_S if timeout_s is None else timeout_s
     import dask
     from dask.distributed import Client, LocalCluster
 

@@ -39,6 +39,9 @@ TableSink = Callable[[Chunk, pa.Table, ChunkStats], None]
 _READY = "ready"
 #: Attempts at a chunk whose worker dies outside any solve (building the case).
 MAX_ATTEMPTS = 3
+#: Chunks in a worker's hands at once: the next one waits in its pipe, so that the
+#: worker does not wait while this process writes the last one's rows.
+PREFETCH = 2
 
 
 def _worker_main(conn: Connection, plugins: Sequence[str]) -> None:
@@ -76,12 +79,12 @@ class _Worker:
         self.process.start()
         child.close()
         self.ready = False
-        self.chunk: Chunk | None = None
+        self.sent: deque[Chunk] = deque()  # in the worker's hands, the first one running
         self.solving: tuple[int, int] | None = None  # (unit, stance) of the solve call
         self.started = 0.0
 
     def send(self, chunk: Chunk) -> None:
-        self.chunk, self.solving = chunk, None
+        self.sent.append(chunk)
         self.conn.send(chunk)
 
     def kill(self) -> None:
@@ -114,9 +117,9 @@ def run_local(chunks: Sequence[Chunk], sink: TableSink, workers: int,
     pending = deque(chunks)
     pool = [_Worker(ctx, plugins) for _ in range(max(1, min(workers, len(chunks))))]
     try:
-        while pending or any(w.chunk is not None for w in pool):
+        while pending or any(w.sent for w in pool):
             for w in pool:
-                if w.ready and w.chunk is None and pending:
+                while w.ready and len(w.sent) < PREFETCH and pending:
                     w.send(pending.popleft())
             now = time.monotonic()
             busy = [w for w in pool if w.solving is not None]
@@ -131,11 +134,11 @@ def run_local(chunks: Sequence[Chunk], sink: TableSink, workers: int,
                 if w.solving is not None and now - w.started > time_limit_s:
                     reason = (f"time limit of {time_limit_s:g} s exceeded; the worker process "
                               "was killed")
-                    log.warning("%s: %s", w.chunk.name if w.chunk else "-", reason)
+                    log.warning("%s: %s", w.sent[0].name if w.sent else "-", reason)
                     pool[i] = _replace(w, ctx, plugins, pending, reason)
     finally:
         for w in pool:
-            if w.process.is_alive() and w.chunk is None and w.ready:
+            if w.process.is_alive() and not w.sent and w.ready:
                 try:
                     w.conn.send(None)
                 except OSError:
@@ -153,8 +156,8 @@ def _collect(w: _Worker, ctx: Any, plugins: Sequence[str], sink: TableSink,
                 w.ready = True
             elif message[0] == "solve":
                 w.solving, w.started = (message[1], message[2]), time.monotonic()
-            elif w.chunk is not None:
-                chunk, w.chunk, w.solving = w.chunk, None, None
+            elif w.sent:
+                chunk, w.solving = w.sent.popleft(), None
                 sink(chunk, message[1], message[2])
     except (EOFError, OSError):
         pass
@@ -164,16 +167,18 @@ def _collect(w: _Worker, ctx: Any, plugins: Sequence[str], sink: TableSink,
     reason = _death(w.process.exitcode)
     if not w.ready:
         raise RuntimeError(f"a study worker process failed to start ({reason})")
-    log.warning("worker died (%s) on %s", reason, w.chunk.name if w.chunk else "-")
+    log.warning("worker died (%s) on %s", reason, w.sent[0].name if w.sent else "-")
     return _replace(w, ctx, plugins, pending, f"the worker process died ({reason}) during "
                                               "the solve")
 
 
 def _replace(w: _Worker, ctx: Any, plugins: Sequence[str], pending: deque[Chunk],
              reason: str) -> _Worker:
-    """Kill ``w``, send its chunk again (marked as the module docstring says); a fresh worker."""
+    """Kill ``w``, send its chunks again (the running one marked as the module docstring
+    says); a fresh worker."""
     w.kill()
-    chunk = w.chunk
+    pending.extendleft(reversed(list(w.sent)[1:]))
+    chunk = w.sent[0] if w.sent else None
     if chunk is not None:
         if w.solving is None:  # outside any solve (building the case): try again
             if chunk.attempts + 1 >= MAX_ATTEMPTS:

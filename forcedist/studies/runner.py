@@ -79,6 +79,9 @@ class StudyRun:
     wall_time_s: float
     completed: bool
     stats: ChunkStats = field(default_factory=ChunkStats)
+    #: Seconds per phase: prepare (spec, scheduler, plan, dataset), run (the chunks),
+    #: sink (this process's share of run: parts, progress), compact.
+    phases: dict[str, float] = field(default_factory=dict)
     _table: pd.DataFrame | None = field(default=None, repr=False)
 
     @property
@@ -225,29 +228,37 @@ def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[
     bar = Progress(total, spec.name, progress, done=total - todo)
     completed = False
 
+    phases = {"sink": 0.0}
+
     def sink(chunk: Chunk, table: Any, chunk_stats: ChunkStats) -> None:
+        tick = time.perf_counter()
         writer.add(table, chunk.keys())
         stats.add(chunk_stats)
         bar.advance(table.num_rows)
+        phases["sink"] += time.perf_counter() - tick
 
     previous = read_meta(outdir)  # pandas-free: the runner's process stays small
+    phases["prepare"] = time.perf_counter() - start
     try:
         with bar:
             _execute(chunks, sink, workers, client, limit, spec.plugins)
             writer.flush()
+            phases["run"] = time.perf_counter() - start - phases["prepare"]
             if chunks or not (outdir / RESULTS_PARQUET).is_file():
                 bar.phase(f"compacting {manifest.rows:,} rows into {RESULTS_PARQUET}")
                 compact(manifest, outdir, columns,
                         csv if csv is not None else manifest.rows <= CSV_AUTO_ROWS)
+            phases["compact"] = time.perf_counter() - start - phases["prepare"] - phases["run"]
             completed = True
     finally:
         writer.flush()  # complete cells received before an interruption are kept
         counts = {"rows": manifest.rows, "skipped": total - todo, "solved": todo,
                   "completed": completed}
+        mode = {**mode, "phases_s": {k: round(v, 3) for k, v in phases.items()}}
         write_meta(outdir, run_meta(spec, cases, mode, counts, time.perf_counter() - start,
                                     previous))
     return StudyRun(outdir, manifest.rows, total, total - todo, todo,
-                    time.perf_counter() - start, completed, stats)
+                    time.perf_counter() - start, completed, stats, phases=phases)
 
 
 def _execute(chunks: Sequence[Chunk], sink: Any, workers: int, client: Any, limit: float,

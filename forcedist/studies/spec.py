@@ -66,6 +66,10 @@ def load_spec(name_or_path: str | Path) -> StudySpec:
     path = find_spec(name_or_path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise SpecError(f"spec {path}: not UTF-8 text (a spec is a TOML file)") from None
+    except OSError as exn:
+        raise SpecError(f"spec {path}: cannot be read ({exn.strerror})") from None
     except tomllib.TOMLDecodeError as exn:
         raise SpecError(f"spec {path}: not valid TOML: {exn}") from exn
     return parse_spec(data, source=path)

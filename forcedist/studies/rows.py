@@ -31,7 +31,18 @@ from forcedist.studies.results import EMPTY, LEG_QUANTITIES, METRIC_COLUMNS, arr
 #: Extras that tell how a worker got the answer, not what it is (see ``build_time_s``).
 VOLATILE_EXTRAS = ("cached",)
 
-Columns = dict[str, np.ndarray]
+
+
+class Const:
+    """A column of one string, ``m`` times (a cell's key columns)."""
+
+    __slots__ = ("m", "value")
+
+    def __init__(self, value: str, m: int) -> None:
+        self.value, self.m = value, m
+
+
+Columns = dict[str, Any]  # column -> numpy array or Const
 
 
 class CaseArrays:
@@ -77,7 +88,8 @@ def block(arrays: CaseArrays, keys: Mapping[str, Any], rows: np.ndarray,
     ``extra_values`` their values for the solved stances.
     """
     m = len(rows)
-    out: Columns = {name: _full(m, value) for name, value in keys.items()}
+    out: Columns = {name: Const(value, m) if isinstance(value, str) else _full(m, value)
+                    for name, value in keys.items()}
     out.update(stance_id=arrays.stance_id[rows], t=arrays.t[rows], event=arrays.event[rows],
                event_leg=arrays.event_leg[rows], n_support=arrays.n_support[rows],
                load=arrays.load[rows])
@@ -137,16 +149,49 @@ def _fill(out: Columns, legs: np.ndarray, at: np.ndarray, arrays: CaseArrays,
 
 
 def to_table(blocks: Sequence[Columns], columns: Mapping[str, str]) -> pa.Table:
-    """Blocks as one Arrow table of the declared schema (column order of ``columns``)."""
+    """Blocks as one Arrow table of the declared schema (column order of ``columns``).
+
+    The arrays are built from their buffers: ``pyarrow.array`` would import pandas,
+    which a worker process has no other use for.
+    """
     schema = arrow_schema(columns)
-    if not blocks:
-        return schema.empty_table()
-    arrays = []
-    for f in schema:
-        parts = [b[f.name] for b in blocks]
-        values = parts[0] if len(parts) == 1 else np.concatenate(parts)
-        arrays.append(pa.array(values, type=f.type))
+    arrays = [_arrow([b[f.name] for b in blocks], f.type) for f in schema]
     return pa.Table.from_arrays(arrays, schema=schema)
+
+
+_NUMPY = {pa.float64(): np.float64, pa.int64(): np.int64, pa.bool_(): np.bool_}
+
+
+def _arrow(parts: Sequence[Any], kind: pa.DataType) -> pa.Array:
+    if pa.types.is_string(kind):
+        return _strings(parts)
+    values = np.concatenate(parts) if parts else np.zeros(0)
+    values = np.ascontiguousarray(values, dtype=_NUMPY[kind])
+    if kind == pa.bool_():
+        bits = np.packbits(values.astype(np.bool_), bitorder="little")
+        return pa.Array.from_buffers(kind, len(values), [None, pa.py_buffer(bits)])
+    return pa.Array.from_buffers(kind, len(values), [None, pa.py_buffer(values)])
+
+
+def _strings(parts: Sequence[Any]) -> pa.Array:
+    """A string array from Const runs and arrays of str, through its offsets and bytes."""
+    lengths, data = [], []
+    for part in parts:
+        if isinstance(part, Const):
+            raw = part.value.encode()
+            lengths.append(np.full(part.m, len(raw), dtype=np.int64))
+            data.append(raw * part.m)
+        else:
+            encoded = [str(v).encode() for v in part]
+            lengths.append(np.fromiter(map(len, encoded), dtype=np.int64, count=len(encoded)))
+            data.append(b"".join(encoded))
+    sizes = np.concatenate(lengths) if lengths else np.zeros(0, dtype=np.int64)
+    offsets = np.zeros(len(sizes) + 1, dtype=np.int64)
+    np.cumsum(sizes, out=offsets[1:])
+    if offsets[-1] >= 2**31:
+        raise ValueError("a string column of more than 2 GB in one chunk")
+    return pa.StringArray.from_buffers(len(sizes), pa.py_buffer(offsets.astype(np.int32)),
+                                       pa.py_buffer(b"".join(data)))
 
 
 def split_extras(extras: dict[str, Any], prefix: str = ""

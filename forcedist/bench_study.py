@@ -14,6 +14,8 @@ tree's memory is sampled from ``/proc`` every :data:`SAMPLE_S` seconds.  Per run
 - runner time per row: the rest of the workers' capacity, ``(W x wall - solve -
   case) / rows`` with W worker processes (1, 2, 2): what the runner itself costs
   (worker start-up, row building, messages, Parquet parts, compaction, waiting);
+  and the same in CPU time, ``(CPU of every process - solve CPU - case CPU) /
+  rows``, which other work on a shared machine does not inflate;
 - peak memory: the largest sum over the process tree of the resident set (RSS)
   and of the proportional set (PSS, shared pages split between processes).
 
@@ -27,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -56,13 +59,15 @@ TARGET_MEMORY_MB = 500.0
 
 @dataclass
 class Measured:
-    """What one command did: wall time (s), peak RSS and PSS of its process tree (MB)."""
+    """What one command did: wall time (s), peak RSS and PSS of its process tree (MB),
+    the CPU time (s) of the command and the descendants it waited for."""
 
     wall_s: float
     peak_rss_mb: float
     peak_pss_mb: float
     returncode: int
     stdout: str = ""
+    cpu_s: float = 0.0
 
 
 @dataclass
@@ -79,6 +84,9 @@ class ModeRun:
     peak_rss_mb: float
     peak_pss_mb: float
     phases: dict[str, float] = dataclasses.field(default_factory=dict)
+    cpu_s: float = 0.0
+    solve_cpu_s: float = 0.0
+    case_cpu_s: float = 0.0
 
     @property
     def rows_per_s(self) -> float:
@@ -91,6 +99,11 @@ class ModeRun:
     def runner_us(self) -> float:
         """The runner's share of the workers' time per row (see the module docstring)."""
         return self.per_row_us(WORKERS[self.mode] * self.wall_s - self.solve_s - self.case_s)
+
+    @property
+    def runner_cpu_us(self) -> float:
+        """The runner's CPU time per row: all processes' CPU but solves and case building."""
+        return self.per_row_us(self.cpu_s - self.solve_cpu_s - self.case_cpu_s)
 
 
 def tree(pid: int) -> list[int]:
@@ -126,6 +139,7 @@ def _kb(path: str, key: str) -> int:
 def measure(argv: Sequence[str], env: dict[str, str] | None = None,
             capture: bool = False) -> Measured:
     """Run a command; its wall time and the peak memory of its process tree."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     proc = subprocess.Popen(list(argv), env=env, text=True,
                             stdout=subprocess.PIPE if capture else None)
@@ -135,9 +149,11 @@ def measure(argv: Sequence[str], env: dict[str, str] | None = None,
         peak_rss = max(peak_rss, sum(_kb(f"/proc/{p}/status", "VmRSS:") for p in pids))
         peak_pss = max(peak_pss, sum(_kb(f"/proc/{p}/smaps_rollup", "Pss:") for p in pids))
         time.sleep(SAMPLE_S)
+    wall = time.perf_counter() - start
     out = proc.stdout.read() if proc.stdout is not None else ""
-    return Measured(time.perf_counter() - start, peak_rss / 1024, peak_pss / 1024,
-                    proc.returncode, out)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    return Measured(wall, peak_rss / 1024, peak_pss / 1024, proc.returncode, out, cpu)
 
 
 def run_mode(spec: str, mode: str, round_: int) -> ModeRun:
@@ -153,7 +169,7 @@ def run_mode(spec: str, mode: str, round_: int) -> ModeRun:
         shutil.rmtree(folder, ignore_errors=True)
     return ModeRun(mode, round_, stats["rows"], stats["wall_s"], stats["solve_s"],
                    stats["case_s"], stats["rows_s"], m.peak_rss_mb, m.peak_pss_mb,
-                   stats["phases"])
+                   stats["phases"], m.cpu_s, stats["solve_cpu_s"], stats["case_cpu_s"])
 
 
 def run(spec: str = "scale", rounds: int = ROUNDS,
@@ -170,15 +186,16 @@ def run(spec: str = "scale", rounds: int = ROUNDS,
 
 
 HEADER = (f"{'mode':<13} {'round':>5} {'rows':>9} {'wall s':>8} {'rows/s':>8} "
-          f"{'solve us':>9} {'case us':>8} {'runner us':>9} {'RSS MB':>7} {'PSS MB':>7}"
-          "  runner's time: prepare, rows (workers), main's share, compact (us a row)")
+          f"{'solve us':>9} {'case us':>8} {'runner us':>9} {'cpu us':>7} {'RSS MB':>7} "
+          f"{'PSS MB':>7}  runner's time: prepare, rows (workers), main's share, compact")
 
 
 def format_row(r: ModeRun) -> str:
     p = r.phases
     return (f"{r.mode:<13} {r.round:>5} {r.rows:>9,} {r.wall_s:>8.1f} {r.rows_per_s:>8,.0f} "
             f"{r.per_row_us(r.solve_s):>9.1f} {r.per_row_us(r.case_s):>8.1f} "
-            f"{r.runner_us:>9.1f} {r.peak_rss_mb:>7.0f} {r.peak_pss_mb:>7.0f}  "
+            f"{r.runner_us:>9.1f} {r.runner_cpu_us:>7.1f} {r.peak_rss_mb:>7.0f} "
+            f"{r.peak_pss_mb:>7.0f}  "
             f"{r.per_row_us(p.get('prepare', 0)):.1f}, {r.per_row_us(r.rows_s):.1f}, "
             f"{r.per_row_us(p.get('sink', 0)):.1f}, {r.per_row_us(p.get('compact', 0)):.1f}")
 
@@ -193,8 +210,9 @@ def targets(runs: Sequence[ModeRun]) -> list[str]:
     lines = []
     for mode, r in best.items():
         ok = r.runner_us <= TARGET_OVERHEAD_US
-        lines.append(f"runner overhead {mode}: {r.runner_us:.1f} us a row "
-                     f"(target <= {TARGET_OVERHEAD_US:g}): {'met' if ok else 'NOT met'}")
+        lines.append(f"runner overhead {mode}: {r.runner_us:.1f} us a row of worker time, "
+                     f"{r.runner_cpu_us:.1f} us of CPU (target <= {TARGET_OVERHEAD_US:g}): "
+                     f"{'met' if ok else 'NOT met'}")
     lines.append(f"--workers 2 vs serial: {speedup:.2f}x (median over rounds; target >= "
                  f"{TARGET_SPEEDUP:g}x): {'met' if speedup >= TARGET_SPEEDUP else 'NOT met'}")
     peak = max(r.peak_pss_mb for r in runs)
@@ -220,6 +238,7 @@ def _child(spec: str, out: str, mode: str) -> None:
     s = run.stats
     sys.stdout.write(json.dumps({"rows": run.solved, "wall_s": wall, "solve_s": s.solve_s,
                                  "case_s": s.case_s, "rows_s": s.rows_s,
+                                 "solve_cpu_s": s.solve_cpu_s, "case_cpu_s": s.case_cpu_s,
                                  "phases": run.phases}) + "\n")
 
 

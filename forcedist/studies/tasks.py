@@ -134,18 +134,22 @@ class Chunk:
 
 @dataclass
 class ChunkStats:
-    """Where a worker's time went on a chunk (s): building the case, solving, making rows."""
+    """Where a worker's time went on a chunk (s): building the case, solving, making rows.
+
+    ``*_cpu_s``: the same in CPU time of the worker process (``time.process_time``),
+    which other work on the machine does not inflate.
+    """
 
     rows: int = 0
     case_s: float = 0.0
     solve_s: float = 0.0
     rows_s: float = 0.0
+    case_cpu_s: float = 0.0
+    solve_cpu_s: float = 0.0
 
     def add(self, other: ChunkStats) -> None:
-        self.rows += other.rows
-        self.case_s += other.case_s
-        self.solve_s += other.solve_s
-        self.rows_s += other.rows_s
+        for f in dataclasses.fields(self):
+            setattr(self, f.name, getattr(self, f.name) + getattr(other, f.name))
 
 
 class TimeLimitExceeded(Exception):
@@ -214,7 +218,7 @@ def run_chunk(chunk: Chunk, *, heartbeat: Heartbeat | None = None,
         if chunk.only is not None and not unit <= chunk.only[0] < unit + len(chunk.cells):
             unit += len(chunk.cells)
             continue
-        tick = time.perf_counter()
+        tick, cpu = time.perf_counter(), time.process_time()
         error, stances = "", None
         try:
             stances = case.stances()
@@ -222,6 +226,7 @@ def run_chunk(chunk: Chunk, *, heartbeat: Heartbeat | None = None,
             error = f"the case could not be built: {type(exn).__name__}: {exn}"
             log.warning("%s: %s", case.name, error)
         stats.case_s += time.perf_counter() - tick
+        stats.case_cpu_s += time.process_time() - cpu
         arrays = CaseArrays(case, chunk.legs, stances)
         for cell in chunk.cells:
             u, unit = unit, unit + 1
@@ -236,10 +241,11 @@ def run_chunk(chunk: Chunk, *, heartbeat: Heartbeat | None = None,
                 continue
             failed = {s: reason for c, s, reason in chunk.failed if c == u}
             batch = u not in chunk.isolate and not failed and len(rows) > 1
-            tick = time.perf_counter()
+            tick, cpu = time.perf_counter(), time.process_time()
             solved, sols = _solve_cell(u, cell, stances, rows, batch, failed, heartbeat,
                                        time_limit_s)
             stats.solve_s += time.perf_counter() - tick
+            stats.solve_cpu_s += time.process_time() - cpu
             values = (compute_columns(chunk.column_sets, [stances[i] for i in solved], sols,
                                       cell.variant, chunk.legs)
                       if chunk.column_sets and sols is not None else None)

@@ -19,6 +19,10 @@ tree's memory is sampled from ``/proc`` every :data:`SAMPLE_S` seconds.  Per run
 - peak memory: the largest sum over the process tree of the resident set (RSS)
   and of the proportional set (PSS, shared pages split between processes).
 
+Each mode also runs the study's first case alone: the runner's cost splits into
+a fixed start-up (imports, worker processes, spec, compaction of nothing) and a
+cost per row, from the two sizes.
+
 ``python -m forcedist.bench_study measure -- COMMAND...`` measures any command
 the same way (wall time, peak RSS and PSS of its process tree), e.g. the whole
 ``forcedist study scale`` with its report.
@@ -72,10 +76,11 @@ class Measured:
 
 @dataclass
 class ModeRun:
-    """One run of the study in one mode."""
+    """One run of the study in one mode (``tiny``: its first case only)."""
 
     mode: str
     round: int
+    tiny: bool
     rows: int
     wall_s: float
     solve_s: float
@@ -103,7 +108,23 @@ class ModeRun:
     @property
     def runner_cpu_us(self) -> float:
         """The runner's CPU time per row: all processes' CPU but solves and case building."""
-        return self.per_row_us(self.cpu_s - self.solve_cpu_s - self.case_cpu_s)
+        return self.per_row_us(self.runner_cpu_s)
+
+    @property
+    def runner_s(self) -> float:
+        return WORKERS[self.mode] * self.wall_s - self.solve_s - self.case_s
+
+    @property
+    def runner_cpu_s(self) -> float:
+        return self.cpu_s - self.solve_cpu_s - self.case_cpu_s
+
+
+def split(full: ModeRun, tiny: ModeRun, cpu: bool = False) -> tuple[float, float]:
+    """The runner's cost as (fixed start-up in s, us per row), from two sizes of one study."""
+    a = full.runner_cpu_s if cpu else full.runner_s
+    b = tiny.runner_cpu_s if cpu else tiny.runner_s
+    per_row = (a - b) / max(1, full.rows - tiny.rows)
+    return b - per_row * tiny.rows, 1e6 * per_row
 
 
 def tree(pid: int) -> list[int]:
@@ -156,43 +177,47 @@ def measure(argv: Sequence[str], env: dict[str, str] | None = None,
     return Measured(wall, peak_rss / 1024, peak_pss / 1024, proc.returncode, out, cpu)
 
 
-def run_mode(spec: str, mode: str, round_: int) -> ModeRun:
+def run_mode(spec: str, mode: str, round_: int, tiny: bool = False) -> ModeRun:
     """Run the study once in ``mode`` from an empty folder (in a child process)."""
     folder = Path(tempfile.mkdtemp(prefix=f"forcedist-bench-{mode}-"))
     try:
         m = measure([sys.executable, "-m", "forcedist.bench_study", "child", spec,
-                     str(folder / "out"), json.dumps(MODES[mode])], capture=True)
+                     str(folder / "out"), json.dumps({**MODES[mode], "tiny": tiny})],
+                    capture=True)
         if m.returncode != 0:
             raise RuntimeError(f"bench --study: the {mode} run failed (exit {m.returncode})")
         stats = json.loads(m.stdout.strip().splitlines()[-1])
     finally:
         shutil.rmtree(folder, ignore_errors=True)
-    return ModeRun(mode, round_, stats["rows"], stats["wall_s"], stats["solve_s"],
+    return ModeRun(mode, round_, tiny, stats["rows"], stats["wall_s"], stats["solve_s"],
                    stats["case_s"], stats["rows_s"], m.peak_rss_mb, m.peak_pss_mb,
                    stats["phases"], m.cpu_s, stats["solve_cpu_s"], stats["case_cpu_s"])
 
 
 def run(spec: str = "scale", rounds: int = ROUNDS,
         progress: Callable[[ModeRun], None] | None = None) -> list[ModeRun]:
-    """Every mode, ``rounds`` times, interleaved."""
+    """Every mode on the study's first case (start-up costs), then on the whole study
+    ``rounds`` times, the modes interleaved."""
     out = []
-    for r in range(rounds):
-        for mode in MODES:
-            result = run_mode(spec, mode, r)
-            out.append(result)
-            if progress:
-                progress(result)
+    plan = [(0, mode, True) for mode in MODES] + [
+        (r, mode, False) for r in range(rounds) for mode in MODES]
+    for r, mode, tiny in plan:
+        result = run_mode(spec, mode, r, tiny)
+        out.append(result)
+        if progress:
+            progress(result)
     return out
 
 
-HEADER = (f"{'mode':<13} {'round':>5} {'rows':>9} {'wall s':>8} {'rows/s':>8} "
+HEADER = (f"{'mode':<22} {'round':>5} {'rows':>9} {'wall s':>8} {'rows/s':>8} "
           f"{'solve us':>9} {'case us':>8} {'runner us':>9} {'cpu us':>7} {'RSS MB':>7} "
           f"{'PSS MB':>7}  runner's time: prepare, rows (workers), main's share, compact")
 
 
 def format_row(r: ModeRun) -> str:
     p = r.phases
-    return (f"{r.mode:<13} {r.round:>5} {r.rows:>9,} {r.wall_s:>8.1f} {r.rows_per_s:>8,.0f} "
+    name = f"{r.mode}{' (1 case)' if r.tiny else ''}"
+    return (f"{name:<22} {r.round:>5} {r.rows:>9,} {r.wall_s:>8.1f} {r.rows_per_s:>8,.0f} "
             f"{r.per_row_us(r.solve_s):>9.1f} {r.per_row_us(r.case_s):>8.1f} "
             f"{r.runner_us:>9.1f} {r.runner_cpu_us:>7.1f} {r.peak_rss_mb:>7.0f} "
             f"{r.peak_pss_mb:>7.0f}  "
@@ -201,24 +226,34 @@ def format_row(r: ModeRun) -> str:
 
 
 def targets(runs: Sequence[ModeRun]) -> list[str]:
-    """The issue's targets, each met or not, from the runs (best round of each mode)."""
-    best = {m: min((r for r in runs if r.mode == m), key=lambda r: r.wall_s) for m in MODES}
-    pairs = [(s.wall_s / w.wall_s) for s, w in zip(
-        [r for r in runs if r.mode == "serial"], [r for r in runs if r.mode == "workers-2"],
-        strict=False)]
-    speedup = sorted(pairs)[len(pairs) // 2] if pairs else float("nan")
+    """The issue's targets, each met or not (best full round of each mode)."""
+    full = [r for r in runs if not r.tiny]
+    best = {m: min((r for r in full if r.mode == m), key=lambda r: r.wall_s) for m in MODES
+            if any(r.mode == m for r in full)}
+    tiny = {r.mode: r for r in runs if r.tiny}
     lines = []
     for mode, r in best.items():
-        ok = r.runner_us <= TARGET_OVERHEAD_US
-        lines.append(f"runner overhead {mode}: {r.runner_us:.1f} us a row of worker time, "
-                     f"{r.runner_cpu_us:.1f} us of CPU (target <= {TARGET_OVERHEAD_US:g}): "
-                     f"{'met' if ok else 'NOT met'}")
+        if mode in tiny:
+            fixed, per_row = split(r, tiny[mode])
+            fixed_cpu, per_row_cpu = split(r, tiny[mode], cpu=True)
+            ok = per_row <= TARGET_OVERHEAD_US
+            lines.append(f"runner overhead {mode}: {per_row:.1f} us a row of worker time "
+                         f"({per_row_cpu:.1f} us of CPU) after a start-up of {fixed:.1f} s "
+                         f"({fixed_cpu:.1f} s CPU); all in, {r.runner_us:.1f} us a row "
+                         f"(target <= {TARGET_OVERHEAD_US:g} a row): "
+                         f"{'met' if ok else 'NOT met'}")
+    pairs = [s.wall_s / w.wall_s for s, w in zip(
+        [r for r in full if r.mode == "serial"], [r for r in full if r.mode == "workers-2"],
+        strict=False)]
+    speedup = sorted(pairs)[len(pairs) // 2] if pairs else float("nan")
     lines.append(f"--workers 2 vs serial: {speedup:.2f}x (median over rounds; target >= "
                  f"{TARGET_SPEEDUP:g}x): {'met' if speedup >= TARGET_SPEEDUP else 'NOT met'}")
-    peak = max(r.peak_pss_mb for r in runs)
-    lines.append(f"peak memory (PSS, process tree, any mode): {peak:.0f} MB (target < "
-                 f"{TARGET_MEMORY_MB:g} MB, report not included): "
-                 f"{'met' if peak < TARGET_MEMORY_MB else 'NOT met'}")
+    for mode in best:
+        rss = max(r.peak_rss_mb for r in full if r.mode == mode)
+        pss = max(r.peak_pss_mb for r in full if r.mode == mode)
+        lines.append(f"peak memory {mode}: RSS {rss:.0f} MB, PSS {pss:.0f} MB, summed over "
+                     f"the process tree (target < {TARGET_MEMORY_MB:g} MB; no report): "
+                     f"{'met' if rss < TARGET_MEMORY_MB else 'NOT met'}")
     return lines
 
 
@@ -230,10 +265,18 @@ def to_json(runs: Sequence[ModeRun]) -> str:
 
 def _child(spec: str, out: str, mode: str) -> None:
     """In the child process: run the study, print its counts and times as one JSON line."""
-    from forcedist.studies import run_study
+    from forcedist.studies import load_spec, run_study
+    from forcedist.studies.entries import WalkCase
 
     start = time.perf_counter()
-    run = run_study(spec, out, progress=False, **json.loads(mode))
+    options = json.loads(mode)
+    study = load_spec(spec)
+    if options.pop("tiny", False):  # the first case only
+        first = study.cases[0]
+        if isinstance(first, WalkCase):
+            first = dataclasses.replace(first, seeds=first.seeds[:1], gaits=first.gaits[:1])
+        study = dataclasses.replace(study, cases=(first,))
+    run = run_study(study, out, progress=False, **options)
     wall = time.perf_counter() - start
     s = run.stats
     sys.stdout.write(json.dumps({"rows": run.solved, "wall_s": wall, "solve_s": s.solve_s,

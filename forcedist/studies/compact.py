@@ -21,7 +21,14 @@ import pyarrow.csv as pcsv
 import pyarrow.parquet as pq
 
 from forcedist.studies.dataset import Manifest, conform
-from forcedist.studies.results import LOCAL, RESULTS_CSV, RESULTS_PARQUET, ROW_KEY, arrow_schema
+from forcedist.studies.results import (
+    LOCAL,
+    RESULTS_CSV,
+    RESULTS_PARQUET,
+    ROW_KEY,
+    arrow_schema,
+    parquet_options,
+)
 
 log = logging.getLogger(__name__)
 
@@ -48,7 +55,7 @@ def compact(manifest: Manifest, out: Path, columns: Mapping[str, str], csv: bool
     written = 0
     with contextlib.ExitStack() as stack:
         writer = stack.enter_context(pq.ParquetWriter(str(tmp_parquet), schema,
-                                                      filesystem=LOCAL))
+                                                      **parquet_options(schema)))
         text = (stack.enter_context(pcsv.CSVWriter(
             stack.enter_context(pa.OSFile(str(tmp_csv), "wb")), schema, write_options=CSV))
             if csv else None)

@@ -36,7 +36,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from forcedist.errors import InputError
-from forcedist.studies.results import EMPTY, LOCAL, arrow_schema
+from forcedist.studies.results import EMPTY, LOCAL, arrow_schema, parquet_options
 
 log = logging.getLogger(__name__)
 
@@ -246,7 +246,7 @@ class DatasetWriter:
 def _write_part(folder: Path, name: str, table: pa.Table) -> None:
     tmp = folder / f".{name}.tmp"
     pq.write_table(table, str(tmp), row_group_size=max(1, table.num_rows),
-                   filesystem=LOCAL)
+                   **parquet_options(table.schema))
     with open(tmp, "rb") as handle:
         os.fsync(handle.fileno())
     os.replace(tmp, folder / name)

@@ -86,6 +86,16 @@ def arrow_schema(columns: Mapping[str, str]) -> pa.Schema:
                       for name, dtype in columns.items()])
 
 
+def parquet_options(schema: pa.Schema) -> dict[str, Any]:
+    """How the parts and ``results.parquet`` are written: dictionary-encoded strings only.
+
+    Floats rarely repeat, and trying a dictionary for every float column took
+    half the writing time (2.0 against 0.9 us a row for the scale spec's rows).
+    """
+    return {"use_dictionary": [f.name for f in schema if pa.types.is_string(f.type)],
+            "filesystem": LOCAL}
+
+
 def comparable(frame: pd.DataFrame) -> pd.DataFrame:
     """The table without its volatile (timing and version) columns."""
     return frame.drop(columns=[c for c in VOLATILE_COLUMNS if c in frame.columns])

@@ -44,7 +44,7 @@ MANIFEST = "manifest.jsonl"
 LOCK = ".lock"
 FORMAT = 1
 #: A part is written once the buffer holds this many rows ...
-PART_ROWS = 20_000
+PART_ROWS = 10_000
 #: ... or this many seconds after the buffer's first row, whichever comes first.
 FLUSH_S = 20.0
 #: The columns that name a cell (with ``case``; ``stance_id`` ranges over the cell).

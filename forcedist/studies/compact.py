@@ -61,10 +61,15 @@ def compact(manifest: Manifest, out: Path, columns: Mapping[str, str], csv: bool
             if csv else None)
         for batch in _batches(sorted(per_case), per_case):
             names = sorted({p for case in batch for p in parts_of[case]})
-            tables = [conform(pq.read_table(manifest.folder / n, filesystem=LOCAL), columns)
-                      for n in names]
+            wanted = set(batch)
+            tables = []
+            for name in names:
+                part = conform(pq.read_table(manifest.folder / name, filesystem=LOCAL), columns)
+                if not {c[0] for c in manifest.parts[name][0]} <= wanted:  # it straddles
+                    part = part.filter(pc.is_in(part.column("case"),
+                                                value_set=pa.array(batch, pa.string())))
+                tables.append(part)
             table = pa.concat_tables(tables) if tables else schema.empty_table()
-            table = table.filter(pc.is_in(table.column("case"), value_set=pa.array(batch)))
             # the row key orders as all key columns do: the others follow from case, stance
             table = table.sort_by([(c, "ascending") for c in ROW_KEY]).cast(schema)
             writer.write_table(table, row_group_size=BATCH_ROWS)

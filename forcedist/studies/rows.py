@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -34,7 +35,7 @@ VOLATILE_EXTRAS = ("cached",)
 
 
 class Const:
-    """A column of one string, ``m`` times (a cell's key columns)."""
+    """A column of one string, ``m`` times (a cell's key columns; a list of them: runs)."""
 
     __slots__ = ("m", "value")
 
@@ -74,25 +75,39 @@ class CaseArrays:
         self.scale = np.array([load_scale(s) for s in stances])
 
 
-def block(arrays: CaseArrays, keys: Mapping[str, Any], rows: np.ndarray,
-          solutions: Solutions | None = None, solved: np.ndarray | None = None,
-          failed: Mapping[int, str] | None = None,
-          extra: Mapping[str, str] | None = None,
-          extra_values: Mapping[str, np.ndarray] | None = None) -> Columns:
-    """The columns of the rows ``rows`` (stance indices, ascending) of one cell.
+@dataclass
+class CellRows:
+    """What one cell contributes to a block: its key columns and answers.
 
-    ``solutions`` holds the answers of the stances ``solved`` (a subset of
-    ``rows``, same order); every other row is a failed row whose reason is
+    ``solutions`` holds the answers of the stances ``solved`` (a subset of the
+    block's rows, same order); every other row is a failed row whose reason is
     ``failed[i]``.  ``keys`` are the cell's constant columns (study, case,
-    robot, ..., repeat, solver_version); ``extra`` the extra columns' dtypes and
-    ``extra_values`` their values for the solved stances.
+    robot, ..., repeat, solver_version); ``extra_values`` the extra columns'
+    values for the solved stances.
     """
-    m = len(rows)
-    out: Columns = {name: Const(value, m) if isinstance(value, str) else _full(m, value)
-                    for name, value in keys.items()}
-    out.update(stance_id=arrays.stance_id[rows], t=arrays.t[rows], event=arrays.event[rows],
-               event_leg=arrays.event_leg[rows], n_support=arrays.n_support[rows],
-               load=arrays.load[rows])
+
+    keys: Mapping[str, Any]
+    solutions: Solutions | None = None
+    solved: np.ndarray | None = None
+    failed: Mapping[int, str] = field(default_factory=dict)
+    extra_values: Mapping[str, np.ndarray] | None = None
+
+
+def case_block(arrays: CaseArrays, rows: np.ndarray, cells: Sequence[CellRows],
+               extra: Mapping[str, str] | None = None) -> Columns:
+    """The columns of the rows ``rows`` (stance indices, ascending) of several cells of
+    one case, cell after cell: every array is allocated once for all of them."""
+    n, k = len(rows), len(cells)
+    m = n * k
+    out: Columns = {}
+    for name, value in cells[0].keys.items():
+        values = [c.keys[name] for c in cells]
+        if isinstance(value, str):
+            out[name] = [Const(v, n) for v in values]
+        else:
+            out[name] = np.repeat(np.asarray(values), n)
+    for name in ("stance_id", "t", "event", "event_leg", "n_support", "load"):
+        out[name] = np.tile(getattr(arrays, name)[rows], k)
     out.update(status=np.full(m, "error", dtype=object), verified=np.zeros(m, dtype=bool),
                objective=np.full(m, math.nan), message=np.full(m, "", dtype=object),
                build_time_s=np.full(m, math.nan), solve_time_s=np.full(m, math.nan),
@@ -101,18 +116,30 @@ def block(arrays: CaseArrays, keys: Mapping[str, Any], rows: np.ndarray,
     out.update({name: np.full(m, math.nan) for name in METRIC_COLUMNS})
     # every per-leg column is a contiguous view of one (m, legs, quantities) array
     legs = np.full((m, len(arrays.legs), len(LEG_QUANTITIES)), math.nan, order="F")
-    out.update({f"{q}.{leg}": legs[:, j, k] for j, leg in enumerate(arrays.legs)
-                for k, q in enumerate(LEG_QUANTITIES)})
+    out.update({f"{q}.{leg}": legs[:, j, i] for j, leg in enumerate(arrays.legs)
+                for i, q in enumerate(LEG_QUANTITIES)})
     for name, dtype in (extra or {}).items():
         out[name] = _full(m, EMPTY[dtype], dtype)
-    for i, reason in (failed or {}).items():
-        out["message"][np.searchsorted(rows, i)] = reason
-    if solutions is not None and solved is not None and len(solved):
-        at = np.searchsorted(rows, solved)
-        _fill(out, legs, at, arrays, solved, solutions)
-        for name, values in (extra_values or {}).items():
-            out[name][at] = values
+    for c, cell in enumerate(cells):
+        offset = c * n
+        for i, reason in cell.failed.items():
+            out["message"][offset + np.searchsorted(rows, i)] = reason
+        if cell.solutions is not None and cell.solved is not None and len(cell.solved):
+            at = offset + np.searchsorted(rows, cell.solved)
+            _fill(out, legs, at, arrays, cell.solved, cell.solutions)
+            for name, column in (cell.extra_values or {}).items():
+                out[name][at] = column
     return out
+
+
+def block(arrays: CaseArrays, keys: Mapping[str, Any], rows: np.ndarray,
+          solutions: Solutions | None = None, solved: np.ndarray | None = None,
+          failed: Mapping[int, str] | None = None,
+          extra: Mapping[str, str] | None = None,
+          extra_values: Mapping[str, np.ndarray] | None = None) -> Columns:
+    """The columns of the rows ``rows`` of one cell (see :class:`CellRows`)."""
+    return case_block(arrays, rows, [CellRows(keys, solutions, solved, dict(failed or {}),
+                                              extra_values)], extra)
 
 
 def _fill(out: Columns, legs: np.ndarray, at: np.ndarray, arrays: CaseArrays,
@@ -165,7 +192,7 @@ _NUMPY = {pa.float64(): np.float64, pa.int64(): np.int64, pa.bool_(): np.bool_}
 def _arrow(parts: Sequence[Any], kind: pa.DataType) -> pa.Array:
     if pa.types.is_string(kind):
         return _strings(parts)
-    values = np.concatenate(parts) if parts else np.zeros(0)
+    values = np.concatenate(parts) if len(parts) != 1 else parts[0]
     values = np.ascontiguousarray(values, dtype=_NUMPY[kind])
     if kind == pa.bool_():
         bits = np.packbits(values.astype(np.bool_), bitorder="little")
@@ -176,7 +203,8 @@ def _arrow(parts: Sequence[Any], kind: pa.DataType) -> pa.Array:
 def _strings(parts: Sequence[Any]) -> pa.Array:
     """A string array from Const runs and arrays of str, through its offsets and bytes."""
     lengths, data = [], []
-    for part in parts:
+    flat = [q for p in parts for q in (p if isinstance(p, list) else (p,))]
+    for part in flat:
         if isinstance(part, Const):
             raw = part.value.encode()
             lengths.append(np.full(part.m, len(raw), dtype=np.int64))

@@ -238,6 +238,15 @@ def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[
         phases["sink"] += time.perf_counter() - tick
 
     previous = read_meta(outdir)  # pandas-free: the runner's process stays small
+
+    def record(completed: bool) -> None:
+        counts = {"rows": manifest.rows, "skipped": total - todo, "solved": todo,
+                  "completed": completed}
+        phased = {**mode, "phases_s": {k: round(v, 3) for k, v in phases.items()}}
+        write_meta(outdir, run_meta(spec, cases, phased, counts, time.perf_counter() - start,
+                                    previous))
+
+    record(False)  # a run killed from now on is still on record, as not completed
     phases["prepare"] = time.perf_counter() - start
     try:
         with bar:
@@ -252,11 +261,7 @@ def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[
             completed = True
     finally:
         writer.flush()  # complete cells received before an interruption are kept
-        counts = {"rows": manifest.rows, "skipped": total - todo, "solved": todo,
-                  "completed": completed}
-        mode = {**mode, "phases_s": {k: round(v, 3) for k, v in phases.items()}}
-        write_meta(outdir, run_meta(spec, cases, mode, counts, time.perf_counter() - start,
-                                    previous))
+        record(completed)
     return StudyRun(outdir, manifest.rows, total, total - todo, todo,
                     time.perf_counter() - start, completed, stats, phases=phases)
 

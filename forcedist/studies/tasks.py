@@ -45,7 +45,7 @@ from forcedist.studies.cases import CaseSource
 from forcedist.studies.columns import compute_columns
 from forcedist.studies.dataset import CellKey
 from forcedist.studies.results import schema
-from forcedist.studies.rows import CaseArrays, block, to_table
+from forcedist.studies.rows import CaseArrays, CellRows, case_block, to_table
 from forcedist.studies.variants import Variant
 
 log = logging.getLogger(__name__)
@@ -228,16 +228,17 @@ def run_chunk(chunk: Chunk, *, heartbeat: Heartbeat | None = None,
         stats.case_s += time.perf_counter() - tick
         stats.case_cpu_s += time.process_time() - cpu
         arrays = CaseArrays(case, chunk.legs, stances)
+        rows = np.arange(case.n)
+        cells = []
         for cell in chunk.cells:
             u, unit = unit, unit + 1
-            if chunk.only is not None and chunk.only[0] != u:
-                continue
-            rows = (np.arange(case.n) if chunk.only is None
-                    else np.array([chunk.only[1]], dtype=np.int64))
+            if chunk.only is not None:
+                if chunk.only[0] != u:
+                    continue
+                rows = np.array([chunk.only[1]], dtype=np.int64)
             keys = cell_keys(chunk.study, case, cell)
             if stances is None:
-                blocks.append(block(arrays, keys, rows,
-                                    failed=dict.fromkeys(rows.tolist(), error), extra=extra))
+                cells.append(CellRows(keys, failed=dict.fromkeys(rows.tolist(), error)))
                 continue
             failed = {s: reason for c, s, reason in chunk.failed if c == u}
             batch = u not in chunk.isolate and not failed and len(rows) > 1
@@ -249,7 +250,9 @@ def run_chunk(chunk: Chunk, *, heartbeat: Heartbeat | None = None,
             values = (compute_columns(chunk.column_sets, [stances[i] for i in solved], sols,
                                       cell.variant, chunk.legs)
                       if chunk.column_sets and sols is not None else None)
-            blocks.append(block(arrays, keys, rows, sols, solved, failed, extra, values))
+            cells.append(CellRows(keys, sols, solved, failed, values))
+        if cells:
+            blocks.append(case_block(arrays, rows, cells, extra))
     table = to_table(blocks, chunk.columns)
     stats.rows_s = time.perf_counter() - start - stats.case_s - stats.solve_s
     return table, stats

@@ -1,9 +1,9 @@
 """The study's progress line: rows done/total, rows/s, elapsed time and a stable ETA.
 
 The rate is measured over a sliding window of the last half of the elapsed
-time (at least :data:`WINDOW_S` seconds), so that chunks arriving in bursts
-at the start do not swing the ETA, while a change of pace (slow cells after
-fast ones) still shows within a minute or two.  On a terminal: a rich bar on
+time (at least :data:`WINDOW_S` seconds), up to the last chunk's arrival, so
+that chunks arriving in bursts do not swing the ETA, while a change of pace
+(slow cells after fast ones) still shows within a minute or two.  On a terminal: a rich bar on
 stderr; otherwise a log line (INFO) every :data:`LOG_EVERY_S` seconds.
 """
 
@@ -45,8 +45,8 @@ class Rate:
         while len(self.samples) > 2 and self.samples[1][0] < now - window:
             self.samples.popleft()
         t0, n0 = self.samples[0]
-        _, n1 = self.samples[-1]
-        return (n1 - n0) / (now - t0) if now > t0 else 0.0
+        t1, n1 = self.samples[-1]  # up to the last arrival: rows come in bursts
+        return (n1 - n0) / (t1 - t0) if t1 > t0 else 0.0
 
 
 class Progress:

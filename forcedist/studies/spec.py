@@ -36,7 +36,7 @@ __all__ = ["NORMS", "PAPER_EVENTS", "SPEC_DIR", "FolderCase", "FormulationSpec",
 SPEC_DIR = Path(__file__).parent / "specs"
 
 _TOP_KEYS = {"name", "description", "repeats", "time_limit_s", "settings", "solvers",
-             "plugins", "cases", "formulations"}
+             "plugins", "columns", "cases", "formulations"}
 _WALK_KEYS = {"robot", "terrain", "seeds", "terrain_params", "gaits", "trajectory",
               "duration", "mu", "events", "grid_dt"}
 _FOLDER_KEYS = {"name", "stances", "robot"}

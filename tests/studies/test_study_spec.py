@@ -91,3 +91,18 @@ def test_shipped_specs_validate() -> None:
         frictions = {v.friction for v in variants if v.method == method}
         assert frictions == {"pyramid", "cone"}, method
         assert len({v.solver for v in variants if v.method == method}) >= 2, method
+
+
+def test_seeds_may_be_a_range(tmp_path: Path) -> None:
+    body = ('[[cases]]\nrobot = "asv"\nterrain = "rough"\nseeds = {{ {} }}\n'
+            '[[formulations]]\nmethod = "equilibrating"\n')
+    spec = tmp_path / "range.toml"
+    spec.write_text(body.format("start = 3, stop = 7"))
+    assert load_spec(spec).cases[0].seeds == (3, 4, 5, 6)  # type: ignore[union-attr]
+    spec.write_text(body.format("start = 3, stop = 3"))
+    with pytest.raises(SpecError, match="stop: must be at least 4"):
+        load_spec(spec)
+    spec.write_text(body.format("first = 3"))
+    with pytest.raises(SpecError, match="unknown key"):
+        load_spec(spec)
+    assert len(load_spec("scale").cases[0].seeds) == 250  # type: ignore[union-attr]

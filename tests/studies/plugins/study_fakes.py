@@ -12,6 +12,8 @@
 - ``study-fake-hang``: an optimiser that sleeps far past any test time limit.
 - ``study-fake-crash``: an optimiser whose "solver" kills its own process
   (SIGKILL), as a native crash would.
+
+And the column set ``study-fake-columns`` (an extra, spec-driven set of columns).
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from forcedist.model.friction import FrictionModel
 from forcedist.model.grasp import grasp_matrix, shift_wrench
 from forcedist.model.stance import Stance
 from forcedist.solvers import solve_cvxpy
+from forcedist.studies.columns import ColumnSet, register_columns
 
 
 @register
@@ -130,3 +133,24 @@ class StudyFakeCrash(_Broken):
 
     def fail(self) -> None:
         os.kill(os.getpid(), signal.SIGKILL)
+
+
+# ----- an extra column set (the spec's ``columns = ["study-fake-columns"]``) ----------
+def _fake_columns(legs: Any) -> dict[str, str]:
+    return {"fake.loaded": "int64", "fake.heaviest": "str", "fake.top_fz": "float64"}
+
+
+def _fake_compute(stances: Any, solutions: Any, variant: Any) -> dict[str, Any]:
+    """Contacts with a positive normal force, the heaviest leg's name, its fz."""
+    loaded, heaviest, top = [], [], []
+    for stance, forces in zip(stances, solutions.forces, strict=True):
+        f = forces[: stance.n]
+        fn = np.einsum("ij,ij->i", f, stance.normals)
+        loaded.append(int((fn > 0).sum()))
+        heaviest.append(stance.names[int(np.argmax(f[:, 2]))])
+        top.append(float(f[:, 2].max()))
+    return {"fake.loaded": np.array(loaded), "fake.heaviest": np.array(heaviest, dtype=object),
+            "fake.top_fz": np.array(top)}
+
+
+register_columns(ColumnSet("study-fake-columns", "test columns", _fake_columns, _fake_compute))

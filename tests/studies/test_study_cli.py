@@ -102,3 +102,20 @@ def test_study_prints_its_progress_phases_and_the_report(tmp_path: Path,
     assert (out / "index.html").is_file() and not (out / "results.csv").exists()
     meta = json.loads((out / "meta.json").read_text())
     assert meta["run"]["completed"] is True and len(meta["runs"]) == 1
+
+
+def test_dask_is_quiet_and_starts_no_dashboard(tmp_path: Path,
+                                               capfd: pytest.CaptureFixture[str]) -> None:
+    from forcedist.studies.dask_ import connect
+
+    client, cluster = connect("local", 1)
+    try:
+        assert "dashboard" not in client.scheduler_info()["services"]
+    finally:
+        client.close()
+        cluster.close()
+    spec = write_spec(tmp_path)
+    assert main(["study", str(spec), "--out", str(tmp_path / "out"), "--scheduler", "local",
+                 "--workers", "1", "--no-report"]) == 0
+    err = capfd.readouterr().err
+    assert "INFO" not in err and "distributed" not in err, err

@@ -70,7 +70,7 @@ class CaseSource:
         """The case's stances, in ``stance_id`` order (a walk's are built, then cached)."""
         if self.walk is None:
             return self.folder
-        key = (self.walk, self.seed, self.gait)
+        key = (self.name, repr(self.walk))  # terrain parameters may hold lists
         if key in _BUILT:
             _BUILT.move_to_end(key)
             return _BUILT[key]
@@ -81,7 +81,7 @@ class CaseSource:
         return stances
 
 
-_BUILT: OrderedDict[tuple[Any, ...], tuple[Stance, ...]] = OrderedDict()
+_BUILT: OrderedDict[tuple[str, str], tuple[Stance, ...]] = OrderedDict()
 
 
 def plan_cases(spec: StudySpec) -> list[CaseSource]:

@@ -186,12 +186,15 @@ def rewrite(manifest: Manifest, keep: Callable[[CellKey], bool],
 
 
 def conform(table: pa.Table, columns: Mapping[str, str]) -> pa.Table:
-    """``table`` with exactly ``columns``: missing ones filled with their empty value."""
+    """``table`` with exactly ``columns``: missing ones (and nulls) filled with the empty value."""
     target = arrow_schema(columns)
     arrays = []
     for f in target:
         if f.name in table.column_names:
-            arrays.append(table.column(f.name).cast(f.type))
+            column = table.column(f.name).cast(f.type)
+            if column.null_count:  # pandas writes NaN as null: the empty value instead
+                column = pc.fill_null(column, pa.scalar(EMPTY[columns[f.name]], f.type))
+            arrays.append(column)
         else:
             arrays.append(pa.array([EMPTY[columns[f.name]]] * table.num_rows, f.type))
     return pa.Table.from_arrays(arrays, schema=target)

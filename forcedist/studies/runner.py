@@ -37,9 +37,13 @@ from forcedist.studies.cases import CaseSource, plan_cases, study_legs
 from forcedist.studies.columns import extra_columns
 from forcedist.studies.compact import compact
 from forcedist.studies.dataset import (
+    CELL_COLUMNS,
+    MANIFEST,
     PART_ROWS,
     DatasetWriter,
     Manifest,
+    cell_mask,
+    conform,
     locked,
     open_dataset,
     rewrite,
@@ -49,6 +53,7 @@ from forcedist.studies.progress import Progress
 from forcedist.studies.results import (
     CSV_AUTO_ROWS,
     DATASET,
+    LOCAL,
     META,
     RESULTS_CSV,
     RESULTS_PARQUET,
@@ -209,7 +214,10 @@ def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[
     extra = extra_columns(spec.columns, legs)
     columns = schema(legs, extra)
     cells = [Cell(v, r) for v in variants for r in range(spec.repeats)]
+    legacy = (outdir / RESULTS_PARQUET).is_file() and not (outdir / DATASET / MANIFEST).is_file()
     manifest = open_dataset(outdir / DATASET, columns)
+    if legacy:
+        _adopt(outdir / RESULTS_PARQUET, manifest, cases, columns)
     _check_digest(outdir, spec, bool(manifest.parts))
     _drop_stale(manifest, cases, cells, columns)
     done = manifest.cells()
@@ -282,6 +290,30 @@ def _execute(chunks: Sequence[Chunk], sink: Any, workers: int, client: Any, limi
         from forcedist.studies.pool import run_local
 
         run_local(chunks, sink, workers, limit, plugins)
+
+
+def _adopt(path: Path, manifest: Manifest, cases: Sequence[CaseSource],
+           columns: dict[str, str]) -> None:
+    """Take the complete cells of a table an earlier forcedist wrote (no dataset) as done."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    try:
+        table = conform(pq.read_table(str(path), filesystem=LOCAL), columns)
+    except (pa.ArrowInvalid, pa.ArrowTypeError, OSError) as exn:
+        log.warning("%s: not read (%s); its rows are solved again", path, exn)
+        return
+    sizes = {c.name: c.n for c in cases}
+    counts = table.group_by(list(CELL_COLUMNS)).aggregate([("stance_id", "count_distinct")])
+    keys = zip(*(counts.column(c).to_pylist() for c in CELL_COLUMNS), strict=True)
+    complete = [k for k, n in zip(keys, counts.column("stance_id_count_distinct").to_pylist(),
+                                  strict=True) if sizes.get(k[0]) == n]
+    if complete:
+        writer = DatasetWriter(manifest, columns, part_rows=len(table) + 1)
+        writer.add(table.filter(cell_mask(table, complete)), complete)
+        writer.flush()
+    log.warning("%s: written by an earlier forcedist; %d rows of %d complete cells taken as "
+                "done", path, manifest.rows, len(complete))
 
 
 def _drop_stale(manifest: Manifest, cases: Sequence[CaseSource], cells: Sequence[Cell],

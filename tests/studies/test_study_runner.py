@@ -204,3 +204,16 @@ def test_cells_the_spec_no_longer_has_are_dropped(serial: tuple[Path, pd.DataFra
     manifest = read_manifest(out / "results")
     assert manifest is not None and manifest.rows == len(expected)
     assert sorted(p.name for p in (out / "results").glob("part-*")) == sorted(manifest.parts)
+
+
+def test_a_table_of_the_earlier_runner_is_taken_over(serial: tuple[Path, pd.DataFrame],
+                                                     tmp_path: Path) -> None:
+    """results.parquet without a dataset: its complete cells are done, the others solved."""
+    spec, table = serial
+    out = tmp_path / "old"
+    out.mkdir()
+    partial = table[~((table.method == "study-fake-lp") & (table.stance_id == 1))]
+    partial.drop(columns=["extras_times"]).to_parquet(out / "results.parquet", index=False)
+    run = run_study(spec, out, progress=False)
+    assert (run.skipped, run.solved) == (SMALL_ROWS - 4, 4)  # two fake-lp cells, 2 rows each
+    pd.testing.assert_frame_equal(comparable(run.table), comparable(table))

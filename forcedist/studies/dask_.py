@@ -70,11 +70,16 @@ def connect(scheduler: str, workers: int, *, dashboard: bool = False,
         for name in ("distributed", "bokeh", "tornado"):
             logging.getLogger(name).setLevel(logging.ERROR)
     if scheduler == "local":
+        # Without a dashboard the scheduler still serves its health routes over HTTP, on
+        # :8787 unless told otherwise: a free port then, and no dashboard on it.
         with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
             cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1,
                                    processes=True,
-                                   dashboard_address=":8787" if dashboard else None,
+                                   dashboard_address=":8787" if dashboard else ":0",
+                                   scheduler_kwargs={"dashboard": dashboard},
                                    silence_logs=logging.ERROR if quiet else logging.INFO)
+        if dashboard:
+            log.warning("dask dashboard: %s", cluster.dashboard_link)
         return Client(cluster), cluster
     try:
         client = Client(scheduler, timeout=f"{timeout_s}s")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -109,8 +110,9 @@ def test_dask_is_quiet_and_starts_no_dashboard(tmp_path: Path,
     from forcedist.studies.dask_ import connect
 
     client, cluster = connect("local", 1)
-    try:
-        assert "dashboard" not in client.scheduler_info()["services"]
+    try:  # no dashboard; the scheduler's health routes on a free port, not on :8787
+        assert client.scheduler_info()["services"].get("dashboard") != 8787
+        assert "distributed.dashboard.scheduler" not in sys.modules
     finally:
         client.close()
         cluster.close()

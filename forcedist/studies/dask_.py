@@ -70,16 +70,16 @@ def connect(scheduler: str, workers: int, *, dashboard: bool = False,
         for name in ("distributed", "bokeh", "tornado"):
             logging.getLogger(name).setLevel(logging.ERROR)
     if scheduler == "local":
+        # Without a dashboard the scheduler still serves its health routes over HTTP, on
+        # :8787 unless told otherwise: a free port then, and no dashboard on it.
         with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
             cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1,
                                    processes=True,
-                                   dashboard_address=":8787" if dashboard else None,
-                                   # without a dashboard the scheduler still serves its
-                                   # health routes: on an ephemeral loopback port, not 8787
-                                   scheduler_kwargs=None if dashboard else {
-                                       "dashboard": False,
-                                       "dashboard_address": "127.0.0.1:0"},
+                                   dashboard_address=":8787" if dashboard else ":0",
+                                   scheduler_kwargs={"dashboard": dashboard},
                                    silence_logs=logging.ERROR if quiet else logging.INFO)
+        if dashboard:
+            log.warning("dask dashboard: %s", cluster.dashboard_link)
         return Client(cluster), cluster
     try:
         client = Client(scheduler, timeout=f"{timeout_s}s")

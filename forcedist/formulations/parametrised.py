@@ -241,6 +241,15 @@ class ConvexFormulation(Formulation):
         """Forget every built problem (and with them their compiled forms and sessions)."""
         self._cache.clear()
 
+    def cold_start(self) -> None:
+        """Forget every kept problem's warm-start state, keep the problems and their
+        compiled forms: the answers that follow do not depend on the solves before
+        (a study cell's rows are the same in any process), and no problem is built or
+        compiled again (about 0.1 s each)."""
+        for built in self._cache.values():
+            for program in built.programs.values():
+                program.cold()
+
     # ----- solving --------------------------------------------------------------
     def solve(self, stance: Stance, friction: FrictionModel, solver: str | None,
               **options: Any) -> Result:

@@ -199,6 +199,14 @@ class Program:
         self._tried = False
         self._views: list[tuple[int, NDArray[np.float64]]] = []
 
+    def cold(self) -> None:
+        """Forget the warm-start state (native sessions, cvxpy's solver cache), keep the
+        compiled forms: the next solve answers as the first one did."""
+        if self._compiled is not None:
+            self._compiled.sessions.clear()
+            self._compiled.options.clear()
+        self.problem._solver_cache = {}
+
     # ----- the two paths ---------------------------------------------------------
     def write_parameters(self) -> None:
         """Copy the values into the cvxpy parameters (for cvxpy routes and compiling)."""

@@ -46,6 +46,8 @@ class CaseSource:
         The spec entry a walk case comes from (its stances are built from it).
     folder
         A folder case's stances (read when the case was planned).
+    columns
+        The case's own extra column sets (beside the spec's).
     """
 
     name: str
@@ -60,6 +62,7 @@ class CaseSource:
     n_support: tuple[int, ...]
     walk: WalkCase | None = None
     folder: tuple[Stance, ...] = ()
+    columns: tuple[str, ...] = ()
 
     @property
     def n(self) -> int:
@@ -119,7 +122,7 @@ def walk_cases(entry: WalkCase) -> list[CaseSource]:
                 times=tuple(float(i.time) for i in instants),
                 events=tuple(str(i.event) for i in instants),
                 event_legs=tuple(str(i.leg or "") for i in instants),
-                n_support=counts, walk=entry))
+                n_support=counts, walk=entry, columns=entry.columns))
     return out
 
 
@@ -163,7 +166,7 @@ def folder_case(entry: FolderCase) -> CaseSource:
         legs=tuple(legs), times=tuple(float(it.get("time", i)) for i, it in enumerate(items)),
         events=tuple(str(it.get("event", "file")) for it in items),
         event_legs=tuple(str(it.get("leg") or "") for it in items),
-        n_support=tuple(s.n for s in stances), folder=tuple(stances))
+        n_support=tuple(s.n for s in stances), folder=tuple(stances), columns=entry.columns)
 
 
 def _read_index(folder: Path) -> list[dict[str, Any]] | None:

@@ -18,6 +18,7 @@ its own::
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -54,6 +55,16 @@ class ColumnSet:
 
 _REGISTRY: dict[str, ColumnSet] = {}
 
+#: Column sets forcedist ships, by name: the module that registers each, imported when
+#: the set is first looked up (so that a worker imports the regions only if it uses them).
+BUILTIN = {"region": "forcedist.studies.region_columns"}
+
+
+def _builtins() -> None:
+    for name, module in BUILTIN.items():
+        if name not in _REGISTRY:
+            importlib.import_module(module)
+
 
 def register_columns(column_set: ColumnSet) -> ColumnSet:
     """Register (or replace) a column set under its name."""
@@ -62,7 +73,8 @@ def register_columns(column_set: ColumnSet) -> ColumnSet:
 
 
 def column_set_names() -> list[str]:
-    """Names of the registered column sets."""
+    """Names of the registered column sets (forcedist's own included)."""
+    _builtins()
     return sorted(_REGISTRY)
 
 
@@ -74,6 +86,8 @@ def get_column_set(name: str) -> ColumnSet:
     UnknownNameError
         Naming the registered sets.
     """
+    if name in BUILTIN and name not in _REGISTRY:
+        _builtins()
     try:
         return _REGISTRY[name]
     except KeyError:

@@ -38,6 +38,7 @@ class WalkCase:
     mu: float = 0.4
     events: tuple[str, ...] = PAPER_EVENTS
     grid_dt: float | None = None
+    columns: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -47,6 +48,7 @@ class FolderCase:
     name: str
     path: Path
     robot: str = ""
+    columns: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -77,7 +79,8 @@ class StudySpec:
         register formulations that live outside forcedist).
     columns
         Extra column sets of the results table, by name
-        (:mod:`forcedist.studies.columns`).
+        (:mod:`forcedist.studies.columns`), for every case; a case may add its own
+        (its ``columns`` key), filled on its rows only.
     digest
         SHA-256 of the spec's canonical JSON form (comments and layout aside).
     """
@@ -94,6 +97,14 @@ class StudySpec:
     columns: tuple[str, ...] = ()
     source: Path | None = None
     digest: str = ""
+
+    @property
+    def all_columns(self) -> tuple[str, ...]:
+        """The column sets of the table: the spec's, then the cases' own, without repeats."""
+        names = dict.fromkeys(self.columns)
+        for case in self.cases:
+            names.update(dict.fromkeys(case.columns))
+        return tuple(names)
 
     @property
     def methods(self) -> list[str]:

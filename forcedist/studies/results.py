@@ -38,7 +38,11 @@ METRIC_COLUMNS = ("max_force", "sum_force", "max_friction_ratio", "min_normal_fo
                   "force_residual", "moment_residual")
 VALUE_COLUMNS: dict[str, str] = {
     "load": "float64", "status": "str", "verified": "bool", "objective": "float64",
-    "message": "str", **dict.fromkeys(METRIC_COLUMNS, "float64"),
+    "message": "str",
+    # The route that answered: the variant's solver, or the one forcedist chose (solver
+    # "default") or fell back to (its reliable route, extras["asked"]); "" for closed forms.
+    "route": "str",
+    **dict.fromkeys(METRIC_COLUMNS, "float64"),
     "build_time_s": "float64", "solve_time_s": "float64", "solver_version": "str",
     "extras": "str",
     # The timings found inside extras (e.g. the tie-break's solve time), JSON by dotted

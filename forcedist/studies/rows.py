@@ -110,6 +110,7 @@ def case_block(arrays: CaseArrays, rows: np.ndarray, cells: Sequence[CellRows],
         out[name] = np.tile(getattr(arrays, name)[rows], k)
     out.update(status=np.full(m, "error", dtype=object), verified=np.zeros(m, dtype=bool),
                objective=np.full(m, math.nan), message=np.full(m, "", dtype=object),
+               route=np.full(m, "", dtype=object),
                build_time_s=np.full(m, math.nan), solve_time_s=np.full(m, math.nan),
                extras=np.full(m, "{}", dtype=object),
                extras_times=np.full(m, "{}", dtype=object))
@@ -146,6 +147,7 @@ def _fill(out: Columns, legs: np.ndarray, at: np.ndarray, arrays: CaseArrays,
           solved: np.ndarray, sols: Solutions) -> None:
     out["status"][at] = sols.status.astype(object)
     out["verified"][at] = sols.verified
+    out["route"][at] = sols.solver.astype(object)
     out["objective"][at] = _finite(sols.objective)
     if len(sols.messages):
         out["message"][at] = [m or "" for m in sols.messages]

@@ -211,7 +211,7 @@ def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[
          limit: float, progress: bool | None, csv: bool | None, chunk_rows: int,
          part_rows: int, start: float, mode: dict[str, Any]) -> StudyRun:
     legs = study_legs(cases)
-    extra = extra_columns(spec.columns, legs)
+    extra = extra_columns(spec.all_columns, legs)
     columns = schema(legs, extra)
     cells = [Cell(v, r) for v in variants for r in range(spec.repeats)]
     legacy = (outdir / RESULTS_PARQUET).is_file() and not (outdir / DATASET / MANIFEST).is_file()

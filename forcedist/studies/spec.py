@@ -38,8 +38,8 @@ SPEC_DIR = Path(__file__).parent / "specs"
 _TOP_KEYS = {"name", "description", "repeats", "time_limit_s", "settings", "solvers",
              "plugins", "columns", "cases", "formulations"}
 _WALK_KEYS = {"robot", "terrain", "seeds", "terrain_params", "gaits", "trajectory",
-              "duration", "mu", "events", "grid_dt"}
-_FOLDER_KEYS = {"name", "stances", "robot"}
+              "duration", "mu", "events", "grid_dt", "columns"}
+_FOLDER_KEYS = {"name", "stances", "robot", "columns"}
 _FORMULATION_KEYS = {"method", "friction", "norms", "options", "solvers"}
 
 
@@ -97,7 +97,8 @@ def parse_spec(data: dict[str, Any], source: Path | None = None) -> StudySpec:
         formulations=tuple(
             _formulation(f, f"{where}: formulations[{i}]") for i, f in enumerate(formulations)
         ),
-        solvers=("all",) if solvers == "all" else tuple(_strings(solvers, f"{where}: solvers")),
+        solvers=(solvers,) if solvers in ("all", "default") else tuple(
+            _strings(solvers, f"{where}: solvers")),
         settings=tuple(_strings(data.get("settings", ["default"]), f"{where}: settings")),
         repeats=_number(data.get("repeats", 1), f"{where}: repeats", int, minimum=1),
         time_limit_s=_number(data.get("time_limit_s", 60.0), f"{where}: time_limit_s", float),
@@ -130,7 +131,8 @@ def _case(entry: Any, base: Path, where: str) -> WalkCase | FolderCase:
         path = path if path.is_absolute() else base / path
         if not path.is_dir():
             raise SpecError(f"{where}: stance folder {str(path)!r} does not exist")
-        return FolderCase(str(entry.get("name", path.name)), path, str(entry.get("robot", "")))
+        return FolderCase(str(entry.get("name", path.name)), path, str(entry.get("robot", "")),
+                          _column_sets(entry.get("columns", []), f"{where}: columns"))
     _known(entry, _WALK_KEYS, where)
     for key in ("robot", "terrain"):
         if not isinstance(entry.get(key), str):
@@ -157,6 +159,7 @@ def _case(entry: Any, base: Path, where: str) -> WalkCase | FolderCase:
         mu=_number(entry.get("mu", 0.4), f"{where}: mu", float),
         events=events,
         grid_dt=None if grid_dt is None else _number(grid_dt, f"{where}: grid_dt", float),
+        columns=_column_sets(entry.get("columns", []), f"{where}: columns"),
     )
 
 

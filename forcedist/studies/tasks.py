@@ -46,7 +46,7 @@ from forcedist.studies.columns import compute_columns
 from forcedist.studies.dataset import CellKey
 from forcedist.studies.results import schema
 from forcedist.studies.rows import CaseArrays, CellRows, case_block, to_table
-from forcedist.studies.variants import Variant
+from forcedist.studies.variants import DEFAULT_SOLVER, Variant
 
 log = logging.getLogger(__name__)
 T = TypeVar("T")
@@ -188,11 +188,15 @@ def make_chunks(cases: Sequence[CaseSource], cells: Sequence[Cell],
 
 
 def reset_caches() -> None:
-    """Forget every formulation's cached problems (the start of a cell)."""
+    """The start of a cell: every formulation forgets its warm starts (its problems and
+    their compiled forms are kept where it can), so that a cell's rows do not depend on
+    the cells solved before it in the process."""
     for name in method_names():
-        clear = getattr(get_formulation(name), "clear_cache", None)
-        if callable(clear):
-            clear()
+        formulation = get_formulation(name)
+        reset = getattr(formulation, "cold_start", None) or getattr(formulation,
+                                                                     "clear_cache", None)
+        if callable(reset):
+            reset()
 
 
 def run_chunk(chunk: Chunk, *, heartbeat: Heartbeat | None = None,
@@ -247,9 +251,11 @@ def run_chunk(chunk: Chunk, *, heartbeat: Heartbeat | None = None,
                                        time_limit_s)
             stats.solve_s += time.perf_counter() - tick
             stats.solve_cpu_s += time.process_time() - cpu
-            values = (compute_columns(chunk.column_sets, [stances[i] for i in solved], sols,
+            sets = (*chunk.column_sets, *(c for c in case.columns
+                                          if c not in chunk.column_sets))
+            values = (compute_columns(sets, [stances[i] for i in solved], sols,
                                       cell.variant, chunk.legs)
-                      if chunk.column_sets and sols is not None else None)
+                      if sets and sols is not None else None)
             cells.append(CellRows(keys, sols, solved, failed, values))
         if cells:
             blocks.append(case_block(arrays, rows, cells, extra))
@@ -280,7 +286,7 @@ def _solve_cell(unit: int, cell: Cell, stances: Sequence[Stance], rows: np.ndarr
 
     def solve(indices: Sequence[int]) -> Solutions:
         return solve_many([stances[i] for i in indices], v.method, friction=v.friction,
-                          solver=v.solver or None, **v.solve_options())
+                          solver=v.route, **v.solve_options())
 
     reset_caches()
     if batch:
@@ -342,9 +348,17 @@ def _call(fn: Callable[[], T], limit: float | None) -> T:
 
 @cache
 def solver_version(route: str) -> str:
-    """Version of the back-end behind a solver route (``""`` for closed forms)."""
+    """Version of the back-end behind a solver route (``""`` for closed forms).
+
+    Solver ``"default"`` (the routes forcedist chooses by problem size) gives
+    forcedist's own version: the ``route`` column names the back-end of each row.
+    """
     if not route:
         return ""
+    if route == DEFAULT_SOLVER:
+        from forcedist import __version__
+
+        return f"forcedist {__version__}"
     try:
         from forcedist.solvers import get_route
 

@@ -20,6 +20,9 @@ from forcedist.studies.entries import FolderCase, FormulationSpec, SpecError, St
 
 #: The option a formulation takes its settings profile by, when it has one.
 PROFILE_OPTION = "profile"
+#: The solver name of a spec that means "forcedist's default route for the problem"
+#: (chosen by problem class and size, e.g. native DAQP for small LPs; docs/solvers.md).
+DEFAULT_SOLVER = "default"
 
 
 @dataclass(frozen=True)
@@ -32,6 +35,12 @@ class Variant:
     solver: str
     settings: str
     options: tuple[tuple[str, Any], ...] = ()
+
+    @property
+    def route(self) -> str | None:
+        """The ``solver`` argument of :func:`forcedist.solve_many`: ``None`` for closed
+        forms and for :data:`DEFAULT_SOLVER` (forcedist chooses)."""
+        return None if self.solver in ("", DEFAULT_SOLVER) else self.solver
 
     def solve_options(self) -> dict[str, Any]:
         """Keyword options for :func:`forcedist.solve` (norm and profile included)."""
@@ -65,7 +74,8 @@ def expand_formulation(
             if formulation.optimiser:
                 options = dict(entry.options, **({"norm": norm} if norm else {}))
                 capable = capable_solvers(problem_class(formulation, model, options))
-                routes = capable if wanted == ("all",) else [s for s in wanted if s in capable]
+                routes = capable if wanted == ("all",) else [
+                    s for s in wanted if s in capable or s == DEFAULT_SOLVER]
             for solver in routes:
                 for profile in settings if solver else ("default",):
                     out.append(Variant(entry.method, model.name, norm, solver, profile,
@@ -90,13 +100,13 @@ def problem_class(formulation: Formulation, friction: FrictionModel,
 def check_spec(spec: StudySpec, where: str) -> None:
     """Check every name of the spec; raise :class:`SpecError` naming the first bad one."""
     for route in spec.solvers:
-        if route != "all":
+        if route not in ("all", DEFAULT_SOLVER):
             _check(lambda r=route: get_route(r), where)
     for i, entry in enumerate(spec.formulations):
         here = f"{where}: formulations[{i}] ({entry.method})"
         formulation = _check(lambda e=entry: get_formulation(e.method), here)
         for route in entry.solvers or ():
-            if route != "all":
+            if route not in ("all", DEFAULT_SOLVER):
                 _check(lambda r=route: get_route(r), here)
         for friction in entry.frictions:
             _check(lambda f=friction: get_friction(f), here)

@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from forcedist import Stance
 
@@ -70,3 +71,42 @@ def write_spec(tmp: Path, body: str = SMALL_FORMULATIONS, *, name: str = "small"
         encoding="utf-8",
     )
     return path
+
+
+#: Two runs of one spec agree to this relative precision: a cell that a killed run left
+#: in flight is solved again one stance at a time (isolated), where the first run warm-
+#: started each stance from the one before, and the last bits of the answers differ.
+SAME_RTOL = 1e-12
+#: ... and to this absolute precision for numbers near zero (a certificate's gap of 2e-17
+#: against one of 2e-16: both are rounding).
+SAME_ATOL = 1e-14
+
+
+def _close(a: object, b: object, path: str) -> None:
+    if isinstance(a, dict) and isinstance(b, dict):
+        assert a.keys() == b.keys(), f"{path}: keys {sorted(a)} != {sorted(b)}"
+        for key in a:
+            _close(a[key], b[key], f"{path}.{key}")
+    elif isinstance(a, list) and isinstance(b, list):
+        assert len(a) == len(b), f"{path}: lengths {len(a)} != {len(b)}"
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _close(x, y, f"{path}[{i}]")
+    elif isinstance(a, float) and isinstance(b, float | int) and not isinstance(b, bool):
+        assert abs(a - b) <= SAME_RTOL * max(abs(a), abs(b)) + SAME_ATOL, f"{path}: {a} != {b}"
+    else:
+        assert a == b, f"{path}: {a!r} != {b!r}"
+
+
+def assert_same_rows(left: pd.DataFrame, right: pd.DataFrame) -> None:
+    """Two results tables are the same, timing and versions aside: every column equal,
+    floats (and the numbers inside ``extras``) to :data:`SAME_RTOL` relative
+    and :data:`SAME_ATOL` absolute."""
+    import json
+
+    from forcedist.studies.results import comparable
+
+    a, b = comparable(left), comparable(right)
+    pd.testing.assert_frame_equal(a.drop(columns="extras"), b.drop(columns="extras"),
+                                  check_exact=False, rtol=SAME_RTOL, atol=SAME_ATOL)
+    for i, (x, y) in enumerate(zip(a.extras, b.extras, strict=True)):
+        _close(json.loads(x), json.loads(y), f"row {i} extras")

@@ -24,11 +24,10 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from studies.study_helpers import SMALL_ROWS, write_spec
+from studies.study_helpers import SMALL_ROWS, assert_same_rows, write_spec
 
 from forcedist.studies import ROW_KEY, load, run_study
 from forcedist.studies.dataset import read_manifest
-from forcedist.studies.results import comparable
 
 pytestmark = pytest.mark.timeout(240)
 DASK = shutil.which("dask", path=str(Path(sys.executable).parent)) or shutil.which("dask")
@@ -122,7 +121,7 @@ def test_the_cluster_gives_the_serial_rows(cluster: Cluster, serial: tuple[Path,
     spec, table = serial
     run = run_study(spec, tmp_path / "out", scheduler=cluster.address, progress=False)
     assert run.solved == SMALL_ROWS
-    pd.testing.assert_frame_equal(comparable(run.table), comparable(table))
+    assert_same_rows(run.table, table)
 
 
 def test_killing_the_client_and_resuming_loses_nothing(cluster: Cluster,
@@ -143,7 +142,7 @@ def test_killing_the_client_and_resuming_loses_nothing(cluster: Cluster,
     assert not load(out).duplicated(list(ROW_KEY)).any()
     run = run_study(spec, out, scheduler=cluster.address, progress=False)
     assert run.skipped == done.rows and run.skipped + run.solved == SMALL_ROWS
-    pd.testing.assert_frame_equal(comparable(run.table), comparable(table))
+    assert_same_rows(run.table, table)
 
 
 def test_killing_a_worker_mid_run_loses_nothing(cluster: Cluster,
@@ -172,4 +171,4 @@ def test_killing_a_worker_mid_run_loses_nothing(cluster: Cluster,
     assert "error" not in result, result.get("error")
     run = result["run"]
     assert run.solved == SMALL_ROWS  # type: ignore[attr-defined]
-    pd.testing.assert_frame_equal(comparable(run.table), comparable(table))  # type: ignore[attr-defined]
+    assert_same_rows(run.table, table)  # type: ignore[attr-defined]

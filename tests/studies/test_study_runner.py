@@ -13,14 +13,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from studies.study_helpers import SMALL_FORMULATIONS, SMALL_ROWS, write_spec
+from studies.study_helpers import SMALL_FORMULATIONS, SMALL_ROWS, assert_same_rows, write_spec
 
 import forcedist
 from forcedist.errors import InputError
 from forcedist.studies import load, run_study
 from forcedist.studies.dataset import read_manifest
 from forcedist.studies.reader import read_csv
-from forcedist.studies.results import KEY_COLUMNS, ROW_KEY, comparable, schema
+from forcedist.studies.results import KEY_COLUMNS, ROW_KEY, schema
 
 LEGS = ["L1", "R1", "L2", "L3", "R3"]
 
@@ -164,7 +164,7 @@ def test_killed_run_resumes_to_the_same_table(serial: tuple[Path, pd.DataFrame],
     assert not partial.duplicated(list(ROW_KEY)).any()
     run = run_study(spec, out, progress=False)
     assert (run.skipped, run.solved) == (saved.rows, SMALL_ROWS - saved.rows)
-    pd.testing.assert_frame_equal(comparable(run.table), comparable(table))
+    assert_same_rows(run.table, table)
     warm = run.table[run.table.method == "study-fake-warm"]
     load0 = warm.load.iloc[0]
     assert [json.loads(e)["warm_from"] for e in warm.extras] == [None, None, load0, load0]
@@ -177,7 +177,7 @@ def test_parallel_runs_give_the_serial_table(serial: tuple[Path, pd.DataFrame],
     spec, table = serial
     run = run_study(spec, tmp_path / "out", progress=False, **mode)
     assert run.solved == SMALL_ROWS
-    pd.testing.assert_frame_equal(comparable(run.table), comparable(table))
+    assert_same_rows(run.table, table)
 
 
 def test_a_filtered_run_gives_the_rows_of_the_full_run(serial: tuple[Path, pd.DataFrame],
@@ -186,7 +186,7 @@ def test_a_filtered_run_gives_the_rows_of_the_full_run(serial: tuple[Path, pd.Da
     run = run_study(spec, tmp_path / "out", only_solvers=["highs"], progress=False)
     assert set(run.table.solver) == {"highs"} and run.solved == 6
     expected = table[table.solver == "highs"].reset_index(drop=True)
-    pd.testing.assert_frame_equal(comparable(run.table), comparable(expected))
+    assert_same_rows(run.table, expected)
 
 
 def test_cells_the_spec_no_longer_has_are_dropped(serial: tuple[Path, pd.DataFrame],
@@ -200,7 +200,7 @@ def test_cells_the_spec_no_longer_has_are_dropped(serial: tuple[Path, pd.DataFra
     assert run.skipped == 2 and set(run.table.method) == {
         "equilibrating", "min-max-force", "study-fake-warm"}
     expected = table[table.method != "study-fake-lp"].reset_index(drop=True)
-    pd.testing.assert_frame_equal(comparable(run.table), comparable(expected))
+    assert_same_rows(run.table, expected)
     manifest = read_manifest(out / "results")
     assert manifest is not None and manifest.rows == len(expected)
     assert sorted(p.name for p in (out / "results").glob("part-*")) == sorted(manifest.parts)
@@ -216,4 +216,40 @@ def test_a_table_of_the_earlier_runner_is_taken_over(serial: tuple[Path, pd.Data
     partial.drop(columns=["extras_times"]).to_parquet(out / "results.parquet", index=False)
     run = run_study(spec, out, progress=False)
     assert (run.skipped, run.solved) == (SMALL_ROWS - 4, 4)  # two fake-lp cells, 2 rows each
-    pd.testing.assert_frame_equal(comparable(run.table), comparable(table))
+    assert_same_rows(run.table, table)
+
+
+DEFAULT_ROUTES = """
+[[formulations]]
+method = "min-max-force"
+friction = ["pyramid", "cone"]
+
+[[formulations]]
+method = "equilibrating"
+"""
+
+
+def test_solver_default_takes_forcedist_s_route_and_names_it(tmp_path: Path) -> None:
+    """``solvers = "default"``: one variant per friction model, solved as forcedist.solve
+    with no solver solves it (the same forces to 1e-9 of the load, the tie-break on), the
+    answering route in the ``route`` column; closed forms keep solver and route ""."""
+    spec = write_spec(tmp_path, DEFAULT_ROUTES, name="defaults")
+    spec.write_text(spec.read_text().replace('solvers = ["clarabel", "highs"]',
+                                             'solvers = "default"'))
+    table = run_study(spec, tmp_path / "out", workers=0, progress=False).table
+    assert len(table) == 2 * 3
+    mmf = table[table.method == "min-max-force"]
+    assert set(mmf.solver) == {"default"} and (mmf.status == "optimal").all()
+    closed = table[table.method == "equilibrating"]
+    assert (closed.solver == "").all() and (closed.route == "").all()
+    for _, row in mmf.iterrows():
+        stance = forcedist.Stance.from_json(spec.parent / "stances"
+                                            / f"stance-{row.stance_id}.json")
+        sol = forcedist.solve(stance, "min-max-force", friction=row.friction)
+        # a batch's LPs run on the working sets of native:highs's vertices, a lone
+        # stance on native:daqp: the route differs, the tie-broken forces do not
+        assert row.route.startswith("native:") and sol.solver.startswith("native:")
+        legs = [f"{q}.{name}" for name in stance.names for q in ("fx", "fy", "fz")]
+        np.testing.assert_allclose(row[legs].to_numpy(float), sol.forces.reshape(-1),
+                                   atol=1e-9 * stance.load)
+    assert row.solver_version == f"forcedist {forcedist.__version__}"

@@ -128,6 +128,7 @@ class Feasibility(MarginFormulation):
         if opts.get("tie_break") and run.objective is not None:
             self.break_tie(built, scale, result, run.objective, ask, problem_class, opts,
                            settings)
+            result.objective = 0.0  # Phase I: any feasible force set; no objective
         return result
 
     def force_closure_forces(self, built: Built, scale: Scaling, result: Result, ask: Ask,

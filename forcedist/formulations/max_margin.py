@@ -136,6 +136,8 @@ def margin_verdict(stance: Stance, friction: FrictionModel, run: Run,
         reference.objective if reference is not None and reference.status == "optimal"
         else run.objective)
     margin_N = None if optimum is None else optimum * scale.force
+    if run.status == "optimal" and not run.native and lower is not None:
+        margin_N = lower  # a route without a certificate: its forces' own margin
     if lower is not None and lower > tol:
         return MarginVerdict("stable", margin_N, lower, upper, proof="primal")
     if upper is not None and upper + error < -tol:
@@ -203,6 +205,8 @@ class MaxMargin(MarginFormulation):
                                    settings)
         if result.status == "optimal" and opts.get("tie_break") and optimum is not None:
             self.break_tie(built, scale, result, optimum, ask, problem_class, opts, settings)
+        if result.status == "optimal" and result.objective is not None:
+            result.extras["margin_N"] = result.objective  # the certified value
         return result
 
     def evaluate(self, stance: Stance, friction: FrictionModel, forces: NDArray[np.float64],

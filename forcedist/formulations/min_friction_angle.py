@@ -7,30 +7,41 @@ the largest foot-frame facet component over the normal, max_j u_j·ζ_t / ζ_z,
 under pyramid and polyhedral friction (for the pyramid, the largest of
 |ζ_x|, |ζ_y| over ζ_z), and ||ζ_t|| / ζ_z = tan φ under the cone.
 
-Solved by bisection on r over one cached, parametrised problem: for a bound
-r, the largest uniform slack s on the unit rows u_j·ζ_t <= min(r, mu'_i) ζ_z
+Solved on one cached, parametrised problem by a search on r: for a bound r,
+the largest uniform slack s on the unit rows u_j·ζ_t <= min(r, mu'_i) ζ_z
 (cone: ||ζ_t|| + s <= min(r, mu_i) ζ_z), with equilibrium and limits, s <= 1
 (the load).  r is feasible iff s* >= 0.  The slack form is always feasible,
 so every step is a well-posed LP (SOCP) with an optimum instead of a
 near-degenerate feasibility problem whose status solvers get wrong close to
 the boundary.  The caps min(r, mu'_i) include the friction constraints.
 r * n_i would be a product of parameters (not DPP), so the derived rows
-U T_i - r n_i (cone: r n_i) are the parameters.  The bracket starts at
-[0, max_i mu'_i] and stops when its width is at most ``tol`` (default 1e-4,
-absolute on the ratio): 12 steps after the first solve for mu = 0.4.  The
-objective is the largest ratio of the returned forces, which lies in the
-final bracket (up to the solver's tolerance).
+U T_i - r n_i (cone: r n_i) are the parameters.
+
+The bracket starts at [0, max_i mu'_i].  A feasible step's forces set the
+upper end to their own largest ratio (at most the bound they were solved for:
+forces that exceed it by more than 1e-5 make the answer ``inaccurate``); an
+infeasible step sets the lower end.  The next bound is the secant root of s*(r)
+(it grows with r) between the last infeasible and feasible steps, with the
+Illinois correction, kept inside the middle 90 % of the bracket; about 11 solves
+close it to ``tol`` (default 1e-7, relative: hi - lo <= tol hi), where plain
+bisection would take 22.  The objective is the upper end: the largest ratio of
+the returned forces.
 
 The bracket is certified: its upper end by the returned forces themselves
 (verified, their largest ratio is the objective), its lower end by a dual
-bound showing that the slack problem at r = lo has a negative optimum (the
-certificate of the step that set lo on a native route; otherwise one more
-solve on the reliable native route).  ``extras["bracket_certified"]`` says so;
-an uncertified lower end makes the answer ``inaccurate``.
+bound, with its own error, showing that the slack problem at r = lo has a
+negative optimum.  Close to the optimum that slack is too small to prove
+(about 1e-8 under the cone), so the certified bracket ``extras["bracket"]``
+may be wider than the search's: it must be within 1e-5 (relative) of the
+objective, else one more solve on the reliable native route at
+r = hi (1 - 1e-5) must prove it.  ``extras["bracket_certified"]`` says so;
+an uncertified bracket makes the answer ``inaccurate``.
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from typing import Any
 
 import cvxpy as cp
@@ -47,7 +58,44 @@ from forcedist.model.metrics import LOADED_FRACTION
 from forcedist.model.stance import Stance
 from forcedist.solvers import reliable_solver
 
-DEFAULT_TOL = 1e-4
+DEFAULT_TOL = 1e-7
+#: How far a step's forces may exceed the ratio bound they were solved for (relative)
+#: before that step's "optimal" is refused: a contact loaded with 1e-3 of the load
+#: turns the solver's 1e-9 on the cone into 1e-6 on its ratio.
+CAP_TOL = 1e-5
+#: The certified bracket (its lower end proved by a dual bound) is at most this wide,
+#: relative, or ``tol`` when wider: closer to the optimum the cone's slack (-1e-8) is
+#: not told from zero by the dual bound's error.
+CERTIFY_TOL = 1e-5
+#: A ratio this small is zero (no tangential force needed): the bracket stops there.
+ZERO_RATIO = 1e-12
+#: Solves of one bracket at most (the secant closes a 1e-7 bracket in 10-16).
+MAX_SOLVES = 60
+
+
+def negative_slack(run: Run) -> bool:
+    """Whether ``run`` proves the slack problem's optimum negative (its certified dual
+    bound, with the bound's own error, below zero)."""
+    bound = run.dual_bound
+    return bound is not None and bound + run.dual_bound_error < 0.0
+
+
+@dataclass
+class Step:
+    """One solve of the slack problem at ratio bound ``r``.
+
+    ``feasible``: the slack is >= 0 and the forces keep every ratio within the bound
+    (``value``, their largest ratio, certifies an upper end); ``False``: a negative
+    slack (a lower end, certified by the run's dual bound); ``None``: no answer to
+    use.
+    """
+
+    r: float
+    run: Run
+    feasible: bool | None
+    slack: float | None
+    forces: NDArray[np.float64] | None
+    value: float = math.inf
 
 
 @register
@@ -59,14 +107,15 @@ class MinFrictionAngle(ConvexFormulation):
     problem_class = "LP"
     objective_unit = "1"
     single_solve = False
-    options = {"tol": f"bisection bracket width on the ratio (default {DEFAULT_TOL})",
+    options = {"tol": "relative width of the certified bracket on the ratio, "
+                      f"(hi - lo) <= tol hi (default {DEFAULT_TOL:g})",
                **PROFILE_OPTION}
 
     def resolve(self, friction: FrictionModel, options: dict[str, Any]) -> dict[str, Any]:
         opts = super().resolve(friction, options)
         tol = option_float(opts.get("tol", DEFAULT_TOL), "tol")
-        if not 1e-9 <= tol <= 0.1:
-            raise OptionError(f"tol must lie in [1e-9, 0.1], got {tol}")
+        if not 1e-10 <= tol <= 0.1:
+            raise OptionError(f"tol must lie in [1e-10, 0.1], got {tol}")
         opts["tol"] = tol
         return opts
 
@@ -101,67 +150,121 @@ class MinFrictionAngle(ConvexFormulation):
 
     def step(self, built: Built, stance: Stance, scale: Scaling, r: float, ask: Ask,
              problem_class: str, opts: dict[str, Any], settings: dict[str, Any]
-             ) -> tuple[Run, bool | None, NDArray[np.float64] | None]:
-        """One bisection step: the solve, whether r is feasible (None: unknown), the forces."""
+             ) -> Step:
+        """One solve of the slack problem at ratio bound ``r`` (see :class:`Step`)."""
         self.set_ratio(built, stance, r)
         run = self._solve(built.program(), ask, problem_class, opts, settings)
-        value = run.objective
-        if run.status != "optimal" or value is None:
-            return run, None, None
-        feasible = value >= 0.0
-        return run, feasible, built.sp.forces_of(run, scale) if feasible else None
+        slack = run.objective
+        if run.status != "optimal" or slack is None:
+            return Step(r, run, None, None, None)
+        if slack < 0.0:
+            return Step(r, run, False, slack, None)
+        forces = built.sp.forces_of(run, scale)
+        if forces is None:
+            return Step(r, run, None, slack, None)
+        friction = built.sp.structure.friction
+        value = self.evaluate(stance, friction, forces)
+        if value > r * (1.0 + CAP_TOL) + ZERO_RATIO:
+            # the route's forces break the very bound they were solved for: its
+            # "optimal" is off by more than the bracket can use
+            run.message = (f"{run.solver}'s forces at ratio bound {r:.9g} have ratio "
+                           f"{value:.9g}: not within {CAP_TOL:g} of the bound")
+            return Step(r, run, None, slack, None)
+        return Step(r, run, True, slack, forces, value)
 
     def run(self, built: Built, stance: Stance, scale: Scaling, ask: Ask,
             problem_class: str, opts: dict[str, Any], settings: dict[str, Any]) -> Result:
         friction = built.sp.structure.friction
-        lo, hi = 0.0, float(np.max(friction.coefficient(stance.mus)))
         args = (ask, problem_class, opts, settings)
-        run, feasible, best = self.step(built, stance, scale, hi, *args)
-        total, solves = run.solve_time_s, 1
-        if feasible is None or best is None:
-            status = "infeasible" if feasible is False else run.status
+        first = self.step(built, stance, scale, float(np.max(friction.coefficient(
+            stance.mus))), *args)
+        total, solves = first.run.solve_time_s, 1
+        if not first.feasible or first.forces is None:
+            run = first.run
+            status = "infeasible" if first.feasible is False else run.status
             forces = built.sp.forces_of(run, scale) if status == "inaccurate" else None
             if status == "optimal" or (status == "inaccurate" and forces is None):
-                status = "error"
+                status = "inaccurate" if forces is not None else "error"
             value = None if forces is None else self.evaluate(stance, friction, forces)
             return Result(status, forces, value, solver=run.solver, solve_time_s=total,
                           message=run.message)
-        status, message = "optimal", None
-        asked = None
-        lo_bound: float | None = None  # the dual bound on the slack at r = lo
-        while hi - lo > opts["tol"]:
-            mid = 0.5 * (lo + hi)
-            run, feasible, forces = self.step(built, stance, scale, mid, *args)
-            total += run.solve_time_s
+        best, hi = first.forces, first.value  # hi: certified by the forces themselves
+        top = min(first.r, hi)        # the search's upper end: the least feasible bound
+        status, message, asked = "optimal", None, first.run.asked
+        lo = proved = 0.0             # 0 needs no proof (a ratio is never negative)
+        below: Step | None = None     # the last infeasible step (negative slack)
+        above: Step = first           # the last feasible step (its slack >= 0)
+        side = 0                      # Illinois: which end the last two steps replaced
+        tol = opts["tol"]
+        while top - lo > tol * top and top > ZERO_RATIO:
+            r = self.next_ratio(lo, top, below, above, side)
+            step = self.step(built, stance, scale, r, *args)
+            total += step.run.solve_time_s
             solves += 1
-            if run.asked:  # another route supplied this step's answer: say so
-                asked, message = run.asked, run.message
-            if feasible and forces is not None:
-                hi, best = mid, forces
-            elif feasible is False:
-                lo, lo_bound = mid, run.dual_bound
+            if step.run.asked:  # another route supplied this step's answer: say so
+                asked, message = step.run.asked, step.run.message
+            if step.feasible and step.forces is not None:
+                if step.value < hi:
+                    hi, best = step.value, step.forces
+                top = min(top, r, step.value)
+                above, side = step, (side - 1 if side <= 0 else -1)
+            elif step.feasible is False:
+                lo = r
+                if negative_slack(step.run):
+                    proved = r
+                below, side = step, (side + 1 if side >= 0 else 1)
             else:
                 status = "inaccurate"
-                message = f"bisection stopped: solver status {run.status} at ratio {mid:.6g}"
+                message = step.run.message or (f"bisection stopped: solver status "
+                                               f"{step.run.status} at ratio {r:.9g}")
                 break
-        certified = lo == 0.0 or (lo_bound is not None and lo_bound < 0.0)
+            if solves >= MAX_SOLVES:
+                status = "inaccurate"
+                message = (f"the bracket [{lo:.9g}, {top:.9g}] did not close to {tol:g} "
+                           f"(relative) in {MAX_SOLVES} solves")
+                break
+        certified = hi - proved <= max(tol, CERTIFY_TOL) * hi or hi <= ZERO_RATIO
         if not certified and status == "optimal":
-            self.set_ratio(built, stance, lo)
+            # the last infeasible bounds were too close to the optimum for their dual
+            # bounds to prove a negative slack: one proof a little further below
+            r = hi * (1.0 - CERTIFY_TOL)
+            self.set_ratio(built, stance, r)
             check = built.program().solve(reliable_solver(problem_class), problem_class,
                                           opts.get("profile", "default"), settings)
-            bound = check.dual_bound
-            certified = check.status == "optimal" and bound is not None and bound < 0.0
-            if not certified:
+            total += check.solve_time_s
+            solves += 1
+            certified = check.status == "optimal" and negative_slack(check)
+            if certified:
+                proved = r
+            else:
                 status = "inaccurate"
-                message = f"the bracket's lower end {lo:.6g} could not be certified"
-        value = self.evaluate(stance, friction, best)
-        extras: dict[str, Any] = {"bracket": [lo, hi], "tol": opts["tol"], "solves": solves,
+                message = (f"no ratio bound below {hi:.9g} by {CERTIFY_TOL:g} (relative) "
+                           "could be proved infeasible")
+        extras: dict[str, Any] = {"bracket": [proved, hi], "tol": tol, "solves": solves,
                                   "bracket_certified": certified,
-                                  "min_cos_friction_angle": float(1.0 / np.sqrt(1.0 + value**2))}
+                                  "min_cos_friction_angle": float(1.0 / np.sqrt(1.0 + hi**2))}
         if asked:
             extras["asked"] = asked
-        return Result(status, best, value, run.solver, solve_time_s=total, message=message,
-                      extras=extras)
+        return Result(status, best, hi, above.run.solver, solve_time_s=total,
+                      message=message, extras=extras)
+
+    @staticmethod
+    def next_ratio(lo: float, hi: float, below: Step | None, above: Step, side: int
+                   ) -> float:
+        """The next ratio bound: the secant root of the slack between the last infeasible
+        and feasible steps (the slack grows with the bound), with the Illinois halving
+        of an end kept twice, safeguarded into the middle 90 % of [lo, hi]; bisection
+        until an infeasible step is known."""
+        width = hi - lo
+        if below is None or below.slack is None or above.slack is None:
+            return lo + 0.5 * width
+        s_lo, s_hi = below.slack, above.slack
+        if side >= 2:
+            s_hi *= 0.5 ** (side - 1)
+        elif side <= -2:
+            s_lo *= 0.5 ** (-side - 1)
+        r = below.r - s_lo * (above.r - below.r) / (s_hi - s_lo) if s_hi > s_lo else hi
+        return float(min(max(r, lo + 0.05 * width), hi - 0.05 * width))
 
     def evaluate(self, stance: Stance, friction: FrictionModel, forces: NDArray[np.float64],
                  **options: Any) -> float:

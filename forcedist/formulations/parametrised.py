@@ -15,7 +15,8 @@ Certification: a native route's answer is certified by its own primal-dual
 pair (:mod:`forcedist.solvers.native.certify`).  Any other route's
 ``optimal`` is certified against the reliable native route's certified
 optimum: its forces' own objective (:meth:`ConvexFormulation.evaluate`) must lie
-within :data:`CROSS_CERTIFICATE_TOL` of it; otherwise it is ``inaccurate``.
+within :data:`CROSS_CERTIFICATE_TOL` of it (relative, absolute below 1 % of the
+load); otherwise it is ``inaccurate``.
 ``extras["certified_by"]`` says which.  With ``solver=None`` the route is
 chosen by problem class and contact count
 (:func:`forcedist.solvers.default_solver`), and an answer it cannot certify
@@ -54,8 +55,12 @@ from forcedist.solvers import default_solver, get_route, reliable_solver
 #: The tie-break keeps the first objective within this (relative, solver units) of its optimum.
 TIE_BREAK_TOL = 1e-7
 #: A non-native route's optimum is certified when its forces' objective lies within this
-#: (relative to 1 + |optimum|, solver units) of the reliable native route's certified optimum.
+#: of the reliable native route's certified optimum: relative to max(|optimum|,
+#: :data:`CROSS_FLOOR`), in solver units (forces over the load), so that two certified
+#: routes agree to 2e-6 (relative) on any objective above 1 % of the load.
 CROSS_CERTIFICATE_TOL = 1e-6
+#: Below this optimum (solver units: 1 % of the load) the certificate is absolute.
+CROSS_FLOOR = 1e-2
 #: Built problems kept per formulation (least recently used dropped first).
 CACHE_SIZE = 64
 
@@ -496,8 +501,10 @@ class ConvexFormulation(Formulation):
 
         The forces' own objective (:meth:`evaluate`, in solver units) must lie within
         :data:`CROSS_CERTIFICATE_TOL` of the certified optimum; otherwise the answer
-        is ``inaccurate``, with both values in ``extras["kkt"]``.  Returns
-        the certified optimum (solver units), or ``None``.
+        is ``inaccurate``, with both values in ``extras["kkt"]``.  A certified
+        answer's ``objective`` becomes its forces' own (the route's reported value
+        may be off by its own tolerance).  Returns the certified optimum (solver
+        units), or ``None``.
         """
         reliable = reliable_solver(problem_class)
         start = time.perf_counter()
@@ -522,7 +529,7 @@ class ConvexFormulation(Formulation):
                               f"{reference.status}")
             record["certified"] = False
             return None
-        gap = abs(achieved - optimum) / (1.0 + abs(optimum))
+        gap = abs(achieved - optimum) / max(abs(optimum), CROSS_FLOOR)
         record["gap"] = gap
         record["certified"] = gap <= CROSS_CERTIFICATE_TOL
         if gap > CROSS_CERTIFICATE_TOL:
@@ -532,6 +539,8 @@ class ConvexFormulation(Formulation):
                               f"{optimum:.9g} of {reliable}")
             return None
         result.extras["certified_by"] = f"{reliable} (dual bound)"
+        # the objective is the returned forces' own, not the route's claim of it
+        result.objective = achieved * self.objective_scale(scale)
         return optimum
 
     def break_tie(self, built: Built, scale: Scaling, result: Result, optimum: float,
@@ -556,6 +565,8 @@ class ConvexFormulation(Formulation):
             forces = built.sp.forces_of(run, scale)
             if forces is not None:
                 result.forces = forces
+                # within TIE_BREAK_TOL of the certified optimum, which it reports
+                result.objective = optimum * self.objective_scale(scale)
                 result.extras["tie_break"] = info
                 return run
         info["note"] = "kept the first solve's forces"

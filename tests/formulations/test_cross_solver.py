@@ -98,3 +98,44 @@ def test_tie_break_forces_do_not_depend_on_the_route(method: str) -> None:
     assert {"clarabel", "highs", "native:daqp", "native:highs", "native:clarabel"} <= set(forces)
     for route, f in forces.items():
         np.testing.assert_allclose(f, forces["clarabel"], atol=1e-5 * stance.load, err_msg=route)
+
+
+#: Two ``optimal`` answers of one problem agree to this, relative to the larger objective
+#: or, below it, to 1 % of the objective's unit (the load for forces): each route's
+#: answer is certified within 1e-6 of the reliable route's optimum (docs/solvers.md).
+AGREEMENT = 2e-6
+#: min-friction-angle's certificate is its bracket: within 1e-5 of the objective.
+BRACKET_AGREEMENT = 1e-5
+
+
+@pytest.mark.parametrize("friction", ["pyramid", "cone"])
+@pytest.mark.parametrize("method", optimisers())
+def test_every_optimal_objective_is_its_forces_own_and_they_agree(method: str,
+                                                                   friction: str) -> None:
+    """Whatever route answered: ``objective`` is the returned forces' own objective
+    (recomputed here by the formulation's evaluate; to 2e-7 of the load for the
+    tie-break's second solve), and every ``optimal`` objective is within
+    :data:`AGREEMENT` of every other one of the same stance (the 61 % and 6e-5
+    disagreements between SCS, OSQP and HiGHS of issue 11 would fail it)."""
+    formulation = get_formulation(method)
+    model = get_friction(friction)
+    routes = capable_solvers(formulation.problem_class_for(model))
+    failures = []
+    for key, stance in STANCES.items():
+        unit = formulation.objective_scale(Scaling.of(stance))
+        values = {}
+        for route in routes:
+            sol = forcedist.solve(stance, method, friction=friction, solver=route)
+            if sol.status != "optimal" or sol.objective is None:
+                continue
+            own = formulation.evaluate(stance, model, sol.forces)
+            if method != "feasibility" and abs(own - sol.objective) > 2e-7 * unit * (
+                    1.0 + abs(sol.objective) / unit):
+                failures.append((key, route, "own", own, sol.objective))
+            values[route] = sol.objective
+        if values:
+            top, bottom = max(values.values()), min(values.values())
+            spread = (top - bottom) / max(abs(top), abs(bottom), 1e-2 * unit)
+            if spread > (BRACKET_AGREEMENT if method == "min-friction-angle" else AGREEMENT):
+                failures.append((key, "spread", spread, values))
+    assert not failures

@@ -99,10 +99,11 @@ def test_min_friction_angle_square(friction: str) -> None:
     reached by F_i = (F_x, 0, W)/4 (largest component = Euclidean here)."""
     sol = forcedist.solve(square(fx=0.15 * W), "min-friction-angle", friction=friction)
     assert sol.status == "optimal"
-    lo, hi = sol.extras["bracket"]
-    assert hi - lo <= 1e-4
-    assert lo - 1e-7 <= 0.15 <= hi + 1e-7
-    assert sol.objective == pytest.approx(0.15, abs=1e-4)
+    lo, hi = sol.extras["bracket"]  # certified: the lower end by a dual bound
+    assert sol.extras["bracket_certified"] and hi - lo <= 1e-5 * hi
+    assert lo - 1e-9 <= 0.15 <= hi + 1e-9
+    assert sol.objective == hi == pytest.approx(0.15, rel=1e-6)
+    assert sol.extras["solves"] <= 20  # the secant, not 22 bisections
 
 
 @pytest.mark.parametrize(("fx", "status"), [(0.2, "optimal"), (0.5, "infeasible")])

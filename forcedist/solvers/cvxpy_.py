@@ -42,6 +42,10 @@ DOUBTFUL = frozenset({cps.INFEASIBLE_INACCURATE, cps.INFEASIBLE_OR_UNBOUNDED, NO
 # cvxpy warns on every inaccurate status; the solver layer reports it in the status.
 # Set once (``warnings.catch_warnings`` per solve is not thread-safe).
 warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+# cvxpy's bound propagation multiplies infinite bounds by zero coefficients (0 * inf) on
+# problems declared with constants, and numpy says so; the bounds it gets are not used.
+warnings.filterwarnings("ignore", message="invalid value encountered in matmul",
+                        category=RuntimeWarning, module=r"cvxpy\.utilities\.bounds")
 
 
 def _attr(obj: Any, *path: str) -> Any:

@@ -32,7 +32,7 @@ import pyarrow as pa
 from forcedist.errors import InputError
 from forcedist.studies.pool import TableSink
 from forcedist.studies.rows import CaseArrays, block, to_table
-from forcedist.studies.tasks import Chunk, ChunkStats, cell_keys, run_chunk
+from forcedist.studies.tasks import Chunk, ChunkStats, cell_keys, log_warnings, run_chunk
 
 log = logging.getLogger(__name__)
 _LOCK = threading.Lock()
@@ -98,6 +98,7 @@ def dask_chunk(chunk: Chunk, plugins: Sequence[str],
     """Run one chunk on a Dask worker, each solve call in a thread with the time limit."""
     from forcedist.studies.entries import import_plugin
 
+    log_warnings()
     for module in plugins:
         import_plugin(module)
     with _LOCK:  # formulations cache their problems per process

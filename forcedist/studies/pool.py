@@ -30,7 +30,7 @@ from typing import Any
 
 import pyarrow as pa
 
-from forcedist.studies.tasks import Chunk, ChunkStats, run_chunk
+from forcedist.studies.tasks import Chunk, ChunkStats, log_warnings, run_chunk
 
 log = logging.getLogger(__name__)
 
@@ -53,6 +53,7 @@ def _worker_main(conn: Connection, plugins: Sequence[str]) -> None:
     from forcedist.studies.entries import import_plugin
 
     os.dup2(os.open(os.devnull, os.O_WRONLY), 1)
+    log_warnings()
     for module in plugins:
         import_plugin(module)
     conn.send(_READY)

@@ -28,6 +28,7 @@ import dataclasses
 import logging
 import threading
 import time
+import warnings
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from functools import cache, partial
@@ -185,6 +186,17 @@ def make_chunks(cases: Sequence[CaseSource], cells: Sequence[Cell],
     extra = tuple(extra)
     return [Chunk(i, study, tuple(group), pending, tuple(legs), tuple(column_sets), extra)
             for i, (group, pending) in enumerate(g for g in groups if g[0])]
+
+
+def log_warnings() -> None:
+    """In a worker process: Python warnings go to this module's log at DEBUG, never to
+    the terminal (the parent shows its own with ``-v``)."""
+    def show(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+             file: Any = None, line: str | None = None) -> None:
+        log.debug("python warning %s: %s (%s:%s)", category.__name__, message, filename,
+                  lineno)
+
+    warnings.showwarning = show
 
 
 def reset_caches() -> None:

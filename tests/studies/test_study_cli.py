@@ -121,3 +121,14 @@ def test_dask_is_quiet_and_starts_no_dashboard(tmp_path: Path,
                  "--workers", "1", "--no-report"]) == 0
     err = capfd.readouterr().err
     assert "INFO" not in err and "distributed" not in err, err
+
+
+def test_no_python_warning_reaches_the_terminal_from_a_worker(
+        tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
+    """The small study's fake LP (a cvxpy problem of constants, through HiGHS) makes
+    cvxpy's bound propagation warn in the worker process; it is logged, not printed."""
+    spec = write_spec(tmp_path)
+    assert main(["study", str(spec), "--out", str(tmp_path / "out"), "--workers", "1",
+                 "--no-report"]) == 0
+    err = capfd.readouterr().err
+    assert "Warning" not in err and "warnings.warn" not in err, err

@@ -86,7 +86,7 @@ def solve(
     except InputError:
         raise
     except SolverError as exn:
-        log.warning("%s: %s", method, exn)
+        log.info("%s: %s", method, exn)  # the answer says it: status error, its message
         result = Result("error", solver=getattr(exn, "solver", solver), message=str(exn))
     return finalize(stance, formulation, model, result, tolerances or DEFAULT_TOLERANCES)
 

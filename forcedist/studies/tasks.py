@@ -240,7 +240,7 @@ def run_chunk(chunk: Chunk, *, heartbeat: Heartbeat | None = None,
             stances = case.stances()
         except Exception as exn:  # becomes failed rows, as a failed solve does
             error = f"the case could not be built: {type(exn).__name__}: {exn}"
-            log.warning("%s: %s", case.name, error)
+            log.info("%s: %s", case.name, error)  # its rows say it
         stats.case_s += time.perf_counter() - tick
         stats.case_cpu_s += time.process_time() - cpu
         arrays = CaseArrays(case, chunk.legs, stances)
@@ -327,7 +327,7 @@ def _solve_cell(unit: int, cell: Cell, stances: Sequence[Stance], rows: np.ndarr
         except Exception as exn:
             failed[i] = f"{type(exn).__name__}: {exn}"
         if i in failed:
-            log.warning("%s stance %d: %s", v, i, failed[i])
+            log.info("%s stance %d: %s", v, i, failed[i])  # the row says it
     if not answers:
         return np.zeros(0, dtype=np.int64), None
     solved = np.array([i for i, _ in answers], dtype=np.int64)

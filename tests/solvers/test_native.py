@@ -15,6 +15,9 @@ cached problem, parameters set by the stance):
 
 from __future__ import annotations
 
+import math
+import warnings
+
 import numpy as np
 import pytest
 
@@ -158,3 +161,10 @@ def test_certificate_catches_a_wrong_dual() -> None:
     assert not certify_optimal(data, answer.x, wrong).certified
     nudged = answer.x + 1e-3
     assert not certify_optimal(data, nudged, answer.y).certified
+    # a diverged back-end's pair: refused, and nothing computed in overflow (no warning)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for x, y in ((answer.x * 1e200, answer.y), (answer.x, answer.y * 1e200),
+                     (answer.x * np.nan, answer.y)):
+            assert not certify_optimal(data, x, y).certified
+        assert math.isnan(data.objective(answer.x * 1e200))

@@ -130,13 +130,25 @@ def cones_of(dims: Dims) -> Cones:
     return cones
 
 
+#: Entries of a primal-dual pair past this (in units where the load is 1) mean a back-end
+#: diverged: the pair is refused before any product could overflow.
+HUGE = 1e100
+
+
 def _inf_norm(v: NDArray[np.float64]) -> float:
+    """max |v_i| (NaN when v holds one; 0 for an empty v)."""
     return float(np.abs(v).max(initial=0.0))
 
 
 def certify_optimal(data: ConicData, x: NDArray[np.float64], y: NDArray[np.float64],
                     tol: float = CERTIFICATE_TOL, by: str = "duals") -> Certificate:
-    """Check a primal-dual pair (x, y) for optimality (see the module docstring)."""
+    """Check a primal-dual pair (x, y) for optimality (see the module docstring).
+
+    A pair with a non-finite or absurdly large entry (beyond :data:`HUGE`, a
+    diverged back-end's) is not certified, without computing in overflow.
+    """
+    if not (_inf_norm(x) < HUGE and _inf_norm(y) < HUGE):
+        return Certificate("optimal", False, None, None, None, tol=tol, by=by)
     cones = cones_of(data.dims)
     s = data.b - data.matvec(x)
     residual = data.rmatvec(y)
@@ -162,6 +174,8 @@ def certify_optimal(data: ConicData, x: NDArray[np.float64], y: NDArray[np.float
 def certify_infeasible(data: ConicData, y: NDArray[np.float64],
                        tol: float = CERTIFICATE_TOL) -> Certificate:
     """Check a Farkas ray y: y in K*, A'y = 0, b'y < 0 (scaled to b'y = -1)."""
+    if not _inf_norm(y) < HUGE:
+        return Certificate("infeasible", False, None, None, None, tol=tol, by="ray")
     by = float(data.b @ y)
     if not np.isfinite(by) or by >= 0:
         return Certificate("infeasible", False, None, None, None, tol=tol, by="ray")
@@ -176,6 +190,8 @@ def certify_infeasible(data: ConicData, y: NDArray[np.float64],
 def certify_unbounded(data: ConicData, x: NDArray[np.float64],
                       tol: float = CERTIFICATE_TOL) -> Certificate:
     """Check an improving ray x: P x = 0, -A x in K, c'x < 0 (scaled to c'x = -1)."""
+    if not _inf_norm(x) < HUGE:
+        return Certificate("unbounded", False, None, None, None, tol=tol, by="ray")
     cx = float(data.c @ x)
     if not np.isfinite(cx) or cx >= 0:
         return Certificate("unbounded", False, None, None, None, tol=tol, by="ray")

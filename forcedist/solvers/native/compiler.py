@@ -28,6 +28,7 @@ tie-breaks, margins, support regions).
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -134,7 +135,9 @@ class ConicData:
         return int(self.A.shape[0])
 
     def objective(self, x: NDArray[np.float64]) -> float:
-        """1/2 x'P x + c'x + offset."""
+        """1/2 x'P x + c'x + offset (NaN for an x past 1e100: a diverged back-end's)."""
+        if not float(np.abs(x).max(initial=0.0)) < 1e100:
+            return math.nan
         value = float(self.c @ x) + self.offset
         if self.P is not None:
             value += 0.5 * float(x @ (self.P @ x))

@@ -12,8 +12,10 @@ paper's pyramid: its edges lie at 45° to the foot axes.
 
 from __future__ import annotations
 
+import math
 import re
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -53,6 +55,13 @@ class FrictionModel(ABC):
     @abstractmethod
     def coefficient(self, mu: ArrayLike) -> NDArray[np.float64]:
         """The bound that :meth:`ratio` must respect for friction coefficient mu."""
+
+    def largest_violation(self, zeta: Sequence[float], mus: Sequence[float]) -> float:
+        """max over contacts of :meth:`violation`, from flat foot-frame components
+        (ζ_1x, ζ_1y, ζ_1z, ζ_2x, ...) and per-contact coefficients as Python floats:
+        the verification of a few contacts, where numpy's per-call cost dominates."""
+        z = np.asarray(zeta, dtype=float).reshape(-1, 3)
+        return float(self.violation(z, np.asarray(mus, dtype=float)).max(initial=0.0))
 
     def satisfied(self, zeta: ArrayLike, mu: ArrayLike, tol: float = 0.0) -> NDArray[np.bool_]:
         """Per contact: is the force inside the friction set (within ``tol`` newtons)?"""
@@ -115,6 +124,17 @@ class Polyhedral(FrictionModel):
             r = np.where(z[:, 2] > 0, np.maximum(tangential, 0.0) / z[:, 2], np.inf)
         return r
 
+    def largest_violation(self, zeta: Sequence[float], mus: Sequence[float]) -> float:
+        if self.facets != 4 or self.outer:
+            return super().largest_violation(zeta, mus)
+        worst, scale = 0.0, self.scale
+        for k, mu in zip(range(0, len(zeta), 3), mus, strict=True):
+            m = scale * mu
+            tangential = max(abs(zeta[k]), abs(zeta[k + 1]))
+            excess = (tangential - m * zeta[k + 2]) / math.sqrt(1.0 + m * m)
+            worst = max(worst, excess)
+        return worst
+
     def violation(self, zeta: ArrayLike, mu: ArrayLike) -> NDArray[np.float64]:
         z = np.asarray(zeta, dtype=float)
         m = self.scale * np.asarray(mu, dtype=float)
@@ -146,6 +166,16 @@ class Cone(FrictionModel):
         t = np.linalg.norm(z[:, :2], axis=1)
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(z[:, 2] > 0, t / z[:, 2], np.inf)
+
+    def largest_violation(self, zeta: Sequence[float], mus: Sequence[float]) -> float:
+        worst = 0.0
+        for k, mu in zip(range(0, len(zeta), 3), mus, strict=True):
+            t, n = math.hypot(zeta[k], zeta[k + 1]), zeta[k + 2]
+            if t <= mu * n:
+                continue
+            dist = math.hypot(t, n) if mu * t <= -n else (t - mu * n) / math.sqrt(1.0 + mu * mu)
+            worst = max(worst, dist)
+        return worst
 
     def violation(self, zeta: ArrayLike, mu: ArrayLike) -> NDArray[np.float64]:
         """Euclidean distance (N) from each force to its cone."""

@@ -41,6 +41,8 @@ class Tolerances:
 
 
 DEFAULT_TOLERANCES = Tolerances()
+#: Up to this many contacts :func:`verify` computes its metrics on Python floats.
+SCALAR_CONTACTS = 16
 
 
 def violations(
@@ -78,29 +80,48 @@ def verify(
     """
     F = np.asarray(forces, dtype=float)
     scale = stance.load_scale
-    zeta = np.matmul(stance.axes, F[:, :, None])[:, :, 0]
-    fn = zeta[:, 2]
-    # residuals of equation (3), about the centroid
-    r = np.concatenate((F.sum(axis=0), stance.moment_rows @ F.reshape(-1)))
-    r -= stance.centroid_wrench
-    r0, r1, r2, r3, r4, r5 = r.tolist()
+    n = stance.n
+    # one product: the residual of equation (3) about the centroid, then the foot-frame
+    # components of every force (the stance's cached verification matrix)
+    v = stance.verification_matrix @ F.reshape(-1)
+    v[:6] -= stance.centroid_wrench
+    r0, r1, r2, r3, r4, r5 = v[:6].tolist()
     force_res = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) / scale
     moment_res = math.sqrt(r3 * r3 + r4 * r4 + r5 * r5) / (scale * max(stance.size, 1e-12))
-    # magnitudes and the paper's epsilon (tangential over normal, loaded contacts)
-    mags = np.sqrt(np.einsum("ij,ij->i", F, F)).tolist()
-    ft = np.sqrt(zeta[:, 0] * zeta[:, 0] + zeta[:, 1] * zeta[:, 1])
-    loaded = fn > LOADED_FRACTION * scale
-    eps = float((ft[loaded] / fn[loaded]).max()) if loaded.any() else None
-    fric = float(friction.violation(zeta, stance.mus).max())
+    zeta = v[6:].reshape(n, 3)
+    if n <= SCALAR_CONTACTS:  # a few contacts: Python floats beat numpy's per-call cost
+        f = F.reshape(-1).tolist()
+        z = v[6:].tolist()
+        mags = [math.sqrt(f[k] * f[k] + f[k + 1] * f[k + 1] + f[k + 2] * f[k + 2])
+                for k in range(0, 3 * n, 3)]
+        normal = z[2::3]
+        floor = LOADED_FRACTION * scale
+        ratios = [math.hypot(z[k], z[k + 1]) / z[k + 2] for k in range(0, 3 * n, 3)
+                  if z[k + 2] > floor]
+        eps = max(ratios) if ratios else None
+        min_normal = min(normal)
+        max_force, sum_force = max(mags), math.fsum(mags)
+    else:
+        fn = zeta[:, 2]
+        mags_a = np.sqrt(np.einsum("ij,ij->i", F, F))
+        ft = np.sqrt(zeta[:, 0] * zeta[:, 0] + zeta[:, 1] * zeta[:, 1])
+        loaded = fn > LOADED_FRACTION * scale
+        eps = float((ft[loaded] / fn[loaded]).max()) if loaded.any() else None
+        min_normal = float(fn.min())
+        max_force, sum_force = float(mags_a.max()), math.fsum(mags_a.tolist())
+    if n <= SCALAR_CONTACTS:
+        fric = friction.largest_violation(z, stance.mu_list)
+    else:
+        fric = float(friction.violation(zeta, stance.mus).max())
     limits = 0.0
     if stance.has_limits:
-        limits = max(0.0, float(np.max(fn - stance.max_normal_forces)))
+        limits = max(0.0, float(np.max(zeta[:, 2] - stance.max_normal_forces)))
     lc = stance.linear_constraints
     linear = lc.violation(F) if lc is not None else 0.0
     viol = {"friction": fric, "normal_limits": limits, "linear_constraints": linear}
     metrics: dict[str, float | None] = {
-        "max_force": max(mags), "sum_force": math.fsum(mags), "max_friction_ratio": eps,
-        "min_normal_force": float(fn.min()), "force_residual": force_res,
+        "max_force": max_force, "sum_force": sum_force, "max_friction_ratio": eps,
+        "min_normal_force": min_normal, "force_residual": force_res,
         "moment_residual": moment_res,
     }
     ok = (force_res <= tolerances.residual and moment_res <= tolerances.residual

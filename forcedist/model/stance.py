@@ -337,6 +337,24 @@ class Stance:
         return out
 
     @cached_property
+    def mu_list(self) -> list[float]:
+        """:attr:`mus` as Python floats (verification of a few contacts)."""
+        return [float(m) for m in self.mus]
+
+    @cached_property
+    def verification_matrix(self) -> NDArray[np.float64]:
+        """(6 + 3n, 3n): the stacked forces q to [sum of forces; moment about the centroid;
+        each force's foot-frame components ζ_i] in one product (verification)."""
+        n = self.n
+        out = np.zeros((6 + 3 * n, 3 * n))
+        out[:3] = np.tile(np.eye(3), n)
+        out[3:6] = self.moment_rows
+        blocks = out[6:].reshape(n, 3, n, 3)
+        blocks[np.arange(n), :, np.arange(n), :] = self.axes
+        out.setflags(write=False)
+        return out
+
+    @cached_property
     def centroid_wrench(self) -> NDArray[np.float64]:
         """The load wrench with its moment about the centroid (6,)."""
         assert self.wrench is not None

@@ -1,0 +1,78 @@
+"""forcedist's verification of a force set, against the model's own separate computations.
+
+:func:`forcedist.model.solution.verify` runs on every answer, so it takes one product
+and, for a few contacts, Python floats.  Here it must give what
+:func:`forcedist.model.metrics.compute_metrics`, :func:`~forcedist.model.metrics.residuals`
+and :func:`~forcedist.model.solution.violations` (numpy, one quantity at a time)
+give, for every friction model, on both sides of its 16-contact switch, with forces
+inside and outside friction, limits and linear constraints.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from forcedist.model.friction import get_friction
+from forcedist.model.metrics import compute_metrics, residuals
+from forcedist.model.solution import SCALAR_CONTACTS, verify, violations
+from forcedist.model.stance import Contact, LinearConstraints, Stance
+
+FRICTIONS = ["pyramid", "cone", "polyhedral-8", "polyhedral-6-outer"]
+
+
+def _stance(n: int, seed: int, limits: bool) -> tuple[Stance, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    pos = rng.normal(0, 1.0, (n, 3))
+    normals = np.column_stack([rng.normal(0, 0.3, (n, 2)), np.ones(n)])
+    forces = rng.normal(0, 300.0, (n, 3)) + np.array([0.0, 0.0, 500.0])
+    wrench = np.concatenate([forces.sum(axis=0) + rng.normal(0, 1.0, 3),
+                             np.cross(pos, forces).sum(axis=0) + rng.normal(0, 1.0, 3)])
+    contacts = tuple(Contact(f"c{i}", pos[i], normals[i], float(rng.uniform(0.3, 0.9)),
+                             float(rng.uniform(400, 900)) if limits else None)
+                     for i in range(n))
+    lc = LinearConstraints(rng.normal(0, 1.0, (4, 3 * n)), rng.normal(0, 100.0, 4)) \
+        if limits else None
+    return Stance(contacts, wrench=wrench, linear_constraints=lc), forces
+
+
+@pytest.mark.parametrize("friction", FRICTIONS)
+@pytest.mark.parametrize("n", [3, 6, SCALAR_CONTACTS, SCALAR_CONTACTS + 1, 40])
+@pytest.mark.parametrize("limits", [False, True])
+def test_verify_matches_the_separate_computations(friction: str, n: int,
+                                                  limits: bool) -> None:
+    model = get_friction(friction)
+    for seed in range(5):
+        stance, forces = _stance(n, seed, limits)
+        ok, viol, metrics = verify(stance, forces, model)
+        expected = compute_metrics(stance, forces)
+        for key, value in expected.items():
+            if value is None:
+                assert metrics[key] is None
+            else:
+                assert metrics[key] == pytest.approx(value, rel=1e-12, abs=1e-9), key
+        force_res, moment_res = residuals(stance, forces)
+        assert metrics["force_residual"] == pytest.approx(force_res, rel=1e-9, abs=1e-15)
+        assert metrics["moment_residual"] == pytest.approx(moment_res, rel=1e-9, abs=1e-15)
+        for key, value in violations(stance, forces, model).items():
+            assert viol[key] == pytest.approx(value, rel=1e-12, abs=1e-9), key
+        assert not ok  # the random residual of about 1 N is far above 1e-9 of the load
+
+
+def test_a_balanced_force_set_inside_friction_is_verified() -> None:
+    """Four feet carrying a 1,000 N load straight down: verified; tilt one force past its
+    pyramid and the friction violation is the hand-worked distance beyond the facet."""
+    pos = np.array([[1.0, 1.0, 0.0], [1.0, -1.0, 0.0], [-1.0, 1.0, 0.0], [-1.0, -1.0, 0.0]])
+    contacts = tuple(Contact(f"c{i}", pos[i], np.array([0.0, 0.0, 1.0]), 0.5)
+                     for i in range(4))
+    stance = Stance(contacts, wrench=np.array([0.0, 0.0, 1000.0, 0.0, 0.0, 0.0]))
+    forces = np.tile([0.0, 0.0, 250.0], (4, 1))
+    ok, viol, _ = verify(stance, forces, get_friction("pyramid"))
+    assert ok and viol["friction"] == 0.0
+    forces[0] = [200.0, 0.0, 250.0]  # mu' = 0.5/sqrt(2): (200 - mu' 250)/sqrt(1 + mu'^2)
+    forces[1] = [-200.0, 0.0, 250.0]
+    m = 0.5 / np.sqrt(2.0)
+    ok, viol, _ = verify(stance, forces, get_friction("pyramid"))
+    assert not ok and viol["friction"] == pytest.approx((200 - m * 250) / np.sqrt(1 + m * m))
+    ok, viol, _ = verify(stance, forces, get_friction("cone"))
+    assert viol["friction"] == pytest.approx((200 - 0.5 * 250) / np.sqrt(1.25))

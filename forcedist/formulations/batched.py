@@ -66,6 +66,15 @@ def parameter_vectors(program: Program, values: dict[int, NDArray[np.float64]],
     return vectors
 
 
+#: After this many seeds, the batch goes on only if each seed's working set solved at least
+#: :data:`MIN_SHARED` other stances on average: a seed costs a simplex solve (about twice
+#: the default route's), a failed window a KKT solve.  Consecutive instants of a walk
+#: share tens; 60 independently perturbed stances share none, and the one-by-one default
+#: route is 4.5x faster for them.
+PROBE_SEEDS = 8
+MIN_SHARED = 2
+
+
 def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]],
                         set_row: Any, route: str, problem_class: str, profile: str,
                         count: int) -> BatchAnswer | None:
@@ -94,9 +103,12 @@ def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]]
     x = np.full((count, native.n), np.nan)
     done = np.zeros(count, dtype=bool)
     seed = np.full(count, -1, dtype=np.int64)
-    position = 0
+    position = seeds = shared = 0
     while position < count:
+        if seeds >= PROBE_SEEDS and shared < MIN_SHARED * seeds:
+            break  # the stances share too few working sets: the rest go one by one
         first = position
+        seeds += 1
         set_row(first)
         run = program.solve(route, problem_class, profile)
         position += 1
@@ -118,6 +130,7 @@ def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]]
             done[chunk[:stop]] = True
             seed[chunk[:stop]] = first
             position += stop
+            shared += stop
             if stop < len(ok):
                 break
             window *= 2

@@ -475,7 +475,8 @@ def _run_bench(args: argparse.Namespace) -> int:
     if not args.method and not args.friction:
         certificate = bsolve.certificate_share()
         _out(f"certificate check: {certificate['certificate_us']:.1f} us of a "
-             f"{certificate['native_solve_us']:.0f} us native solve of LP (c)")
+             f"{certificate['native_solve_us']:.0f} us native solve of LP (c); verification "
+             f"and metrics: {certificate['verification_us']:.1f} us")
         closed = bsolve.closed_forms(100_000 if args.full else 20_000)
         for method, c in closed.items():
             _out(f"solve_many {method}: {c['per_stance_us']:.2f} us per stance over a batch "

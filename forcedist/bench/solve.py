@@ -237,7 +237,8 @@ def hpp_times(stances: Sequence[Stance], rounds: int) -> float | None:
 
 # ----- certificate cost and the closed forms ----------------------------------------
 def certificate_share(count: int = 200) -> dict[str, float]:
-    """The certificate check's time against a native solve of LP (c) (issue 11: <= 20 %)."""
+    """The certificate check's time against a native solve of LP (c) (issue 11: <= 20 %),
+    and the verification's (issue 10: at most 10 us on six contacts), interleaved."""
     from forcedist.bench.floor import instances as _instances
     from forcedist.solvers.native.certify import certify_optimal
     from forcedist.solvers.native.compiler import ConicData, Dims
@@ -256,11 +257,18 @@ def certificate_share(count: int = 200) -> dict[str, float]:
         sense[: it.zero] = 5
         x, _, _, info = daqp.solve(None, it.c, it.dense, it.b, lower, sense, primal_tol=1e-9)
         pairs.append((data, np.asarray(x), np.asarray(info["lam"])))
-    cert = interleave({"certify": lambda p: certify_optimal(*p)}, pairs, rounds=3)["certify"]
-    solve = interleave({"solve": lambda s: forcedist.solve(s, "min-max-force", **opts)},
-                       stances, rounds=3)["solve"]
+    from forcedist.model.friction import PYRAMID
+    from forcedist.model.solution import verify
+
+    answers = [(s, forcedist.solve(s, "min-max-force", **opts).forces) for s in stances]
+    timing_items: list[Any] = list(zip(pairs, stances, answers, strict=True))
+    timed = interleave({"certify": lambda it: certify_optimal(*it[0]),
+                        "solve": lambda it: forcedist.solve(it[1], "min-max-force", **opts),
+                        "verify": lambda it: verify(it[2][0], it[2][1], PYRAMID)},
+                       timing_items, rounds=3)
+    cert, solve = timed["certify"], timed["solve"]
     return {"certificate_us": 1e6 * cert, "native_solve_us": 1e6 * solve,
-            "share": cert / solve}
+            "share": cert / solve, "verification_us": 1e6 * timed["verify"]}
 
 
 def closed_forms(count: int = 100_000) -> dict[str, dict[str, float]]:
@@ -318,6 +326,10 @@ def targets(rows: Sequence[Row], certificate: dict[str, float] | None,
     if certificate:
         add("certificate check / native solve", certificate["share"], 0.2,
             f"{certificate['certificate_us']:.1f} us of {certificate['native_solve_us']:.0f} us")
+        if "verification_us" in certificate:
+            add("verification and metrics, six contacts (us)", certificate["verification_us"],
+                10.0, "forcedist.model.solution.verify on a solved stance (an absolute "
+                      "target, machine-dependent)")
     for method, c in (closed or {}).items():
         add(f"solve_many {method} per stance / pinv", c["ratio"], 0.05,
             f"{c['per_stance_us']:.2f} us against pinv {c['pinv_us']:.1f} us")

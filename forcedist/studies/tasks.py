@@ -163,7 +163,9 @@ def make_chunks(cases: Sequence[CaseSource], cells: Sequence[Cell],
     """The chunks of the cells not done, about ``chunk_rows`` rows each.
 
     Consecutive cases with the same pending cells share a chunk; a case with
-    more rows than ``chunk_rows`` has chunks of its own, of consecutive cells.
+    more rows than ``chunk_rows`` has chunks of its own, each of every k-th cell
+    (a study's variants differ a hundredfold in cost, and spec order groups the
+    costly ones: striding evens the chunks out for the workers).
     """
     groups: list[tuple[list[CaseSource], tuple[Cell, ...]]] = []
     for case in cases:
@@ -179,8 +181,9 @@ def make_chunks(cases: Sequence[CaseSource], cells: Sequence[Cell],
         if rows <= chunk_rows:
             groups.append(([case], pending))
             continue
-        size = max(1, chunk_rows // max(1, case.n))
-        groups.extend(([case], pending[i:i + size]) for i in range(0, len(pending), size))
+        count = -(-len(pending) // max(1, chunk_rows // max(1, case.n)))
+        # every count-th cell: each chunk gets a mix of cheap and costly variants
+        groups.extend(([case], pending[g::count]) for g in range(count))
         groups.append(([], ()))  # the next case starts a chunk of its own
     extra = tuple(extra)
     return [Chunk(i, study, tuple(group), pending, tuple(legs), tuple(column_sets), extra)

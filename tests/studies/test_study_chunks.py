@@ -16,17 +16,19 @@ CELLS = [Cell(Variant(m, "pyramid", "", s, "default"), r)
          for m, s in (("lp", "clarabel"), ("lp", "highs"), ("closed", "")) for r in (0, 1)]
 
 
-def test_chunks_hold_consecutive_cells_of_one_case() -> None:
+def test_the_chunks_of_a_big_case_take_every_kth_cell() -> None:
     cases = [_case("a", 50), _case("b", 400)]
     chunks = make_chunks(cases, CELLS, lambda k: False, study="s", legs=["L1"],
                          chunk_rows=120)
     # case a: 120 // 50 = 2 cells a chunk; case b: 400 > 120, one cell a chunk
     assert [(c.name, len(c.cells)) for c in chunks] == [("a", 2)] * 3 + [("b", 1)] * 6
     assert [c.index for c in chunks] == list(range(9))
-    assert [cell for c in chunks[:3] for cell in c.cells] == CELLS
+    assert [c.cells for c in chunks[:3]] == [(CELLS[0], CELLS[3]), (CELLS[1], CELLS[4]),
+                                             (CELLS[2], CELLS[5])]
+    assert [c.cells[0] for c in chunks[3:]] == CELLS
     assert sum(c.rows for c in chunks) == 6 * (50 + 400)
     assert chunks[0].keys() == [("a", "lp", "pyramid", "", "clarabel", "default", 0),
-                                ("a", "lp", "pyramid", "", "clarabel", "default", 1)]
+                                ("a", "lp", "pyramid", "", "highs", "default", 1)]
 
 
 def test_done_cells_are_left_out() -> None:

@@ -118,8 +118,9 @@ def run_local(chunks: Sequence[Chunk], sink: TableSink, workers: int,
     pool = [_Worker(ctx, plugins) for _ in range(max(1, min(workers, len(chunks))))]
     try:
         while pending or any(w.sent for w in pool):
-            for w in pool:
-                while w.ready and len(w.sent) < PREFETCH and pending:
+            for w in pool:  # a second chunk only while there are enough for the others
+                while w.ready and pending and (not w.sent or (
+                        len(w.sent) < PREFETCH and len(pending) > len(pool))):
                     w.send(pending.popleft())
             now = time.monotonic()
             busy = [w for w in pool if w.solving is not None]

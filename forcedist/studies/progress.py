@@ -54,19 +54,25 @@ class Progress:
 
     def __init__(self, total: int, name: str, show: bool | None, done: int = 0) -> None:
         from rich.console import Console
-        from rich.progress import BarColumn, TextColumn
+        from rich.progress import BarColumn, ProgressColumn, TextColumn
         from rich.progress import Progress as Bar
+        from rich.text import Text
+
+        progress = self
+
+        class Line(ProgressColumn):  # redrawn at every refresh: the elapsed time ticks
+            def render(self, task: object) -> Text:
+                return Text(progress.line())
 
         console = Console(file=sys.stderr)
         self.enabled = console.is_terminal if show is None else show
         self.total, self.done, self.name = total, done, name
         self.rate = Rate(done)
         self._logged = time.monotonic()
-        self._bar = Bar(TextColumn("{task.description}"), BarColumn(),
-                        TextColumn("{task.fields[line]}"), console=console,
+        self._bar = Bar(TextColumn("{task.description}"), BarColumn(), Line(), console=console,
                         disable=not self.enabled, refresh_per_second=4)
         self._task = self._bar.add_task(f"{name}: solving", total=max(total, 1),
-                                        completed=done, line=self.line())
+                                        completed=done)
 
     def __enter__(self) -> Progress:
         self._bar.start()
@@ -87,7 +93,7 @@ class Progress:
     def advance(self, rows: int) -> None:
         self.done += rows
         self.rate.add(self.done)
-        self._bar.update(self._task, completed=self.done, line=self.line())
+        self._bar.update(self._task, completed=self.done)
         if not self.enabled and time.monotonic() - self._logged >= LOG_EVERY_S:
             self._logged = time.monotonic()
             log.info("%s: %s", self.name, self.line())

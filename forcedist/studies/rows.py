@@ -156,8 +156,9 @@ def _fill(out: Columns, legs: np.ndarray, at: np.ndarray, arrays: CaseArrays,
             out[name][at] = _finite(sols.metrics[name])
     if any(sols.extras):
         pairs = [split_extras(e) for e in sols.extras]
-        out["extras"][at] = [to_json(s) for s, _ in pairs]
-        out["extras_times"][at] = [to_json(t) if t else "{}" for _, t in pairs]
+        out["extras"][at] = to_json_many([s for s, _ in pairs])
+        if any(t for _, t in pairs):
+            out["extras_times"][at] = to_json_many([t for _, t in pairs])
     n_max = arrays.leg_index.shape[1]
     F = np.full((len(solved), n_max, 3), math.nan)
     k = min(n_max, sols.forces.shape[1])
@@ -243,6 +244,26 @@ def split_extras(extras: dict[str, Any], prefix: str = ""
 
 _ENCODER = json.JSONEncoder(sort_keys=True, allow_nan=False,
                             default=lambda v: v.tolist() if hasattr(v, "tolist") else str(v))
+
+
+#: Between two items of one encoded list: a string no extras hold (JSON escapes the NULs).
+_MARK = "\x00row\x00"
+_SPLIT = ', "\\u0000row\\u0000", '
+
+
+def to_json_many(values: Sequence[dict[str, Any]]) -> list[str]:
+    """:func:`to_json` of each value, in one call of the encoder for the batch."""
+    if len(values) < 2:
+        return [to_json(v) for v in values]
+    items: list[Any] = [_MARK] * (2 * len(values) - 1)
+    items[::2] = values
+    try:
+        parts = _ENCODER.encode(items)[1:-1].split(_SPLIT)
+    except ValueError:  # a NaN or an infinity somewhere
+        return [to_json(v) for v in values]
+    if len(parts) != len(values):  # the mark in a value: cannot happen, but then be exact
+        return [to_json(v) for v in values]
+    return parts
 
 
 def to_json(value: dict[str, Any]) -> str:

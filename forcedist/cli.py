@@ -203,6 +203,10 @@ def _run_study(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("forcedist: interrupted; run the same command again to resume\n")
         return 130
+    except OSError as exn:  # the output folder cannot be written (permissions, disk full)
+        from forcedist.errors import InputError
+
+        raise InputError(f"cannot write the study's output: {exn}") from None
     _out(summary_table(load(run.out, columns=SUMMARY_COLUMNS)))
     _out(f"\n{run.rows:,} rows ({run.solved:,} solved now, {run.skipped:,} already done) "
          f"in {run.wall_time_s:.1f} s")
@@ -248,6 +252,7 @@ def _run_report(args: argparse.Namespace) -> int:
     if args.out is not None and Path(args.out).exists() and not Path(args.out).is_dir():
         raise InputError(f"--out {args.out!r} is a file; give a folder (created if missing)")
     try:
+        Path(args.out or args.results).mkdir(parents=True, exist_ok=True)  # before the work
         page = _render(args.results, args.out)
     except OSError as exn:
         raise InputError(f"cannot write the report: {exn}") from None

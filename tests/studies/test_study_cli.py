@@ -121,3 +121,13 @@ def test_dask_is_quiet_and_starts_no_dashboard(tmp_path: Path,
                  "--workers", "1", "--no-report"]) == 0
     err = capfd.readouterr().err
     assert "INFO" not in err and "distributed" not in err, err
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs /proc (Linux)")
+def test_an_unwritable_out_is_one_line(tmp_path: Path,
+                                       capsys: pytest.CaptureFixture[str]) -> None:
+    spec = write_spec(tmp_path)
+    _refused(capsys, ["study", str(spec), "--out", "/proc/forcedist-test"],
+             "cannot write the study's output")
+    _refused(capsys, ["report", str(tmp_path), "--out", "/proc/forcedist-test"],
+             "cannot write the report")

@@ -192,6 +192,8 @@ def _run_study(args: argparse.Namespace) -> int:
     from forcedist.studies import SUMMARY_COLUMNS, load, run_study, summary_table
     from forcedist.studies.runner import check_options
 
+    # off a terminal (a log file, CI) the progress bar is a log line every 30 s: shown
+    logging.getLogger("forcedist.studies.progress").setLevel(logging.INFO)
     workers = _number_flag(args.workers, "--workers", int)
     limit = _number_flag(args.time_limit, "--time-limit", float)
     check_options(workers=workers, scheduler=args.scheduler, time_limit_s=limit, out=args.out)

@@ -54,3 +54,20 @@ def test_raising_and_hanging_solvers_on_dask_give_failed_rows(tmp_path: Path) ->
         hung = table.loc[("study-fake-hang", solver)]
         assert hung.status == "error" and "time limit of 1 s exceeded" in hung.message
     assert table.loc[("equilibrating", "")].verified
+
+
+def test_a_crash_on_dask_costs_one_row(tmp_path: Path) -> None:
+    """Dask gives up on the chunk (KilledWorker); sent again one stance a task, only the
+    stances that crash are failed rows."""
+    body = ('[[formulations]]\nmethod = "study-fake-crash"\nsolvers = ["highs"]\n'
+            '[[formulations]]\nmethod = "equilibrating"\n')
+    spec = write_spec(tmp_path, body, stances=2)
+    run = run_study(spec, tmp_path / "out", scheduler="local", workers=1, time_limit_s=10.0,
+                    progress=False)
+    table = run.table
+    assert len(table) == 4
+    crashed = table[table.method == "study-fake-crash"]
+    assert (crashed.status == "error").all()
+    assert crashed.message.str.contains("KilledWorker").all(), list(crashed.message)
+    ok = table[table.method == "equilibrating"]
+    assert (ok.status == "optimal").all() and ok.verified.all()

@@ -44,17 +44,16 @@ MAX_ATTEMPTS = 3
 PREFETCH = 2
 
 
-def _worker_main(conn: Connection, plugins: Sequence[str]) -> None:
-    """Body of a worker process: import the plugins, then solve chunks until told to stop.
+def _worker_main(conn: Connection) -> None:
+    """Body of a worker process: solve chunks until told to stop.
 
-    The worker's standard output goes to ``/dev/null``: some back-ends print
-    banners from native code, and the study's own output is the parent's.
+    A message is a chunk, ``("plugins", modules)`` (import them) or ``None``
+    (stop).  The worker's standard output goes to ``/dev/null``: some back-ends
+    print banners from native code, and the study's own output is the parent's.
     """
     from forcedist.studies.entries import import_plugin
 
     os.dup2(os.open(os.devnull, os.O_WRONLY), 1)
-    for module in plugins:
-        import_plugin(module)
     conn.send(_READY)
 
     def beat(unit: int, stance: int) -> None:
@@ -62,22 +61,27 @@ def _worker_main(conn: Connection, plugins: Sequence[str]) -> None:
 
     while True:
         try:
-            chunk = conn.recv()
+            message = conn.recv()
         except EOFError:  # the parent is gone (killed): nothing to report to
             return
-        if chunk is None:
+        if message is None:
             return
-        table, stats = run_chunk(chunk, heartbeat=beat)
+        if isinstance(message, tuple):
+            for module in message[1]:
+                import_plugin(module)
+            continue
+        table, stats = run_chunk(message, heartbeat=beat)
         conn.send(("done", table, stats))
 
 
 class _Worker:
-    def __init__(self, ctx: Any, plugins: Sequence[str]) -> None:
+    def __init__(self, ctx: Any, plugins: Sequence[str] | None) -> None:
         self.conn, child = ctx.Pipe()
-        self.process = ctx.Process(target=_worker_main, args=(child, tuple(plugins)),
-                                   daemon=True)
+        self.process = ctx.Process(target=_worker_main, args=(child,), daemon=True)
         self.process.start()
         child.close()
+        if plugins is not None:
+            self.conn.send(("plugins", tuple(plugins)))
         self.ready = False
         self.sent: deque[Chunk] = deque()  # in the worker's hands, the first one running
         self.solving: tuple[int, int] | None = None  # (unit, stance) of the solve call
@@ -103,20 +107,30 @@ def _death(code: int | None) -> str:
     return f"exit code {code}"
 
 
-def run_local(chunks: Sequence[Chunk], sink: TableSink, workers: int,
-              time_limit_s: float, plugins: Sequence[str] = ()) -> None:
-    """Solve the chunks in ``workers`` killable processes, passing each table to ``sink``.
+class LocalPool:
+    """Killable worker processes, started early: they import forcedist while the
+    runner's process validates the spec and plans the cases."""
 
-    Parameters
-    ----------
-    time_limit_s
-        Wall-clock limit per solve call (s), from the worker's heartbeat; a
-        solve past it is killed (see the module docstring).
-    """
-    ctx = mp.get_context("spawn")
-    pending = deque(chunks)
-    pool = [_Worker(ctx, plugins) for _ in range(max(1, min(workers, len(chunks))))]
-    try:
+    def __init__(self, workers: int) -> None:
+        self.ctx = mp.get_context("spawn")
+        self.plugins: tuple[str, ...] | None = None
+        self.workers = [_Worker(self.ctx, None) for _ in range(max(1, workers))]
+
+    def run(self, chunks: Sequence[Chunk], sink: TableSink, time_limit_s: float,
+            plugins: Sequence[str] = ()) -> None:
+        """Solve the chunks, passing each table to ``sink``.
+
+        Parameters
+        ----------
+        time_limit_s
+            Wall-clock limit per solve call (s), from the worker's heartbeat; a
+            solve past it is killed (see the module docstring).
+        """
+        self.plugins = tuple(plugins)
+        for w in self.workers:
+            w.conn.send(("plugins", self.plugins))
+        pool, ctx = self.workers, self.ctx
+        pending = deque(chunks)
         while pending or any(w.sent for w in pool):
             for w in pool:  # a second chunk only while there are enough for the others
                 while w.ready and pending and (not w.sent or (
@@ -129,16 +143,18 @@ def run_local(chunks: Sequence[Chunk], sink: TableSink, workers: int,
             ready = set(wait(handles, timeout=max(0.0, timeout)))
             for i, w in enumerate(pool):
                 if w.conn in ready or w.process.sentinel in ready:
-                    pool[i] = _collect(w, ctx, plugins, sink, pending)
+                    pool[i] = _collect(w, ctx, self.plugins, sink, pending)
             now = time.monotonic()
             for i, w in enumerate(pool):
                 if w.solving is not None and now - w.started > time_limit_s:
                     reason = (f"time limit of {time_limit_s:g} s exceeded; the worker process "
                               "was killed")
                     log.warning("%s: %s", w.sent[0].name if w.sent else "-", reason)
-                    pool[i] = _replace(w, ctx, plugins, pending, reason)
-    finally:
-        for w in pool:
+                    pool[i] = _replace(w, ctx, self.plugins, pending, reason)
+
+    def close(self) -> None:
+        """Stop the workers (idle ones are asked, busy ones killed)."""
+        for w in self.workers:
             if w.process.is_alive() and not w.sent and w.ready:
                 try:
                     w.conn.send(None)
@@ -147,7 +163,17 @@ def run_local(chunks: Sequence[Chunk], sink: TableSink, workers: int,
             w.kill()
 
 
-def _collect(w: _Worker, ctx: Any, plugins: Sequence[str], sink: TableSink,
+def run_local(chunks: Sequence[Chunk], sink: TableSink, workers: int,
+              time_limit_s: float, plugins: Sequence[str] = ()) -> None:
+    """Solve the chunks in ``workers`` killable processes, passing each table to ``sink``."""
+    pool = LocalPool(min(workers, max(1, len(chunks))))
+    try:
+        pool.run(chunks, sink, time_limit_s, plugins)
+    finally:
+        pool.close()
+
+
+def _collect(w: _Worker, ctx: Any, plugins: Sequence[str] | None, sink: TableSink,
              pending: deque[Chunk]) -> _Worker:
     """Read what a worker sent; replace it with a fresh one if it died."""
     try:
@@ -173,7 +199,7 @@ def _collect(w: _Worker, ctx: Any, plugins: Sequence[str], sink: TableSink,
                                               "the solve")
 
 
-def _replace(w: _Worker, ctx: Any, plugins: Sequence[str], pending: deque[Chunk],
+def _replace(w: _Worker, ctx: Any, plugins: Sequence[str] | None, pending: deque[Chunk],
              reason: str) -> _Worker:
     """Kill ``w``, send its chunks again (the running one marked as the module docstring
     says); a fresh worker."""

@@ -178,28 +178,34 @@ def run_study(
     """
     start = time.perf_counter()
     check_options(workers=workers, scheduler=scheduler, time_limit_s=time_limit_s, out=out)
-    if not isinstance(spec, StudySpec):
-        spec = load_spec(spec)
-    variants = expand(spec)
-    check_filters(variants, only_methods, only_solvers)
-    limit = time_limit_s if time_limit_s is not None else spec.time_limit_s
-    outdir = Path(out) if out is not None else Path("reports") / spec.name
-    check_options(out=outdir)
-    client = cluster = None
-    if scheduler:
-        from forcedist.studies.dask_ import connect
+    pool = client = cluster = None
+    if scheduler is None and workers >= 1:
+        from forcedist.studies.pool import LocalPool
 
-        client, cluster = connect(scheduler, workers, dashboard=dashboard,
-                                  quiet=not log.isEnabledFor(logging.INFO))
+        pool = LocalPool(workers)  # the workers start up while the spec is checked
     try:
+        if not isinstance(spec, StudySpec):
+            spec = load_spec(spec)
+        variants = expand(spec)
+        check_filters(variants, only_methods, only_solvers)
+        limit = time_limit_s if time_limit_s is not None else spec.time_limit_s
+        outdir = Path(out) if out is not None else Path("reports") / spec.name
+        check_options(out=outdir)
+        if scheduler:
+            from forcedist.studies.dask_ import connect
+
+            client, cluster = connect(scheduler, workers, dashboard=dashboard,
+                                      quiet=not log.isEnabledFor(logging.INFO))
         cases = plan_cases(spec)
         with locked(outdir / DATASET):
-            return _run(spec, cases, outdir, variants, only_methods, only_solvers, workers,
-                        client, limit, progress, csv, chunk_rows, part_rows, start,
+            return _run(spec, cases, outdir, variants, only_methods, only_solvers,
+                        pool or client, limit, progress, csv, chunk_rows, part_rows, start,
                         {"workers": workers, "scheduler": scheduler or "", "time_limit_s": limit,
                          "only_methods": list(only_methods),
                          "only_solvers": list(only_solvers)})
     finally:
+        if pool is not None:
+            pool.close()
         if client is not None:
             client.close()
         if cluster is not None:
@@ -207,9 +213,9 @@ def run_study(
 
 
 def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[Variant],
-         only_methods: Sequence[str], only_solvers: Sequence[str], workers: int, client: Any,
-         limit: float, progress: bool | None, csv: bool | None, chunk_rows: int,
-         part_rows: int, start: float, mode: dict[str, Any]) -> StudyRun:
+         only_methods: Sequence[str], only_solvers: Sequence[str], engine: Any, limit: float,
+         progress: bool | None, csv: bool | None, chunk_rows: int, part_rows: int,
+         start: float, mode: dict[str, Any]) -> StudyRun:
     legs = study_legs(cases)
     extra = extra_columns(spec.columns, legs)
     columns = schema(legs, extra)
@@ -258,7 +264,7 @@ def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[
     phases["prepare"] = time.perf_counter() - start
     try:
         with bar:
-            _execute(chunks, sink, workers, client, limit, spec.plugins)
+            _execute(chunks, sink, engine, limit, spec.plugins)
             writer.flush()
             phases["run"] = time.perf_counter() - start - phases["prepare"]
             if chunks or not (outdir / RESULTS_PARQUET).is_file():
@@ -274,22 +280,24 @@ def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[
                     time.perf_counter() - start, completed, stats, phases=phases)
 
 
-def _execute(chunks: Sequence[Chunk], sink: Any, workers: int, client: Any, limit: float,
+def _execute(chunks: Sequence[Chunk], sink: Any, engine: Any, limit: float,
              plugins: Sequence[str]) -> None:
+    """The chunks on ``engine``: a LocalPool, a Dask client, or ``None`` (this process)."""
     if not chunks:
         return
-    if client is not None:
-        from forcedist.studies.dask_ import run_dask
-
-        run_dask(client, chunks, sink, limit, plugins)
-    elif workers <= 0:
+    if engine is None:
         for chunk in chunks:
             table, stats = run_chunk(chunk)
             sink(chunk, table, stats)
-    else:
-        from forcedist.studies.pool import run_local
+        return
+    from forcedist.studies.pool import LocalPool
 
-        run_local(chunks, sink, workers, limit, plugins)
+    if isinstance(engine, LocalPool):
+        engine.run(chunks, sink, limit, plugins)
+    else:
+        from forcedist.studies.dask_ import run_dask
+
+        run_dask(engine, chunks, sink, limit, plugins)
 
 
 def _adopt(path: Path, manifest: Manifest, cases: Sequence[CaseSource],

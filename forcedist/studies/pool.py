@@ -153,8 +153,9 @@ class LocalPool:
                     pool[i] = _replace(w, ctx, self.plugins, pending, reason)
 
     def close(self) -> None:
-        """Stop the workers (idle ones are asked, busy ones killed)."""
-        for w in self.workers:
+        """Stop the workers (idle ones are asked, busy ones killed); again: nothing."""
+        workers, self.workers = self.workers, []
+        for w in workers:
             if w.process.is_alive() and not w.sent and w.ready:
                 try:
                     w.conn.send(None)

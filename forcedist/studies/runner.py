@@ -27,7 +27,7 @@ import json
 import logging
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -197,25 +197,29 @@ def run_study(
             client, cluster = connect(scheduler, workers, dashboard=dashboard,
                                       quiet=not log.isEnabledFor(logging.INFO))
         cases = plan_cases(spec)
+
+        def release() -> None:  # the workers go before the compaction needs the memory
+            for thing in (pool, client, cluster):
+                if thing is not None:
+                    thing.close()
+
         with locked(outdir / DATASET):
             return _run(spec, cases, outdir, variants, only_methods, only_solvers,
-                        pool or client, limit, progress, csv, chunk_rows, part_rows, start,
-                        {"workers": workers, "scheduler": scheduler or "", "time_limit_s": limit,
-                         "only_methods": list(only_methods),
-                         "only_solvers": list(only_solvers)})
+                        pool or client, release, limit, progress, csv, chunk_rows, part_rows,
+                        start, {"workers": workers, "scheduler": scheduler or "",
+                                "time_limit_s": limit, "only_methods": list(only_methods),
+                                "only_solvers": list(only_solvers)})
     finally:
-        if pool is not None:
-            pool.close()
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
+        for thing in (pool, client, cluster):  # closing twice is harmless
+            if thing is not None:
+                thing.close()
 
 
 def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[Variant],
-         only_methods: Sequence[str], only_solvers: Sequence[str], engine: Any, limit: float,
-         progress: bool | None, csv: bool | None, chunk_rows: int, part_rows: int,
-         start: float, mode: dict[str, Any]) -> StudyRun:
+         only_methods: Sequence[str], only_solvers: Sequence[str], engine: Any,
+         release: Callable[[], None], limit: float, progress: bool | None,
+         csv: bool | None, chunk_rows: int, part_rows: int, start: float,
+         mode: dict[str, Any]) -> StudyRun:
     legs = study_legs(cases)
     extra = extra_columns(spec.columns, legs)
     columns = schema(legs, extra)
@@ -265,6 +269,7 @@ def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[
     try:
         with bar:
             _execute(chunks, sink, engine, limit, spec.plugins)
+            release()
             writer.flush()
             phases["run"] = time.perf_counter() - start - phases["prepare"]
             if chunks or not (outdir / RESULTS_PARQUET).is_file():

@@ -51,6 +51,17 @@ class GeometryError(StanceError):
     """
 
 
+class NoBodyError(StanceError):
+    """A stance given by a wrench alone has no centre of mass to move: no support region."""
+
+    def __init__(self) -> None:
+        super().__init__(
+            "the stance gives a wrench but no body: a support region moves the body's centre "
+            "of mass, so give the stance a 'body' block (mass, com, inertia, accelerations) "
+            "instead of 'wrench'"
+        )
+
+
 class UnknownNameError(InputError):
     """An unknown method, solver, friction model or robot name.
 
@@ -68,8 +79,9 @@ class UnknownNameError(InputError):
         self.kind = kind
         self.name = name
         self.valid = sorted(valid)
+        plural = kind[:-1] + "ies" if kind.endswith("y") else kind + "s"
         super().__init__(
-            f"unknown {kind} {name!r}; valid {kind}s: {', '.join(self.valid) or '(none)'}"
+            f"unknown {kind} {name!r}; valid {plural}: {', '.join(self.valid) or '(none)'}"
         )
 
 

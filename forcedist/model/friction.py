@@ -12,9 +12,12 @@ paper's pyramid: its edges lie at 45° to the foot axes.
 
 from __future__ import annotations
 
+import math
 import re
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -53,6 +56,13 @@ class FrictionModel(ABC):
     def coefficient(self, mu: ArrayLike) -> NDArray[np.float64]:
         """The bound that :meth:`ratio` must respect for friction coefficient mu."""
 
+    def largest_violation(self, zeta: Sequence[float], mus: Sequence[float]) -> float:
+        """max over contacts of :meth:`violation`, from flat foot-frame components
+        (ζ_1x, ζ_1y, ζ_1z, ζ_2x, ...) and per-contact coefficients as Python floats:
+        the verification of a few contacts, where numpy's per-call cost dominates."""
+        z = np.asarray(zeta, dtype=float).reshape(-1, 3)
+        return float(self.violation(z, np.asarray(mus, dtype=float)).max(initial=0.0))
+
     def satisfied(self, zeta: ArrayLike, mu: ArrayLike, tol: float = 0.0) -> NDArray[np.bool_]:
         """Per contact: is the force inside the friction set (within ``tol`` newtons)?"""
         return self.violation(zeta, mu) <= tol
@@ -86,13 +96,15 @@ class Polyhedral(FrictionModel):
             return "pyramid"
         return f"polyhedral-{self.facets}" + ("-outer" if self.outer else "")
 
-    @property
+    @cached_property
     def directions(self) -> NDArray[np.float64]:
         """Outward tangent directions u_j of the facets, shape (k, 2)."""
         theta = 2 * np.pi * np.arange(self.facets) / self.facets
-        return np.column_stack([np.cos(theta), np.sin(theta)])
+        out = np.column_stack([np.cos(theta), np.sin(theta)])
+        out.setflags(write=False)
+        return out
 
-    @property
+    @cached_property
     def scale(self) -> float:
         """mu' / mu: cos(π/k) inscribed, 1 circumscribed (1/sqrt 2 for the pyramid)."""
         return 1.0 if self.outer else float(np.cos(np.pi / self.facets))
@@ -112,13 +124,28 @@ class Polyhedral(FrictionModel):
             r = np.where(z[:, 2] > 0, np.maximum(tangential, 0.0) / z[:, 2], np.inf)
         return r
 
+    def largest_violation(self, zeta: Sequence[float], mus: Sequence[float]) -> float:
+        if self.facets != 4 or self.outer:
+            return super().largest_violation(zeta, mus)
+        worst, scale = 0.0, self.scale
+        for k, mu in zip(range(0, len(zeta), 3), mus, strict=True):
+            m = scale * mu
+            tangential = max(abs(zeta[k]), abs(zeta[k + 1]))
+            excess = (tangential - m * zeta[k + 2]) / math.sqrt(1.0 + m * m)
+            worst = max(worst, excess)
+        return worst
+
     def violation(self, zeta: ArrayLike, mu: ArrayLike) -> NDArray[np.float64]:
         z = np.asarray(zeta, dtype=float)
-        m = self.scale * np.broadcast_to(np.asarray(mu, dtype=float), (len(z),))
-        # distance beyond each facet: (u_j·ζ_t - mu' ζ_z) / |(u_j, -mu')|, |u_j| = 1
-        signed = z[:, :2] @ self.directions.T - (m * z[:, 2])[:, None]
-        signed /= np.sqrt(1.0 + m**2)[:, None]
-        return np.maximum(signed.max(axis=1), 0.0)
+        m = self.scale * np.asarray(mu, dtype=float)
+        # distance beyond each facet: (u_j·ζ_t - mu' ζ_z) / |(u_j, -mu')|, |u_j| = 1;
+        # the largest u_j·ζ_t over the facets first (the row's norm is the same for all)
+        if self.facets == 4 and not self.outer:  # the pyramid: u_j = ±x, ±y
+            tangential = np.maximum(np.abs(z[:, 0]), np.abs(z[:, 1]))
+        else:
+            tangential = (z[:, :2] @ self.directions.T).max(axis=1)
+        out = (tangential - m * z[:, 2]) / np.sqrt(1.0 + m * m)
+        return np.maximum(out, 0.0, out=out)
 
 
 @dataclass(frozen=True, repr=False)
@@ -140,6 +167,16 @@ class Cone(FrictionModel):
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(z[:, 2] > 0, t / z[:, 2], np.inf)
 
+    def largest_violation(self, zeta: Sequence[float], mus: Sequence[float]) -> float:
+        worst = 0.0
+        for k, mu in zip(range(0, len(zeta), 3), mus, strict=True):
+            t, n = math.hypot(zeta[k], zeta[k + 1]), zeta[k + 2]
+            if t <= mu * n:
+                continue
+            dist = math.hypot(t, n) if mu * t <= -n else (t - mu * n) / math.sqrt(1.0 + mu * mu)
+            worst = max(worst, dist)
+        return worst
+
     def violation(self, zeta: ArrayLike, mu: ArrayLike) -> NDArray[np.float64]:
         """Euclidean distance (N) from each force to its cone."""
         z = np.asarray(zeta, dtype=float)
@@ -156,6 +193,9 @@ PYRAMID = Polyhedral(4)
 CONE = Cone()
 
 _NAME = re.compile(r"^polyhedral-(\d+)(-outer)?$")
+#: Facet counts a polyhedral cone may have (``polyhedral-K``): beyond 64 facets the
+#: inscribed cone is within 0.12 % of the exact one; use ``cone`` instead.
+MIN_FACETS, MAX_FACETS = 3, 64
 
 
 def friction_names() -> list[str]:
@@ -166,7 +206,13 @@ def friction_names() -> list[str]:
 def get_friction(model: str | FrictionModel | None) -> FrictionModel:
     """A friction model from its name: ``pyramid``, ``cone``, ``polyhedral-K[-outer]``.
 
-    ``None`` gives the paper's pyramid.
+    ``None`` gives the paper's pyramid; K runs from 3 to 64
+    (:data:`MIN_FACETS`, :data:`MAX_FACETS`).
+
+    Raises
+    ------
+    UnknownFrictionError
+        An unknown name, or K out of range (the message gives the range).
     """
     if model is None:
         return PYRAMID
@@ -176,7 +222,14 @@ def get_friction(model: str | FrictionModel | None) -> FrictionModel:
         return PYRAMID
     if model == "cone":
         return CONE
+    if not isinstance(model, str):
+        raise UnknownFrictionError(repr(model), friction_names())
     m = _NAME.match(model)
-    if m and int(m.group(1)) >= 3:
-        return Polyhedral(int(m.group(1)), outer=bool(m.group(2)))
-    raise UnknownFrictionError(model, friction_names())
+    digits = (m.group(1).lstrip("0") or "0") if m else ""
+    if m and len(digits) <= 3 and MIN_FACETS <= int(digits) <= MAX_FACETS:
+        return Polyhedral(int(digits), outer=bool(m.group(2)))
+    exn = UnknownFrictionError(model, friction_names())
+    if m:
+        exn.args = (f"friction model {model[:40]!r}: polyhedral-K takes K from {MIN_FACETS} "
+                    f"to {MAX_FACETS} (use cone for the exact cone)",)
+    raise exn

@@ -14,9 +14,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from forcedist.model.frames import foot_frames, to_foot_components
 from forcedist.model.friction import FrictionModel
-from forcedist.model.metrics import compute_metrics, load_scale, normal_forces, residuals
+from forcedist.model.metrics import LOADED_FRACTION
 
 if TYPE_CHECKING:
     from forcedist.model.stance import Stance
@@ -42,18 +41,27 @@ class Tolerances:
 
 
 DEFAULT_TOLERANCES = Tolerances()
+#: Up to this many contacts :func:`verify` computes its metrics on Python floats.
+SCALAR_CONTACTS = 16
 
 
 def violations(
-    stance: Stance, forces: NDArray[np.float64], friction: FrictionModel
+    stance: Stance, forces: NDArray[np.float64], friction: FrictionModel,
+    zeta: NDArray[np.float64] | None = None,
 ) -> dict[str, float]:
-    """Largest violation (N) of friction, normal-force limits and linear constraints."""
-    zeta = to_foot_components(forces, foot_frames(stance.normals))
+    """Largest violation (N) of friction, normal-force limits and linear constraints.
+
+    ``zeta``, the forces' foot-frame components, when the caller has them.
+    """
+    F = np.asarray(forces, dtype=float)
+    if zeta is None:
+        zeta = np.matmul(stance.axes, F[:, :, None])[:, :, 0]
     fric = float(friction.violation(zeta, stance.mus).max())
-    over = normal_forces(stance, forces) - stance.max_normal_forces
-    limits = float(max(0.0, np.max(over)))
+    limits = 0.0
+    if stance.has_limits:
+        limits = float(max(0.0, np.max(zeta[:, 2] - stance.max_normal_forces)))
     lc = stance.linear_constraints
-    linear = lc.violation(forces) if lc is not None else 0.0
+    linear = lc.violation(F) if lc is not None else 0.0
     return {"friction": fric, "normal_limits": limits, "linear_constraints": linear}
 
 
@@ -63,22 +71,67 @@ def verify(
     friction: FrictionModel,
     tolerances: Tolerances = DEFAULT_TOLERANCES,
 ) -> tuple[bool, dict[str, float], dict[str, float | None]]:
-    """Check a force set: returns (verified, violations, metrics)."""
-    metrics = compute_metrics(stance, forces)
-    viol = violations(stance, forces, friction)
-    force_res, moment_res = residuals(stance, forces)
-    scale = load_scale(stance)
-    ok = (
-        force_res <= tolerances.residual
-        and moment_res <= tolerances.residual
-        and max(viol.values()) <= tolerances.force * scale
-    )
+    """Check a force set: returns (verified, violations, metrics).
+
+    Verified: both relative residuals within ``tolerances.residual`` and every
+    violation within ``tolerances.force`` times the load.  The quantities are
+    those of :func:`violations` and :func:`forcedist.model.metrics.compute_metrics`,
+    computed here from one pass over the forces (this runs on every answer).
+    """
+    F = np.asarray(forces, dtype=float)
+    scale = stance.load_scale
+    n = stance.n
+    # one product: the residual of equation (3) about the centroid, then the foot-frame
+    # components of every force (the stance's cached verification matrix)
+    v = stance.verification_matrix @ F.reshape(-1)
+    v[:6] -= stance.centroid_wrench
+    r0, r1, r2, r3, r4, r5 = v[:6].tolist()
+    force_res = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) / scale
+    moment_res = math.sqrt(r3 * r3 + r4 * r4 + r5 * r5) / (scale * max(stance.size, 1e-12))
+    zeta = v[6:].reshape(n, 3)
+    if n <= SCALAR_CONTACTS:  # a few contacts: Python floats beat numpy's per-call cost
+        f = F.reshape(-1).tolist()
+        z = v[6:].tolist()
+        mags = [math.sqrt(f[k] * f[k] + f[k + 1] * f[k + 1] + f[k + 2] * f[k + 2])
+                for k in range(0, 3 * n, 3)]
+        normal = z[2::3]
+        floor = LOADED_FRACTION * scale
+        ratios = [math.hypot(z[k], z[k + 1]) / z[k + 2] for k in range(0, 3 * n, 3)
+                  if z[k + 2] > floor]
+        eps = max(ratios) if ratios else None
+        min_normal = min(normal)
+        max_force, sum_force = max(mags), math.fsum(mags)
+    else:
+        fn = zeta[:, 2]
+        mags_a = np.sqrt(np.einsum("ij,ij->i", F, F))
+        ft = np.sqrt(zeta[:, 0] * zeta[:, 0] + zeta[:, 1] * zeta[:, 1])
+        loaded = fn > LOADED_FRACTION * scale
+        eps = float((ft[loaded] / fn[loaded]).max()) if loaded.any() else None
+        min_normal = float(fn.min())
+        max_force, sum_force = float(mags_a.max()), math.fsum(mags_a.tolist())
+    if n <= SCALAR_CONTACTS:
+        fric = friction.largest_violation(z, stance.mu_list)
+    else:
+        fric = float(friction.violation(zeta, stance.mus).max())
+    limits = 0.0
+    if stance.has_limits:
+        limits = max(0.0, float(np.max(zeta[:, 2] - stance.max_normal_forces)))
+    lc = stance.linear_constraints
+    linear = lc.violation(F) if lc is not None else 0.0
+    viol = {"friction": fric, "normal_limits": limits, "linear_constraints": linear}
+    metrics: dict[str, float | None] = {
+        "max_force": max_force, "sum_force": sum_force, "max_friction_ratio": eps,
+        "min_normal_force": min_normal, "force_residual": force_res,
+        "moment_residual": moment_res,
+    }
+    ok = (force_res <= tolerances.residual and moment_res <= tolerances.residual
+          and max(fric, limits, linear) <= tolerances.force * scale)
     return bool(ok), viol, metrics
 
 
 @dataclass(frozen=True, eq=False)
 class Solution:
-    """A force distribution, as ``shared/stance-format.md`` defines the solve output.
+    """A force distribution, as ``docs/stance-format.md`` defines the solve output.
 
     Attributes
     ----------

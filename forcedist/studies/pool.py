@@ -30,7 +30,7 @@ from typing import Any
 
 import pyarrow as pa
 
-from forcedist.studies.tasks import Chunk, ChunkStats, run_chunk
+from forcedist.studies.tasks import Chunk, ChunkStats, log_warnings, run_chunk
 
 log = logging.getLogger(__name__)
 
@@ -54,6 +54,7 @@ def _worker_main(conn: Connection) -> None:
     from forcedist.studies.entries import import_plugin
 
     os.dup2(os.open(os.devnull, os.O_WRONLY), 1)
+    log_warnings()
     conn.send(_READY)
 
     def beat(unit: int, stance: int) -> None:

@@ -28,6 +28,7 @@ import dataclasses
 import logging
 import threading
 import time
+import warnings
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from functools import cache, partial
@@ -46,7 +47,7 @@ from forcedist.studies.columns import compute_columns
 from forcedist.studies.dataset import CellKey
 from forcedist.studies.results import schema
 from forcedist.studies.rows import CaseArrays, CellRows, case_block, to_table
-from forcedist.studies.variants import Variant
+from forcedist.studies.variants import DEFAULT_SOLVER, Variant
 
 log = logging.getLogger(__name__)
 T = TypeVar("T")
@@ -190,12 +191,27 @@ def make_chunks(cases: Sequence[CaseSource], cells: Sequence[Cell],
             for i, (group, pending) in enumerate(g for g in groups if g[0])]
 
 
+def log_warnings() -> None:
+    """In a worker process: Python warnings go to this module's log at DEBUG, never to
+    the terminal (the parent shows its own with ``-v``)."""
+    def show(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+             file: Any = None, line: str | None = None) -> None:
+        log.debug("python warning %s: %s (%s:%s)", category.__name__, message, filename,
+                  lineno)
+
+    warnings.showwarning = show
+
+
 def reset_caches() -> None:
-    """Forget every formulation's cached problems (the start of a cell)."""
+    """The start of a cell: every formulation forgets its warm starts (its problems and
+    their compiled forms are kept where it can), so that a cell's rows do not depend on
+    the cells solved before it in the process."""
     for name in method_names():
-        clear = getattr(get_formulation(name), "clear_cache", None)
-        if callable(clear):
-            clear()
+        formulation = get_formulation(name)
+        reset = getattr(formulation, "cold_start", None) or getattr(formulation,
+                                                                     "clear_cache", None)
+        if callable(reset):
+            reset()
 
 
 def run_chunk(chunk: Chunk, *, heartbeat: Heartbeat | None = None,
@@ -227,7 +243,7 @@ def run_chunk(chunk: Chunk, *, heartbeat: Heartbeat | None = None,
             stances = case.stances()
         except Exception as exn:  # becomes failed rows, as a failed solve does
             error = f"the case could not be built: {type(exn).__name__}: {exn}"
-            log.warning("%s: %s", case.name, error)
+            log.info("%s: %s", case.name, error)  # its rows say it
         stats.case_s += time.perf_counter() - tick
         stats.case_cpu_s += time.process_time() - cpu
         arrays = CaseArrays(case, chunk.legs, stances)
@@ -250,9 +266,11 @@ def run_chunk(chunk: Chunk, *, heartbeat: Heartbeat | None = None,
                                        time_limit_s)
             stats.solve_s += time.perf_counter() - tick
             stats.solve_cpu_s += time.process_time() - cpu
-            values = (compute_columns(chunk.column_sets, [stances[i] for i in solved], sols,
+            sets = (*chunk.column_sets, *(c for c in case.columns
+                                          if c not in chunk.column_sets))
+            values = (compute_columns(sets, [stances[i] for i in solved], sols,
                                       cell.variant, chunk.legs)
-                      if chunk.column_sets and sols is not None else None)
+                      if sets and sols is not None else None)
             cells.append(CellRows(keys, sols, solved, failed, values))
         if cells:
             blocks.append(case_block(arrays, rows, cells, extra))
@@ -283,7 +301,7 @@ def _solve_cell(unit: int, cell: Cell, stances: Sequence[Stance], rows: np.ndarr
 
     def solve(indices: Sequence[int]) -> Solutions:
         return solve_many([stances[i] for i in indices], v.method, friction=v.friction,
-                          solver=v.solver or None, **v.solve_options())
+                          solver=v.route, **v.solve_options())
 
     reset_caches()
     if batch:
@@ -312,7 +330,7 @@ def _solve_cell(unit: int, cell: Cell, stances: Sequence[Stance], rows: np.ndarr
         except Exception as exn:
             failed[i] = f"{type(exn).__name__}: {exn}"
         if i in failed:
-            log.warning("%s stance %d: %s", v, i, failed[i])
+            log.info("%s stance %d: %s", v, i, failed[i])  # the row says it
     if not answers:
         return np.zeros(0, dtype=np.int64), None
     solved = np.array([i for i, _ in answers], dtype=np.int64)
@@ -345,9 +363,17 @@ def _call(fn: Callable[[], T], limit: float | None) -> T:
 
 @cache
 def solver_version(route: str) -> str:
-    """Version of the back-end behind a solver route (``""`` for closed forms)."""
+    """Version of the back-end behind a solver route (``""`` for closed forms).
+
+    Solver ``"default"`` (the routes forcedist chooses by problem size) gives
+    forcedist's own version: the ``route`` column names the back-end of each row.
+    """
     if not route:
         return ""
+    if route == DEFAULT_SOLVER:
+        from forcedist import __version__
+
+        return f"forcedist {__version__}"
     try:
         from forcedist.solvers import get_route
 

@@ -131,3 +131,14 @@ def test_an_unwritable_out_is_one_line(tmp_path: Path,
              "cannot write the study's output")
     _refused(capsys, ["report", str(tmp_path), "--out", "/proc/forcedist-test"],
              "cannot write the report")
+
+
+def test_no_python_warning_reaches_the_terminal_from_a_worker(
+        tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
+    """The small study's fake LP (a cvxpy problem of constants, through HiGHS) makes
+    cvxpy's bound propagation warn in the worker process; it is logged, not printed."""
+    spec = write_spec(tmp_path)
+    assert main(["study", str(spec), "--out", str(tmp_path / "out"), "--workers", "1",
+                 "--no-report"]) == 0
+    err = capfd.readouterr().err
+    assert "Warning" not in err and "warnings.warn" not in err, err

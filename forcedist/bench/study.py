@@ -23,7 +23,7 @@ Each mode also runs the study's first case alone: the runner's cost splits into
 a fixed start-up (imports, worker processes, spec, compaction of nothing) and a
 cost per row, from the two sizes.
 
-``python -m forcedist.bench_study measure -- COMMAND...`` measures any command
+``python -m forcedist.bench.study measure -- COMMAND...`` measures any command
 the same way (wall time, peak RSS and PSS of its process tree), e.g. the whole
 ``forcedist study scale`` with its report.
 """
@@ -181,7 +181,7 @@ def run_mode(spec: str, mode: str, round_: int, tiny: bool = False) -> ModeRun:
     """Run the study once in ``mode`` from an empty folder (in a child process)."""
     folder = Path(tempfile.mkdtemp(prefix=f"forcedist-bench-{mode}-"))
     try:
-        m = measure([sys.executable, "-m", "forcedist.bench_study", "child", spec,
+        m = measure([sys.executable, "-m", "forcedist.bench.study", "child", spec,
                      str(folder / "out"), json.dumps({**MODES[mode], "tiny": tiny})],
                     capture=True)
         if m.returncode != 0:
@@ -286,7 +286,7 @@ def _child(spec: str, out: str, mode: str) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m forcedist.bench_study child SPEC OUT MODE`` | ``measure -- COMMAND...``."""
+    """``python -m forcedist.bench.study child SPEC OUT MODE`` | ``measure -- COMMAND...``."""
     args = list(sys.argv[1:] if argv is None else argv)
     if args[:1] == ["child"] and len(args) == 4:
         _child(*args[1:])
@@ -297,7 +297,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stderr.write(f"wall {m.wall_s:.1f} s, peak RSS {m.peak_rss_mb:.0f} MB, peak PSS "
                          f"{m.peak_pss_mb:.0f} MB (process tree), exit {m.returncode}\n")
         return m.returncode
-    sys.stderr.write("usage: python -m forcedist.bench_study measure -- COMMAND...\n")
+    sys.stderr.write("usage: python -m forcedist.bench.study measure -- COMMAND...\n")
     return 2
 
 

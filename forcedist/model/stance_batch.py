@@ -1,0 +1,390 @@
+"""Many stances of one shape as arrays: :class:`StanceBatch`, the input of batched solves.
+
+A planner checking thousands of footholds has them as arrays already; building a
+:class:`~forcedist.model.stance.Stance` per foothold would cost more than solving
+it.  A :class:`StanceBatch` holds N stances of n contacts each, without
+per-contact force limits or linear constraints, as arrays (positions (N, n, 3),
+unit normals (N, n, 3), friction coefficients (N, n), wrenches (N, 6) about the
+world origin), validated as the stance format validates one stance, and derives
+what the formulations and the verification need (centroids, foot axes, the grasp
+matrix's moment rows, wrenches about the centroids) for the whole batch in a few
+array operations.  ``batch.stance(i)`` is the i-th as a :class:`Stance`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from forcedist.errors import StanceError, StanceFormatError
+from forcedist.model.limits import LIMITS, MAX_CONTACTS, MIN_NORMAL_LENGTH
+from forcedist.model.stance import COINCIDENT_TOL, Stance
+
+if TYPE_CHECKING:
+    from forcedist.model.friction import FrictionModel
+    from forcedist.model.solution import Tolerances
+
+
+def _finite(name: str, a: NDArray[np.float64], kind: str) -> None:
+    bound, unit = LIMITS[kind]
+    if not np.isfinite(a).all():
+        bad = int(np.argwhere(~np.isfinite(a))[0][0])
+        raise StanceError(f"stance {bad}: {name} has non-finite values")
+    if a.size and np.abs(a).max() > bound:
+        bad = int(np.argwhere(np.abs(a) > bound)[0][0])
+        raise StanceError(f"stance {bad}: {name} beyond the limit {bound:g} {unit}".rstrip())
+
+
+@dataclass(frozen=True, eq=False)
+class StanceBatch:
+    """N stances of n contacts each, as arrays (see the module docstring).
+
+    Attributes
+    ----------
+    positions
+        (N, n, 3) contact positions (m), world frame.
+    normals
+        (N, n, 3) unit normals (given any non-zero length, stored unit).
+    mus
+        (N, n) friction coefficients.
+    wrenches
+        (N, 6) load wrenches [f, m] about the world origin.
+    names
+        Contact names shared by the batch (``c0, c1 ...`` by default).
+    """
+
+    positions: NDArray[np.float64]
+    normals: NDArray[np.float64]
+    mus: NDArray[np.float64]
+    wrenches: NDArray[np.float64]
+    names: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        try:
+            pos = np.array(self.positions, dtype=float)
+            nor = np.array(self.normals, dtype=float)
+            wre = np.array(self.wrenches, dtype=float)
+            mus = np.array(self.mus, dtype=float)
+        except (TypeError, ValueError) as exn:
+            raise StanceFormatError("a stance batch is made of numbers") from exn
+        if pos.ndim != 3 or pos.shape[2] != 3 or nor.shape != pos.shape:
+            raise StanceFormatError(f"positions and normals must both be (N, n, 3), got "
+                                    f"{pos.shape} and {nor.shape}")
+        count, n = pos.shape[0], pos.shape[1]
+        if not 2 <= n <= MAX_CONTACTS:
+            raise StanceError(f"a stance needs 2 to {MAX_CONTACTS} contacts, got {n}")
+        if wre.shape != (count, 6):
+            raise StanceFormatError(f"wrenches must be ({count}, 6), got {wre.shape}")
+        if mus.shape != (count, n):
+            raise StanceFormatError(f"mus must be ({count}, {n}) (StanceBatch.from_arrays "
+                                    f"takes a scalar, (N,) or (n,)), got {mus.shape}")
+        _finite("positions", pos, "length")
+        _finite("normals", nor, "normal")
+        _finite("wrenches", wre[:, :3], "force")
+        _finite("wrench moments", wre[:, 3:], "moment")
+        _finite("mu", mus, "mu")
+        if (mus <= 0).any():
+            raise StanceError(f"stance {int(np.argwhere(mus <= 0)[0][0])}: mu must be positive")
+        length = np.sqrt(np.einsum("ijk,ijk->ij", nor, nor))
+        if (length < MIN_NORMAL_LENGTH).any():
+            bad = np.argwhere(length < MIN_NORMAL_LENGTH)[0]
+            raise StanceError(f"stance {int(bad[0])}: contact {int(bad[1])}: normal is zero; "
+                              "give the outward terrain normal")
+        nor = nor / length[:, :, None]
+        spread = np.maximum(1.0, np.ptp(pos, axis=1).max(axis=1))
+        gaps = np.linalg.norm(pos[:, :, None, :] - pos[:, None, :, :], axis=3)
+        gaps[:, np.arange(n), np.arange(n)] = np.inf
+        close = gaps.min(axis=(1, 2)) < COINCIDENT_TOL * spread
+        if close.any():
+            raise StanceError(f"stance {int(np.argmax(close))}: two contacts coincide")
+        names = tuple(self.names) or tuple(f"c{i}" for i in range(n))
+        if len(names) != n or len(set(names)) != n:
+            raise StanceFormatError(f"names must be {n} distinct contact names")
+        for array in (pos, nor, mus, wre):
+            array.setflags(write=False)
+        object.__setattr__(self, "positions", pos)
+        object.__setattr__(self, "normals", nor)
+        object.__setattr__(self, "mus", mus)
+        object.__setattr__(self, "wrenches", wre)
+        object.__setattr__(self, "names", names)
+
+    # ----- construction ------------------------------------------------------------
+    @classmethod
+    def from_arrays(cls, positions: ArrayLike, normals: ArrayLike, mu: ArrayLike,
+                    wrenches: ArrayLike, names: Sequence[str] = ()) -> StanceBatch:
+        """A batch from arrays: mu a scalar, (N,) (one per stance), (n,) or (N, n)."""
+        pos = np.asarray(positions, dtype=float)
+        mus = np.asarray(mu, dtype=float)
+        if pos.ndim == 3:
+            count, n = pos.shape[:2]
+            if mus.ndim == 0:
+                mus = np.full((count, n), float(mus))
+            elif mus.shape == (count,) and count != n:
+                mus = np.repeat(mus[:, None], n, axis=1)
+            elif mus.shape == (n,):
+                mus = np.broadcast_to(mus, (count, n))
+        return cls(pos, np.asarray(normals, dtype=float), mus, np.asarray(wrenches, dtype=float),
+                   tuple(names))
+
+    @classmethod
+    def from_stances(cls, stances: Sequence[Stance]) -> StanceBatch:
+        """Stack stances of one contact count, none with limits or linear constraints."""
+        if not stances:
+            raise StanceError("a stance batch needs at least one stance")
+        n = stances[0].n
+        for i, s in enumerate(stances):
+            if s.n != n:
+                raise StanceError(f"stance {i} has {s.n} contacts, the batch {n}")
+            if s.has_limits or s.linear_constraints is not None:
+                raise StanceError(f"stance {i} has force limits or linear constraints: "
+                                  "solve it on its own (forcedist.solve_many does)")
+        batch = cls.__new__(cls)  # the stances are valid already: stack, do not re-check
+        arrays = {
+            "positions": np.stack([s.positions for s in stances]),
+            "normals": np.stack([s.normals for s in stances]),
+            "mus": np.stack([s.mus for s in stances]),
+            "wrenches": np.stack([np.asarray(s.wrench) for s in stances]),
+        }
+        for key, value in arrays.items():
+            value.setflags(write=False)
+            object.__setattr__(batch, key, value)
+        object.__setattr__(batch, "names", tuple(stances[0].names))
+        return batch
+
+    def __len__(self) -> int:
+        return int(self.positions.shape[0])
+
+    @property
+    def n(self) -> int:
+        """Contacts per stance."""
+        return int(self.positions.shape[1])
+
+    def stance(self, i: int) -> Stance:
+        """The i-th stance (a full :class:`Stance`, validated)."""
+        return Stance.from_arrays(self.positions[i], self.normals[i], self.mus[i],
+                                  self.wrenches[i], list(self.names))
+
+    def view(self, i: int) -> Stance:
+        """The i-th stance without a second validation, its derived arrays from the batch's."""
+        cached = {"centroid": self.centroid[i], "arms": self.arms[i], "size": float(self.size[i]),
+                  "load_scale": float(self.load_scale[i]), "axes": self.axes[i],
+                  "moment_rows": self.moment_rows[i], "centroid_wrench": self.centroid_wrench[i]}
+        return Stance.trusted(self.positions[i], self.normals[i], self.mus[i], self.wrenches[i],
+                              self.names, cached)
+
+    # ----- derived arrays ------------------------------------------------------------
+    # Arrays named ``*_c`` are laid out contacts first, batch last: (3, n, N) or (n, N).
+    # Reductions over the contacts then run along a long contiguous axis (measured 10 to
+    # 20 times faster than over the short last axis of (N, n)).
+    @cached_property
+    def positions_c(self) -> NDArray[np.float64]:
+        """(3, n, N) positions, component by component."""
+        return np.ascontiguousarray(self.positions.transpose(2, 1, 0))
+
+    @cached_property
+    def normals_c(self) -> NDArray[np.float64]:
+        """(3, n, N) unit normals, component by component."""
+        return np.ascontiguousarray(self.normals.transpose(2, 1, 0))
+
+    @cached_property
+    def mus_c(self) -> NDArray[np.float64]:
+        """(n, N) friction coefficients."""
+        return np.ascontiguousarray(self.mus.T)
+
+    @cached_property
+    def centroid_c(self) -> NDArray[np.float64]:
+        """(3, N) centroids."""
+        return np.asarray(self.positions_c.sum(axis=1) / self.n)
+
+    @cached_property
+    def arms_c(self) -> NDArray[np.float64]:
+        """(3, n, N) positions relative to the centroids."""
+        return np.asarray(self.positions_c - self.centroid_c[:, None, :])
+
+    @cached_property
+    def centroid(self) -> NDArray[np.float64]:
+        """(N, 3) centroids of the contact positions."""
+        return np.ascontiguousarray(self.centroid_c.T)
+
+    @cached_property
+    def arms(self) -> NDArray[np.float64]:
+        """(N, n, 3) positions relative to the centroids."""
+        return self.positions - self.centroid[:, None, :]
+
+    @cached_property
+    def size(self) -> NDArray[np.float64]:
+        """(N,) largest distance of a contact from its centroid (m), at least 1e-12."""
+        a = self.arms_c
+        return np.maximum(np.sqrt((a[0] ** 2 + a[1] ** 2 + a[2] ** 2).max(axis=0)), 1e-12)
+
+    @cached_property
+    def load(self) -> NDArray[np.float64]:
+        """(N,) |f|."""
+        f = self.wrenches
+        return np.asarray(np.sqrt(f[:, 0] ** 2 + f[:, 1] ** 2 + f[:, 2] ** 2))
+
+    @cached_property
+    def load_scale(self) -> NDArray[np.float64]:
+        """(N,) |f|, or |m| over the size where f is zero (as :attr:`Stance.load_scale`)."""
+        m = self.wrenches
+        moment = np.sqrt(m[:, 3] ** 2 + m[:, 4] ** 2 + m[:, 5] ** 2) / self.size
+        return np.where(self.load > 0, self.load, np.maximum(moment, 1e-12))
+
+    @cached_property
+    def axes(self) -> NDArray[np.float64]:
+        """(N, n, 3, 3) foot-frame axes as rows (x, y, z), as :attr:`Stance.axes`."""
+        n = self.normals
+        nx, ny, nz = n[..., 0], n[..., 1], n[..., 2]
+        s = np.sqrt(nx * nx + nz * nz)
+        out = np.empty((*n.shape[:2], 3, 3))
+        ok = s >= 1e-9
+        s_safe = np.where(ok, s, 1.0)
+        out[..., 0, 0], out[..., 0, 1], out[..., 0, 2] = nz / s_safe, 0.0, -nx / s_safe
+        out[..., 1, 0], out[..., 1, 1], out[..., 1, 2] = -nx * ny / s_safe, s, -ny * nz / s_safe
+        out[..., 2, :] = n
+        if not ok.all():  # normals along y: x = normalize(n x x_hat), as the stance format says
+            from forcedist.model.frames import foot_axes
+
+            bad = ~ok
+            out[bad] = foot_axes(n[bad])
+        return out
+
+    @cached_property
+    def moment_rows(self) -> NDArray[np.float64]:
+        """(N, 3, 3n) the grasp matrix's moment rows about each centroid."""
+        x, y, z = self.arms[..., 0], self.arms[..., 1], self.arms[..., 2]
+        rows = np.zeros((len(self), 3, self.n, 3))
+        rows[:, 0, :, 1], rows[:, 0, :, 2] = -z, y
+        rows[:, 1, :, 0], rows[:, 1, :, 2] = z, -x
+        rows[:, 2, :, 0], rows[:, 2, :, 1] = -y, x
+        return rows.reshape(len(self), 3, 3 * self.n)
+
+    @cached_property
+    def centroid_wrench(self) -> NDArray[np.float64]:
+        """(N, 6) wrenches with their moments about the centroids."""
+        f = self.wrenches
+        c = self.centroid
+        out = self.wrenches.copy()
+        out[:, 3] -= c[:, 1] * f[:, 2] - c[:, 2] * f[:, 1]
+        out[:, 4] -= c[:, 2] * f[:, 0] - c[:, 0] * f[:, 2]
+        out[:, 5] -= c[:, 0] * f[:, 1] - c[:, 1] * f[:, 0]
+        return out
+
+    @cached_property
+    def centroid_wrench_c(self) -> NDArray[np.float64]:
+        """(6, N) wrenches about the centroids."""
+        return np.ascontiguousarray(self.centroid_wrench.T)
+
+
+def foot_components_c(normals_c: NDArray[np.float64], F: NDArray[np.float64]
+                      ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Foot-frame components (ζ_x, ζ_y, ζ_z), each (n, N), of forces F (3, n, N).
+
+    From the unit normals (3, n, N) directly (the foot frame of the stance format:
+    x = (n_z, 0, -n_x)/s, y = (-n_x n_y, s^2, -n_y n_z)/s with s^2 = n_x^2 + n_z^2),
+    without building the frames; normals along y use the frames of
+    :func:`forcedist.model.frames.foot_axes`.
+    """
+    nx, ny, nz = normals_c
+    fx, fy, fz = F
+    s = np.sqrt(nx * nx + nz * nz)
+    ok = s >= 1e-9
+    inv = 1.0 / np.where(ok, s, 1.0)
+    zx = (nz * fx - nx * fz) * inv
+    zy = (s * s * fy - ny * (nx * fx + nz * fz)) * inv
+    zz = nx * fx + ny * fy + nz * fz
+    if not ok.all():
+        from forcedist.model.frames import foot_axes
+
+        bad = ~ok
+        axes = foot_axes(np.stack([nx[bad], ny[bad], nz[bad]], axis=1))
+        forces = np.stack([fx[bad], fy[bad], fz[bad]], axis=1)
+        zeta = np.einsum("kij,kj->ki", axes, forces)
+        zx[bad], zy[bad], zz[bad] = zeta[:, 0], zeta[:, 1], zeta[:, 2]
+    return zx, zy, zz
+
+
+def to_components(forces: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(N, n, 3) forces as (3, n, N) components."""
+    return np.ascontiguousarray(np.asarray(forces, dtype=float).transpose(2, 1, 0))
+
+
+def from_components(forces_c: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(3, n, N) components as (N, n, 3) forces."""
+    return np.ascontiguousarray(forces_c.transpose(2, 1, 0))
+
+
+def verify_batch(batch: StanceBatch, forces: NDArray[np.float64], friction: FrictionModel,
+                 tolerances: Tolerances, forces_c: NDArray[np.float64] | None = None
+                 ) -> tuple[NDArray[np.bool_], dict[str, NDArray[np.float64]],
+                            dict[str, NDArray[np.float64]]]:
+    """:func:`forcedist.model.solution.verify` for a whole batch: (verified, violations, metrics).
+
+    The same quantities (residuals of equation (3) about each centroid, friction
+    violations in newtons, the paper's epsilon over loaded contacts, magnitudes),
+    written component by component in the batch's contact-major layout
+    (``forces_c``, (3, n, N), when the caller has it).  Rows of ``forces``
+    (N, n, 3) that are NaN give NaN metrics and ``False``.
+    """
+    from forcedist.model.metrics import LOADED_FRACTION
+
+    F = to_components(forces) if forces_c is None else forces_c
+    count = len(batch)
+    scale = batch.load_scale
+    zx, zy, zz = foot_components_c(batch.normals_c, F)
+    fx, fy, fz = F
+    ax, ay, az = batch.arms_c
+    w = batch.centroid_wrench_c
+    rf0, rf1, rf2 = fx.sum(axis=0) - w[0], fy.sum(axis=0) - w[1], fz.sum(axis=0) - w[2]
+    rm0 = (ay * fz - az * fy).sum(axis=0) - w[3]
+    rm1 = (az * fx - ax * fz).sum(axis=0) - w[4]
+    rm2 = (ax * fy - ay * fx).sum(axis=0) - w[5]
+    force_res = np.sqrt(rf0 * rf0 + rf1 * rf1 + rf2 * rf2) / scale
+    moment_res = np.sqrt(rm0 * rm0 + rm1 * rm1 + rm2 * rm2) / (scale * batch.size)
+    mags = np.sqrt(fx * fx + fy * fy + fz * fz)
+    ft = np.sqrt(zx * zx + zy * zy)
+    loaded = zz > LOADED_FRACTION * scale
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratios = np.where(loaded, ft / np.where(loaded, zz, 1.0), -np.inf)
+    eps = ratios.max(axis=0)
+    eps = np.where(np.isfinite(eps), eps, np.nan)
+    fric = _friction_violation(friction, zx, zy, zz, batch.mus_c).max(axis=0)
+    zeros = np.zeros(count)
+    nan = np.isnan(fx.sum(axis=0))
+    violations = {"friction": fric, "normal_limits": zeros.copy(),
+                  "linear_constraints": zeros.copy()}
+    metrics = {"max_force": mags.max(axis=0), "sum_force": mags.sum(axis=0),
+               "max_friction_ratio": eps, "min_normal_force": zz.min(axis=0),
+               "force_residual": force_res, "moment_residual": moment_res}
+    if nan.any():
+        for values in (*violations.values(), *metrics.values()):
+            values[nan] = np.nan
+    with np.errstate(invalid="ignore"):
+        verified = ((force_res <= tolerances.residual) & (moment_res <= tolerances.residual)
+                    & (fric <= tolerances.force * scale))
+    return verified & ~nan, violations, metrics
+
+
+def _friction_violation(friction: FrictionModel, zx: NDArray[np.float64],
+                        zy: NDArray[np.float64], zz: NDArray[np.float64],
+                        mus: NDArray[np.float64]) -> NDArray[np.float64]:
+    """:meth:`FrictionModel.violation` on component arrays of one shape."""
+    from forcedist.model.friction import Polyhedral
+
+    if isinstance(friction, Polyhedral):
+        m = friction.scale * mus
+        u = friction.directions
+        if friction.facets == 4 and not friction.outer:  # the paper's pyramid: u = ±x, ±y
+            tangential = np.maximum(np.abs(zx), np.abs(zy))
+        else:
+            tangential = zx * u[0, 0] + zy * u[0, 1]
+            for ux, uy in u[1:]:
+                np.maximum(tangential, zx * ux + zy * uy, out=tangential)
+        return np.asarray(np.maximum((tangential - m * zz) / np.sqrt(1.0 + m * m), 0.0))
+    flat = np.stack([zx.ravel(), zy.ravel(), zz.ravel()], axis=1)
+    return np.asarray(friction.violation(flat, mus.ravel()).reshape(zx.shape))

@@ -95,9 +95,24 @@ def test_the_block_of_two_cells_equals_solutions_one_at_a_time() -> None:
             else:
                 assert row[column] == value, (k, column)
         assert row["n_support"] == stances[i].n and row["message"] == ""
-        extras = forcedist.solve(stances[i], method).extras
-        assert json.loads(row["extras"]) == json.loads(json.dumps(extras, default=list))
+        extras = forcedist.solve(stances[i], method).extras  # batched: same to 1e-9
+        _close(json.loads(row["extras"]), json.loads(json.dumps(extras, default=list)))
     assert frame["fz.R2"].isna().all()
+
+
+def _close(got: object, expected: object) -> None:
+    if isinstance(expected, dict):
+        assert isinstance(got, dict) and set(got) == set(expected)
+        for key in expected:
+            _close(got[key], expected[key])
+    elif isinstance(expected, list):
+        assert isinstance(got, list) and len(got) == len(expected)
+        for a, b in zip(got, expected, strict=True):
+            _close(a, b)
+    elif isinstance(expected, float):
+        np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9)  # type: ignore[arg-type]
+    else:
+        assert got == expected
 
 
 def test_json_of_many_extras_equals_one_at_a_time() -> None:

@@ -26,7 +26,7 @@ import forcedist
 from forcedist.studies import ROW_KEY, load
 from forcedist.studies.dataset import read_manifest
 
-pytestmark = [pytest.mark.slow, pytest.mark.timeout(900)]
+pytestmark = pytest.mark.timeout(300)  # about 12 s with the batched closed forms
 
 STANCES, REPEATS = 100, 167
 METHODS = ("equilibrating", "pseudo-inverse", "variable-compliance")
@@ -88,4 +88,5 @@ def test_three_kills_lose_and_duplicate_nothing(tmp_path: Path) -> None:
     assert manifest is not None and manifest.rows == len(table)
     assert sorted(p.name for p in (out / "results").glob("part-*")) == sorted(manifest.parts)
     runs = json.loads((out / "meta.json").read_text())["runs"]
-    assert len(runs) == 4 and runs[-1]["run"]["completed"] is True
+    assert [r["run"]["completed"] for r in runs] == [False, False, False, True]  # mid-run
+    assert 0 < runs[1]["run"]["skipped"] < runs[2]["run"]["skipped"] < len(table)

@@ -35,6 +35,7 @@ import json
 import os
 import resource
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -245,9 +246,10 @@ def targets(runs: Sequence[ModeRun]) -> list[str]:
     pairs = [s.wall_s / w.wall_s for s, w in zip(
         [r for r in full if r.mode == "serial"], [r for r in full if r.mode == "workers-2"],
         strict=False)]
-    speedup = sorted(pairs)[len(pairs) // 2] if pairs else float("nan")
-    lines.append(f"--workers 2 vs serial: {speedup:.2f}x (median over rounds; target >= "
-                 f"{TARGET_SPEEDUP:g}x): {'met' if speedup >= TARGET_SPEEDUP else 'NOT met'}")
+    speedup = statistics.median(pairs) if pairs else float("nan")
+    lines.append(f"--workers 2 vs serial: {speedup:.2f}x (median of the rounds' "
+                 f"{', '.join(f'{p:.2f}x' for p in pairs)}; target >= {TARGET_SPEEDUP:g}x): "
+                 f"{'met' if speedup >= TARGET_SPEEDUP else 'NOT met'}")
     for mode in best:
         rss = max(r.peak_rss_mb for r in full if r.mode == mode)
         pss = max(r.peak_pss_mb for r in full if r.mode == mode)

@@ -212,8 +212,11 @@ class DatasetWriter:
     """Buffers completed cells and writes them as parts (see the module docstring)."""
 
     def __init__(self, manifest: Manifest, columns: Mapping[str, str],
-                 part_rows: int = PART_ROWS, flush_s: float = FLUSH_S) -> None:
+                 part_rows: int = PART_ROWS, flush_s: float = FLUSH_S,
+                 on_commit: Callable[[list[CellKey]], None] | None = None) -> None:
         self.manifest = manifest
+        #: Called with the cells of each part just committed (the compaction follows).
+        self.on_commit = on_commit
         self.schema = arrow_schema(columns)
         self.part_rows, self.flush_s = part_rows, flush_s
         self._tables: list[pa.Table] = []
@@ -243,7 +246,9 @@ class DatasetWriter:
                                        "cells": [list(c) for c in self._cells]})
         self.manifest.parts[name] = (list(self._cells), table.num_rows)
         self.written += table.num_rows
-        self._tables, self._cells, self._rows = [], [], 0
+        cells, self._tables, self._cells, self._rows = self._cells, [], [], 0
+        if self.on_commit is not None:
+            self.on_commit(cells)
 
 
 def _write_part(folder: Path, name: str, table: pa.Table) -> None:

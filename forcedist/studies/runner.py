@@ -16,9 +16,10 @@
    (:mod:`forcedist.studies.pool`) or on Dask (:mod:`forcedist.studies.dask_`);
    each chunk's table goes to the dataset writer, which writes parts of
    thousands of rows (:mod:`forcedist.studies.dataset`);
-5. when every chunk is done, the dataset is compacted into ``results.parquet``
-   (and ``results.csv``, :mod:`forcedist.studies.compact`); ``meta.json``
-   gets this run's record whatever happened.
+5. as the cases' cells are committed, in case order, the dataset is compacted
+   into ``results.parquet`` (and ``results.csv``, :mod:`forcedist.studies.compact`),
+   put in place when every chunk is done; ``meta.json`` gets this run's record
+   whatever happened.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from typing import TYPE_CHECKING, Any
 from forcedist.errors import InputError, UnknownNameError
 from forcedist.studies.cases import CaseSource, plan_cases, study_legs
 from forcedist.studies.columns import extra_columns
-from forcedist.studies.compact import compact
+from forcedist.studies.compact import Compactor
 from forcedist.studies.dataset import (
     CELL_COLUMNS,
     MANIFEST,
@@ -232,8 +233,10 @@ def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[
     _drop_stale(manifest, cases, cells, columns)
     done = manifest.cells()
     selected = [c for c in cells if _selected(c.variant, only_methods, only_solvers)]
-    chunks = make_chunks(cases, selected, done.__contains__, study=spec.name, legs=legs,
-                         column_sets=spec.columns, extra=extra.items(), chunk_rows=chunk_rows)
+    # chunks in case-name order, the compaction's: it writes the table as they complete
+    chunks = make_chunks(sorted(cases, key=lambda c: c.name), selected, done.__contains__,
+                         study=spec.name, legs=legs, column_sets=spec.columns,
+                         extra=extra.items(), chunk_rows=chunk_rows)
     total = sum(case.n for case in cases) * len(selected)
     todo = sum(c.rows for c in chunks)
     log.info("%s: %d rows, %d done already, %d to run in %d chunks", spec.name, total,
@@ -241,7 +244,12 @@ def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[
     if chunks:  # the compacted table would be stale from the first new part on
         for name in (RESULTS_PARQUET, RESULTS_CSV):
             (outdir / name).unlink(missing_ok=True)
-    writer = DatasetWriter(manifest, columns, part_rows)
+    compactor = None
+    if chunks or not (outdir / RESULTS_PARQUET).is_file():
+        compactor = _compactor(manifest, outdir, columns, cases, chunks,
+                               csv if csv is not None else manifest.rows + todo <= CSV_AUTO_ROWS)
+    writer = DatasetWriter(manifest, columns, part_rows,
+                           on_commit=compactor.committed if compactor else None)
     stats = ChunkStats()
     bar = Progress(total, spec.name, progress, done=total - todo)
     completed = False
@@ -272,17 +280,34 @@ def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[
             release()
             writer.flush()
             phases["run"] = time.perf_counter() - start - phases["prepare"]
-            if chunks or not (outdir / RESULTS_PARQUET).is_file():
+            if compactor is not None:
                 bar.phase(f"compacting {manifest.rows:,} rows into {RESULTS_PARQUET}")
-                compact(manifest, outdir, columns,
-                        csv if csv is not None else manifest.rows <= CSV_AUTO_ROWS)
+                compactor.finish()
             phases["compact"] = time.perf_counter() - start - phases["prepare"] - phases["run"]
             completed = True
     finally:
+        writer.on_commit = None
         writer.flush()  # complete cells received before an interruption are kept
+        if compactor is not None and not completed:
+            compactor.abort()
         record(completed)
     return StudyRun(outdir, manifest.rows, total, total - todo, todo,
                     time.perf_counter() - start, completed, stats, phases=phases)
+
+
+def _compactor(manifest: Manifest, outdir: Path, columns: dict[str, str],
+               cases: Sequence[CaseSource], chunks: Sequence[Chunk], csv: bool) -> Compactor:
+    """The compaction of this run's table: every case's rows, and its cells still to come."""
+    cells = dict.fromkeys((c.name for c in cases), 0)
+    for key in manifest.cells():
+        cells[key[0]] = cells.get(key[0], 0) + 1
+    pending = dict.fromkeys(cells, 0)
+    for chunk in chunks:
+        for case, _ in chunk.units:
+            pending[case.name] += 1
+    sizes = {c.name: c.n for c in cases}
+    rows = {name: (cells[name] + pending[name]) * sizes.get(name, 0) for name in cells}
+    return Compactor(manifest, outdir, columns, csv, rows, pending)
 
 
 def _execute(chunks: Sequence[Chunk], sink: Any, engine: Any, limit: float,

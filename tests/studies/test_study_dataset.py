@@ -136,3 +136,28 @@ def test_one_run_writes_to_a_folder_at_a_time(tmp_path: Path) -> None:
                 pass
     with locked(tmp_path / "results"):  # released
         pass
+
+
+def test_the_compaction_follows_the_committed_cases(tmp_path: Path,
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """Batches of 6 rows (two 3-row cases) are written as soon as their cells are in."""
+    import forcedist.studies.compact as compaction
+
+    monkeypatch.setattr(compaction, "BATCH_ROWS", 6)
+    folder = tmp_path / "results"
+    manifest = open_dataset(folder, COLUMNS)
+    cases = ["e", "c", "a", "d", "b"]
+    compactor = compaction.Compactor(manifest, tmp_path, COLUMNS, False,
+                                     dict.fromkeys(cases, 3), dict.fromkeys(cases, 1))
+    writer = DatasetWriter(manifest, COLUMNS, part_rows=1, on_commit=compactor.committed)
+    written = []
+    for case in ("a", "d", "b", "c", "e"):
+        writer.add(rows(cell(case, "eq")), [cell(case, "eq")])
+        written.append(compactor.written)
+    # a: waits for b; d: waits (c missing); b: [a, b] written; c: [c, d]; e, the last
+    assert written == [0, 0, 6, 12, 15]
+    assert not (tmp_path / "results.parquet").exists()
+    assert compactor.finish() == 15
+    table = load(tmp_path)
+    assert list(table["case"]) == [c for c in "abcde" for _ in range(3)]
+    assert list(table["stance_id"]) == [0, 1, 2] * 5

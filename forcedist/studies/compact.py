@@ -137,6 +137,8 @@ class Compactor:
         if self._text is not None:
             self._text.write_table(table)
         self.written += table.num_rows
+        del table, tables
+        pa.default_memory_pool().release_unused()  # the workers are still running
 
 
 def compact(manifest: Manifest, out: Path, columns: Mapping[str, str], csv: bool) -> int:

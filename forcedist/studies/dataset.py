@@ -247,6 +247,8 @@ class DatasetWriter:
         self.manifest.parts[name] = (list(self._cells), table.num_rows)
         self.written += table.num_rows
         cells, self._tables, self._cells, self._rows = self._cells, [], [], 0
+        del table
+        pa.default_memory_pool().release_unused()  # give the buffer back while workers run
         if self.on_commit is not None:
             self.on_commit(cells)
 

@@ -16,9 +16,10 @@
    (:mod:`forcedist.studies.pool`) or on Dask (:mod:`forcedist.studies.dask_`);
    each chunk's table goes to the dataset writer, which writes parts of
    thousands of rows (:mod:`forcedist.studies.dataset`);
-5. when every chunk is done, the dataset is compacted into ``results.parquet``
-   (and ``results.csv``, :mod:`forcedist.studies.compact`); ``meta.json``
-   gets this run's record whatever happened.
+5. as the cases' cells are committed, in case order, the dataset is compacted
+   into ``results.parquet`` (and ``results.csv``, :mod:`forcedist.studies.compact`),
+   put in place when every chunk is done; ``meta.json`` gets this run's record
+   whatever happened.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ import json
 import logging
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -35,7 +36,7 @@ from typing import TYPE_CHECKING, Any
 from forcedist.errors import InputError, UnknownNameError
 from forcedist.studies.cases import CaseSource, plan_cases, study_legs
 from forcedist.studies.columns import extra_columns
-from forcedist.studies.compact import compact
+from forcedist.studies.compact import Compactor
 from forcedist.studies.dataset import (
     CELL_COLUMNS,
     MANIFEST,
@@ -178,38 +179,48 @@ def run_study(
     """
     start = time.perf_counter()
     check_options(workers=workers, scheduler=scheduler, time_limit_s=time_limit_s, out=out)
-    if not isinstance(spec, StudySpec):
-        spec = load_spec(spec)
-    variants = expand(spec)
-    check_filters(variants, only_methods, only_solvers)
-    limit = time_limit_s if time_limit_s is not None else spec.time_limit_s
-    outdir = Path(out) if out is not None else Path("reports") / spec.name
-    check_options(out=outdir)
-    client = cluster = None
-    if scheduler:
-        from forcedist.studies.dask_ import connect
+    pool = client = cluster = None
+    if scheduler is None and workers >= 1:
+        from forcedist.studies.pool import LocalPool
 
-        client, cluster = connect(scheduler, workers, dashboard=dashboard,
-                                  quiet=not log.isEnabledFor(logging.INFO))
+        pool = LocalPool(workers)  # the workers start up while the spec is checked
     try:
+        if not isinstance(spec, StudySpec):
+            spec = load_spec(spec)
+        variants = expand(spec)
+        check_filters(variants, only_methods, only_solvers)
+        limit = time_limit_s if time_limit_s is not None else spec.time_limit_s
+        outdir = Path(out) if out is not None else Path("reports") / spec.name
+        check_options(out=outdir)
+        if scheduler:
+            from forcedist.studies.dask_ import connect
+
+            client, cluster = connect(scheduler, workers, dashboard=dashboard,
+                                      quiet=not log.isEnabledFor(logging.INFO))
         cases = plan_cases(spec)
+
+        def release() -> None:  # the workers go before the compaction needs the memory
+            for thing in (pool, client, cluster):
+                if thing is not None:
+                    thing.close()
+
         with locked(outdir / DATASET):
-            return _run(spec, cases, outdir, variants, only_methods, only_solvers, workers,
-                        client, limit, progress, csv, chunk_rows, part_rows, start,
-                        {"workers": workers, "scheduler": scheduler or "", "time_limit_s": limit,
-                         "only_methods": list(only_methods),
-                         "only_solvers": list(only_solvers)})
+            return _run(spec, cases, outdir, variants, only_methods, only_solvers,
+                        pool or client, release, limit, progress, csv, chunk_rows, part_rows,
+                        start, {"workers": workers, "scheduler": scheduler or "",
+                                "time_limit_s": limit, "only_methods": list(only_methods),
+                                "only_solvers": list(only_solvers)})
     finally:
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
+        for thing in (pool, client, cluster):  # closing twice is harmless
+            if thing is not None:
+                thing.close()
 
 
 def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[Variant],
-         only_methods: Sequence[str], only_solvers: Sequence[str], workers: int, client: Any,
-         limit: float, progress: bool | None, csv: bool | None, chunk_rows: int,
-         part_rows: int, start: float, mode: dict[str, Any]) -> StudyRun:
+         only_methods: Sequence[str], only_solvers: Sequence[str], engine: Any,
+         release: Callable[[], None], limit: float, progress: bool | None,
+         csv: bool | None, chunk_rows: int, part_rows: int, start: float,
+         mode: dict[str, Any]) -> StudyRun:
     legs = study_legs(cases)
     extra = extra_columns(spec.all_columns, legs)
     columns = schema(legs, extra)
@@ -222,8 +233,10 @@ def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[
     _drop_stale(manifest, cases, cells, columns)
     done = manifest.cells()
     selected = [c for c in cells if _selected(c.variant, only_methods, only_solvers)]
-    chunks = make_chunks(cases, selected, done.__contains__, study=spec.name, legs=legs,
-                         column_sets=spec.columns, extra=extra.items(), chunk_rows=chunk_rows)
+    # chunks in case-name order, the compaction's: it writes the table as they complete
+    chunks = make_chunks(sorted(cases, key=lambda c: c.name), selected, done.__contains__,
+                         study=spec.name, legs=legs, column_sets=spec.columns,
+                         extra=extra.items(), chunk_rows=chunk_rows)
     total = sum(case.n for case in cases) * len(selected)
     todo = sum(c.rows for c in chunks)
     log.info("%s: %d rows, %d done already, %d to run in %d chunks", spec.name, total,
@@ -231,7 +244,12 @@ def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[
     if chunks:  # the compacted table would be stale from the first new part on
         for name in (RESULTS_PARQUET, RESULTS_CSV):
             (outdir / name).unlink(missing_ok=True)
-    writer = DatasetWriter(manifest, columns, part_rows)
+    compactor = None
+    if chunks or not (outdir / RESULTS_PARQUET).is_file():
+        compactor = _compactor(manifest, outdir, columns, cases, chunks,
+                               csv if csv is not None else manifest.rows + todo <= CSV_AUTO_ROWS)
+    writer = DatasetWriter(manifest, columns, part_rows,
+                           on_commit=compactor.committed if compactor else None)
     stats = ChunkStats()
     bar = Progress(total, spec.name, progress, done=total - todo)
     completed = False
@@ -258,38 +276,58 @@ def _run(spec: StudySpec, cases: list[CaseSource], outdir: Path, variants: list[
     phases["prepare"] = time.perf_counter() - start
     try:
         with bar:
-            _execute(chunks, sink, workers, client, limit, spec.plugins)
+            _execute(chunks, sink, engine, limit, spec.plugins)
+            release()
             writer.flush()
             phases["run"] = time.perf_counter() - start - phases["prepare"]
-            if chunks or not (outdir / RESULTS_PARQUET).is_file():
+            if compactor is not None:
                 bar.phase(f"compacting {manifest.rows:,} rows into {RESULTS_PARQUET}")
-                compact(manifest, outdir, columns,
-                        csv if csv is not None else manifest.rows <= CSV_AUTO_ROWS)
+                compactor.finish()
             phases["compact"] = time.perf_counter() - start - phases["prepare"] - phases["run"]
             completed = True
     finally:
+        writer.on_commit = None
         writer.flush()  # complete cells received before an interruption are kept
+        if compactor is not None and not completed:
+            compactor.abort()
         record(completed)
     return StudyRun(outdir, manifest.rows, total, total - todo, todo,
                     time.perf_counter() - start, completed, stats, phases=phases)
 
 
-def _execute(chunks: Sequence[Chunk], sink: Any, workers: int, client: Any, limit: float,
+def _compactor(manifest: Manifest, outdir: Path, columns: dict[str, str],
+               cases: Sequence[CaseSource], chunks: Sequence[Chunk], csv: bool) -> Compactor:
+    """The compaction of this run's table: every case's rows, and its cells still to come."""
+    cells = dict.fromkeys((c.name for c in cases), 0)
+    for key in manifest.cells():
+        cells[key[0]] = cells.get(key[0], 0) + 1
+    pending = dict.fromkeys(cells, 0)
+    for chunk in chunks:
+        for case, _ in chunk.units:
+            pending[case.name] += 1
+    sizes = {c.name: c.n for c in cases}
+    rows = {name: (cells[name] + pending[name]) * sizes.get(name, 0) for name in cells}
+    return Compactor(manifest, outdir, columns, csv, rows, pending)
+
+
+def _execute(chunks: Sequence[Chunk], sink: Any, engine: Any, limit: float,
              plugins: Sequence[str]) -> None:
+    """The chunks on ``engine``: a LocalPool, a Dask client, or ``None`` (this process)."""
     if not chunks:
         return
-    if client is not None:
-        from forcedist.studies.dask_ import run_dask
-
-        run_dask(client, chunks, sink, limit, plugins)
-    elif workers <= 0:
+    if engine is None:
         for chunk in chunks:
             table, stats = run_chunk(chunk)
             sink(chunk, table, stats)
-    else:
-        from forcedist.studies.pool import run_local
+        return
+    from forcedist.studies.pool import LocalPool
 
-        run_local(chunks, sink, workers, limit, plugins)
+    if isinstance(engine, LocalPool):
+        engine.run(chunks, sink, limit, plugins)
+    else:
+        from forcedist.studies.dask_ import run_dask
+
+        run_dask(engine, chunks, sink, limit, plugins)
 
 
 def _adopt(path: Path, manifest: Manifest, cases: Sequence[CaseSource],

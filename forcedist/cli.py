@@ -243,7 +243,8 @@ def _number_flag(value: str | None, flag: str, kind: type) -> Any:
 
 
 def _run_study(args: argparse.Namespace) -> int:
-    from forcedist.studies import SUMMARY_COLUMNS, load, run_study, summary_table
+    from forcedist.reports import SUMMARY_COLUMNS, summary_table
+    from forcedist.studies import load, run_study
     from forcedist.studies.runner import check_options
 
     workers = _number_flag(args.workers, "--workers", int)
@@ -270,7 +271,7 @@ def _run_study(args: argparse.Namespace) -> int:
 
 def _render(results: Any, out: Any, rows: int | None = None) -> Any:
     """Render the report, saying so first (it takes a while for big tables)."""
-    from forcedist.studies.report import render
+    from forcedist.reports.report import render
 
     what = f" of {rows:,} rows" if rows is not None else ""
     sys.stderr.write(f"forcedist: rendering the report{what} (index.html, summary.md)...\n")

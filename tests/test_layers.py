@@ -1,8 +1,8 @@
 """Imports go down the layers (DEVELOPERS.md): never back up.
 
 errors, then model and solvers, then formulations, then robots, regions and solve, then
-studies, bench and cli.  Checked on every module's import statements, including
-those inside functions.
+studies, then reports (which draw a study), then bench and cli.  Checked on every
+module's import statements, including those inside functions.
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ PACKAGE = Path(__file__).parents[1] / "forcedist"
 #: may import it, those it re-exports may not.
 LAYER = {"errors": 0, "data": 0.5, "model": 1, "solvers": 1, "formulations": 2, "robots": 3,
          "solve": 3, "regions": 3, "__init__": 3.5, "arguments": 3.75, "studies": 4,
-         "bench": 4, "cli": 4,
-         "__main__": 5}
+         "reports": 4.5, "bench": 5, "cli": 5,
+         "__main__": 6}
 
 
 def _part(module: str) -> str:
@@ -36,8 +36,8 @@ def _imports(path: Path) -> set[str]:
     return {m for m in found if m == "forcedist" or m.startswith("forcedist.")}
 
 
-#: Within the top layer the command sees the studies and the benchmark.
-SIDEWAYS = {("cli", "studies"), ("cli", "bench"), ("bench", "studies")}
+#: Within the top layer the command sees the benchmark.
+SIDEWAYS = {("cli", "bench")}
 
 MODULES = sorted(p for p in PACKAGE.rglob("*.py"))
 

@@ -6,7 +6,8 @@
 >>> table.groupby(["method", "solver"]).status.value_counts()   # doctest: +SKIP
 
 The names below are imported when first used: a worker process imports
-``forcedist.studies.tasks`` without pandas, the report or the runner.
+``forcedist.studies.tasks`` without pandas or the runner.  The report that draws a
+study is :mod:`forcedist.reports`.
 """
 
 from __future__ import annotations
@@ -20,18 +21,16 @@ if TYPE_CHECKING:
     from forcedist.studies.results import ROW_KEY, schema
     from forcedist.studies.runner import StudyRun, run_study
     from forcedist.studies.spec import SpecError, StudySpec, find_spec, load_spec, spec_names
-    from forcedist.studies.summary import SUMMARY_COLUMNS, summary_table
 
 _WHERE = {
     "ColumnSet": "columns", "register_columns": "columns", "load": "reader",
     "ROW_KEY": "results", "schema": "results", "StudyRun": "runner", "run_study": "runner",
     "SpecError": "spec", "StudySpec": "spec", "find_spec": "spec", "load_spec": "spec",
-    "spec_names": "spec", "SUMMARY_COLUMNS": "summary", "summary_table": "summary",
+    "spec_names": "spec",
 }
 
 __all__ = [
     "ROW_KEY",
-    "SUMMARY_COLUMNS",
     "ColumnSet",
     "SpecError",
     "StudyRun",
@@ -43,7 +42,6 @@ __all__ = [
     "run_study",
     "schema",
     "spec_names",
-    "summary_table",
 ]
 
 

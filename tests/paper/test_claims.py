@@ -3,7 +3,7 @@
 The shipped ``kumar-waldron-1990`` spec is run on reduced seeds: its rough-terrain
 ASV walk on terrain seeds 0-2, the paper's methods (a)-(f) under the pyramid, with
 the reference LP route (HiGHS), and its flat-ground walk.  Each claim's measure and
-band live in one table, :data:`forcedist.studies.paper.CLAIMS`, with the reason for
+band live in one table, :data:`forcedist.reports.paper.CLAIMS`, with the reason for
 its width; this file
 asserts them one by one.  Timing claims (Table 2) are measured by ``forcedist bench``
 and the study and shown in the report, never asserted here.
@@ -20,14 +20,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from forcedist.studies.paper import (
+from forcedist.reports.paper import (
     CLAIMS,
     PAPER_METHODS,
     REFERENCE_SOLVERS,
     Claim,
     evaluate_claims,
 )
-from forcedist.studies.report import render
+from forcedist.reports.report import render
 from forcedist.studies.runner import run_study
 from forcedist.studies.spec import WalkCase, load_spec
 

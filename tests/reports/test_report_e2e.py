@@ -13,8 +13,8 @@ import pandas as pd
 import pytest
 
 from forcedist.cli import main
-from forcedist.studies.report import META_BEGIN, META_END, render
-from forcedist.studies.report_data import fmt
+from forcedist.reports.data import fmt
+from forcedist.reports.report import META_BEGIN, META_END, render
 
 SPEC = """
 name = "report-e2e"

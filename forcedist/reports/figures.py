@@ -19,7 +19,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from forcedist.studies.report_data import has_forces
+from forcedist.reports.data import has_forces
 
 #: Leg colours (matplotlib's tab10), in the robot's leg order.
 LEG_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",

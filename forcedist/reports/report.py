@@ -25,9 +25,8 @@ from typing import Any
 import pandas as pd
 
 from forcedist.errors import InputError
-from forcedist.studies import report_tables as tables
-from forcedist.studies.paper import evaluate_claims
-from forcedist.studies.report_data import (
+from forcedist.reports import tables
+from forcedist.reports.data import (
     PAPER_FIG4,
     PAPER_SCHEMES,
     add_variant,
@@ -39,9 +38,10 @@ from forcedist.studies.report_data import (
     scheme_label,
     variant_order,
 )
-from forcedist.studies.report_data import reference_rows as _reference_rows
-from forcedist.studies.report_figures import epsilon_figure, force_figure, timing_figure
-from forcedist.studies.report_tables import Table
+from forcedist.reports.data import reference_rows as _reference_rows
+from forcedist.reports.figures import epsilon_figure, force_figure, timing_figure
+from forcedist.reports.paper import evaluate_claims
+from forcedist.reports.tables import Table
 
 log = logging.getLogger(__name__)
 TEMPLATES = Path(__file__).parent / "templates"
@@ -192,7 +192,7 @@ def claims_table(claims: dict[str, Any] | None) -> Table | None:
 
 
 def table_claims(table: pd.DataFrame) -> dict[str, Any] | None:
-    """The paper's claims measured on ``table`` (:mod:`forcedist.studies.paper`), if it has them.
+    """The paper's claims measured on ``table`` (:mod:`forcedist.reports.paper`), if it has them.
 
     ``None`` when the table holds no case with all of the paper's methods (a)-(f)
     under the pyramid.

@@ -20,8 +20,8 @@ import pandas as pd
 import pytest
 
 from forcedist.errors import InputError
-from forcedist.studies.report import META_BEGIN, META_END, render
-from forcedist.studies.report_data import fmt
+from forcedist.reports.data import fmt
+from forcedist.reports.report import META_BEGIN, META_END, render
 
 LEGS = ("L1", "L2", "L3", "R1", "R2", "R3")
 FIVE = ("L1", "L2", "L3", "R1", "R2")
@@ -292,7 +292,7 @@ def test_browser_loads_the_page_and_draws_the_plots(study: tuple[Path, pd.DataFr
                                                     tmp_path: Path) -> None:
     import matplotlib.image
 
-    from forcedist.studies.report_figures import LEG_COLOURS
+    from forcedist.reports.figures import LEG_COLOURS
 
     folder, _ = study
     page = (folder / "index.html").read_text()

@@ -1,7 +1,7 @@
 """The study report's tables, computed from the results table alone.
 
 Each function returns a :class:`Table` of display strings, which
-:mod:`forcedist.studies.report` renders both as HTML and as Markdown, so
+:mod:`forcedist.reports.report` renders both as HTML and as Markdown, so
 ``index.html`` and ``summary.md`` hold the same numbers.
 """
 
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from forcedist.studies.report_data import (
+from forcedist.reports.data import (
     STATUS_ORDER,
     chosen_settings,
     fmt,

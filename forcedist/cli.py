@@ -270,13 +270,21 @@ def _run_study(args: argparse.Namespace) -> int:
 
 
 def _render(results: Any, out: Any, rows: int | None = None) -> Any:
-    """Render the report, saying so first (it takes a while for big tables)."""
+    """Render the report, saying what it does on stderr (it takes a while for big tables)."""
+    import time
+
     from forcedist.reports.report import render
 
+    start = time.perf_counter()
+
+    def progress(line: str) -> None:
+        sys.stderr.write(f"report: {line}\n")
+        sys.stderr.flush()
+
     what = f" of {rows:,} rows" if rows is not None else ""
-    sys.stderr.write(f"forcedist: rendering the report{what} (index.html, summary.md)...\n")
-    sys.stderr.flush()
-    page = render(results, out)
+    progress(f"rendering the report{what} (index.html, summary.md)")
+    page = render(results, out, progress=progress)
+    progress(f"done in {time.perf_counter() - start:.1f} s")
     _out(f"report: {page} and summary.md (open it in a browser; works offline)")
     return page
 

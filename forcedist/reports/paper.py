@@ -2,13 +2,21 @@
 
 The paper's terrain was random and is not given, so its figures are reproduced
 as the claims they support: orderings and bands, one value per terrain seed,
-with the tolerance of each claim stated once, in :data:`CLAIMS`.  Forces are
-fractions of the case's peak load (the largest |f| over the walk, weight plus
-inertial force), as the paper normalises.  The rows used are the paper's
-methods (a)-(f) under the paper's pyramid, at the instants just before and
-after lift-off and touch-down, solved by one reference route per method
-(:data:`REFERENCE_SOLVERS`; the LPs use the tie-break, so the per-leg forces do
-not depend on it).
+with the tolerance of each claim stated once, in :data:`CLAIMS`.  Each claim
+has one unit (a fraction of the peak load, a ratio of two methods' peaks, a
+share of stances, a rank correlation), in which the paper's number, ours and
+the band are all given.  Forces are fractions of the case's peak load (the
+largest |f| over the walk, weight plus inertial force), as the paper
+normalises.  The rows used are the paper's methods (a)-(f) under the paper's
+pyramid (each at its own norm: (b) and (c) at ``inf``), at the instants just
+before and after lift-off and touch-down, through each variant's reference
+solver (:mod:`forcedist.reports.data`; the LPs use the tie-break, so the
+per-leg forces do not depend on it).
+
+The paper's numbers are about its robot, the ASV: the claims are measured on
+the cases whose robot is ``asv`` only.  The Table 2 ratios of the claims page
+are those of :func:`forcedist.reports.numbers.table2`, the same numbers the
+Table 2 section shows.
 
 :func:`evaluate_claims` turns a table into the ``claims.json`` structure that
 the report renders as its "paper vs forcedist" page; ``tests/paper`` asserts
@@ -24,6 +32,21 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.dataset as ds
+
+from forcedist.reports.data import (
+    PAPER_ROBOT,
+    REFERENCE_SOLVERS,
+    ReportData,
+    from_frame,
+    variant_label,
+)
+from forcedist.reports.numbers import TIME_RATIOS, Table2, table2
+
+__all__ = ["CLAIMS", "MU", "PAPER_EVENTS", "PAPER_METHODS", "REFERENCE_SOLVERS", "CaseData",
+           "Claim", "case_data", "evaluate_claims", "format_value"]
 
 #: The paper's methods and the rows that stand for them: (method, norm).
 PAPER_METHODS: dict[str, tuple[str, str]] = {
@@ -34,14 +57,8 @@ PAPER_METHODS: dict[str, tuple[str, str]] = {
     "e": ("feasibility", ""),
     "f": ("variable-compliance", ""),
 }
-#: Routes whose rows stand for an optimisation method, in order of preference.
-REFERENCE_SOLVERS = ("highs", "clarabel", "scipy:highs")
 PAPER_EVENTS = ("liftoff-before", "liftoff-after", "touchdown-before", "touchdown-after")
 MU = 0.4
-
-#: The ratios of Table 2's average times (VAX 8500) that the issue and the text quote.
-PAPER_RATIOS = {("b", "c"): 4.7, ("d", "c"): 2.8, ("e", "c"): 0.58, ("c", "a"): 44.0,
-                ("f", "a"): 1.61}
 
 
 @dataclass
@@ -50,8 +67,8 @@ class CaseData:
 
     Attributes
     ----------
-    seed, terrain
-        The case's terrain seed and kind (``flat`` is the paper's even terrain).
+    case, seed, terrain
+        The case's name, terrain seed and kind (``flat`` is the paper's even terrain).
     rows
         Method letter to its rows, one per stance, sorted by stance.
     legs
@@ -60,6 +77,7 @@ class CaseData:
         The largest |f| over the case's stances (N).
     """
 
+    case: str
     seed: int
     terrain: str
     rows: dict[str, pd.DataFrame]
@@ -97,15 +115,25 @@ class Claim:
         The paper's method letter(s).
     text
         The claim as the paper makes it.
+    unit
+        The one unit of the paper's number, ours and the band (``%``-units are
+        shares, shown as percentages).
     paper
-        The paper's number, as text.
+        The paper's number in that unit, as text (``< 0.875``, ``about 0.6``).
+    paper_value
+        That number, when the paper gives one (``None``: qualitative).
     measure
-        One value per case (terrain seed).
+        One value per case (terrain seed), in ``unit``.
     band
-        The tolerance: a test of every seed's value; ``None`` for a value that is
+        The test each seed's value must pass; ``None`` for a value that is
         reported, not asserted.
+    band_text
+        The band in the unit (``0.30 to 0.50``, ``< 1``).
     tolerance
-        The band in words, and why it is that wide.
+        Why the band is what it is (why the claim holds when it does).
+    ordering
+        The band tests an ordering (or a sign), not the paper's number: the
+        page then says how far ours is from the paper's number.
     even
         Measured on even (flat) terrain cases instead of the uneven ones.
     """
@@ -113,10 +141,14 @@ class Claim:
     id: str
     method: str
     text: str
+    unit: str
     paper: str
+    paper_value: float | None
     measure: Callable[[CaseData], float]
     band: Callable[[float], bool] | None
+    band_text: str
     tolerance: str
+    ordering: bool = False
     even: bool = False
 
     def applies(self, case: CaseData) -> bool:
@@ -150,7 +182,7 @@ def _interaction_magnitude(c: CaseData) -> float:
 
 
 def _on_side_constraints(c: CaseData) -> float:
-    """Fraction of stances where some loaded contact lies on a pyramid facet (eps >= mu/sqrt2)."""
+    """Share of stances where some loaded contact lies on a pyramid facet (eps >= mu/sqrt2)."""
     eps = c.leg("c", "eps")
     return float(np.mean(np.nanmax(eps, axis=1) >= 0.999 * MU / math.sqrt(2)))
 
@@ -184,142 +216,211 @@ def _stable(c: CaseData) -> float:
     return float((c.rows["e"]["status"] == "optimal").mean())
 
 
+_PYRAMID_EDGE = MU / math.sqrt(2)
+
 CLAIMS: tuple[Claim, ...] = (
     Claim("a-peak-force", "a", "equilibrating forces only: peak leg load about 40 % of the "
-          "peak load (leg 2)", "0.40", lambda c: c.peak("a"), lambda v: 0.30 <= v <= 0.50,
-          "0.30-0.50: the peak is set by the support pattern (4 legs, the weight shared "
-          "by a few legs), not by the terrain; +-25 % covers our approximate ASV geometry"),
+          "peak load (leg 2)", "fraction of the peak load", "0.40", 0.40,
+          lambda c: c.peak("a"), lambda v: 0.30 <= v <= 0.50, "0.30 to 0.50",
+          "the paper's 0.40 within +-25 %: the peak is set by the support pattern (4 legs, "
+          "the weight shared by a few legs), not by the terrain; +-25 % covers our "
+          "approximate ASV geometry"),
     Claim("a-epsilon-high", "a", "the friction ratio epsilon is high, almost 0.6, because (a) "
-          "ignores the terrain", "almost 0.6", lambda c: c.epsilon("a"),
-          lambda v: v > MU / math.sqrt(2),
-          "> mu/sqrt2 = 0.283 (breaks the pyramid the LPs respect) on every seed: how high "
-          "depends on the steepest foothold of the walk, which our seeded terrain sets"),
+          "ignores the terrain", "friction ratio epsilon", "almost 0.6", 0.6,
+          lambda c: c.epsilon("a"), lambda v: v > _PYRAMID_EDGE, f"> {_PYRAMID_EDGE:.3f}",
+          "above mu/sqrt2 (it breaks the pyramid the LPs respect) on every seed: how high "
+          "depends on the steepest foothold of the walk, which our seeded terrain sets",
+          ordering=True),
     Claim("b-interaction-small", "b", "interaction forces are under 20 % of the largest "
-          "equilibrating force", "< 0.20", _interaction_ratio, lambda v: v < 0.20,
-          "< 0.20 on every seed: the largest foot-frame interaction component (the objective "
-          "of (b)) over the stance's largest equilibrating force; the page also gives the "
-          "stricter vector magnitude |F_b - F_a| (b-interaction-magnitude, not asserted)"),
+          "equilibrating force", "fraction of the largest equilibrating force", "< 0.20",
+          0.20, _interaction_ratio, lambda v: v < 0.20, "< 0.20",
+          "the paper's bound itself, on every seed: the largest foot-frame interaction "
+          "component (the objective of (b)) over the stance's largest equilibrating force; "
+          "the next line gives the stricter vector magnitude |F_b - F_a|"),
     Claim("b-interaction-magnitude", "b", "(the same, measured as vector magnitudes; the "
-          "paper does not say which components)", "< 0.20", _interaction_magnitude,
-          None, "reported only, not asserted: the paper's measure is a component"),
+          "paper does not say which components)",
+          "fraction of the largest equilibrating force", "< 0.20", 0.20,
+          _interaction_magnitude, None, "reported only",
+          "not asserted: the paper's measure is a component"),
     Claim("b-friction-met", "b", "the interaction forces bring every friction ratio within "
-          "the limit", "all met", _verified("b"), lambda v: v == 1.0,
+          "the limit", "% of stances verified", "100", 1.0, _verified("b"),
+          lambda v: v == 1.0, "100",
           "every stance verified: friction within 1e-6 of the load"),
     Claim("c-peak-below-a", "c", "minimising the largest component gives smaller peak forces "
-          "than (a): under 35 % against 40 %", "< 0.35",
-          lambda c: c.peak("c") / c.peak("a"), lambda v: v < 1.0,
-          "ratio (c)/(a) of peak forces < 1 on every seed (an ordering: the paper's 35 % "
-          "and 40 % come from its own terrain)"),
+          "than (a): under 35 % against 40 %", "ratio (c)/(a) of peak forces",
+          "< 0.875 (0.35 / 0.40)", 0.35 / 0.40, lambda c: c.peak("c") / c.peak("a"),
+          lambda v: v < 1.0, "< 1",
+          "an ordering, on every seed: (c) below (a); the paper's 35 % and 40 % come from "
+          "its own terrain and robot, so the size of the gap is not asserted",
+          ordering=True),
     Claim("c-on-side-constraints", "c", "the solutions lie on the side constraints "
-          "(epsilon 0.48 in the paper)", "0.48", _on_side_constraints, lambda v: v >= 0.9,
-          ">= 90 % of stances have a contact on a pyramid facet (epsilon >= mu/sqrt2 = "
-          "0.283). The paper's 0.48 cannot come from the inscribed pyramid measured against "
-          "the normal, which caps epsilon at mu = 0.4 (see docs/paper.md)"),
+          "(epsilon 0.48 in the paper)", "% of stances with a contact on a pyramid facet",
+          "100 (every solution)", 1.0, _on_side_constraints, lambda v: v >= 0.9, ">= 90",
+          f"a contact with epsilon >= mu/sqrt2 = {_PYRAMID_EDGE:.3f} on >= 90 % of stances "
+          "of every seed. The paper's 0.48 cannot come from the inscribed pyramid measured "
+          "against the normal, which caps epsilon at mu = 0.4 (see docs/paper.md)"),
     Claim("d-epsilon-below-c", "d", "maximising the distance from the side constraints gives "
-          "much lower friction ratios than (c): 0.36 against 0.48", "0.36 / 0.48 = 0.75",
-          lambda c: c.epsilon("d") / c.epsilon("c"), lambda v: v <= 0.9,
-          "ratio (d)/(c) of the largest epsilon <= 0.9 on every seed (the paper: 0.75)"),
+          "much lower friction ratios than (c): 0.36 against 0.48",
+          "ratio (d)/(c) of peak epsilon", "0.75 (0.36 / 0.48)", 0.36 / 0.48,
+          lambda c: c.epsilon("d") / c.epsilon("c"), lambda v: v <= 0.9, "<= 0.9",
+          "an ordering with a margin, on every seed: (d) at least 10 % below (c)",
+          ordering=True),
     Claim("d-peak-above-c", "d", "at the price of higher peak forces: about 50 % against "
-          "under 35 %", "0.50 / 0.35", lambda c: c.peak("d") / c.peak("c"), lambda v: v > 1.0,
-          "ratio (d)/(c) of peak forces > 1 on every seed"),
+          "under 35 %", "ratio (d)/(c) of peak forces", "> 1.43 (0.50 / 0.35)", 0.50 / 0.35,
+          lambda c: c.peak("d") / c.peak("c"), lambda v: v > 1.0, "> 1",
+          "an ordering, on every seed: (d) above (c)", ordering=True),
     Claim("e-stability", "e", "Phase I finds a feasible force set and so answers stability",
-          "feasible", _stable, lambda v: v == 1.0,
+          "% of stances found feasible", "100 (the walk is stable)", 1.0, _stable,
+          lambda v: v == 1.0, "100",
           "every stance of the statically stable walk found feasible (status optimal); "
           "the unstable verdict is tested in tests/formulations"),
     Claim("f-unloads-poor-footholds", "f", "on uneven terrain it moves load away from the legs "
-          "with poor footholds (legs 2 and 5 unload, 1 and 6 take more)", "qualitative",
-          _unloading_correlation, lambda v: v < -0.3,
-          "rank correlation between a leg's (a) epsilon (its foothold's tilt from the wrench "
-          "axis) and its (f)/(a) normal-force ratio < -0.3 on every seed"),
+          "with poor footholds (legs 2 and 5 unload, 1 and 6 take more)",
+          "rank correlation", "negative (qualitative)", None, _unloading_correlation,
+          lambda v: v < -0.3, "< -0.3",
+          "on every seed, the rank correlation between a leg's (a) epsilon (its foothold's "
+          "tilt from the wrench axis) and its (f)/(a) normal-force ratio is clearly "
+          "negative", ordering=True),
     Claim("f-equals-a-on-even-terrain", "f", "identical to (a) on even terrain",
-          "identical", _f_minus_a, lambda v: v < 1e-9,
-          "largest |F_f - F_a| < 1e-9 of the peak load on a flat-ground walk (round-off)",
-          even=True),
+          "largest |F_f - F_a| / peak load", "0 (identical)", 0.0, _f_minus_a,
+          lambda v: v < 1e-9, "< 1e-9",
+          "round-off only, on a flat-ground walk", even=True),
 )
 
 
-def case_data(table: pd.DataFrame) -> list[CaseData]:
-    """The paper's methods' rows, one :class:`CaseData` per case that has all of them."""
-    rows = table[(table["friction"] == "pyramid") & (table["repeat"] == 0)
-                 & table["event"].isin(PAPER_EVENTS)]
-    if "settings" in rows and (rows["settings"] == "default").any():
-        rows = rows[rows["settings"] == "default"]
+def _percent(unit: str) -> bool:
+    return unit.startswith("%")
+
+
+def format_value(value: float, unit: str) -> str:
+    """A claim's value in its unit: shares as percentages, others to 3 digits."""
+    if not math.isfinite(value):
+        return "-"
+    if _percent(unit):
+        return f"{100 * value:.3g}"
+    if value != 0 and abs(value) < 1e-3:
+        return f"{value:.1e}"
+    return f"{value:.3g}"
+
+
+def _summary(values: list[float], unit: str) -> str:
+    if not values:
+        return "no rows"
+    v = np.asarray(values, dtype=float)
+    if len(v) == 1:
+        return format_value(float(v[0]), unit)
+    if format_value(float(v.min()), unit) == format_value(float(v.max()), unit):
+        return f"{format_value(float(v[0]), unit)} on every seed"
+    return (f"{format_value(float(np.median(v)), unit)} "
+            f"({format_value(float(v.min()), unit)} to {format_value(float(v.max()), unit)})")
+
+
+def case_data(data: ReportData | pd.DataFrame) -> list[CaseData]:
+    """The paper's methods' rows, one :class:`CaseData` per ASV case that has all of them.
+
+    Per method letter: the variant (method, pyramid, the method's norm of
+    :data:`PAPER_METHODS`) through its reference solver, at the chosen settings
+    and the first repetition, the paper's event instants only.
+    """
+    if isinstance(data, pd.DataFrame):
+        data = from_frame(data)
+    shown = data.shown
+    chosen: dict[str, tuple[str, str, str]] = {}
+    for letter, (method, norm) in PAPER_METHODS.items():
+        variant = variant_label(method, "pyramid", norm)
+        if variant in data.reference:
+            chosen[letter] = (method, norm, data.reference[variant])
+    asv = shown[(shown["robot"] == PAPER_ROBOT) & shown["event"].isin(PAPER_EVENTS)]
+    if len(chosen) < len(PAPER_METHODS) or asv.empty:
+        return []
+    repeat = int(shown["repeat"].min())
+    expr = ((ds.field("robot") == PAPER_ROBOT) & (ds.field("friction") == "pyramid")
+            & (ds.field("settings") == data.settings) & (ds.field("repeat") == repeat)
+            & _isin("event", PAPER_EVENTS)
+            & _isin("method", sorted({m for m, _, _ in chosen.values()}))
+            & _isin("solver", sorted({s for _, _, s in chosen.values()})))
+    columns = ["case", "terrain", "seed", "stance_id", "method", "norm", "solver", "load",
+               "status", "verified", "objective", "max_force", "max_friction_ratio",
+               *data.leg_columns()]
+    rows = data.rows(columns, expr)
     out = []
-    for _, group in rows.groupby(["case", "seed"], sort=True):
-        chosen = {}
-        for letter, (method, norm) in PAPER_METHODS.items():
-            sel = group[(group["method"] == method) & (group["norm"] == norm)]
+    for case, group in rows.groupby("case", observed=True, sort=True):
+        picked = {}
+        for letter, (method, norm, solver) in chosen.items():
+            sel = group[(group["method"] == method) & (group["norm"] == norm)
+                        & (group["solver"] == solver)]
             if sel.empty:
                 break
-            solvers = [s for s in ("", *REFERENCE_SOLVERS) if (sel["solver"] == s).any()]
-            solver = solvers[0] if solvers else sorted(sel["solver"].unique())[0]
-            chosen[letter] = sel[sel["solver"] == solver].sort_values("stance_id")
-        if len(chosen) < len(PAPER_METHODS):
+            picked[letter] = sel.sort_values("stance_id")
+        if len(picked) < len(PAPER_METHODS):
             continue
-        legs = [c.split(".", 1)[1] for c in table.columns if c.startswith("fn.")]
         first = group.iloc[0]
-        out.append(CaseData(int(first["seed"]), str(first["terrain"]), chosen, legs,
-                            float(group["load"].max())))
+        out.append(CaseData(str(case), int(first["seed"]), str(first["terrain"]), picked,
+                            list(data.legs), float(data.table.loc[
+                                data.table["case"] == case, "load"].max())))
     return out
 
 
-def time_ratios(cases: list[CaseData]) -> dict[str, float]:
-    """Median build + solve time of each paper method (s), from the cases' reference rows."""
-    times: dict[str, list[float]] = {}
-    for c in cases:
-        if c.terrain == "flat":
-            continue
-        for letter, r in c.rows.items():
-            times.setdefault(letter, []).extend((r["build_time_s"] + r["solve_time_s"]).tolist())
-    return {k: float(np.median(v)) for k, v in times.items()}
+def _isin(column: str, values: Any) -> ds.Expression:
+    return pc.is_in(ds.field(column), value_set=pa.array(list(values), pa.string()))
 
 
-def evaluate_claims(table: pd.DataFrame) -> dict[str, Any]:
-    """Every claim on every case of ``table``: the ``claims.json`` structure of the report.
+def evaluate_claims(data: ReportData | pd.DataFrame,
+                    times: Table2 | None = None) -> dict[str, Any]:
+    """Every claim on every ASV case of the table: the ``claims.json`` structure of the report.
+
+    ``times`` is the report's :func:`forcedist.reports.numbers.table2` (computed
+    when not given): the Table 2 ratios of the claims page are its numbers.
 
     Returns
     -------
     dict
-        ``{"claims": [{"claim", "paper", "forcedist", "holds", "note", "id", "values"}],
-        "note": ...}``; ``holds`` is ``None`` where the table lacks the rows.
+        ``{"claims": [{"id", "claim", "unit", "paper", "forcedist", "band",
+        "holds", "note", "values"}], "note": ..., "cases": [...]}``; ``holds`` is
+        ``None`` where the table lacks the rows or the claim is reported only.
     """
-    cases = case_data(table)
+    if isinstance(data, pd.DataFrame):
+        data = from_frame(data)
+    cases = case_data(data)
     entries = []
     for claim in CLAIMS:
         values = [claim.measure(c) for c in cases if claim.applies(c)]
         entries.append({
-            "id": claim.id,
-            "claim": f"({claim.method}) {claim.text}",
-            "paper": claim.paper,
-            "forcedist": _summary(values),
-            "holds": claim.holds(values),
-            "note": claim.tolerance,
-            "values": values,
+            "id": claim.id, "claim": f"({claim.method}) {claim.text}", "unit": claim.unit,
+            "paper": claim.paper, "forcedist": _summary(values, claim.unit),
+            "band": claim.band_text, "holds": claim.holds(values),
+            "note": _note(claim, values), "values": values,
         })
-    times = time_ratios(cases)
-    for (num, den), paper in PAPER_RATIOS.items():
-        if num in times and den in times:
-            ours = times[num] / times[den]
+    if cases:
+        times = times if times is not None else table2(data)
+        for num, den in TIME_RATIOS:
+            ours, paper = times.ours(num, den), times.paper(num, den)
+            if not math.isfinite(ours):
+                continue
+            same = (ours > 1) == (paper > 1)
             entries.append({
                 "id": f"time-{num}-over-{den}",
-                "claim": f"Table 2: time of ({num}) over time of ({den})",
-                "paper": f"{paper:g}x",
-                "forcedist": f"{ours:.3g}x",
-                "holds": None,
-                "note": "measured, not asserted: ordering "
-                        + ("as the paper's" if (ours > 1) == (paper > 1) else
-                           "differs from the paper's (see docs/paper.md)"),
+                "claim": f"Table 2: average time of ({num}) over that of ({den})",
+                "unit": "ratio of average times", "paper": f"{paper:.3g}",
+                "forcedist": f"{ours:.3g}", "band": "reported only", "holds": None,
+                "note": "measured, not asserted (the same numbers as Table 2 above): "
+                        + ("the same side of 1 as the paper's" if same else
+                           "the other side of 1 from the paper's (see docs/paper.md)"),
                 "values": [ours],
             })
     seeds = ", ".join(f"{c.terrain} {c.seed}" for c in cases) or "none"
-    return {"claims": entries,
-            "note": f"terrain seeds {seeds}; values are the median and range over seeds"}
+    return {"claims": entries, "cases": [c.case for c in cases],
+            "note": f"ASV cases, terrain seeds {seeds}; values are the median and range "
+                    "over seeds, in each claim's unit"}
 
 
-def _summary(values: list[float]) -> str:
-    if not values:
-        return "no rows"
-    v = np.asarray(values)
-    if len(v) == 1:
-        return f"{v[0]:.3g}"
-    return f"{np.median(v):.3g} ({v.min():.3g} to {v.max():.3g})"
+def _note(claim: Claim, values: list[float]) -> str:
+    """Why the claim holds (its band's reason), and how far ours is from the paper's number."""
+    note = claim.tolerance
+    if claim.ordering and claim.paper_value and values:
+        ours = float(np.median(values))
+        change = ours / claim.paper_value - 1.0
+        note += (f". The paper's number {format_value(claim.paper_value, claim.unit)} is "
+                 f"{'matched' if abs(change) <= 0.1 else 'not matched'}: ours is "
+                 f"{100 * change:+.0f} % from it")
+    return note

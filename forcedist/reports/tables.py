@@ -1,25 +1,29 @@
-"""The study report's tables, computed from the results table alone.
+"""The study report's tables: the numbers of :mod:`forcedist.reports.numbers`, as text.
 
 Each function returns a :class:`Table` of display strings, which
 :mod:`forcedist.reports.report` renders both as HTML and as Markdown, so
-``index.html`` and ``summary.md`` hold the same numbers.
+``index.html`` and ``summary.md`` hold the same numbers.  Every table that
+compares methods or friction models names the norm of each row (``-``: the
+method has no norm option).
 """
 
 from __future__ import annotations
 
+import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any, cast
 
-import numpy as np
 import pandas as pd
 
-from forcedist.reports.data import (
-    STATUS_ORDER,
-    chosen_settings,
-    fmt,
-    peak_loads,
-    reference_rows,
-    variant_order,
+from forcedist.reports.data import STATUS_ORDER, ReportData, fmt, norm_label, pct, variant_order
+from forcedist.reports.numbers import (
+    AGREEMENT_TOL,
+    Agreement,
+    FrictionRow,
+    OverviewRow,
+    Table2,
 )
 
 
@@ -34,108 +38,78 @@ class Table:
     note: str = ""
 
 
-#: The paper's Table 2 (VAX 8500, seconds): scheme -> (method, description, t4, t5, average).
-PAPER_TABLE2 = {
-    "a": ("equilibrating", "decomposition, no interaction forces", 0.016, 0.020, 0.018),
-    "b": ("interaction-lp", "decomposition, interaction forces by LP", 3.021, 5.332, 3.704),
-    "c": ("min-max-force", "LP, minimise largest force component", 0.647, 1.130, 0.794),
-    "d": ("max-margin", "LP, maximise distance from side constraints", 1.773, 3.455, 2.227),
-    "e": ("feasibility", "LP, Phase I simplex", 0.390, 0.657, 0.462),
-    "f": ("variable-compliance", "variable compliance", 0.028, 0.037, 0.029),
-}
+NORMS_NOTE = ("Norms: inf = the largest foot-frame force component (the paper's LP (c)), "
+              "1 = the foot-frame 1-norm, 2 = Euclidean; - = the method has no norm option.")
 
 
-def paper_variant(rows: pd.DataFrame, method: str) -> str | None:
-    """The variant measuring a paper scheme: pyramid friction, the inf-norm for (c)."""
-    names = sorted(set(rows.loc[rows["method"] == method, "variant"]))
-    for wanted in (f"{method} / pyramid / inf-norm", f"{method} / pyramid", method):
-        if wanted in names:
-            return wanted
-    pyramid = [n for n in names if "/ pyramid" in n]
-    return (pyramid or names or [None])[0]
+def _rate(value: float | None) -> str:
+    return "-" if value is None else pct(value)
 
 
-def _median_ms(rows: pd.DataFrame, column: str) -> float:
-    return 1e3 * float(rows[column].median()) if len(rows) else float("nan")
-
-
-def measure_table2(table: pd.DataFrame) -> dict[str, tuple[str, str, float, list[float]]]:
-    """Per paper scheme run: (variant, solver, average total ms, [build 4, solve 4,
-    build 5, solve 5] ms) of the variant's reference solver at the chosen settings."""
-    rows = reference_rows(table, all_repeats=True)
-    measured: dict[str, tuple[str, str, float, list[float]]] = {}
-    for scheme, (method, *_rest) in PAPER_TABLE2.items():
-        variant = paper_variant(rows, method)
-        if variant is None:
-            continue
-        sel = rows[rows["variant"] == variant]
-        cells = []
-        for n in (4, 5):
-            part = sel[sel["n_support"] == n]
-            build = 1e3 * float(part["build_time_s"].max()) if len(part) else float("nan")
-            cells += [build, _median_ms(part, "solve_time_s")]
-        average = 1e3 * float((sel["build_time_s"] + sel["solve_time_s"]).mean())
-        measured[scheme] = (variant, sel["solver"].iloc[0] or "-", average, cells)
-    return measured
-
-
-def fastest_solver(table: pd.DataFrame, variant: str) -> str:
-    """The fastest solver (average build + solve ms) among a variant's most verified ones."""
-    rows = table[(table["variant"] == variant) & (table["settings"] == chosen_settings(table))
-                 & (table["solver"] != "")]
-    if rows.empty:
-        return "-"
-    total = rows["build_time_s"] + rows["solve_time_s"]
-    per = pd.DataFrame({"verified": rows.groupby("solver")["verified"].sum(),
-                        "ms": 1e3 * total.groupby(rows["solver"]).mean()})
-    best = per[per["verified"] == per["verified"].max()].sort_values(["ms"], kind="stable")
-    return f"{best.index[0]}: {fmt(best['ms'].iloc[0])}"
-
-
-def table2(table: pd.DataFrame) -> Table:
-    """Table 2 as measured: median build and solve time per solve for 4 and 5 legs.
-
-    Times are medians over the stances (and repetitions) with that many legs in
-    support, for the variant's reference solver.  The ratios compare average
-    total times (build plus solve, over all stances as the paper averages them)
-    with method (a) and method (c), beside the paper's own ratios.
-    """
-    measured = measure_table2(table)
-
-    def ratio(ours: dict[str, float], scheme: str, base: str) -> str:
-        return fmt(ours[scheme] / ours[base]) if base in ours and scheme in ours else "-"
-
-    ours_avg = {k: v[2] for k, v in measured.items()}
-    paper_avg = {k: v[4] for k, v in PAPER_TABLE2.items()}
+def overview(rows: Sequence[OverviewRow], settings: str) -> Table:
+    """The overview: per method, peaks, median solve time, verified and certified rates."""
     out = []
-    for scheme, (method, desc, t4, t5, avg) in PAPER_TABLE2.items():
-        variant, solver, average, cells = measured.get(
-            scheme, (method, "not run", float("nan"), [float("nan")] * 4))
-        out.append((f"({scheme}) {desc}", variant, solver, *map(fmt, cells), fmt(average),
-                    fmt(t4), fmt(t5), fmt(avg),
-                    ratio(ours_avg, scheme, "a"), ratio(paper_avg, scheme, "a"),
-                    ratio(ours_avg, scheme, "c"), ratio(paper_avg, scheme, "c"),
-                    fastest_solver(table, variant) if scheme in measured else "-"))
+    for r in rows:
+        name = f"({r.letter}) {r.method}" if r.letter else r.method
+        out.append((name, r.paper or "-", r.friction or "-", norm_label(r.norm),
+                    r.solver or "closed form", str(r.cases), str(r.stances),
+                    fmt(r.peak_force), fmt(r.peak_epsilon), fmt(r.median_solve_ms),
+                    _rate(r.verified), _rate(r.certified), _rate(r.tie_break),
+                    str(r.solvers), _rate(r.verified_all), _rate(r.certified_all)))
+    return Table(
+        "overview", "Overview: every method at its own norm, under the pyramid",
+        ("method", "from", "friction", "norm", "reference solver", "cases", "stances",
+         "peak force / peak load", "peak epsilon", "median solve (ms)", "verified (%)",
+         "certified (%)", "tie-break (%)", "solvers", "verified, all solvers (%)",
+         "certified, all solvers (%)"),
+        tuple(out),
+        "One row per method: its variant under the paper's pyramid (the first friction model "
+        "run if not) at the method's own norm, through its reference solver (most verified "
+        f"answers; ties: highs, clarabel, scipy:highs), settings {settings!r}, every case. "
+        "Peak force: the largest contact force |F_i| of any stance over its case's peak load "
+        "(weight plus inertial force, the paper's normalisation). Peak epsilon: the largest "
+        "friction ratio |tangential| / normal. Median solve: over every stance and "
+        "repetition. Verified: forcedist's physical check of the answer (equilibrium, "
+        "friction, limits, in newtons). Certified: status optimal with forcedist's own "
+        "certificate (a native primal-dual certificate, the reliable route's dual bound, "
+        "the bracket of min-friction-angle or the stability proof of (e)); - for a closed "
+        "form, which has none. Tie-break: share of optimal answers on which the minimum-norm "
+        "tie-break ran (per-leg forces then do not depend on the solver). " + NORMS_NOTE,
+    )
+
+
+def table2(t2: Table2) -> Table:
+    """Table 2 as measured beside the paper's VAX 8500 times, with the ratios."""
+    out = []
+    for scheme, r in t2.rows.items():
+        cells = (r.build4, r.solve4, r.build5, r.solve5)
+        out.append((f"({scheme}) {r.description}", r.variant if r.run else r.method,
+                    (r.solver or "closed form") if r.run else "not run", *map(fmt, cells),
+                    fmt(r.average), fmt(r.paper_t4), fmt(r.paper_t5), fmt(r.paper_average),
+                    fmt(t2.ours(scheme, "a")), fmt(t2.paper(scheme, "a")),
+                    fmt(t2.ours(scheme, "c")), fmt(t2.paper(scheme, "c"))))
+    ours = {k: r.average for k, r in t2.rows.items() if r.run}
+    paper = {k: r.paper_average for k, r in t2.rows.items()}
     return Table(
         "table2", "Table 2: time per solve, measured here beside the paper's VAX 8500",
-        ("scheme", "variant", "solver", "build 4 legs (ms)", "solve 4 legs (ms)",
-         "build 5 legs (ms)", "solve 5 legs (ms)", "average total (ms)",
-         "paper t4 (s)", "paper t5 (s)", "paper average (s)",
-         "ours / (a)", "paper / (a)", "ours / (c)", "paper / (c)",
-         "fastest solver: average (ms)"),
+        ("scheme", "variant (norm in the name)", "solver", "build 4 legs (ms)",
+         "solve 4 legs (ms)", "build 5 legs (ms)", "solve 5 legs (ms)", "average total (ms)",
+         "paper t4 (s)", "paper t5 (s)", "paper average (s)", "ours / (a)", "paper / (a)",
+         "ours / (c)", "paper / (c)"),
         tuple(out),
-        "Solve: median over the stances with 4 and 5 legs in support. Build: the largest "
-        "build time (a problem is built once per contact count and cached, later solves "
-        "only set parameters). Average: mean build + solve time over every stance, as the "
-        f"paper's average column. Settings profile {chosen_settings(table)!r}. The last "
-        "column: the fastest of the solvers with the most verified answers. "
-        + ordering_note(ours_avg, paper_avg),
+        "Each scheme's variant under the pyramid at its own norm, through its reference "
+        "solver, settings " f"{t2.settings!r}, every case and repetition. Solve: median over "
+        "the stances with 4 and 5 legs in support. Build: the largest build time (a problem "
+        "is built once per contact count and cached, later solves only set parameters). "
+        "Average: mean build + solve time over every stance, as the paper's average column; "
+        "the ratios divide averages (the claims page quotes these same ratios). "
+        + ordering_note(ours, paper),
     )
 
 
 def ordering_note(ours: dict[str, float], paper: dict[str, float]) -> str:
     """Say whether the methods rank by average time here as in the paper's Table 2."""
-    run = [k for k in ours if ours[k] == ours[k]]
+    run = [k for k in ours if math.isfinite(ours[k])]
     mine = sorted(run, key=lambda k: ours[k])
     theirs = sorted(run, key=lambda k: paper[k])
     line = " < ".join(f"({k})" for k in mine)
@@ -145,131 +119,115 @@ def ordering_note(ours: dict[str, float], paper: dict[str, float]) -> str:
             + " < ".join(f"({k})" for k in theirs) + ".")
 
 
-def timing_all(table: pd.DataFrame) -> Table:
+def timing_all(data: ReportData) -> Table:
     """Median build and solve time of every variant with every solver."""
-    rows = table[table["settings"] == chosen_settings(table)]
-    counts = sorted(int(n) for n in set(rows["n_support"]))
+    t = data.table
+    rows = t[t["settings"] == data.settings]
+    counts = sorted(int(n) for n in rows["n_support"].unique())
+    keys = ["variant", "solver"]
+    g = rows.groupby(keys, observed=True)
+    size, build = g.size(), g["build_time_s"].max()
+    solve = rows.groupby([*keys, "n_support"], observed=True)["solve_time_s"].median()
     out = []
-    for (variant, solver), sel in rows.groupby(["variant", "solver"], sort=True):
-        cells = [fmt(1e3 * float(sel["build_time_s"].max()))]
-        for n in counts:
-            cells.append(fmt(_median_ms(sel[sel["n_support"] == n], "solve_time_s")))
-        out.append((str(variant), str(solver) or "-", str(len(sel)), *cells))
+    for key, n in size.items():
+        variant, solver = cast(tuple[Any, Any], key)
+        cells = [fmt(1e3 * float(build.loc[(variant, solver)]))]
+        for k in counts:
+            value = solve.get((variant, solver, k), math.nan)
+            cells.append(fmt(1e3 * float(value)))
+        out.append((str(variant), str(solver) or "-", str(int(n)), *cells))
     out.sort(key=lambda r: (variant_order(r[0]), r[1]))
     return Table(
         "timing", "Time per solve of every variant and solver",
         ("variant", "solver", "rows", "build (ms)",
          *(f"solve {n} legs (ms)" for n in counts)),
         tuple(out), "Build: the largest build time (once per contact count, then cached); "
-        "solve: medians over stances and repetitions.",
+        "solve: medians over stances and repetitions. " + NORMS_NOTE,
     )
 
 
-def summary(table: pd.DataFrame) -> Table:
-    """Peak force (fraction of the case's peak load) and peak epsilon per variant."""
-    rows = reference_rows(table)
-    peaks = peak_loads(table)
+def agreement(result: Agreement) -> Table:
+    """Per variant: the largest relative difference between two solvers' optimal rows."""
     out = []
-    for (case, variant), sel in rows.groupby(["case", "variant"], sort=True):
-        out.append((
-            str(case), str(variant), str(sel["solver"].iloc[0]) or "-", str(len(sel)),
-            str(int((sel["status"] == "optimal").sum())), str(int(sel["verified"].sum())),
-            fmt(sel["max_force"].max() / peaks[str(case)]),
-            fmt(sel["max_friction_ratio"].max()),
-            fmt(sel["sum_force"].max() / peaks[str(case)]),
-        ))
-    out.sort(key=lambda r: (r[0], variant_order(r[1])))
+    for r in result.rows:
+        out.append((r.variant, r.unit or "-", str(r.solvers), str(r.stances), str(r.compared),
+                    fmt(r.objective), fmt(r.objective_abs), r.objective_where,
+                    "yes" if r.objective_holds else "no",
+                    fmt(r.force), fmt(r.force_n), r.force_where,
+                    "yes" if r.force_holds else "no", str(r.differing_statuses)))
+    tol = f"{AGREEMENT_TOL:g}"
     return Table(
-        "summary", "Summary: peak force and peak friction ratio per method",
-        ("case", "variant", "solver", "stances", "optimal", "verified",
-         "peak force / peak load", "peak epsilon", "peak sum of forces / peak load"),
+        "agreement", "Solver agreement: largest relative difference between two optimal rows",
+        ("variant (norm in the name)", "objective unit", "solvers", "stances",
+         "stances compared", "objective: largest relative difference",
+         "objective: absolute", "where (solvers)", f"objective within {tol}",
+         "forces: largest relative difference", "forces: absolute (N)",
+         "where (component)", f"forces within {tol}", "stances with differing statuses"),
         tuple(out),
-        "Over the stances with forces; the peak load is the case's largest |f| "
-        "(weight plus inertial force), as the paper's Fig. 4 normalises.",
+        "Over the stances (case, stance index) where at least two solvers answered optimal, "
+        "at the chosen settings and the first repetition. Relative difference between the "
+        "largest and the smallest value: |a - b| / max(|a|, |b|, s), s the stance's load |f| "
+        "(weight plus inertial force) in the objective's unit (|f| for N, |f|^2 for N^2, 1 for "
+        "a dimensionless objective), so that an objective near zero does not inflate it. "
+        "The objective is the one each route reports (in the formulation's unit). Forces: "
+        "each world force component of each leg, s = |f|; an optimum that is not unique "
+        "(no tie-break, or (e)'s any-feasible set) can differ here without either answer "
+        "being wrong. Closed-form methods have no solver and are left out.",
     )
 
 
-def _objective_spread(sel: pd.DataFrame) -> tuple[float, float, str]:
-    """Largest objective difference across solvers over the stances of one variant."""
-    ok = sel[(sel["status"] == "optimal") & sel["objective"].notna()]
-    best = (0.0, float("nan"), "-")
-    for (case, stance), grp in ok.groupby(["case", "stance_id"], sort=True):
-        if grp["solver"].nunique() < 2:
-            continue
-        hi = grp.loc[grp["objective"].idxmax()]  # type: ignore[call-overload]
-        lo = grp.loc[grp["objective"].idxmin()]  # type: ignore[call-overload]
-        diff = float(hi["objective"] - lo["objective"])
-        scale = float(np.abs(grp["objective"]).max())
-        if diff > best[0] or np.isnan(best[1]):
-            where = f"{case} #{stance}: {hi['solver']} vs {lo['solver']}" if diff > 0 else "-"
-            best = (diff, diff / scale if scale > 0 else 0.0, where)
-    return best
+def agreement_verdict(result: Agreement, brief: bool = False) -> str:
+    """Does "no two optimal rows of one variant and stance differ by more than the
+    tolerance" hold: on the objectives (the requirement) and on the forces; where not."""
+    claim = (f"No two optimal rows of one variant and stance differ by more than "
+             f"{result.tol:g} relative")
+    if not result.rows:
+        return f"{claim}: nothing to compare (no variant has two solvers)."
+    n = len(result.rows)
+    obj, forces = result.breaking, result.breaking_forces
+    head = (f"{claim}: in the objective, " + ("holds for every variant" if not obj else
+            f"does not hold for {len(obj)} of {n} variants") + "; in the forces, "
+            + ("holds for every variant" if not forces else
+               f"does not hold for {len(forces)} of {n} variants") + ".")
+    if brief or not (obj or forces):
+        return head
+    parts = []
+    if obj:
+        parts.append("Objectives: " + "; ".join(
+            f"{r.variant} {fmt(r.objective)} ({r.objective_where})" for r in obj) + ".")
+    if forces:
+        parts.append("Forces: " + "; ".join(
+            f"{r.variant} {fmt(r.force)} ({r.force_where})" for r in forces) + ".")
+    return " ".join([head, *parts])
 
 
-def _force_spread(sel: pd.DataFrame) -> float:
-    """Largest difference of one world force component (N) across solvers, over stances."""
-    ok = sel[sel["status"] == "optimal"]
-    cols = [c for c in ok.columns if c[:3] in ("fx.", "fy.", "fz.")]
-    if ok.empty or not cols:
-        return float("nan")
-    grouped = ok.groupby(["case", "stance_id"])[cols]
-    return float((grouped.max() - grouped.min()).max().max())
-
-
-def agreement(table: pd.DataFrame) -> Table:
-    """Per variant: the largest optimal-objective difference across solvers.
-
-    Also the largest difference of a per-leg force component across solvers:
-    LP optima are often not unique, and studies use the tie-break so that
-    per-leg forces do not depend on the solver; this column checks it.
-    """
-    rows = table[(table["settings"] == chosen_settings(table)) & (table["solver"] != "")]
-    rows = rows[rows["repeat"] == rows["repeat"].min()]
+def solver_statuses(counts: pd.DataFrame) -> Table:
+    """Status counts and the rates of verified and certified answers of each solver."""
     out = []
-    for variant, sel in rows.groupby("variant", sort=True):
-        diff, rel, where = _objective_spread(sel)
-        statuses = sel.groupby(["case", "stance_id"])["status"].nunique()
-        out.append((str(variant), str(sel["solver"].nunique()),
-                    str(int(statuses.size)), fmt(diff), fmt(rel), where,
-                    str(int((statuses > 1).sum())), fmt(_force_spread(sel))))
-    out.sort(key=lambda r: variant_order(r[0]))
-    return Table(
-        "agreement", "Solver agreement: largest optimal-objective difference per variant",
-        ("variant", "solvers", "stances", "largest difference", "relative", "where",
-         "stances with differing statuses", "largest per-leg force difference (N)"),
-        tuple(out),
-        "Over the answers with status optimal (which forcedist has verified); objective in "
-        "the formulation's own units, relative to the largest |objective| among the solvers "
-        "on that stance. The force column: the largest difference of one world force "
-        "component of one leg between two solvers' optimal answers on one stance. "
-        "Closed-form methods have no solver and are left out.",
-    )
-
-
-def solver_statuses(table: pd.DataFrame) -> Table:
-    """Status counts and the rate of verified answers of each solver."""
-    rows = table[table["settings"] == chosen_settings(table)]
-    out = []
-    for solver, sel in rows.groupby("solver", sort=True):
-        counts = [str(int((sel["status"] == s).sum())) for s in STATUS_ORDER]
-        out.append((str(solver) or "- (closed form)", str(len(sel)), *counts,
-                    fmt(100.0 * sel["verified"].mean())))
-    return Table("statuses", "Statuses and verified answers per solver",
-                 ("solver", "rows", *STATUS_ORDER, "verified (%)"), tuple(out))
+    for solver, r in counts.iterrows():
+        cells = [str(int(r.get(s, 0))) for s in STATUS_ORDER]
+        out.append((str(solver) or "- (closed form)", str(int(r["rows"])), *cells,
+                    pct(r["verified"]), "-" if not solver else pct(r["certified"])))
+    return Table("statuses", "Statuses, verified and certified answers per solver",
+                 ("solver", "rows", *STATUS_ORDER, "verified (%)", "certified (%)"),
+                 tuple(out), "Every variant and case at the chosen settings.")
 
 
 _NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 
 
-def failures(table: pd.DataFrame, limit: int = 40) -> Table:
+def failures(bad: pd.DataFrame, limit: int = 40) -> Table:
     """Failed rows (error, inaccurate) grouped by solver, variant, status and reason.
 
     Reasons that differ only in their numbers form one group, shown by its first
     message.
     """
-    bad = table[table["status"].isin(["error", "inaccurate"])].copy()
+    if bad.empty:
+        return Table("failures", "Failures and their reasons",
+                     ("solver", "variant", "status", "reason (first of the group)", "rows"), ())
+    bad = bad.copy()
     bad["reason"] = [_NUMBER.sub("#", str(m)) for m in bad["message"]]
-    groups = bad.groupby(["solver", "variant", "status", "reason"], sort=True)
+    groups = bad.groupby(["solver", "variant", "status", "reason"], sort=True, observed=True)
     out = [(str(s) or "-", str(v), str(st), str(g["message"].iloc[0])[:200] or "-",
             str(len(g))) for (s, v, st, _r), g in groups]
     out.sort(key=lambda r: (-int(r[4]), r))
@@ -279,43 +237,83 @@ def failures(table: pd.DataFrame, limit: int = 40) -> Table:
                  tuple(out[:limit]), note)
 
 
-def pyramid_vs_cone(table: pd.DataFrame) -> Table:
-    """What each linearised friction model loses against the cone, same objective and norm.
-
-    For every method run with the exact ``cone`` and a linearised model (the
-    paper's ``pyramid``, ``polyhedral-K``) at the same norm: the difference of the
-    optimum (linearised minus cone, relative to the cone's), and the stances the
-    linearisation rejects (infeasible) that the cone accepts, and the reverse.
-    """
-    rows = reference_rows(table)
-    rows = rows[rows["solver"] != ""]
-    key = ["case", "stance_id"]
+def pyramid_vs_cone(rows: Sequence[FrictionRow]) -> Table:
+    """What each linearised friction model loses against the cone, same method and norm."""
     out = []
-    for (method, norm), sel in rows.groupby(["method", "norm"], sort=True):
-        cone = sel[sel["friction"] == "cone"].set_index(key)
-        for friction in sorted(set(sel["friction"]) - {"cone", ""}):
-            if cone.empty:
-                continue
-            lin = sel[sel["friction"] == friction].set_index(key)
-            both = lin.join(cone, how="inner", suffixes=("_lin", "_cone"))
-            ok = both[(both["status_lin"] == "optimal") & (both["status_cone"] == "optimal")]
-            ok = ok[ok["objective_lin"].notna() & ok["objective_cone"].notna()]
-            diff = ok["objective_lin"] - ok["objective_cone"]
-            scale = np.abs(ok["objective_cone"]).replace(0.0, np.nan)
-            rel = (diff / scale).dropna()
-            rejects = int(((both["status_lin"] == "infeasible")
-                           & (both["status_cone"] == "optimal")).sum())
-            reverse = int(((both["status_lin"] == "optimal")
-                           & (both["status_cone"] == "infeasible")).sum())
-            out.append((str(method), str(norm) or "-", friction, str(len(both)), str(len(ok)),
-                        fmt(diff.median()), fmt(diff.abs().max()),
-                        fmt(rel.median()), fmt(rel.abs().max()), str(rejects), str(reverse)))
+    for r in rows:
+        out.append((r.method, norm_label(r.norm), r.linearised, r.unit or "-", r.tie_break,
+                    str(r.stances), str(r.both), fmt(r.median), fmt(r.largest),
+                    fmt(r.median_rel), fmt(r.largest_rel), str(r.rejects), str(r.reverse),
+                    f"{fmt(r.peak_force_lin)} / {fmt(r.peak_force_cone)}",
+                    f"{fmt(r.peak_eps_lin)} / {fmt(r.peak_eps_cone)}"))
     return Table(
-        "pyramid-cone", "Pyramid vs cone: what linearising friction costs",
-        ("method", "norm", "linearisation", "stances", "both optimal",
-         "median difference", "largest |difference|", "median relative",
-         "largest |relative|", "rejected, cone accepts", "accepted, cone rejects"),
+        "pyramid-cone", "Pyramid vs cone: what linearising friction costs, same method and norm",
+        ("method", "norm", "linearisation", "objective unit", "tie-break (lin / cone)",
+         "stances", "both optimal", "median difference", "largest |difference|",
+         "median relative", "largest |relative|", "rejected, cone accepts",
+         "accepted, cone rejects", "peak force / peak load (lin / cone)",
+         "peak epsilon (lin / cone)"),
         tuple(out),
-        "Difference = linearised optimum minus cone optimum, in the objective's units; "
-        "relative to the cone's optimum. Reference solver of each variant.",
+        "Each row pairs two variants of one method at one norm, differing only in the "
+        "friction model, each through its reference solver, joined stance by stance. "
+        "Difference = linearised optimum minus cone optimum, in the objective's unit; "
+        "relative: over |cone optimum| (left out where that is below 1e-6 of the load). "
+        "Tie-break: share of optimal answers with the minimum-norm tie-break (the peaks "
+        "compare forces, which are unique only with it). " + NORMS_NOTE,
     )
+
+
+def claims(claims: dict[str, Any] | None) -> Table | None:
+    """The claims page: each claim, its unit, the paper's number, ours, the band, the verdict."""
+    if not claims:
+        return None
+    verdict = {True: "holds", False: "does not hold", None: "reported"}
+    rows = tuple((str(c.get("claim", "")), str(c.get("unit", "-")), str(c.get("paper", "")),
+                  str(c.get("forcedist", "")), str(c.get("band", "-")),
+                  verdict.get(c.get("holds"), "reported"), str(c.get("note", "")))
+                 for c in claims.get("claims", []))
+    return Table("claims", "Paper vs forcedist",
+                 ("claim", "unit", "paper", "forcedist", "band", "verdict", "why"), rows,
+                 str(claims.get("note", "")))
+
+
+def variant_solvers(stats: pd.DataFrame, variant: str, reference: str) -> Table:
+    """One variant's solvers: rows, optimal, verified, certified, median solve time."""
+    out = []
+    if variant in set(stats.index.get_level_values(0).astype(str)):
+        sel = stats.xs(variant, level=0)
+        for solver, r in sel.iterrows():
+            name = str(solver) or "closed form"
+            out.append((name + (" (drawn)" if str(solver) == reference else ""),
+                        str(int(r["rows"])), str(int(r["optimal"])), str(int(r["verified"])),
+                        "-" if not solver else str(int(r["certified"])),
+                        fmt(r["median_ms"])))
+    return Table(f"solvers-{_slug(variant)}", f"Solvers of {variant}",
+                 ("solver", "rows", "optimal", "verified", "certified", "median solve (ms)"),
+                 tuple(out))
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
+
+
+def slug(text: str) -> str:
+    """A name usable in an HTML id (lower case, dashes)."""
+    return _slug(text)
+
+
+def regions_loss(loss: pd.DataFrame) -> Table:
+    """Per friction model: its region's area against the cone's, over every stance."""
+    out = []
+    for _, r in loss.iterrows():
+        out.append((str(r["friction"]), str(int(r["stances"])), fmt(r["area_median"]),
+                    fmt(r["area_min"]), fmt(r["area_max"]), pct(r["loss_median"]),
+                    pct(r["loss_min"]), pct(r["loss_max"]), fmt(100 * r["margin_min"])))
+    return Table(
+        "region-loss", "Support region area against the cone's, every stance of the walk",
+        ("friction model", "stances", "area median (m²)", "area min (m²)", "area max (m²)",
+         "area lost vs cone: median (%)", "min (%)", "max (%)", "smallest CoM margin (cm)"),
+        tuple(out),
+        "Inner (conservative) polygons of the iterative projection, converged to 0.1 % in "
+        "area; lost = 1 - area / cone's area, stance by stance. CoM margin: signed distance "
+        "of the CoM to the region's boundary (negative: outside).")

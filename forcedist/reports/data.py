@@ -23,10 +23,10 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -46,6 +46,11 @@ KEY_COLUMNS = (
 #: Value columns the report reads for every row.
 VALUE_COLUMNS = ("load", "status", "verified", "objective", "max_force",
                  "max_friction_ratio", "build_time_s", "solve_time_s")
+#: Columns read for the reference rows only (the rows drawn and compared), not held for
+#: every row: a time, a seed, two metrics (32 MB of a 10^6-row table).
+LATE_COLUMNS = ("t", "seed", "max_force", "max_friction_ratio")
+#: The columns held for every row.
+CORE_COLUMNS = tuple(c for c in (*KEY_COLUMNS, *VALUE_COLUMNS) if c not in LATE_COLUMNS)
 #: Core columns read as categories.
 CATEGORIES = ("case", "robot", "terrain", "event", "event_leg", "method", "friction", "norm",
               "solver", "settings", "status")
@@ -60,8 +65,10 @@ REGION_COLUMNS = ("region_status", "region_area_m2", "region_outer_area_m2", "co
 CERTIFICATE_MARKS = ('"certified_by": ', '"bracket_certified": true', '"verdict_proof": ')
 #: The substring of ``extras`` that says a tie-break solve ran.
 TIE_BREAK_MARK = '"tie_break": {'
+#: Integer columns held as int32 (a seed, a stance index, a count, a repetition).
+SMALL_INTS = ("seed", "stance_id", "n_support", "repeat")
 #: Rows read per batch when streaming a column (extras, forces).
-BATCH_ROWS = 131_072
+BATCH_ROWS = 16384
 #: Preferred reference solvers among those with the most verified answers.
 REFERENCE_SOLVERS = ("highs", "clarabel", "scipy:highs")
 STATUS_ORDER = ("optimal", "infeasible", "unbounded", "inaccurate", "error")
@@ -88,8 +95,43 @@ PAPER_FIG4 = {
 Progress = Callable[[str], None]
 
 
+def _memory_pool() -> pa.MemoryPool:
+    """The Arrow memory pool of the report's reads: jemalloc returning freed pages at once.
+
+    The default pool (mimalloc) and the C library's allocator kept 80-140 MB of a
+    10^6-row scan resident after its batches were freed; jemalloc with no decay
+    kept none.  The C library's allocator where this pyarrow has no jemalloc.
+    """
+    try:
+        pool = pa.jemalloc_memory_pool()
+        pa.jemalloc_set_decay_ms(0)
+    except (NotImplementedError, pa.ArrowNotImplementedError):
+        return pa.system_memory_pool()
+    return pool
+
+
+_POOL = _memory_pool()
+
+
 def _quiet(_: str) -> None:
     """A progress callback that says nothing."""
+
+
+def release_memory() -> None:
+    """Give freed memory back to the system between the report's steps.
+
+    The report's steps free what they allocate, but the allocators keep the pages
+    (glibc's heap, Arrow's pool): between steps, their peaks added up.  Arrow's
+    pool is asked to release its unused memory and, on glibc, ``malloc_trim``.
+    """
+    _POOL.release_unused()
+    pa.default_memory_pool().release_unused()
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):
+        pass  # not glibc: nothing to trim
 
 
 def variant_label(method: str, friction: str, norm: str) -> str:
@@ -149,6 +191,9 @@ class ReportData:
     frame: pd.DataFrame | None = None
     _settings: str | None = field(default=None, repr=False)
     _reference: dict[str, str] | None = field(default=None, repr=False)
+    _shown: pd.DataFrame | None = field(default=None, repr=False)
+    _ref: pd.DataFrame | None = field(default=None, repr=False)
+    _timed: pd.DataFrame | None = field(default=None, repr=False)
 
     @property
     def settings(self) -> str:
@@ -160,10 +205,25 @@ class ReportData:
 
     @property
     def shown(self) -> pd.DataFrame:
-        """The rows at the chosen settings and the first repetition."""
+        """The rows at the chosen settings and the first repetition (no copy if that is all)."""
+        if self._shown is None:
+            self._shown = self._select(first_repeat=True)
+        return self._shown
+
+    @property
+    def timed(self) -> pd.DataFrame:
+        """The rows at the chosen settings, every repetition (no copy if that is all)."""
+        if self._timed is None:
+            self._timed = self._select(first_repeat=False)
+        return self._timed
+
+    def _select(self, *, first_repeat: bool) -> pd.DataFrame:
         t = self.table
-        rows = t[t["settings"] == self.settings]
-        return rows[rows["repeat"] == rows["repeat"].min()] if len(rows) else rows
+        mask = (t["settings"] == self.settings).to_numpy().copy()
+        if first_repeat and len(t):
+            repeat = t["repeat"].to_numpy()
+            mask &= repeat == repeat[mask].min() if mask.any() else mask
+        return t if mask.all() else t[mask]
 
     @property
     def reference(self) -> dict[str, str]:
@@ -173,70 +233,83 @@ class ReportData:
         return self._reference
 
     def reference_rows(self, *, all_repeats: bool = False) -> pd.DataFrame:
-        """The core rows of every variant's reference solver at the chosen settings.
+        """The rows of every variant's reference solver at the chosen settings.
 
-        Sorted by case, variant, time and stance index.
+        The first repetition (cached), with :data:`LATE_COLUMNS` read for them,
+        sorted by case, variant, time and stance index; or, ``all_repeats``, every
+        repetition's core rows (for times), sorted by case, variant and stance index.
         """
-        t = self.table
-        rows = t[t["settings"] == self.settings] if all_repeats else self.shown
-        ref = rows["variant"].map(self.reference).astype(str).to_numpy()
-        keep = rows["solver"].astype(str).to_numpy() == ref
-        return rows[keep].sort_values(["case", "variant", "t", "stance_id"], kind="stable")
+        if all_repeats:
+            rows = self.timed
+            return rows[solver_mask(rows, self.reference)].sort_values(
+                ["case", "variant", "stance_id"], kind="stable")
+        if self._ref is None:
+            rows = self.shown
+            rows = rows[solver_mask(rows, self.reference)]
+            rows = rows.join(self.take(LATE_COLUMNS, rows))
+            self._ref = rows.sort_values(["case", "variant", "t", "stance_id"], kind="stable")
+        return self._ref
+
+    def release(self) -> None:
+        """Let the table go (the report keeps what it computed): its memory is freed."""
+        self.table = self.table.iloc[:0].copy()  # a copy: a slice would keep the arrays
+        self.frame = None if self.frame is None else self.frame.iloc[:0].copy()
+        self._shown = self._timed = self._ref = None
 
     def has(self, column: str) -> bool:
         """True when the dataset has ``column``."""
         return column in self.columns
 
-    def rows(self, columns: Sequence[str], filters: Any) -> pd.DataFrame:
-        """Some columns of the rows that match ``filters`` (a pyarrow expression).
+    def stream(self, columns: Sequence[str], positions: np.ndarray
+               ) -> Iterator[tuple[np.ndarray, dict[str, np.ndarray]]]:
+        """Some columns of the rows at ``positions`` (row numbers of :attr:`table`), in batches.
 
-        Read from the dataset with the filter pushed down (only the matching
-        row groups and these columns), categories for the core strings.
+        Yields ``(positions in this batch, {column: values})``.  The dataset is read
+        in its own order, a batch at a time, only these columns (through
+        :func:`forcedist.studies.load`): the rows of one section, never the table.
         """
+        positions = np.asarray(positions, dtype=np.int64)
         wanted = list(dict.fromkeys(columns))
         if self.frame is not None:
-            return _filter_frame(self.frame, wanted, filters)
-        from forcedist.studies.reader import load
+            sub = self.frame.iloc[positions]
+            yield positions, {c: sub[c].to_numpy() for c in wanted}
+            return
+        if not len(positions) or not wanted:
+            return
+        offset = 0
+        for batch in _scan(self.folder, wanted):
+            n = batch.num_rows
+            lo, hi = np.searchsorted(positions, [offset, offset + n])
+            if hi > lo:
+                local = pa.array(positions[lo:hi] - offset)
+                taken = batch.take(local)
+                yield positions[lo:hi], {c: taken.column(c).to_numpy(zero_copy_only=False)
+                                         for c in wanted}
+            offset += n
+            if offset > positions[-1]:
+                break
 
-        assert self.folder is not None
-        # the filter may name any key column; the scanner reads only the columns that the
-        # projection and the filter use
-        usable = [c for c in (*KEY_COLUMNS, "status", "region_status") if c in self.columns]
-        dataset = load(self.folder, columns=list(dict.fromkeys([*wanted, *usable])),
-                       lazy="arrow")
-        table = dataset.to_table(columns=wanted, filter=filters)
-        return _to_pandas(table)
+    def take(self, columns: Sequence[str], rows: pd.DataFrame | np.ndarray) -> pd.DataFrame:
+        """Some columns of some rows (a part of :attr:`table`, or row numbers), read now.
+
+        The frame's index is the row numbers; pass a part of :attr:`table` to get its
+        columns beside these (``rows.join(data.take(columns, rows))``).
+        """
+        positions = (rows.index.to_numpy() if isinstance(rows, pd.DataFrame)
+                     else np.asarray(rows)).astype(np.int64)
+        order = np.argsort(positions, kind="stable")
+        positions = positions[order]
+        wanted = list(dict.fromkeys(columns))
+        parts: dict[str, list[np.ndarray]] = {c: [] for c in wanted}
+        for _, values in self.stream(wanted, positions):
+            for c in wanted:
+                parts[c].append(values[c])
+        data = {c: (np.concatenate(parts[c]) if parts[c] else np.zeros(0)) for c in wanted}
+        return pd.DataFrame(data, index=pd.Index(positions))
 
     def leg_columns(self, prefixes: Iterable[str] = LEG_PREFIXES) -> list[str]:
         """The per-leg columns with these prefixes, in table order."""
         return [f"{p}{leg}" for leg in self.legs for p in prefixes]
-
-
-def _filter_frame(frame: pd.DataFrame, columns: list[str], filters: Any) -> pd.DataFrame:
-    """``frame``'s rows that match a pyarrow expression, some columns."""
-    table = pa.Table.from_pandas(frame, preserve_index=False)
-    return _to_pandas(ds.dataset(table).to_table(columns=columns, filter=filters))
-
-
-def _encode(batch: pa.RecordBatch | pa.Table) -> pa.Table:
-    """The batch with the core string columns dictionary-encoded (pandas categories)."""
-    table = pa.Table.from_batches([batch]) if isinstance(batch, pa.RecordBatch) else batch
-    for name in CATEGORIES:
-        i = table.schema.get_field_index(name)
-        if i >= 0 and (pa.types.is_string(table.schema.field(i).type)
-                       or pa.types.is_large_string(table.schema.field(i).type)):
-            table = table.set_column(i, name, pc.dictionary_encode(table.column(i)))
-    return table
-
-
-def _to_pandas(table: pa.Table) -> pd.DataFrame:
-    """A pandas frame of an Arrow table: core strings as categories, the rest as declared."""
-    table = _encode(table).unify_dictionaries()
-    frame = table.to_pandas(self_destruct=True)
-    for name in CATEGORIES:
-        if name in frame and not isinstance(frame[name].dtype, pd.CategoricalDtype):
-            frame[name] = frame[name].astype("category")
-    return frame
 
 
 def _marks(extras: pa.ChunkedArray | pa.Array, marks: Sequence[str]) -> np.ndarray:
@@ -267,35 +340,101 @@ def load_report_data(results_dir: str | Path, progress: Progress = _quiet) -> Re
         return from_frame(load(folder), read_meta(folder))
     names = list(dataset.schema.names)
     _check_columns(folder, names)
-    core = [*KEY_COLUMNS, *VALUE_COLUMNS]
+    core = list(CORE_COLUMNS)
     extras = ["extras"] if "extras" in names else []
     rows = dataset.count_rows()
     progress(f"loading {rows:,} rows ({len(core)} columns, extras streamed for "
              "certificates)...")
-    pieces, certified, tie_break = [], [], []
-    lazy = load(folder, columns=[*core, *extras], lazy="arrow")
-    for batch in lazy.to_batches(columns=[*core, *extras], batch_size=BATCH_ROWS):
-        if extras:
-            text = batch.column(batch.schema.get_field_index("extras"))
-            certified.append(_marks(text, CERTIFICATE_MARKS))
-            tie_break.append(_marks(text, (TIE_BREAK_MARK,)))
-            batch = batch.select(core)
-        pieces.append(_encode(batch))
-    if pieces:
-        table = _to_pandas(pa.concat_tables(pieces))
-    else:
-        table = pd.DataFrame({c: pd.Series(dtype="float64") for c in core})
-    del pieces
-    empty = np.zeros(len(table), dtype=bool)
-    table["certified"] = np.concatenate(certified) if certified else empty
-    table["tie_break"] = np.concatenate(tie_break) if tie_break else empty
+    # extras first, on its own (the largest column: its buffers are freed before the
+    # core columns take their room), then the core columns, a batch at a time
+    certified = np.zeros(rows, dtype=bool)
+    tie_break = np.zeros(rows, dtype=bool)
+    offset = 0
+    for batch in _scan(folder, extras):
+        n = batch.num_rows
+        text = batch.column(0)
+        certified[offset:offset + n] = _marks(text, CERTIFICATE_MARKS)
+        tie_break[offset:offset + n] = _marks(text, (TIE_BREAK_MARK,))
+        offset += n
+    _POOL.release_unused()
+    builder = _Builder(rows, dataset.schema, core)
+    offset = 0
+    for batch in _scan(folder, core):
+        builder.add(batch, offset)
+        offset += batch.num_rows
+    table = builder.frame(offset)
+    table["certified"] = certified[:offset]
+    table["tie_break"] = tie_break[:offset]
+    _POOL.release_unused()
     return _finish(ReportData(folder, table, read_meta(folder), _legs(names), names))
+
+
+def _scan(folder: Path | None, columns: Sequence[str]) -> Iterator[pa.RecordBatch]:
+    """The dataset's batches, these columns only, in the dataset's order, one at a time."""
+    from forcedist.studies.reader import load
+
+    assert folder is not None
+    if not columns:
+        return
+    dataset = load(folder, columns=list(columns), lazy="arrow")
+    options = ds.ParquetFragmentScanOptions(pre_buffer=False)
+    yield from dataset.to_batches(columns=list(columns), batch_size=BATCH_ROWS,
+                                  batch_readahead=0, fragment_readahead=0, use_threads=False,
+                                  fragment_scan_options=options, memory_pool=_POOL)
+
+
+class _Builder:
+    """Columns filled batch by batch: numbers in place, strings as category codes."""
+
+    def __init__(self, rows: int, schema: pa.Schema, columns: Sequence[str]) -> None:
+        self.columns = list(columns)
+        self.strings = {c for c in columns
+                        if pa.types.is_string(schema.field(c).type)
+                        or pa.types.is_large_string(schema.field(c).type)}
+        self.values: dict[str, np.ndarray] = {}
+        self.lookup: dict[str, dict[str, int]] = {c: {} for c in self.strings}
+        for c in columns:
+            if c in self.strings:
+                self.values[c] = np.zeros(rows, dtype=np.int16)
+            elif c in SMALL_INTS:
+                self.values[c] = np.zeros(rows, dtype=np.int32)
+            else:
+                self.values[c] = np.zeros(rows, dtype=schema.field(c).type.to_pandas_dtype())
+
+    def add(self, batch: pa.RecordBatch, offset: int) -> None:
+        n = batch.num_rows
+        for c in self.columns:
+            column = batch.column(batch.schema.get_field_index(c))
+            if c in self.strings:
+                encoded = pc.dictionary_encode(column, memory_pool=_POOL)
+                lookup = self.lookup[c]
+                codes = np.array([lookup.setdefault(v, len(lookup)) for v in
+                                  encoded.dictionary.to_pylist()], dtype=np.int64)
+                if len(lookup) > np.iinfo(self.values[c].dtype).max:
+                    self.values[c] = self.values[c].astype(np.int64)
+                self.values[c][offset:offset + n] = codes[
+                    encoded.indices.to_numpy(zero_copy_only=False)]
+            else:
+                self.values[c][offset:offset + n] = column.to_numpy(zero_copy_only=False)
+
+    def frame(self, rows: int) -> pd.DataFrame:
+        out: dict[str, Any] = {}
+        for c in self.columns:
+            if c in self.strings:
+                names = list(self.lookup[c])
+                out[c] = pd.Categorical.from_codes(self.values[c][:rows],
+                                                   dtype=pd.CategoricalDtype(names))
+            else:
+                out[c] = self.values[c][:rows]
+            del self.values[c]
+        return pd.DataFrame(out, copy=False)
 
 
 def from_frame(frame: pd.DataFrame, meta: dict[str, Any] | None = None) -> ReportData:
     """A :class:`ReportData` of a whole table held in memory (a CSV, a test's frame)."""
     _check_columns(Path("<table>"), list(frame.columns))
-    core = frame[[*KEY_COLUMNS, *VALUE_COLUMNS]].copy()
+    frame = frame.reset_index(drop=True)
+    core = frame[list(CORE_COLUMNS)].copy()
     for col in CATEGORIES:
         core[col] = core[col].fillna("").astype(str).astype("category")
     extras = (frame["extras"].fillna("").astype(str) if "extras" in frame
@@ -334,43 +473,127 @@ def _variant_labels(t: pd.DataFrame) -> pd.Categorical:
     """The variant label of every row, by the codes of the (method, friction, norm) groups."""
     if t.empty:
         return pd.Categorical([], categories=[])
-    codes = t.groupby(["method", "friction", "norm"], observed=True, sort=False).ngroup()
-    groups = t[["method", "friction", "norm"]].assign(code=codes.to_numpy()).drop_duplicates(
-        "code")
-    names = {int(c): variant_label(str(m), str(f), str(n))
-             for m, f, n, c in groups.itertuples(index=False)}
-    ordered = sorted(set(names.values()))
+    parts = [t[c].cat for c in ("method", "friction", "norm")]
+    combined = ((parts[0].codes.to_numpy().astype(np.int64) * len(parts[1].categories)
+                 + parts[1].codes.to_numpy()) * len(parts[2].categories)
+                + parts[2].codes.to_numpy())
+    codes, uniques = pd.factorize(combined)
+    del combined
+    names = []
+    for key in uniques:
+        rest, n = divmod(int(key), len(parts[2].categories))
+        m, f = divmod(rest, len(parts[1].categories))
+        names.append(variant_label(str(parts[0].categories[m]), str(parts[1].categories[f]),
+                                   str(parts[2].categories[n])))
+    ordered = sorted(set(names))
     position = {name: i for i, name in enumerate(ordered)}
-    lookup = np.array([position[names[c]] for c in range(len(names))], dtype=np.int32)
-    dtype = pd.CategoricalDtype(ordered)
-    return pd.Categorical.from_codes(lookup[codes.to_numpy()], dtype=dtype)
+    lookup = np.array([position[name] for name in names], dtype=np.int32)
+    return pd.Categorical.from_codes(  # type: ignore[return-value]
+        lookup[codes], dtype=pd.CategoricalDtype(ordered))
+
+
+@dataclass(frozen=True)
+class Groups:
+    """Rows grouped by categorical columns through their codes (no pandas groupby).
+
+    A pandas groupby of 10^6 rows on two categories allocated 60 MB of keys; this
+    holds one int64 key per row (``key``: the mixed-radix number of the codes) and
+    aggregates with :func:`numpy.bincount` over every combination of categories.
+    """
+
+    columns: tuple[str, ...]
+    categories: tuple[tuple[str, ...], ...]
+    key: np.ndarray
+
+    @classmethod
+    def of(cls, rows: pd.DataFrame, columns: Sequence[str]) -> Groups:
+        """The groups of ``rows`` by these categorical columns."""
+        cats = tuple(tuple(str(c) for c in rows[col].cat.categories) for col in columns)
+        size = int(np.prod([max(1, len(c)) for c in cats]))
+        key: np.ndarray = np.zeros(len(rows), dtype=np.int32 if size < 2**31 else np.int64)
+        for col, names in zip(columns, cats, strict=True):
+            key = key * max(1, len(names)) + rows[col].cat.codes.to_numpy()
+        return cls(tuple(columns), cats, key)
+
+    @property
+    def size(self) -> int:
+        """The number of combinations of categories."""
+        return int(np.prod([max(1, len(c)) for c in self.categories]))
+
+    def names(self, code: int) -> tuple[str, ...]:
+        """The category names of a combination."""
+        out = []
+        for names in reversed(self.categories):
+            code, at = divmod(code, max(1, len(names)))
+            out.append(names[at] if names else "")
+        return tuple(reversed(out))
+
+    def count(self, mask: np.ndarray | None = None) -> np.ndarray:
+        """Rows per combination (those where ``mask``)."""
+        key = self.key if mask is None else self.key[mask]
+        return np.bincount(key, minlength=self.size)
+
+    def sum(self, values: np.ndarray) -> np.ndarray:
+        """The sum of ``values`` per combination."""
+        return np.bincount(self.key, weights=np.asarray(values, dtype=float),
+                           minlength=self.size)
+
+    def reduce(self, values: np.ndarray, how: str) -> np.ndarray:
+        """``max`` or ``median`` of ``values`` per combination (NaN where none or all NaN)."""
+        values = np.asarray(values, dtype=float)
+        ok = np.flatnonzero(~np.isnan(values))
+        order = ok[np.lexsort((values[ok], self.key[ok]))]
+        keys = self.key[order]
+        out = np.full(self.size, np.nan)
+        if not len(order):
+            return out
+        starts = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
+        ends = np.r_[starts[1:], len(order)]
+        ordered = values[order]
+        if how == "max":
+            out[keys[starts]] = ordered[ends - 1]
+        else:  # the median: the middle value, or the mean of the two middle ones
+            lo, hi = starts + (ends - starts - 1) // 2, starts + (ends - starts) // 2
+            out[keys[starts]] = 0.5 * (ordered[lo] + ordered[hi])
+        return out
+
+    def present(self, mask: np.ndarray | None = None) -> list[int]:
+        """The combinations that have rows, in code order."""
+        return [int(k) for k in np.flatnonzero(self.count(mask))]
+
+
+def solver_mask(rows: pd.DataFrame, solvers: dict[str, str]) -> np.ndarray:
+    """True where a row's solver is ``solvers[its variant]`` (by category codes: no strings)."""
+    variants = rows["variant"].cat
+    names = {str(s): i for i, s in enumerate(rows["solver"].cat.categories)}
+    wanted = np.array([names.get(solvers.get(str(v), "\0"), -2)
+                       for v in variants.categories], dtype=np.int64)
+    codes = variants.codes.to_numpy()
+    return (codes >= 0) & (rows["solver"].cat.codes.to_numpy()
+                           == np.where(codes >= 0, wanted[codes], -3))
 
 
 def reference_solvers(rows: pd.DataFrame) -> dict[str, str]:
     """The reference solver of each variant (most verified answers, then preference)."""
-    counts = rows.groupby(["variant", "solver"], observed=True)["verified"].sum()
-    choice: dict[str, str] = {}
-    for key, verified in counts.items():
-        variant, solver = cast(tuple[Any, Any], key)
-        s = str(solver)
-        pref = REFERENCE_SOLVERS.index(s) if s in REFERENCE_SOLVERS else len(REFERENCE_SOLVERS)
-        rank = (-float(verified), pref, s)
-        best = choice.get(str(variant))
-        if best is None or rank < _rank(best, counts.loc[(variant, best)]):
-            choice[str(variant)] = s
-    return choice
-
-
-def _rank(solver: str, verified: Any) -> tuple[float, int, str]:
-    pref = (REFERENCE_SOLVERS.index(solver) if solver in REFERENCE_SOLVERS
-            else len(REFERENCE_SOLVERS))
-    return (-float(verified), pref, solver)
+    groups = Groups.of(rows, ("variant", "solver"))
+    verified = groups.sum(rows["verified"].to_numpy())
+    best: dict[str, tuple[float, int, str]] = {}
+    for code in groups.present():
+        variant, solver = groups.names(code)
+        pref = (REFERENCE_SOLVERS.index(solver) if solver in REFERENCE_SOLVERS
+                else len(REFERENCE_SOLVERS))
+        rank = (-float(verified[code]), pref, solver)
+        if variant not in best or rank < best[variant]:
+            best[variant] = rank
+    return {variant: rank[2] for variant, rank in best.items()}
 
 
 def peak_loads(table: pd.DataFrame) -> dict[str, float]:
     """Peak load of each case: max(load) over its stances (the Fig. 4 normalisation)."""
-    return {str(k): float(v)
-            for k, v in table.groupby("case", observed=True)["load"].max().items()}
+    groups = Groups.of(table, ("case",))
+    peak = np.full(groups.size, -np.inf)
+    np.maximum.at(peak, groups.key, table["load"].to_numpy(dtype=float))
+    return {groups.names(c)[0]: float(peak[c]) for c in groups.present()}
 
 
 def case_order(table: pd.DataFrame) -> list[str]:

@@ -15,14 +15,16 @@ near zero does not turn a round-off into a huge ratio.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
-import pyarrow.dataset as ds
 
 from forcedist.reports.data import (
     PAPER_SCHEMES,
+    Groups,
     ReportData,
     method_order,
     peak_loads,
@@ -322,47 +324,70 @@ class Agreement:
         return not self.breaking
 
 
-def _extremes(frame: pd.DataFrame, keys: list[str], value: str) -> pd.DataFrame:
-    """Per group of ``keys``: the rows of the largest and smallest ``value``, and the count."""
-    ordered = frame.sort_values([*keys, value, "solver"], kind="stable")
-    g = ordered.groupby(keys, observed=True, sort=False)
-    lo, hi = g.head(1).set_index(keys), g.tail(1).set_index(keys)
-    out = pd.DataFrame({"lo": lo[value], "lo_solver": lo["solver"].astype(str),
-                        "hi": hi[value], "hi_solver": hi["solver"].astype(str),
-                        "load": hi["load"], "n": g.size()})
-    return out
+def _runs(group: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Starts and ends (inclusive) of the runs of equal values of a sorted array."""
+    if not len(group):
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    starts = np.flatnonzero(np.r_[True, group[1:] != group[:-1]])
+    return starts, np.r_[starts[1:], len(group)] - 1
 
 
-def _force_spread(data: ReportData, rows: pd.DataFrame) -> pd.DataFrame:
-    """Per (variant, case, stance): the largest relative difference of a force component.
+def _spread(hi: np.ndarray, lo: np.ndarray, load: np.ndarray
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per row of (groups, components) extremes: the largest relative difference, the
+    difference (N) and its component (NaN, NaN, -1 where no component has two values)."""
+    scale = np.maximum(np.maximum(np.abs(hi), np.abs(lo)), load[:, None])
+    with np.errstate(invalid="ignore"):
+        spread = (hi - lo) / scale
+    spread[~np.isfinite(spread)] = -1.0
+    best = spread.argmax(axis=1)
+    rows = np.arange(len(best))
+    ok = spread[rows, best] >= 0
+    return (np.where(ok, spread[rows, best], np.nan),
+            np.where(ok, (hi - lo)[rows, best], np.nan), np.where(ok, best, -1))
 
-    Read in batches (``fx``, ``fy``, ``fz`` of the compared rows only): per batch
-    the largest and smallest value of each component per stance, combined.
+
+def _force_spread(data: ReportData, positions: np.ndarray, group: np.ndarray,
+                  load: np.ndarray, groups: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per stance group: the largest relative difference of a world force component between
+    two optimal answers (rows ``positions`` of the table, in group ``group``).
+
+    Streamed: ``fx``, ``fy``, ``fz`` of these rows only, batch by batch.  A group whose
+    rows are all in one batch (every group of a compacted table, whose rows are sorted
+    by stance, bar those across a batch's ends) is reduced at once; the others keep
+    their components' extremes until their last row.  Returns the relative
+    difference, the difference (N) and the component's index per group (NaN, NaN,
+    -1 where fewer than two answers).
     """
     comps = data.leg_columns(("fx.", "fy.", "fz."))
-    keys = ["method", "friction", "norm", "case", "stance_id"]
-    if not comps or rows.empty:
-        return pd.DataFrame(columns=["force", "force_n", "where"])
-    expr = ((ds.field("settings") == data.settings) & (ds.field("status") == "optimal")
-            & (ds.field("repeat") == int(rows["repeat"].min())) & (ds.field("solver") != ""))
-    frame = data.rows([*keys, "solver", "load", *comps], expr)
-    if frame.empty:
-        return pd.DataFrame(columns=["force", "force_n", "where"])
-    g = frame.groupby(keys, observed=True, sort=False)
-    hi, lo = g[comps].max(), g[comps].min()
-    count = g.size()
-    load = g["load"].first()
-    hi_v, lo_v = hi.to_numpy(), lo.to_numpy()
-    scale = np.maximum(np.maximum(np.abs(hi_v), np.abs(lo_v)), load.to_numpy()[:, None])
-    with np.errstate(invalid="ignore"):
-        rel = (hi_v - lo_v) / scale
-    rel = np.where(np.isnan(rel), -1.0, rel)
-    worst = rel.argmax(axis=1)
-    out = pd.DataFrame({"force": rel[np.arange(len(rel)), worst],
-                        "force_n": (hi_v - lo_v)[np.arange(len(rel)), worst],
-                        "component": [comps[i] for i in worst], "n": count.to_numpy()},
-                       index=hi.index)
-    return out[out["n"] >= 2]
+    rel = np.full(groups, np.nan)
+    diff = np.full(groups, np.nan)
+    which = np.full(groups, -1, dtype=np.int64)
+    if not comps or not len(positions):
+        return rel, diff, which
+    order = np.argsort(positions, kind="stable")
+    positions, group = positions[order], group[order]
+    remaining = np.bincount(group, minlength=groups)
+    open_hi: dict[int, np.ndarray] = {}
+    open_lo: dict[int, np.ndarray] = {}
+    for where, values in data.stream(comps, positions):
+        g = group[np.searchsorted(positions, where)]
+        block = np.column_stack([np.asarray(values[c], dtype=float) for c in comps])
+        frame = pd.DataFrame(block).groupby(g)
+        bhi, blo = frame.max().to_numpy().copy(), frame.min().to_numpy().copy()
+        at = np.asarray(sorted(set(g.tolist())), dtype=np.int64)
+        seen = np.bincount(g, minlength=groups)[at]
+        for k, code in enumerate(at.tolist()):  # fold in what earlier batches left open
+            if code in open_hi:
+                bhi[k] = np.fmax(bhi[k], open_hi.pop(int(code)))
+                blo[k] = np.fmin(blo[k], open_lo.pop(int(code)))
+        remaining[at] -= seen
+        done = remaining[at] == 0
+        r, d, w = _spread(bhi[done], blo[done], load[at[done]])
+        rel[at[done]], diff[at[done]], which[at[done]] = r, d, w
+        for j in np.flatnonzero(~done):
+            open_hi[int(at[j])], open_lo[int(at[j])] = bhi[j], blo[j]
+    return rel, diff, which
 
 
 def agreement(data: ReportData) -> Agreement:
@@ -372,64 +397,105 @@ def agreement(data: ReportData) -> Agreement:
     ``optimal`` answers at the chosen settings and the first repetition: the
     objectives' :func:`relative_difference` between the largest and the smallest
     (scale: the stance's load in the objective's unit), and the same for each
-    world force component of each leg (scale: the load, newtons).  A variant
-    holds when neither exceeds :data:`AGREEMENT_TOL` on any stance.
+    world force component of each leg (scale: the load, newtons).  Computed on
+    arrays (group numbers, sorts): no copy of the table.
     """
-    shown = data.shown
-    rows = shown[shown["solver"] != ""]
-    ok = rows[(rows["status"] == "optimal") & rows["objective"].notna()]
-    keys = ["variant", "case", "stance_id"]
-    ext = _extremes(ok, keys, "objective")
-    ext = ext[ext["n"] >= 2]
-    methods = {str(v): str(m) for v, m in
-               rows[["variant", "method"]].drop_duplicates().itertuples(index=False)}
+    rows = data.shown  # every row: closed forms are left out below, by their empty solver
+    with_solver = (rows["solver"] != "").to_numpy()
+    stance_max = int(rows["stance_id"].max()) + 1 if len(rows) else 1
+    wide = (len(rows["variant"].cat.categories) * len(rows["case"].cat.categories)
+            * stance_max) >= 2**31
+    vcodes: np.ndarray = rows["variant"].cat.codes.to_numpy().astype(
+        np.int64 if wide else np.int32)
+    combined = ((vcodes * len(rows["case"].cat.categories)
+                 + rows["case"].cat.codes.to_numpy()) * stance_max
+                + rows["stance_id"].to_numpy())
+    del vcodes
+    # the key itself numbers the groups (variants x cases x stances: small), else factorised
+    size = (len(rows["variant"].cat.categories) * len(rows["case"].cat.categories)
+            * stance_max)
+    gid = combined if size <= 4 * len(combined) + 1024 else pd.factorize(combined)[0]
+    del combined
+    groups = int(gid.max()) + 1 if len(gid) else 0
+    variant_code = np.zeros(groups, dtype=np.int64)
+    variant_code[gid] = rows["variant"].cat.codes.to_numpy()
+    case_code = np.zeros(groups, dtype=np.int64)
+    case_code[gid] = rows["case"].cat.codes.to_numpy()
+    stance = np.zeros(groups, dtype=np.int64)
+    stance[gid] = rows["stance_id"].to_numpy()
+    load = np.zeros(groups)
+    load[gid] = rows["load"].to_numpy(dtype=float)
+    variants = [str(v) for v in rows["variant"].cat.categories]
+    cases = [str(c) for c in rows["case"].cat.categories]
+    solvers = [str(x) for x in rows["solver"].cat.categories]
+    pairs_vm = Groups.of(rows, ("variant", "method"))
+    methods = {v: m for v, m in (pairs_vm.names(c) for c in pairs_vm.present(with_solver))}
     units = {v: objective_unit(m) for v, m in methods.items()}
-    if len(ext):
-        variants = ext.index.get_level_values("variant").astype(str)
-        scale = np.array([objective_scale(units[v], np.array([x]))[0]
-                          for v, x in zip(variants, ext["load"], strict=True)])
-        ext = ext.assign(rel=relative_difference(ext["hi"].to_numpy(), ext["lo"].to_numpy(),
-                                                 scale),
-                         diff=(ext["hi"] - ext["lo"]).to_numpy())
-    forces = _force_spread(data, rows)
-    labels = {(str(m), str(f), str(n)): str(v) for v, m, f, n in
-              rows[["variant", "method", "friction", "norm"]].drop_duplicates().itertuples(
-                  index=False)}
-    statuses = rows.groupby(keys, observed=True)["status"].nunique()
+    # the objective: the smallest and largest optimal value of each group
+    objective = rows["objective"].to_numpy(dtype=float)
+    optimal = (rows["status"] == "optimal").to_numpy() & np.isfinite(objective) & with_solver
+    at = np.flatnonzero(optimal)
+    order = at[np.lexsort((objective[at], gid[at]))]
+    starts, ends = _runs(gid[order])
+    first, last = order[starts], order[ends]
+    og = gid[first]
+    count = np.zeros(groups, dtype=np.int64)
+    count[og] = ends - starts + 1
+    unit_scale = np.array([1.0 if units.get(variants[c], "") == "1" else 0.0
+                           for c in range(len(variants))])
+    squared = np.array([units.get(variants[c], "") == "N^2" for c in range(len(variants))])
+    vcode = variant_code[og]
+    scale = np.where(unit_scale[vcode] > 0, 1.0,
+                     np.where(squared[vcode], load[og] ** 2, load[og]))
+    obj_rel = np.full(groups, np.nan)
+    obj_diff = np.full(groups, np.nan)
+    obj_rel[og] = relative_difference(objective[last], objective[first], scale)
+    obj_diff[og] = objective[last] - objective[first]
+    solver_codes = rows["solver"].cat.codes.to_numpy()
+    lo_solver = np.full(groups, -1, dtype=np.int64)
+    hi_solver = np.full(groups, -1, dtype=np.int64)
+    lo_solver[og], hi_solver[og] = solver_codes[first], solver_codes[last]
+    compared = count >= 2
+    obj_rel[~compared] = np.nan
+    # forces of the same optimal answers
+    force_rel, force_diff, force_comp = _force_spread(
+        data, rows.index.to_numpy()[at], gid[at], load, groups)
+    force_rel[~compared] = np.nan
+    comps = data.leg_columns(("fx.", "fy.", "fz."))
+    # statuses: groups whose rows do not all have one status
+    status_codes = rows["status"].cat.codes.to_numpy().astype(np.int64)
+    pairs = np.unique((gid * (len(rows["status"].cat.categories) + 1) + status_codes)
+                      [with_solver])
+    per_group = np.bincount(pairs // (len(rows["status"].cat.categories) + 1),
+                            minlength=groups)
     out = []
-    for variant in sorted(methods, key=variant_order):
-        sel = rows[rows["variant"] == variant]
-        mine = ext.xs(variant, level="variant") if len(ext) and variant in set(
-            ext.index.get_level_values("variant").astype(str)) else None
-        objective, where, absolute = math.nan, "-", math.nan
-        if mine is not None and len(mine):
-            at = int(mine["rel"].to_numpy().argmax())
-            worst = mine.iloc[at]
-            case, stance = mine.index.to_list()[at]
-            objective, absolute = float(worst["rel"]), float(worst["diff"])
-            where = (f"{case} #{stance}: {worst['hi_solver']} vs {worst['lo_solver']}"
-                     if worst["diff"] > 0 else "-")
+    for code, variant in enumerate(variants):
+        if variant not in methods:
+            continue
+        mine = np.flatnonzero(variant_code == code)
+        sel_solvers = np.unique(solver_codes[(rows["variant"].cat.codes.to_numpy() == code)
+                                             & with_solver])
+        objective_v, where, absolute = math.nan, "-", math.nan
+        with_obj = mine[np.isfinite(obj_rel[mine])]
+        if len(with_obj):
+            worst = with_obj[np.argmax(obj_rel[with_obj])]
+            objective_v, absolute = float(obj_rel[worst]), float(obj_diff[worst])
+            where = (f"{cases[case_code[worst]]} #{stance[worst]}: "
+                     f"{solvers[hi_solver[worst]]} vs {solvers[lo_solver[worst]]}"
+                     if absolute > 0 else "-")
         force, force_n, force_where = math.nan, math.nan, "-"
-        if len(forces):
-            idx = forces.index
-            mask = [labels.get((str(m), str(f), str(n))) == variant
-                    for m, f, n in zip(idx.get_level_values(0), idx.get_level_values(1),
-                                       idx.get_level_values(2), strict=True)]
-            mine_f = forces[np.asarray(mask, dtype=bool)]
-            if len(mine_f):
-                at = int(mine_f["force"].to_numpy().argmax())
-                force = float(mine_f["force"].iloc[at])
-                force_n = float(mine_f["force_n"].iloc[at])
-                _m, _f, _n, case, stance = mine_f.index.to_list()[at]
-                force_where = f"{case} #{stance}: {mine_f['component'].iloc[at]}"
-        st = statuses.xs(variant, level="variant") if variant in set(
-            statuses.index.get_level_values("variant").astype(str)) else pd.Series(dtype=int)
+        with_force = mine[np.isfinite(force_rel[mine])]
+        if len(with_force):
+            worst = with_force[np.argmax(force_rel[with_force])]
+            force, force_n = float(force_rel[worst]), float(force_diff[worst])
+            force_where = (f"{cases[case_code[worst]]} #{stance[worst]}: "
+                           f"{comps[force_comp[worst]]}")
         out.append(AgreementRow(
-            variant=variant, unit=units.get(variant, ""), solvers=int(sel["solver"].nunique()),
-            stances=int(sel.groupby(["case", "stance_id"], observed=True).ngroups),
-            compared=0 if mine is None else len(mine), objective=objective,
+            variant=variant, unit=units.get(variant, ""), solvers=len(sel_solvers),
+            stances=len(mine), compared=int(compared[mine].sum()), objective=objective_v,
             objective_where=where, objective_abs=absolute, force=force, force_n=force_n,
-            force_where=force_where, differing_statuses=int((st > 1).sum())))
+            force_where=force_where, differing_statuses=int((per_group[mine] > 1).sum())))
+    out.sort(key=lambda r: variant_order(r.variant))
     return Agreement(out, AGREEMENT_TOL)
 
 
@@ -524,32 +590,82 @@ def _peak(values: np.ndarray) -> float:
 def solver_stats(data: ReportData) -> pd.DataFrame:
     """Per (variant, solver) at the chosen settings: rows, statuses, verified, certified, time.
 
-    Columns: ``rows``, ``optimal``, ``verified``, ``certified`` (counts) and
-    ``median_ms`` (median solve time over every repetition).
+    Columns: ``rows``, ``optimal``, ``verified``, ``certified`` (counts of the first
+    repetition) and ``median_ms`` (median solve time over every repetition).
     """
-    t = data.table
-    rows = t[t["settings"] == data.settings]
-    first = rows[rows["repeat"] == rows["repeat"].min()]
-    g = first.groupby(["variant", "solver"], observed=True)
-    out = pd.DataFrame({
-        "rows": g.size(),
-        "optimal": g["status"].apply(lambda s: int((s == "optimal").sum())),
-        "verified": g["verified"].sum().astype(int),
-        "certified": g["certified"].sum().astype(int),
-    })
-    out["median_ms"] = 1e3 * rows.groupby(["variant", "solver"], observed=True)[
-        "solve_time_s"].median()
+    first, timed = data.shown, data.timed
+    g = Groups.of(first, ("variant", "solver"))
+    gt = Groups.of(timed, ("variant", "solver"))
+    median = gt.reduce(timed["solve_time_s"].to_numpy(), "median")
+    count = g.count()
+    optimal = g.sum((first["status"] == "optimal").to_numpy())
+    verified, certified = g.sum(first["verified"].to_numpy()), g.sum(
+        first["certified"].to_numpy())
+    codes = g.present()
+    index = pd.MultiIndex.from_tuples([g.names(c) for c in codes], names=["variant", "solver"])
+    at = codes if gt.categories == g.categories else [_recode(g, gt, c) for c in codes]
+    return pd.DataFrame({"rows": count[codes], "optimal": optimal[codes].astype(int),
+                         "verified": verified[codes].astype(int),
+                         "certified": certified[codes].astype(int),
+                         "median_ms": 1e3 * median[at]}, index=index)
+
+
+def _recode(a: Groups, b: Groups, code: int) -> int:
+    """The code in ``b`` of ``a``'s combination ``code`` (same columns, other categories)."""
+    names = a.names(code)
+    out = 0
+    for name, cats in zip(names, b.categories, strict=True):
+        out = out * max(1, len(cats)) + cats.index(name)
     return out
 
 
 def status_counts(data: ReportData) -> pd.DataFrame:
     """Per solver at the chosen settings: rows per status, verified and certified shares."""
-    t = data.table
-    rows = t[t["settings"] == data.settings]
-    counts = pd.crosstab(rows["solver"].astype(str), rows["status"].astype(str))
-    out = pd.DataFrame({"rows": rows.groupby(rows["solver"].astype(str)).size()})
-    for status in counts.columns:
-        out[status] = counts[status]
-    out["verified"] = rows.groupby(rows["solver"].astype(str))["verified"].mean()
-    out["certified"] = rows.groupby(rows["solver"].astype(str))["certified"].mean()
-    return out.fillna(0)
+    rows = data.timed
+    g = Groups.of(rows, ("solver", "status"))
+    by_solver = Groups.of(rows, ("solver",))
+    counts = g.count()
+    total = by_solver.count()
+    verified = by_solver.sum(rows["verified"].to_numpy())
+    certified = by_solver.sum(rows["certified"].to_numpy())
+    solvers = by_solver.present()
+    statuses = g.categories[1]
+    out = pd.DataFrame({"rows": total[solvers]},
+                       index=[by_solver.names(c)[0] for c in solvers])
+    for k, status in enumerate(statuses):
+        out[status] = [int(counts[c * len(statuses) + k]) for c in solvers]
+    out["verified"] = verified[solvers] / total[solvers]
+    out["certified"] = certified[solvers] / total[solvers]
+    return out.sort_index()
+
+
+_NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+def failure_groups(data: ReportData) -> pd.DataFrame:
+    """The failed rows (error, inaccurate) at the chosen settings, grouped.
+
+    Per (solver, variant, status, reason), the reason being the message with its
+    numbers replaced by ``#``: the number of rows and the first message.  The
+    messages are read for the failed rows only, a batch at a time.
+    """
+    t = data.timed
+    bad = t["status"].isin(["error", "inaccurate"]).to_numpy()
+    cols = ["solver", "variant", "status", "message", "rows"]
+    if not bad.any():
+        return pd.DataFrame(columns=cols)
+    rows = t.loc[bad, ["solver", "variant", "status"]]
+    positions = rows.index.to_numpy()
+    solver = rows["solver"].astype(str).to_numpy()
+    variant = rows["variant"].astype(str).to_numpy()
+    status = rows["status"].astype(str).to_numpy()
+    found: dict[tuple[str, str, str, str], list[Any]] = {}
+    for where, values in data.stream(["message"], positions):
+        at = np.searchsorted(positions, where)
+        for k, message in zip(at, values["message"], strict=True):
+            text = "" if message is None else str(message)
+            key = (solver[k], variant[k], status[k], _NUMBER.sub("#", text))
+            entry = found.setdefault(key, [text, 0])
+            entry[1] += 1
+    return pd.DataFrame([(s, v, st, m, n) for (s, v, st, _r), (m, n) in sorted(found.items())],
+                        columns=cols)

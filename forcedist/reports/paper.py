@@ -32,15 +32,13 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-import pyarrow as pa
-import pyarrow.compute as pc
-import pyarrow.dataset as ds
 
 from forcedist.reports.data import (
     PAPER_ROBOT,
     REFERENCE_SOLVERS,
     ReportData,
     from_frame,
+    peak_loads,
     variant_label,
 )
 from forcedist.reports.numbers import TIME_RATIOS, Table2, table2
@@ -324,25 +322,24 @@ def case_data(data: ReportData | pd.DataFrame) -> list[CaseData]:
     """
     if isinstance(data, pd.DataFrame):
         data = from_frame(data)
-    shown = data.shown
     chosen: dict[str, tuple[str, str, str]] = {}
     for letter, (method, norm) in PAPER_METHODS.items():
         variant = variant_label(method, "pyramid", norm)
         if variant in data.reference:
             chosen[letter] = (method, norm, data.reference[variant])
-    asv = shown[(shown["robot"] == PAPER_ROBOT) & shown["event"].isin(PAPER_EVENTS)]
-    if len(chosen) < len(PAPER_METHODS) or asv.empty:
+    if len(chosen) < len(PAPER_METHODS):
         return []
-    repeat = int(shown["repeat"].min())
-    expr = ((ds.field("robot") == PAPER_ROBOT) & (ds.field("friction") == "pyramid")
-            & (ds.field("settings") == data.settings) & (ds.field("repeat") == repeat)
-            & _isin("event", PAPER_EVENTS)
-            & _isin("method", sorted({m for m, _, _ in chosen.values()}))
-            & _isin("solver", sorted({s for _, _, s in chosen.values()})))
+    ref = data.reference_rows()  # the chosen solvers are the variants' reference solvers
+    paper = {variant_label(m, "pyramid", n) for m, n, _ in chosen.values()}
+    mask = ((ref["robot"] == PAPER_ROBOT) & ref["event"].isin(PAPER_EVENTS)
+            & ref["variant"].isin(paper)).to_numpy()
     columns = ["case", "terrain", "seed", "stance_id", "method", "norm", "solver", "load",
-               "status", "verified", "objective", "max_force", "max_friction_ratio",
-               *data.leg_columns()]
-    rows = data.rows(columns, expr)
+               "status", "verified", "objective", "max_force", "max_friction_ratio"]
+    wanted = ref.loc[mask, columns]
+    if wanted.empty:
+        return []
+    rows = wanted.join(data.take(data.leg_columns(), wanted))
+    peaks = peak_loads(data.table)
     out = []
     for case, group in rows.groupby("case", observed=True, sort=True):
         picked = {}
@@ -356,13 +353,8 @@ def case_data(data: ReportData | pd.DataFrame) -> list[CaseData]:
             continue
         first = group.iloc[0]
         out.append(CaseData(str(case), int(first["seed"]), str(first["terrain"]), picked,
-                            list(data.legs), float(data.table.loc[
-                                data.table["case"] == case, "load"].max())))
+                            list(data.legs), peaks[str(case)]))
     return out
-
-
-def _isin(column: str, values: Any) -> ds.Expression:
-    return pc.is_in(ds.field(column), value_set=pa.array(list(values), pa.string()))
 
 
 def evaluate_claims(data: ReportData | pd.DataFrame,

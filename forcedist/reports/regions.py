@@ -23,7 +23,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-import pyarrow.dataset as ds
 
 from forcedist.reports.data import REGION_COLUMNS, Progress, ReportData, _quiet
 
@@ -51,14 +50,15 @@ class RegionSection:
     note: str = ""
 
 
-def first_case(data: ReportData) -> tuple[Any, str]:
-    """The spec's first case (a :class:`forcedist.studies.cases.CaseSource`), or a reason why not.
+def first_entry(data: ReportData) -> tuple[Any, str]:
+    """The spec's first case entry (a walk or a folder), or ``None`` and the reason why not.
 
     The spec is the file ``meta.json`` names when it is there and unchanged
     (same SHA-256), else the shipped spec of that name when its hash matches.
+    Only its cases are read (:func:`forcedist.studies.spec.spec_cases`): no robot
+    is loaded until the walk is rebuilt.
     """
-    from forcedist.studies.cases import plan_cases
-    from forcedist.studies.spec import SpecError, load_spec
+    from forcedist.studies.spec import SpecError, spec_cases
 
     found = data.meta.get("spec")
     spec_meta: dict[str, Any] = found if isinstance(found, dict) else {}
@@ -71,29 +71,36 @@ def first_case(data: ReportData) -> tuple[Any, str]:
             tried.append(f"{where}: no such file")
             continue
         try:
-            spec = load_spec(str(where))
+            cases, found_digest = spec_cases(str(where))
         except SpecError as exn:
             tried.append(str(exn))
             continue
-        if digest and spec.digest != digest:
+        if digest and found_digest != digest:
             tried.append(f"{where}: changed since the study ran (SHA-256 differs)")
             continue
-        cases = plan_cases(spec)
-        if not cases:
-            return None, "the spec has no case"
         return cases[0], ""
     return None, ("the study's spec could not be read again, so its walk cannot be rebuilt"
                   + (f" ({'; '.join(tried)})" if tried else " (meta.json names none)"))
 
 
+def plan_first(entry: Any) -> Any:
+    """The :class:`forcedist.studies.cases.CaseSource` of a spec's first case entry."""
+    from forcedist.studies.cases import folder_case, walk_cases
+    from forcedist.studies.entries import FolderCase
+
+    return folder_case(entry) if isinstance(entry, FolderCase) else walk_cases(entry)[0]
+
+
 def _region_rows(data: ReportData, case: str) -> pd.DataFrame:
     """The ``region`` columns of the case's rows, one row per (stance, friction model)."""
-    cols = ["stance_id", "t", "friction", *REGION_COLUMNS]
-    rows = data.rows(cols, (ds.field("case") == case) & (ds.field("region_status") != ""))
+    t = data.table
+    mine = t.loc[(t["case"] == case).to_numpy(), ["stance_id", "friction"]]
+    mine = mine.assign(friction=mine["friction"].astype(str))
+    mine = mine[(mine["friction"] != "").to_numpy()].drop_duplicates(["stance_id", "friction"])
+    rows = mine.join(data.take(["t", *REGION_COLUMNS], mine))
+    rows = rows[(rows["region_status"].astype(str) != "").to_numpy()]
     if rows.empty:
         return rows
-    rows["friction"] = rows["friction"].astype(str)
-    rows = rows[rows["friction"] != ""]
     return rows.drop_duplicates(["stance_id", "friction"]).sort_values(
         ["friction", "stance_id"], kind="stable").reset_index(drop=True)
 
@@ -146,26 +153,51 @@ def choose_instants(series: pd.DataFrame, n: int, count: int = INSTANTS) -> list
     return chosen[:count]
 
 
-def region_section(data: ReportData, progress: Progress = _quiet) -> RegionSection | None:
-    """The region section of the report, or ``None`` when the study cannot have one."""
-    start = time.perf_counter()
-    case, why = first_case(data)
-    if case is None:
-        log.info("no support regions in the report: %s", why)
-        return RegionSection("", "", "", note=why)
-    if str(case.name) not in {str(c) for c in data.table["case"].unique()}:
-        return RegionSection(case.name, case.robot, "",
-                             note=f"the spec's first case {case.name} is not in the table")
-    from forcedist.errors import ForcedistError
-    from forcedist.regions import support_region
+@dataclass
+class RegionInputs:
+    """What the region section reads of the table, before the table is let go.
 
-    progress(f"support regions of {case.name}: rebuilding its walk...")
+    ``entry``: the spec's first case entry, ``name``: its case's name (``""`` with
+    ``note`` saying why there is none).
+    """
+
+    entry: Any
+    name: str
+    rows: pd.DataFrame
+    note: str = ""
+
+
+def region_inputs(data: ReportData) -> RegionInputs:
+    """The spec's first case and its ``region`` columns (if the table has them)."""
+    from forcedist.studies.cases import first_case_name
+
+    entry, why = first_entry(data)
+    if entry is None:
+        log.info("no support regions in the report: %s", why)
+        return RegionInputs(None, "", pd.DataFrame(), why)
+    name = first_case_name(entry)
+    if name not in {str(c) for c in data.table["case"].cat.categories}:
+        return RegionInputs(None, "", pd.DataFrame(),
+                            f"the spec's first case {name} is not in the table")
+    rows = _region_rows(data, name) if data.has("region_status") else pd.DataFrame()
+    return RegionInputs(entry, name, rows)
+
+
+def region_section(inputs: RegionInputs, progress: Progress = _quiet) -> RegionSection:
+    """The region section of the report: the first case's walk rebuilt, its regions drawn."""
+    start = time.perf_counter()
+    if inputs.entry is None:
+        return RegionSection("", "", "", note=inputs.note)
+    from forcedist.errors import ForcedistError
+    from forcedist.regions import clear_cache, support_region
+
+    progress(f"support regions of {inputs.name}: rebuilding its walk...")
+    case = plan_first(inputs.entry)
     stances = case.stances()
     if not stances or stances[0].body is None:
         return RegionSection(case.name, case.robot, "",
                              note="the case's stances have no body block (no CoM to move)")
-    rows = _region_rows(data, case.name) if data.has("region_status") else pd.DataFrame()
-    source = "columns"
+    rows, source = inputs.rows, "columns"
     if rows.empty:
         source = "computed"
         progress(f"support regions: {len(stances)} stances x {len(SERIES)} models (no "
@@ -182,6 +214,7 @@ def region_section(data: ReportData, progress: Progress = _quiet) -> RegionSecti
     except ForcedistError as exn:
         return RegionSection(case.name, case.robot, source,
                              note=f"support regions could not be computed: {exn}")
+    clear_cache()  # the regions' built problems: not needed once drawn
     series = rows[["stance_id", "t", "friction", "com_margin_m"]].copy()
     return RegionSection(case.name, case.robot, source, drawn, series, area_loss(rows),
                          time.perf_counter() - start)

@@ -30,9 +30,6 @@ from string import Template
 from typing import Any
 
 import pandas as pd
-import pyarrow as pa
-import pyarrow.compute as pc
-import pyarrow.dataset as ds
 
 from forcedist.errors import InputError
 from forcedist.reports import numbers, tables
@@ -49,14 +46,13 @@ from forcedist.reports.data import (
     load_report_data,
     method_order,
     peak_loads,
+    release_memory,
     scheme_label,
     variant_label,
     variant_order,
 )
-from forcedist.reports.figures import draw_grid, draw_variant, margin_figure, regions_figure
-from forcedist.reports.figures import timing_figure as draw_timing
 from forcedist.reports.paper import PAPER_METHODS, evaluate_claims
-from forcedist.reports.regions import RegionSection, region_section
+from forcedist.reports.regions import RegionSection, region_inputs, region_section
 from forcedist.reports.tables import Table
 
 log = logging.getLogger(__name__)
@@ -165,13 +161,17 @@ class Computed:
 
 
 def compute(data: ReportData, claims: dict[str, Any] | None = None,
-            progress: Progress = _quiet, regions: bool = True) -> Computed:
-    """Every number of the report (:mod:`forcedist.reports.numbers`), once."""
+            progress: Progress = _quiet) -> Computed:
+    """Every number of the report (:mod:`forcedist.reports.numbers`), once.
+
+    The support regions (``regions``) are computed later, once the table is let go.
+    """
     clock: dict[str, float] = {}
 
     def timed(name: str, fn: Callable[[], Any]) -> Any:
         start = time.perf_counter()
         out = fn()
+        release_memory()
         clock[name] = time.perf_counter() - start
         return out
 
@@ -184,11 +184,9 @@ def compute(data: ReportData, claims: dict[str, Any] | None = None,
     found = timed("claims", lambda: claims if claims is not None
                   else _table_claims(data, t2))
     statuses = timed("statuses", lambda: numbers.status_counts(data))
-    failed = timed("failures", lambda: _failures(data))
+    failed = timed("failures", lambda: numbers.failure_groups(data))
     solvers = timed("solvers", lambda: numbers.solver_stats(data))
-    section = timed("regions", lambda: region_section(data, progress)) if regions else None
-    return Computed(over, t2, agree, friction, found, statuses, failed, solvers, section,
-                    clock)
+    return Computed(over, t2, agree, friction, found, statuses, failed, solvers, None, clock)
 
 
 def _table_claims(data: ReportData, t2: numbers.Table2) -> dict[str, Any] | None:
@@ -196,20 +194,6 @@ def _table_claims(data: ReportData, t2: numbers.Table2) -> dict[str, Any] | None
     if not any(c["values"] for c in claims["claims"]):
         return None
     return claims
-
-
-def _failures(data: ReportData) -> pd.DataFrame:
-    """The failed rows (error, inaccurate) at the chosen settings, with their messages."""
-    bad = data.table["status"].isin(["error", "inaccurate"])
-    if not bad.any():
-        return pd.DataFrame(columns=["solver", "variant", "status", "message"])
-    expr = (pc.is_in(ds.field("status"), value_set=pa.array(["error", "inaccurate"]))
-            & (ds.field("settings") == data.settings))
-    rows = data.rows(["method", "friction", "norm", "solver", "status", "message"], expr)
-    rows["variant"] = [variant_label(str(m), str(f), str(n)) for m, f, n in
-                       zip(rows["method"], rows["friction"], rows["norm"], strict=True)]
-    rows["message"] = rows["message"].fillna("").astype(str)
-    return rows[["solver", "variant", "status", "message"]]
 
 
 # ----- figures -----------------------------------------------------------------------
@@ -234,13 +218,41 @@ class _Ids:
         return f"f{self.n}"
 
 
-def _figure_case(data: ReportData, computed: Computed) -> str | None:
-    """The case drawn: the spec's first case when known, else the first uneven-terrain one."""
+@dataclass
+class FigureInputs:
+    """What the figures read of the table (the drawn case's rows), before it is let go."""
+
+    case: str
+    robot: str
+    peak: float
+    variants: list[str]
+    solvers: dict[str, str]
+    by_variant: dict[str, pd.DataFrame]
+    legs: list[str]
+
+
+def figure_inputs(data: ReportData, case: str | None) -> FigureInputs | None:
+    """The drawn case's reference rows with their per-leg forces and friction ratios.
+
+    The case: the spec's first case when known (``case``), else the first
+    uneven-terrain one.
+    """
     cases = case_order(data.table)
-    region = computed.regions
-    if region is not None and region.case in cases:
-        return region.case
-    return cases[0] if cases else None
+    if case not in cases:
+        case = cases[0] if cases else None
+    if case is None:
+        return None
+    ref = data.reference_rows()
+    ref = ref[(ref["case"] == case).to_numpy()]
+    robot = str(ref["robot"].iloc[0]) if len(ref) else ""
+    peak = peak_loads(data.table)[case]
+    variants = sorted({str(v) for v in ref["variant"].unique()}, key=variant_order)
+    cols = ["t", "stance_id", "event", "event_leg", "variant", "status", "max_force"]
+    rows = ref[cols].join(data.take(data.leg_columns(("fn.", "eps.")), ref))
+    rows = rows.sort_values(["variant", "t", "stance_id"], kind="stable")
+    by_variant = {str(v): g for v, g in rows.groupby("variant", sort=False, observed=True)}
+    return FigureInputs(case, robot, peak, variants, {v: data.reference[v] for v in variants},
+                        by_variant, _legs_of(rows, data.legs))
 
 
 def _legs_of(rows: pd.DataFrame, legs: list[str]) -> list[str]:
@@ -263,31 +275,15 @@ def _robot_caption(robot: str, variant: str) -> str:
     return f" Paper (Fig. 4{letter}, the ASV): {PAPER_FIG4[letter]}."
 
 
-def draw_figures(data: ReportData, computed: Computed, ids: _Ids,
+def draw_figures(inputs: FigureInputs | None, computed: Computed, ids: _Ids,
                  progress: Progress = _quiet) -> Drawn:
-    """Fig. 4 (methods (a)-(f) in one grid) and every other variant, of the first case."""
-    case = _figure_case(data, computed)
-    if case is None:
+    """Fig. 4 (methods (a)-(f) in one grid) and every other variant, of the drawn case."""
+    from forcedist.reports.figures import draw_grid
+
+    if inputs is None:
         return Drawn()
-    ref = data.reference_rows()
-    ref = ref[ref["case"] == case]
-    robot = str(ref["robot"].iloc[0]) if len(ref) else ""
-    peak = peak_loads(data.table)[case]
-    variants = sorted({str(v) for v in ref["variant"].unique()}, key=variant_order)
-    solvers = {v: data.reference[v] for v in variants}
-    expr = ((ds.field("case") == case) & (ds.field("settings") == data.settings)
-            & (ds.field("repeat") == int(data.shown["repeat"].min())))
-    cols = ["t", "stance_id", "event", "event_leg", "method", "friction", "norm", "solver",
-            "status", "max_force", *data.leg_columns(("fn.", "eps."))]
-    progress(f"reading the per-leg forces of {case}...")
-    rows = data.rows(cols, expr)
-    rows["variant"] = [variant_label(str(m), str(f), str(n)) for m, f, n in
-                       zip(rows["method"], rows["friction"], rows["norm"], strict=True)]
-    rows = rows[rows["solver"].astype(str).to_numpy()
-                == rows["variant"].map(solvers).astype(str).to_numpy()]
-    rows = rows.sort_values(["variant", "t", "stance_id"], kind="stable")
-    by_variant = {str(v): g for v, g in rows.groupby("variant", sort=False)}
-    legs = _legs_of(rows, data.legs)
+    case, robot, peak, legs = inputs.case, inputs.robot, inputs.peak, inputs.legs
+    by_variant, solvers = inputs.by_variant, inputs.solvers
     drawn = Drawn()
     # Fig. 4: the paper's methods under the pyramid, each at its own norm
     grid = []
@@ -324,16 +320,18 @@ def draw_figures(data: ReportData, computed: Computed, ids: _Ids,
             "layout.</figcaption></figure>\n"
             f'<ul class="captions">{"".join(notes)}</ul>')
     # every other variant, behind a selector
-    progress(f"drawing {len(variants) - len(drawn.fig4_variants)} other variants...")
-    drawn.variants = _variant_selector(variants, by_variant, legs, peak, robot, case, data,
-                                       computed, drawn, ids)
+    progress(f"drawing {len(inputs.variants) - len(drawn.fig4_variants)} other variants...")
+    drawn.variants = _variant_selector(inputs, computed, drawn, ids)
     return drawn
 
 
-def _variant_selector(variants: list[str], by_variant: dict[str, pd.DataFrame],
-                      legs: list[str], peak: float, robot: str, case: str,
-                      data: ReportData, computed: Computed, drawn: Drawn, ids: _Ids) -> str:
+def _variant_selector(inputs: FigureInputs, computed: Computed, drawn: Drawn,
+                      ids: _Ids) -> str:
     """Radio buttons (one per variant) and one panel per variant, only the chosen one shown."""
+    from forcedist.reports.figures import draw_variant
+
+    variants, by_variant, legs = inputs.variants, inputs.by_variant, inputs.legs
+    peak, robot, case = inputs.peak, inputs.robot, inputs.case
     if not variants:
         return ""
     methods = sorted({v.split(" / ")[0] for v in variants}, key=method_order)
@@ -367,7 +365,7 @@ def _variant_selector(variants: list[str], by_variant: dict[str, pd.DataFrame],
     for v in variants:
         i = index[v]
         sel = by_variant[v]
-        solver = data.reference.get(v, "")
+        solver = inputs.solvers.get(v, "")
         stats = tables.variant_solvers(computed.solvers, v, solver)
         fn = sel[[f"fn.{leg}" for leg in legs]].max().max() / peak
         ep = sel[[f"eps.{leg}" for leg in legs]].max().max()
@@ -379,6 +377,7 @@ def _variant_selector(variants: list[str], by_variant: dict[str, pd.DataFrame],
                       "above (each variant is drawn once).</p>")
         else:
             svg = draw_variant(sel, legs, peak, ids())
+            release_memory()
             drawn.count += 1
             figure = (f'<figure class="variant-figure" data-variant="{_esc(v)}">{svg}'
                       f"<figcaption>Per leg (rows): normal force over the peak load "
@@ -424,6 +423,8 @@ def _overview_text(data: ReportData, computed: Computed) -> str:
 
 
 def _regions_html(section: RegionSection | None, ids: _Ids) -> tuple[str, list[Table], int]:
+    from forcedist.reports.figures import margin_figure, regions_figure
+
     if section is None:
         return "", [], 0
     if not section.instants:
@@ -459,17 +460,35 @@ def build(data: ReportData | pd.DataFrame, meta: dict[str, Any] | None = None,
         data = from_frame(data, meta)
     if meta is not None:
         data.meta = meta
-    computed = compute(data, claims, progress, regions)
+    computed = compute(data, claims, progress)
+    # what the figures and the regions read of the table, then the table goes: the walk
+    # and matplotlib take its room
+    region_in = region_inputs(data) if regions else None
+    progress("reading the per-leg forces of the case drawn...")
+    figure_in = figure_inputs(data, region_in.name if region_in else None)
+    overview_text = _overview_text(data, computed)
+    timing = tables.timing_all(data)
+    profiles = sorted({str(s) for s in data.table["settings"].unique()})
+    robots = sorted({str(r) for r in data.table["robot"].unique()})
+    variant_count = len(data.table["variant"].unique())
+    settings = data.settings
+    data.release()
+    release_memory()
+    if region_in is not None:
+        start = time.perf_counter()
+        computed.regions = region_section(region_in, progress)
+        computed.timings["regions"] = time.perf_counter() - start
+        release_memory()
     ids = _Ids()
-    drawn = draw_figures(data, computed, ids, progress)
-    overview = tables.overview(computed.overview, data.settings)
+    drawn = draw_figures(figure_in, computed, ids, progress)
+    release_memory()
+    overview = tables.overview(computed.overview, settings)
     t2 = tables.table2(computed.table2)
     claim_table = tables.claims(computed.claims)
     agree = tables.agreement(computed.agreement)
     statuses = tables.solver_statuses(computed.statuses)
     failures = tables.failures(computed.failures)
     friction = tables.pyramid_vs_cone(computed.friction)
-    timing = tables.timing_all(data)
     region_html, region_tables, region_count = _regions_html(computed.regions, ids)
     sections = [("overview", "Overview"), ("fig4", "Figure 4"), ("variants", "Every variant"),
                 ("table2", "Table 2"), ("paper-claims", "Paper vs forcedist"),
@@ -477,11 +496,10 @@ def build(data: ReportData | pd.DataFrame, meta: dict[str, Any] | None = None,
                 ("regions", "Support regions"), ("timing", "Timing")]
     nav = "".join(f'<a href="#{a}">{_esc(h)}</a>' for a, h in sections)
     nav += '<a href="summary.md">summary.md</a>'
-    profiles = sorted({str(s) for s in data.table["settings"].unique()})
-    shown = (f" Settings profile shown: {data.settings!r} (run: "
+    shown = (f" Settings profile shown: {settings!r} (run: "
              f"{', '.join(map(repr, profiles))})." if len(profiles) > 1 else "")
     body = [f"<nav>{nav}</nav>",
-            '<section id="overview"><h2>Overview</h2>', _overview_text(data, computed),
+            '<section id="overview"><h2>Overview</h2>', overview_text,
             html_table(overview, heading=False), "</section>"]
     body.append('<section id="fig4"><h2>Figure 4: force distribution over the walk</h2>')
     if drawn.fig4:
@@ -503,12 +521,13 @@ def build(data: ReportData | pd.DataFrame, meta: dict[str, Any] | None = None,
     t2_figure = ""
     ours = {k: r.average for k, r in computed.table2.rows.items() if r.run}
     if "a" in ours and len(ours) >= 2:
+        from forcedist.reports.figures import timing_figure as draw_timing
+
         paper = {k: r.paper_average for k, r in computed.table2.rows.items()}
         t2_figure = ('<figure class="table2-ratios" data-figure="table2">'
                      + draw_timing(ours, paper, ids()) +
                      "<figcaption>Average time per solve relative to method (a), measured "
                      "here and in the paper's Table 2 (log scale).</figcaption></figure>")
-    robots = sorted({str(r) for r in data.table["robot"].unique()})
     robot_note = ("" if robots == [PAPER_ROBOT] else
                   f'<p class="note">The paper\'s times are for the ASV on a VAX 8500; this '
                   f"study's robots: {_esc(', '.join(robots) or '-')}.</p>")
@@ -537,13 +556,13 @@ def build(data: ReportData | pd.DataFrame, meta: dict[str, Any] | None = None,
              html_table(timing, heading=False), "</details></section>"]
     count = drawn.count + (1 if t2_figure else 0) + region_count
     css = (TEMPLATES / "report.css").read_text().strip()
-    css += "\n" + selector_css(len(data.table["variant"].unique()) if drawn.variants else 0)
+    css += "\n" + selector_css(variant_count if drawn.variants else 0)
     page = Template((TEMPLATES / "report.html").read_text()).substitute(
         title=_esc(f"forcedist study report: {name}"), header=header_html(data.meta, name),
         css=css, body="\n".join(body), figures=str(count))
     md = [MD_META_BEGIN, f"# Study report: {name}", "",
           *(f"- {k}: {v}" for k, v in _flatten(data.meta) if not k.startswith("runs")),
-          MD_META_END, "", "## Overview", "", _strip_tags(_overview_text(data, computed)),
+          MD_META_END, "", "## Overview", "", _strip_tags(overview_text),
           "", md_table(overview), "## Table 2", "", md_table(t2)]
     if claim_table is not None:
         md += ["## Paper vs forcedist", "", md_table(claim_table)]

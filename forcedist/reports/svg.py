@@ -95,6 +95,7 @@ def to_svg(fig: Figure, prefix: str) -> str:
     buf = io.StringIO()
     with mpl.rc_context(RC):
         fig.savefig(buf, format="svg", metadata={"Date": None})
+    fig.clear()  # break the figure's reference cycles: its memory goes at once
     return clean_svg(buf.getvalue(), prefix)
 
 

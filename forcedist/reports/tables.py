@@ -13,11 +13,20 @@ import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, cast
+from typing import Any
 
+import numpy as np
 import pandas as pd
 
-from forcedist.reports.data import STATUS_ORDER, ReportData, fmt, norm_label, pct, variant_order
+from forcedist.reports.data import (
+    STATUS_ORDER,
+    Groups,
+    ReportData,
+    fmt,
+    norm_label,
+    pct,
+    variant_order,
+)
 from forcedist.reports.numbers import (
     AGREEMENT_TOL,
     Agreement,
@@ -121,21 +130,19 @@ def ordering_note(ours: dict[str, float], paper: dict[str, float]) -> str:
 
 def timing_all(data: ReportData) -> Table:
     """Median build and solve time of every variant with every solver."""
-    t = data.table
-    rows = t[t["settings"] == data.settings]
-    counts = sorted(int(n) for n in rows["n_support"].unique())
-    keys = ["variant", "solver"]
-    g = rows.groupby(keys, observed=True)
-    size, build = g.size(), g["build_time_s"].max()
-    solve = rows.groupby([*keys, "n_support"], observed=True)["solve_time_s"].median()
+    rows = data.timed
+    counts = sorted(int(n) for n in np.unique(rows["n_support"].to_numpy()))
+    g = Groups.of(rows, ("variant", "solver"))
+    size, build = g.count(), g.reduce(rows["build_time_s"].to_numpy(), "max")
+    n_support = rows["n_support"].to_numpy()
+    solve = {n: g.reduce(np.where(n_support == n, rows["solve_time_s"].to_numpy(), np.nan),
+                         "median") for n in counts}
     out = []
-    for key, n in size.items():
-        variant, solver = cast(tuple[Any, Any], key)
-        cells = [fmt(1e3 * float(build.loc[(variant, solver)]))]
-        for k in counts:
-            value = solve.get((variant, solver, k), math.nan)
-            cells.append(fmt(1e3 * float(value)))
-        out.append((str(variant), str(solver) or "-", str(int(n)), *cells))
+    for code in g.present():
+        variant, solver = g.names(code)
+        cells = [fmt(1e3 * float(build[code]))]
+        cells += [fmt(1e3 * float(solve[n][code])) for n in counts]
+        out.append((variant, solver or "-", str(int(size[code])), *cells))
     out.sort(key=lambda r: (variant_order(r[0]), r[1]))
     return Table(
         "timing", "Time per solve of every variant and solver",
@@ -213,23 +220,15 @@ def solver_statuses(counts: pd.DataFrame) -> Table:
                  tuple(out), "Every variant and case at the chosen settings.")
 
 
-_NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
-
-
-def failures(bad: pd.DataFrame, limit: int = 40) -> Table:
+def failures(groups: pd.DataFrame, limit: int = 40) -> Table:
     """Failed rows (error, inaccurate) grouped by solver, variant, status and reason.
 
-    Reasons that differ only in their numbers form one group, shown by its first
-    message.
+    ``groups``: :func:`forcedist.reports.numbers.failure_groups` (reasons that
+    differ only in their numbers form one group, shown by its first message).
     """
-    if bad.empty:
-        return Table("failures", "Failures and their reasons",
-                     ("solver", "variant", "status", "reason (first of the group)", "rows"), ())
-    bad = bad.copy()
-    bad["reason"] = [_NUMBER.sub("#", str(m)) for m in bad["message"]]
-    groups = bad.groupby(["solver", "variant", "status", "reason"], sort=True, observed=True)
-    out = [(str(s) or "-", str(v), str(st), str(g["message"].iloc[0])[:200] or "-",
-            str(len(g))) for (s, v, st, _r), g in groups]
+    out = [(str(s) or "-", str(v), str(st), str(m)[:200] or "-", str(n))
+           for s, v, st, m, n in zip(groups["solver"], groups["variant"], groups["status"],
+                                     groups["message"], groups["rows"], strict=True)]
     out.sort(key=lambda r: (-int(r[4]), r))
     note = f"{len(out) - limit} more groups not shown." if len(out) > limit else ""
     return Table("failures", "Failures and their reasons",

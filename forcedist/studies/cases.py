@@ -96,6 +96,18 @@ def plan_cases(spec: StudySpec) -> list[CaseSource]:
     return cases
 
 
+def walk_case_name(robot: str, terrain: str, seed: int, gait: str) -> str:
+    """The name of a walk case: ``robot/terrain-seed/gait``."""
+    return f"{robot}/{terrain}-{seed}/{gait}"
+
+
+def first_case_name(entry: WalkCase | FolderCase) -> str:
+    """The name of the first case a spec entry plans (no robot loaded, no folder read)."""
+    if isinstance(entry, FolderCase):
+        return f"stances/{entry.name}"
+    return walk_case_name(entry.robot, entry.terrain, entry.seeds[0], entry.gaits[0])
+
+
 def walk_cases(entry: WalkCase) -> list[CaseSource]:
     """The cases of a robot's walks: one per (seed, gait), from the gait's instants."""
     from forcedist.robots import load, walk_instants
@@ -113,7 +125,7 @@ def walk_cases(entry: WalkCase) -> list[CaseSource]:
                             "contacts in support (raise the duty factor)")
         for seed in entry.seeds:
             out.append(CaseSource(
-                name=f"{entry.robot}/{entry.terrain}-{seed}/{gait}", robot=entry.robot,
+                name=walk_case_name(entry.robot, entry.terrain, seed, gait), robot=entry.robot,
                 terrain=entry.terrain, seed=seed, gait=gait,
                 legs=tuple(str(f) for f in robot.feet),
                 times=tuple(float(i.time) for i in instants),
@@ -159,7 +171,7 @@ def folder_case(entry: FolderCase) -> CaseSource:
         legs.update(dict.fromkeys(stance.names))
     items: list[dict[str, Any]] = index if index is not None else [{}] * len(files)
     return CaseSource(
-        name=f"stances/{entry.name}", robot=entry.robot, terrain="", seed=-1, gait="",
+        name=first_case_name(entry), robot=entry.robot, terrain="", seed=-1, gait="",
         legs=tuple(legs), times=tuple(float(it.get("time", i)) for i, it in enumerate(items)),
         events=tuple(str(it.get("event", "file")) for it in items),
         event_legs=tuple(str(it.get("leg") or "") for it in items),

@@ -31,7 +31,7 @@ from forcedist.studies.variants import check_spec
 
 __all__ = ["NORMS", "PAPER_EVENTS", "SPEC_DIR", "FolderCase", "FormulationSpec", "SpecError",
            "StudySpec", "WalkCase", "find_spec", "import_plugin", "load_spec", "parse_spec",
-           "spec_names"]
+           "spec_cases", "spec_names"]
 
 SPEC_DIR = Path(__file__).parent / "specs"
 
@@ -64,15 +64,39 @@ def find_spec(name_or_path: str | Path) -> Path:
 def load_spec(name_or_path: str | Path) -> StudySpec:
     """Read and validate a spec file (a path, or the name of a shipped spec)."""
     path = find_spec(name_or_path)
+    return parse_spec(_read(path), source=path)
+
+
+def _read(path: Path) -> dict[str, Any]:
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except UnicodeDecodeError:
         raise SpecError(f"spec {path}: not UTF-8 text (a spec is a TOML file)") from None
     except OSError as exn:
         raise SpecError(f"spec {path}: cannot be read ({exn.strerror})") from None
     except tomllib.TOMLDecodeError as exn:
         raise SpecError(f"spec {path}: not valid TOML: {exn}") from exn
-    return parse_spec(data, source=path)
+
+
+def _digest(data: dict[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def spec_cases(name_or_path: str | Path) -> tuple[tuple[WalkCase | FolderCase, ...], str]:
+    """A spec's cases (validated) and its digest, without checking the rest of it.
+
+    For a reader of a study's table that needs its stances again (the report's
+    support regions): the formulations, solvers and plugins are not checked, so no
+    solver back-end is imported.  The digest is :attr:`StudySpec.digest`.
+    """
+    path = find_spec(name_or_path)
+    data = _read(path)
+    where = f"spec {path.stem}"
+    cases = data.get("cases")
+    if not isinstance(cases, list) or not cases:
+        raise SpecError(f"{where}: give at least one [[cases]] table")
+    return (tuple(_case(c, path.parent, f"{where}: cases[{i}]") for i, c in enumerate(cases)),
+            _digest(data))
 
 
 def parse_spec(data: dict[str, Any], source: Path | None = None) -> StudySpec:
@@ -104,9 +128,7 @@ def parse_spec(data: dict[str, Any], source: Path | None = None) -> StudySpec:
         plugins=plugins,
         columns=_column_sets(data.get("columns", []), f"{where}: columns"),
         source=source,
-        digest=hashlib.sha256(
-            json.dumps(data, sort_keys=True, default=str).encode()
-        ).hexdigest(),
+        digest=_digest(data),
     )
     check_spec(spec, where)
     return spec

@@ -420,9 +420,11 @@ class _Builder:
     def frame(self, rows: int) -> pd.DataFrame:
         out: dict[str, Any] = {}
         for c in self.columns:
-            if c in self.strings:
-                names = list(self.lookup[c])
-                out[c] = pd.Categorical.from_codes(self.values[c][:rows],
+            if c in self.strings:  # categories sorted: the same table in any order, alike
+                names = sorted(self.lookup[c])
+                rank = np.empty(len(names), dtype=np.int64)
+                rank[[self.lookup[c][n] for n in names]] = np.arange(len(names))
+                out[c] = pd.Categorical.from_codes(rank[self.values[c][:rows]],
                                                    dtype=pd.CategoricalDtype(names))
             else:
                 out[c] = self.values[c][:rows]

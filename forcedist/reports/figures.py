@@ -281,9 +281,9 @@ def small_multiples(columns: Sequence[Column], legs: Sequence[str], *, width: fl
         """An axes rectangle in figure fractions from inches (y from the top)."""
         return (x / width, 1.0 - (y_top + h) / height, w / width, h / height)
 
-    tops = [nice_top(float(np.nanmax(np.concatenate(
+    tops = [nice_top(float(np.max(np.nan_to_num(np.concatenate(
         [_values(c.rows, f"{c.quantity}.{leg}", c.scale, c.zero_in_swing) for leg in legs]
-        + [np.zeros(1)])))) for c in columns]
+        + [np.zeros(1)]), nan=0.0)))) for c in columns]
     if share_y and tops:
         tops = [max(tops)] * len(tops)
     share_x: Axes | None = None

@@ -546,7 +546,8 @@ def pyramid_vs_cone(data: ReportData) -> list[FrictionRow]:
         cone = sel[sel["friction"] == "cone"].set_index(key)
         for friction in sorted(frictions - {"cone", ""}):
             lin = sel[sel["friction"] == friction].set_index(key)
-            both = lin.join(cone, how="inner", lsuffix="_lin", rsuffix="_cone")
+            both = lin.merge(cone, how="inner", left_index=True, right_index=True,
+                             suffixes=("_lin", "_cone"))
             ok = both[(both["status_lin"] == "optimal") & (both["status_cone"] == "optimal")]
             ok = ok[ok["objective_lin"].notna() & ok["objective_cone"].notna()]
             diff = ok["objective_lin"] - ok["objective_cone"]
@@ -646,7 +647,7 @@ def failure_groups(data: ReportData) -> pd.DataFrame:
     """The failed rows (error, inaccurate) at the chosen settings, grouped.
 
     Per (solver, variant, status, reason), the reason being the message with its
-    numbers replaced by ``#``: the number of rows and the first message.  The
+    numbers replaced by ``#``: the number of rows and the first message (in sort order).  The
     messages are read for the failed rows only, a batch at a time.
     """
     t = data.timed
@@ -666,6 +667,7 @@ def failure_groups(data: ReportData) -> pd.DataFrame:
             text = "" if message is None else str(message)
             key = (solver[k], variant[k], status[k], _NUMBER.sub("#", text))
             entry = found.setdefault(key, [text, 0])
+            entry[0] = min(entry[0], text)  # the first in sort order: any row order, alike
             entry[1] += 1
     return pd.DataFrame([(s, v, st, m, n) for (s, v, st, _r), (m, n) in sorted(found.items())],
                         columns=cols)

@@ -37,6 +37,7 @@ from forcedist.reports.data import (
     PAPER_ROBOT,
     REFERENCE_SOLVERS,
     ReportData,
+    fmt,
     from_frame,
     peak_loads,
     variant_label,
@@ -160,6 +161,14 @@ class Claim:
         return all(self.band(v) for v in values)
 
 
+def _max(values: np.ndarray, axis: int | None = None) -> Any:
+    """The largest finite value (along ``axis``), NaN where there is none (no warning)."""
+    values = np.asarray(values, dtype=float)
+    filled = np.where(np.isnan(values), -np.inf, values)
+    out = filled.max(axis=axis) if values.size else np.float64(np.nan)
+    return np.where(np.isneginf(out), np.nan, out)
+
+
 def _interaction_ratio(c: CaseData) -> float:
     """Largest interaction force component over the largest equilibrating force, per stance.
 
@@ -169,20 +178,21 @@ def _interaction_ratio(c: CaseData) -> float:
     """
     objective = c.rows["b"]["objective"].to_numpy(float)
     largest_equilibrating = c.rows["a"]["max_force"].to_numpy(float)
-    return float(np.nanmax(objective / largest_equilibrating))
+    return float(_max(objective / largest_equilibrating))
 
 
 def _interaction_magnitude(c: CaseData) -> float:
     """Largest |F_b - F_a| (a vector magnitude) over the largest |F_a|, per stance."""
     a, b = c.forces("a"), c.forces("b")
-    interaction = np.nanmax(np.linalg.norm(b - a, axis=2), axis=1)
-    return float(np.nanmax(interaction / np.nanmax(np.linalg.norm(a, axis=2), axis=1)))
+    interaction = _max(np.linalg.norm(b - a, axis=2), axis=1)
+    return float(_max(interaction / _max(np.linalg.norm(a, axis=2), axis=1)))
 
 
 def _on_side_constraints(c: CaseData) -> float:
     """Share of stances where some loaded contact lies on a pyramid facet (eps >= mu/sqrt2)."""
     eps = c.leg("c", "eps")
-    return float(np.mean(np.nanmax(eps, axis=1) >= 0.999 * MU / math.sqrt(2)))
+    answered = np.isfinite(eps).any(axis=1)
+    return float(np.mean(_max(eps[answered], axis=1) >= 0.999 * MU / math.sqrt(2)))
 
 
 def _unloading_correlation(c: CaseData) -> float:
@@ -203,7 +213,7 @@ def _unloading_correlation(c: CaseData) -> float:
 
 def _f_minus_a(c: CaseData) -> float:
     """Largest |F_f - F_a| over legs and stances, over the peak load."""
-    return float(np.nanmax(np.abs(c.forces("f") - c.forces("a"))) / c.peak_load)
+    return float(_max(np.abs(c.forces("f") - c.forces("a"))) / c.peak_load)
 
 
 def _verified(letter: str) -> Callable[[CaseData], float]:
@@ -393,8 +403,8 @@ def evaluate_claims(data: ReportData | pd.DataFrame,
             entries.append({
                 "id": f"time-{num}-over-{den}",
                 "claim": f"Table 2: average time of ({num}) over that of ({den})",
-                "unit": "ratio of average times", "paper": f"{paper:.3g}",
-                "forcedist": f"{ours:.3g}", "band": "reported only", "holds": None,
+                "unit": "ratio of average times", "paper": fmt(paper),
+                "forcedist": fmt(ours), "band": "reported only", "holds": None,
                 "note": "measured, not asserted (the same numbers as Table 2 above): "
                         + ("the same side of 1 as the paper's" if same else
                            "the other side of 1 from the paper's (see docs/paper.md)"),

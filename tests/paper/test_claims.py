@@ -99,4 +99,4 @@ def test_the_report_shows_every_claim_beside_the_papers(results: Path) -> None:
     for claim in claims:
         row = next(r for r in rows if html.escape(claim.text[:30], quote=True) in r)
         assert "does not hold" not in row and "holds" in row
-    assert "Table 2: time of (c) over time of (a)" in section
+    assert "Table 2: average time of (c) over that of (a)" in section

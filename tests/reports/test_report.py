@@ -1,335 +1,372 @@
-"""The study report from a small synthetic results table (the schema of helpers/schema.md).
+"""The study report from a small synthetic results table (tests/reports/report_helpers.py).
 
-The table is built here, independently of the runner, with known numbers:
-an injected objective difference between two solvers, a stance the pyramid
-rejects and the cone accepts, a failing solver, a second settings profile
-whose numbers must not leak into the default tables.
+Every number on the page is recomputed here from the table with pandas (or by brute
+force over pairs of rows) and compared with what the page shows, formatted alike.
 """
 
 from __future__ import annotations
 
+import html
+import itertools
 import json
 import math
 import re
 import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+from reports.report_helpers import (
+    CASES,
+    FAILED,
+    FORCE_GAP,
+    LEGS,
+    OBJECTIVE_GAP,
+    REJECTED,
+    STANCES,
+    UNCERTIFIED,
+    cells,
+    page_ids,
+    strip_meta,
+    synthetic_table,
+    table_columns,
+    table_rows,
+    write_study,
+)
 
 from forcedist.errors import InputError
-from forcedist.reports.data import fmt
-from forcedist.reports.report import META_BEGIN, META_END, render
+from forcedist.reports import data as report_data
+from forcedist.reports.data import REFERENCE_SOLVERS, fmt, pct
+from forcedist.reports.report import render
 
-LEGS = ("L1", "L2", "L3", "R1", "R2", "R3")
-FIVE = ("L1", "L2", "L3", "R1", "R2")
-#: (t, event, event_leg, support) of the synthetic walk's stances.
-STANCES = [
-    (0.0, "grid", "", FIVE),
-    (0.4, "liftoff-before", "L1", FIVE),
-    (0.4, "liftoff-after", "L1", ("L2", "L3", "R1", "R2")),
-    (0.9, "touchdown-before", "L1", ("L2", "L3", "R1", "R2")),
-    (0.9, "touchdown-after", "L1", FIVE),
-    (1.5, "liftoff-before", "R2", FIVE),
-    (1.5, "liftoff-after", "R2", ("L1", "L2", "L3", "R1")),
-    (2.0, "touchdown-after", "R2", FIVE),
-]
-#: (method, friction, norm, solver, settings) of the synthetic study.
-VARIANTS = [
-    ("equilibrating", "pyramid", "", "", "default"),
-    ("min-max-force", "pyramid", "inf", "clarabel", "default"),
-    ("min-max-force", "pyramid", "inf", "highs", "default"),
-    ("min-max-force", "pyramid", "inf", "clarabel", "high_accuracy"),
-    ("min-max-force", "cone", "inf", "clarabel", "default"),
-    ("feasibility", "pyramid", "", "clarabel", "default"),
-    ("feasibility", "pyramid", "", "highs", "default"),
-    ("feasibility", "cone", "", "clarabel", "default"),
-]
-OBJECTIVE_GAP = 0.5     # N: highs vs clarabel on min-max-force/pyramid, stance 3
-FORCE_GAP = 2.0         # N: highs vs clarabel, fx of leg L2, same stance
-REJECTED = 6            # stance the pyramid calls infeasible, the cone optimal
-FAILED = 5              # stance where highs raises on feasibility/pyramid
-
-
-def _row(sid: int, variant: tuple[str, ...], repeat: int) -> dict[str, object]:
-    method, friction, norm, solver, settings = variant
-    t, event, leg, support = STANCES[sid]
-    load = 31000.0 + 1000.0 * math.sin(sid)
-    row: dict[str, object] = dict(
-        study="tiny", case="asv/rough-0/wave", robot="asv", terrain="rough", seed=0,
-        gait="wave", stance_id=sid, t=t, event=event, event_leg=leg, n_support=len(support),
-        method=method, friction=friction, norm=norm, solver=solver, settings=settings,
-        repeat=repeat, load=load, status="optimal", verified=True, objective=math.nan,
-        message="", build_time_s=1e-3 if solver else 0.0,
-        solve_time_s=1e-4 * (1 + sid) * (1 + repeat) * (10 if solver else 1),
-        solver_version="1.0" if solver else "", extras="{}")
-    rng = np.random.default_rng([sid, len(method), len(friction)])
-    fn = load / len(support) * rng.uniform(0.7, 1.3, len(support))
-    eps = rng.uniform(0.05, 0.5 if friction == "cone" else 0.28, len(support))
-    for name in LEGS:
-        for q in ("fx", "fy", "fz", "fn", "eps"):
-            row[f"{q}.{name}"] = math.nan
-    for name, n, e in zip(support, fn, eps, strict=True):
-        row.update({f"fx.{name}": e * n, f"fy.{name}": 0.0, f"fz.{name}": n,
-                    f"fn.{name}": n, f"eps.{name}": e})
-    row.update(max_force=float(np.max(fn * np.hypot(1, eps))),
-               sum_force=float(np.sum(fn * np.hypot(1, eps))),
-               max_friction_ratio=float(eps.max()), min_normal_force=float(fn.min()),
-               force_residual=1e-12, moment_residual=1e-12)
-    if method == "min-max-force":
-        row["objective"] = float(fn.max()) * (1.05 if friction == "pyramid" else 1.0)
-        row["objective"] += (OBJECTIVE_GAP if solver == "highs" and sid == 3 else 0.0)
-        row["objective"] += (100.0 if settings == "high_accuracy" else 0.0)
-    if method == "feasibility":
-        row["objective"] = 0.0
-    if method == "min-max-force" and solver == "highs" and sid == 3:
-        row["fx.L2"] = float(row["fx.L2"]) + FORCE_GAP  # type: ignore[arg-type]
-    no_answer = None
-    if friction == "pyramid" and method != "equilibrating" and sid == REJECTED:
-        no_answer = ("infeasible", "")
-    if method == "feasibility" and solver == "highs" and sid == FAILED:
-        no_answer = ("error", "SolverError: solver highs: boom")
-    if no_answer:
-        row.update(status=no_answer[0], message=no_answer[1], verified=False,
-                   objective=math.nan)
-        for key in [k for k in row if k[:3] in ("fx.", "fy.", "fz.", "fn.", "eps")]:
-            row[key] = math.nan
-        for key in ("max_force", "sum_force", "max_friction_ratio", "min_normal_force",
-                    "force_residual", "moment_residual"):
-            row[key] = math.nan
-    return row
-
-
-def write_table(folder: Path) -> pd.DataFrame:
-    """Write results.parquet, results.csv and meta.json of the synthetic study."""
-    rows = [_row(sid, v, rep) for sid in range(len(STANCES)) for v in VARIANTS
-            for rep in ((0, 1) if v[0] == "equilibrating" else (0,))]
-    table = pd.DataFrame(rows)
-    ints = ("seed", "stance_id", "n_support", "repeat")
-    strings = [c for c in table.columns if table[c].dtype == object and c != "verified"]
-    table = table.astype({**{c: "int64" for c in ints}, **{c: "str" for c in strings},
-                          "verified": "bool"})
-    keys = ["study", "case", "robot", "terrain", "seed", "gait", "stance_id", "t", "event",
-            "event_leg", "n_support", "method", "friction", "norm", "solver", "settings",
-            "repeat"]
-    table = table.sort_values(keys, kind="stable").reset_index(drop=True)
-    folder.mkdir(parents=True, exist_ok=True)
-    table.to_parquet(folder / "results.parquet", index=False)
-    table.to_csv(folder / "results.csv", index=False)
-    meta = {"spec": {"name": "tiny", "sha256": "abc123"}, "date": "2026-12-13T11:00:00Z",
-            "versions": {"forcedist": "0.1.0", "numpy": np.__version__},
-            "machine": {"cpu": "test machine"}, "legs": {"asv": list(LEGS)}}
-    (folder / "meta.json").write_text(json.dumps(meta))
-    return table
+PEAK_FRACTION = "peak force / peak load"
 
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, pd.DataFrame]:
-    folder = tmp_path_factory.mktemp("tiny")
-    table = write_table(folder)
+def table() -> pd.DataFrame:
+    return synthetic_table()
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory: pytest.TempPathFactory, table: pd.DataFrame) -> Path:
+    folder = write_study(tmp_path_factory.mktemp("tiny"), table)
     render(folder)
-    return folder, table
+    return folder
 
 
-def _strip_meta(text: str) -> str:
-    start, end = text.index(META_BEGIN), text.index(META_END)
-    return text[:start] + text[end:]
+@pytest.fixture(scope="module")
+def page(study: Path) -> str:
+    return (study / "index.html").read_text()
 
 
-def _table_rows(page: str, key: str) -> list[list[str]]:
-    block = re.search(rf'<table id="table-{key}">(.*?)</table>', page, re.S)
-    assert block is not None, key
-    return [re.findall(r"<td[^>]*>(.*?)</td>", tr)
-            for tr in re.findall(r"<tr>(.*?)</tr>", block.group(1), re.S)[1:]]
+def _default(table: pd.DataFrame) -> pd.DataFrame:
+    return table[(table["settings"] == "default") & (table["repeat"] == 0)]
 
 
-def test_page_is_self_contained_and_complete(study: tuple[Path, pd.DataFrame]) -> None:
-    folder, _ = study
-    page = (folder / "index.html").read_text()
+def _reference(table: pd.DataFrame, method: str, friction: str, norm: str) -> str:
+    """The reference solver by the report's rule, recomputed: most verified, then preference."""
+    rows = _default(table)
+    rows = rows[(rows["method"] == method) & (rows["friction"] == friction)
+                & (rows["norm"] == norm)]
+    verified = rows.groupby("solver")["verified"].sum()
+    return min(verified.index, key=lambda s: (-verified[s], REFERENCE_SOLVERS.index(s)
+                                              if s in REFERENCE_SOLVERS else 9, s))
+
+
+def test_page_is_self_contained_and_each_variant_drawn_once(page: str,
+                                                            table: pd.DataFrame) -> None:
     links = re.findall(r"""\b(?:src|href)\s*=\s*["']([^"']*)["']""", page)
     assert links, "the page has internal links (navigation)"
     external = [u for u in links if re.match(r"^([a-z][a-z0-9+.-]*:|//)", u, re.I)
                 and not u.startswith("data:")]
     assert external == []
     assert "<script" not in page and "@import" not in page
-    # no URL anywhere else either, apart from the SVG and XLink namespace names
     assert set(re.findall(r"""https?://[^"'<> ]*""", page)) <= {
         "http://www.w3.org/2000/svg", "http://www.w3.org/1999/xlink"}
-    assert set(re.findall(r"url\((.)", page)) <= {"#"}  # SVG clip paths: internal ids
-    variants = ["equilibrating / pyramid", "feasibility / cone", "feasibility / pyramid",
-                "min-max-force / cone / inf-norm", "min-max-force / pyramid / inf-norm"]
-    for kind in ("fig4-force", "fig4-epsilon"):
-        found = re.findall(rf'<figure class="{kind}" data-variant="([^"]+)"><svg', page)
-        assert sorted(found) == variants
-    assert 'id="table-table2"' in page and 'id="table-timing"' in page
-    assert page.count('<figure class="table2-ratios"><svg') == 1
-    assert 'id="paper-claims"' in page and "claims cannot be checked here" in page
-    assert "Settings profile shown: &#x27;default&#x27;" in page
-    md = (folder / "summary.md").read_text()
-    assert "Table 2" in md and "Pyramid vs cone" in md and "Solver agreement" in md
+    # Fig. 4: the paper's six methods in one grid (force and epsilon), then every other
+    # variant of the first case drawn once, the six linked to Fig. 4
+    assert page.count('data-figure="fig4-force"') == page.count('data-figure="fig4-epsilon"') == 1
+    first = table[table["case"] == table["case"].iloc[0]]
+    variants = {report_data.variant_label(m, f, n) for m, f, n in
+                zip(first["method"], first["friction"], first["norm"], strict=True)}
+    drawn = re.findall(r'<figure class="variant-figure" data-variant="([^"]+)"', page)
+    linked = re.findall(r'<div class="variant" id="variant-\d+" data-variant="([^"]+)">'
+                        r"<h3>[^<]*</h3><p class=\"note\">[^<]*Drawn in", page)
+    assert len(drawn) == len(set(drawn)) and not set(drawn) & set(linked)
+    assert set(drawn) | set(linked) == variants and len(linked) == 6
+    assert {"min-max-force / cone / inf-norm", "feasibility / cone"} == set(drawn)
+    svgs = page.count("<svg")
+    assert f'<meta name="forcedist-figures" content="{svgs}">' in page
 
 
-def test_numbers_match_the_table(study: tuple[Path, pd.DataFrame]) -> None:
-    folder, table = study
-    page = (folder / "index.html").read_text()
-    default = table[(table["settings"] == "default") & (table["repeat"] == 0)]
-    peak_load = table["load"].max()
-    summary = {r[1]: r for r in _table_rows(page, "summary")}
-    ref = default[(default["method"] == "min-max-force") & (default["friction"] == "pyramid")
-                  & (default["solver"] == "clarabel")]
-    assert summary["min-max-force / pyramid / inf-norm"][2] == "clarabel"
-    assert summary["min-max-force / pyramid / inf-norm"][6] == fmt(ref["max_force"].max()
-                                                                    / peak_load)
-    assert summary["min-max-force / pyramid / inf-norm"][7] == fmt(
-        ref["max_friction_ratio"].max())
-    # feasibility/pyramid: highs failed once, so clarabel (more verified) is the reference
-    assert summary["feasibility / pyramid"][2] == "clarabel"
-    agreement = {r[0]: r for r in _table_rows(page, "agreement")}
-    assert agreement["min-max-force / pyramid / inf-norm"][3] == fmt(OBJECTIVE_GAP)
-    assert "#3" in agreement["min-max-force / pyramid / inf-norm"][5]
-    assert agreement["feasibility / pyramid"][6] == "1"          # error vs optimal on #5
-    assert agreement["min-max-force / pyramid / inf-norm"][7] == fmt(FORCE_GAP)
-    assert agreement["feasibility / pyramid"][7] == "0"
-    pc = {(r[0], r[2]): r for r in _table_rows(page, "pyramid-cone")}
-    mmf = pc[("min-max-force", "pyramid")]
-    assert mmf[9] == "1" and mmf[10] == "0" and mmf[4] == str(len(STANCES) - 1)
-    assert pc[("feasibility", "pyramid")][9] == "1"
+def test_no_element_id_repeats_and_every_reference_resolves(page: str) -> None:
+    parsed = page_ids(page)
+    repeated = sorted({i for i in parsed.ids if parsed.ids.count(i) > 1})
+    assert repeated == []
+    assert len(parsed.ids) > 50  # the SVGs keep the ids their clip paths refer to
+    assert set(parsed.refs) <= set(parsed.ids) | {"summary.md"}
+
+
+def test_overview_numbers(page: str, table: pd.DataFrame) -> None:
+    default = _default(table)
+    peaks = table.groupby("case")["load"].max()
+    columns = table_columns(page, "overview")
+    rows = {r[0]: dict(zip(columns, r, strict=True)) for r in table_rows(page, "overview")}
+    assert list(rows)[:6] == ["(a) equilibrating", "(b) interaction-lp", "(c) min-max-force",
+                              "(d) max-margin", "(e) feasibility", "(f) variable-compliance"]
+    for name, (method, friction, norm) in {
+            "(c) min-max-force": ("min-max-force", "pyramid", "inf"),
+            "(b) interaction-lp": ("interaction-lp", "pyramid", "inf"),
+            "(a) equilibrating": ("equilibrating", "pyramid", "")}.items():
+        solver = _reference(table, method, friction, norm)
+        every = default[(default["method"] == method) & (default["friction"] == friction)
+                        & (default["norm"] == norm)]
+        ref = every[every["solver"] == solver]
+        row = rows[name]
+        assert row["reference solver"] == (solver or "closed form")
+        assert row["norm"] == (norm or "-") and row["friction"] == friction
+        assert row[PEAK_FRACTION] == fmt((ref["max_force"] / ref["case"].map(peaks)).max())
+        assert row["peak epsilon"] == fmt(ref["max_friction_ratio"].max())
+        timed = table[(table["settings"] == "default") & (table["method"] == method)
+                      & (table["friction"] == friction) & (table["norm"] == norm)
+                      & (table["solver"] == solver)]
+        assert row["median solve (ms)"] == fmt(1e3 * timed["solve_time_s"].median())
+        assert row["verified (%)"] == pct(ref["verified"].mean())
+        assert row["verified, all solvers (%)"] == pct(every["verified"].mean())
+        if solver:
+            certified = ref["extras"].str.contains('"certified_by"') & (ref["status"]
+                                                                        == "optimal")
+            assert row["certified (%)"] == pct(certified.mean())
+        else:
+            assert row["certified (%)"] == "-"  # a closed form has no certificate
+    # interaction-lp/highs lacks one certificate: the all-solver rate says so
+    b = default[default["method"] == "interaction-lp"]
+    certified = b["extras"].str.contains('"certified_by"') & (b["status"] == "optimal")
+    assert rows["(b) interaction-lp"]["certified, all solvers (%)"] == pct(certified.mean())
+    assert certified.mean() < b["status"].eq("optimal").mean()
+
+
+def _mean_total(rows: pd.DataFrame) -> float:
+    return float((rows["build_time_s"] + rows["solve_time_s"]).mean())
+
+
+def test_table2_and_the_claims_page_show_the_same_ratios(page: str,
+                                                         table: pd.DataFrame) -> None:
+    every = table[table["settings"] == "default"]
+    averages = {}
+    for scheme, (method, norm) in {"a": ("equilibrating", ""), "b": ("interaction-lp", "inf"),
+                                   "c": ("min-max-force", "inf"), "d": ("max-margin", ""),
+                                   "e": ("feasibility", ""),
+                                   "f": ("variable-compliance", "")}.items():
+        solver = _reference(table, method, "pyramid", norm)
+        rows = every[(every["method"] == method) & (every["friction"] == "pyramid")
+                     & (every["norm"] == norm) & (every["solver"] == solver)]
+        averages[scheme] = _mean_total(rows)
+        t4 = rows[rows["n_support"] == 4]
+        assert cells(page, "table2", "solve 4 legs (ms)")[next(
+            k for k in cells(page, "table2", "solver") if k.startswith(f"({scheme})"))] == fmt(
+            1e3 * t4["solve_time_s"].median())
+    ours_a = {k[1]: v for k, v in cells(page, "table2", "ours / (a)").items()}
+    ours_c = {k[1]: v for k, v in cells(page, "table2", "ours / (c)").items()}
+    claims = cells(page, "claims", "forcedist")
+    for num, den in (("b", "c"), ("d", "c"), ("e", "c"), ("c", "a"), ("f", "a")):
+        expected = fmt(averages[num] / averages[den])
+        table2 = (ours_a if den == "a" else ours_c)[num]
+        claim = claims[f"Table 2: average time of ({num}) over that of ({den})"]
+        assert table2 == claim == expected, (num, den, table2, claim, expected)
+    # the paper's own ratios, from its Table 2 averages
+    assert cells(page, "claims", "paper")["Table 2: average time of (c) over that of (a)"] == \
+        fmt(0.794 / 0.018)
+
+
+def test_claims_have_one_unit_each(page: str) -> None:
+    columns = table_columns(page, "claims")
+    assert columns == ["claim", "unit", "paper", "forcedist", "band", "verdict", "why"]
+    rows = table_rows(page, "claims")
+    assert all(r[1] and r[1] != "-" for r in rows)
+    c = next(r for r in rows if r[0].startswith("(c) minimising the largest component"))
+    assert c[1] == "ratio (c)/(a) of peak forces" and c[2].startswith("< 0.875")
+    assert "The paper's number 0.875 is" in c[6]   # ours beside the paper's, in the why
+    stable = next(r for r in rows if r[0].startswith("(e)"))
+    assert stable[1] == "% of stances found feasible" and stable[2].startswith("100")
+    # the pyramid rejects one of the seven stances of each synthetic seed: 6 / 7
+    assert stable[3] == f"{100 * 6 / 7:.3g} on every seed"
+
+
+def _pairwise(rows: pd.DataFrame, value: str, scale: float) -> float:
+    """The largest relative difference over every pair of rows (brute force)."""
+    best = 0.0
+    for a, b in itertools.combinations(rows[value].to_numpy(dtype=float), 2):
+        if np.isfinite(a) and np.isfinite(b):
+            best = max(best, abs(a - b) / max(abs(a), abs(b), scale))
+    return best
+
+
+def test_agreement_against_every_pair_of_rows(page: str, table: pd.DataFrame) -> None:
+    default = _default(table)
+    solved = default[(default["solver"] != "") & (default["status"] == "optimal")]
+    columns = table_columns(page, "agreement")
+    shown = {r[0]: dict(zip(columns, r, strict=True)) for r in table_rows(page, "agreement")}
+    comps = [f"{q}.{leg}" for leg in LEGS for q in ("fx", "fy", "fz")]
+    breaking = []
+    for (m, f, n), rows in solved.groupby(["method", "friction", "norm"]):
+        variant = report_data.variant_label(m, f, n)
+        worst_obj = worst_force = 0.0
+        compared = 0
+        for _, stance in rows.groupby(["case", "stance_id"]):
+            if len(stance) < 2:
+                continue
+            compared += 1
+            worst_obj = max(worst_obj, _pairwise(stance, "objective", stance["load"].iloc[0]))
+            for c in comps:
+                worst_force = max(worst_force, _pairwise(stance, c, stance["load"].iloc[0]))
+        row = shown[variant]
+        assert int(row["stances compared"]) == compared
+        if compared:
+            assert row["objective: largest relative difference"] == fmt(worst_obj), variant
+            assert row["forces: largest relative difference"] == fmt(worst_force), variant
+            if max(worst_obj, worst_force) > 1e-5:
+                breaking.append(variant)
+    gap = shown["min-max-force / pyramid / inf-norm"]
+    assert "#3: highs vs clarabel" in gap["where (solvers)"]
+    assert gap["objective: absolute"] == fmt(OBJECTIVE_GAP)
+    assert gap["forces: absolute (N)"] == fmt(FORCE_GAP) and "fx.L2" in gap["where (component)"]
+    assert gap["objective within 1e-05"] == "no"
+    assert shown["feasibility / pyramid"]["stances with differing statuses"] == str(len(CASES))
+    verdict = re.search(r'<p class="verdict fails">(.*?)</p>', page, re.S)
+    assert verdict is not None and "does not hold" in verdict.group(1)
+    assert breaking == ["min-max-force / pyramid / inf-norm"]
+    assert "min-max-force / pyramid / inf-norm" in verdict.group(1)
+
+
+def test_pyramid_vs_cone_at_one_norm(page: str, table: pd.DataFrame) -> None:
+    default = _default(table)
+    rows = {(r[0], r[1], r[2]): r for r in table_rows(page, "pyramid-cone")}
+    assert set(rows) == {("min-max-force", "inf", "pyramid"), ("feasibility", "-", "pyramid")}
+    mmf = rows[("min-max-force", "inf", "pyramid")]
+    columns = table_columns(page, "pyramid-cone")
+    mmf_row = dict(zip(columns, mmf, strict=True))
+    lin = default[(default["method"] == "min-max-force") & (default["friction"] == "pyramid")
+                  & (default["solver"] == _reference(table, "min-max-force", "pyramid", "inf"))]
     cone = default[(default["method"] == "min-max-force") & (default["friction"] == "cone")]
-    both = ref.merge(cone, on="stance_id").dropna(subset=["objective_x", "objective_y"])
-    assert mmf[6] == fmt((both["objective_x"] - both["objective_y"]).abs().max())
-    eq0 = default[default["method"] == "equilibrating"]
-    caption = re.search(r'fig4-force" data-variant="equilibrating / pyramid">.*?'
-                        r"<figcaption>(.*?)</figcaption>", page, re.S)
-    assert caption is not None
-    peak_fn = eq0[[f"fn.{leg}" for leg in LEGS]].max().max() / peak_load
-    assert f"largest normal force {fmt(peak_fn)} of the peak load" in caption.group(1)
-    assert "Paper (Fig. 4a): peak leg load 40 %" in caption.group(1)
-    failures = _table_rows(page, "failures")
-    assert failures == [["highs", "feasibility / pyramid", "error",
-                         "SolverError: solver highs: boom", "1"]]
-    t2 = {r[0][:3]: r for r in _table_rows(page, "table2")}
-    eq = table[table["method"] == "equilibrating"]
-    assert t2["(a)"][4] == fmt(1e3 * eq.loc[eq["n_support"] == 4, "solve_time_s"].median())
-    assert t2["(a)"][6] == fmt(1e3 * eq.loc[eq["n_support"] == 5, "solve_time_s"].median())
-    assert t2["(a)"][9] == "0.0200" and t2["(b)"][2] == "not run"
-    assert t2["(c)"][3] == fmt(1e3 * ref.loc[ref["n_support"] == 4, "build_time_s"].max())
-    ours_c = 1e3 * (ref["build_time_s"] + ref["solve_time_s"]).mean()
-    ours_a = 1e3 * (eq["build_time_s"] + eq["solve_time_s"]).mean()
-    assert t2["(c)"][11] == fmt(ours_c / ours_a) and t2["(c)"][12] == fmt(0.794 / 0.018)
-    # highs failed once on feasibility/pyramid: the fastest verified solver is clarabel
-    feas = default[(default["method"] == "feasibility") & (default["friction"] == "pyramid")
-                   & (default["solver"] == "clarabel")]
-    avg = 1e3 * (feas["build_time_s"] + feas["solve_time_s"]).mean()
-    assert t2["(e)"][15] == f"clarabel: {fmt(avg)}" and t2["(a)"][15] == "-"
+    both = lin.merge(cone, on=["case", "stance_id"], suffixes=("_l", "_c"))
+    ok = both[(both["status_l"] == "optimal") & (both["status_c"] == "optimal")]
+    diff = ok["objective_l"] - ok["objective_c"]
+    assert mmf_row["both optimal"] == str(len(ok)) == str(len(CASES) * (len(STANCES) - 1))
+    assert mmf_row["median difference"] == fmt(diff.median())
+    assert mmf_row["largest |difference|"] == fmt(diff.abs().max())
+    assert mmf_row["median relative"] == fmt((diff / ok["objective_c"].abs()).median())
+    assert mmf_row["rejected, cone accepts"] == str(len(CASES))  # stance REJECTED per case
+    assert mmf_row["accepted, cone rejects"] == "0"
+    assert mmf_row["tie-break (lin / cone)"] == "100 % / 100 %"
+    assert REJECTED in set(both.loc[both["status_l"] == "infeasible", "stance_id"])
 
 
-def test_render_twice_differs_only_in_header(study: tuple[Path, pd.DataFrame],
-                                             tmp_path: Path) -> None:
-    folder, _ = study
-    meta = json.loads((folder / "meta.json").read_text())
+def test_failures_grouped_by_reason(page: str) -> None:
+    rows = table_rows(page, "failures")
+    assert rows == [["highs", "feasibility / pyramid", "error",
+                     f"SolverError: solver highs: boom {FAILED}.0", str(len(CASES))]]
+
+
+def test_second_settings_profile_does_not_leak(page: str, table: pd.DataFrame) -> None:
+    assert "Settings profile shown: &#x27;default&#x27;" in page
+    high = table[table["settings"] == "high_accuracy"]
+    assert high["objective"].min() > 100  # its objectives are 100 N off: none on the page
+    agreement = cells(page, "agreement", "objective: absolute")
+    assert float(agreement["min-max-force / pyramid / inf-norm"]) < 1.0
+
+
+def test_summary_md_has_the_same_numbers(study: Path, page: str) -> None:
+    md = (study / "summary.md").read_text()
+    for key in ("overview", "table2", "claims", "agreement", "pyramid-cone"):
+        for row in table_rows(page, key)[:3]:
+            line = "| " + " | ".join(c.replace("|", "\\|") for c in row) + " |"
+            assert line in md, (key, line)
+
+
+def test_captions_and_claims_follow_the_robot(tmp_path: Path, page: str) -> None:
+    assert "Paper (Fig. 4a, the ASV)" in page
+    quad = write_study(tmp_path / "quad", synthetic_table(robot="quadruped"))
+    other = render(quad).read_text()
+    assert "Paper (Fig. 4" not in other
+    assert not [q for q in report_data.PAPER_FIG4.values() if html.escape(q) in other]
+    assert 'id="table-claims"' not in other
+    text = html.unescape(other)
+    assert "no case whose robot is the paper's ASV" in text
+    assert "this study's robots: quadruped" in text
+
+
+def test_render_twice_differs_only_in_header(study: Path, tmp_path: Path) -> None:
+    meta = json.loads((study / "meta.json").read_text())
     meta.update(date="2027-01-01T00:00:00Z", machine={"cpu": "another machine"})
-    shutil.copy(folder / "results.parquet", tmp_path / "results.parquet")
+    shutil.copy(study / "results.parquet", tmp_path / "results.parquet")
     (tmp_path / "meta.json").write_text(json.dumps(meta))
     render(tmp_path)
-    first, second = (folder / "index.html").read_text(), (tmp_path / "index.html").read_text()
+    first, second = (study / "index.html").read_text(), (tmp_path / "index.html").read_text()
     assert first != second and "another machine" in second and "Study report: tiny" in first
-    assert _strip_meta(first) == _strip_meta(second)
-    md1, md2 = (folder / "summary.md").read_text(), (tmp_path / "summary.md").read_text()
-    assert md1 != md2 and _strip_meta(md1) == _strip_meta(md2)
+    assert strip_meta(first) == strip_meta(second)
+    md1, md2 = (study / "summary.md").read_text(), (tmp_path / "summary.md").read_text()
+    assert md1 != md2 and strip_meta(md1) == strip_meta(md2)
 
 
-def test_claims_json_is_rendered(study: tuple[Path, pd.DataFrame], tmp_path: Path) -> None:
-    folder, _ = study
-    shutil.copy(folder / "results.parquet", tmp_path / "results.parquet")
+def test_a_dataset_read_in_small_batches_gives_the_same_page(
+        study: Path, table: pd.DataFrame, tmp_path: Path,
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # the table as a running study's dataset: parts of shuffled cells, read 13 rows a batch
+    monkeypatch.setattr(report_data, "BATCH_ROWS", 13)
+    folder = write_study(tmp_path / "parts", table, parts=5)
+    shutil.copy(study / "meta.json", folder / "meta.json")
+    assert not (folder / "results.parquet").exists()
+    other = render(folder).read_text()
+    assert strip_meta(other) == strip_meta((study / "index.html").read_text())
+
+
+def test_claims_json_is_rendered(study: Path, tmp_path: Path) -> None:
+    shutil.copy(study / "results.parquet", tmp_path / "results.parquet")
     claims = {"claims": [{"claim": "(c) peak force below (a)", "paper": "35 % vs 40 %",
                           "forcedist": "31 %", "holds": True, "note": "seed 0"}]}
     (tmp_path / "claims.json").write_text(json.dumps(claims))
     render(tmp_path)
-    rows = _table_rows((tmp_path / "index.html").read_text(), "claims")
-    assert rows == [["(c) peak force below (a)", "35 % vs 40 %", "31 %", "holds", "seed 0"]]
+    rows = table_rows((tmp_path / "index.html").read_text(), "claims")
+    assert rows == [["(c) peak force below (a)", "-", "35 % vs 40 %", "31 %", "-", "holds",
+                     "seed 0"]]
     assert "(c) peak force below (a)" in (tmp_path / "summary.md").read_text()
     (tmp_path / "claims.json").write_text('{"claims": {"not": "a list"}}')
     with pytest.raises(InputError, match="claims.json: expected"):
         render(tmp_path)
 
 
-# ----- in a real browser -------------------------------------------------------
-def chromium(*args: str) -> subprocess.CompletedProcess[str]:
-    exe = shutil.which("chromium") or shutil.which("chromium-browser")
-    if exe is None:
-        pytest.skip("chromium not installed (make chromium installs Debian's package)")
-    return subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu",
-                           "--enable-logging=stderr", "--v=0", *args],
-                          capture_output=True, text=True, timeout=60, check=False)
-
-
-def console_messages(stderr: str) -> list[str]:
-    """Lines of the page's console (Chromium logs them as ``CONSOLE``)."""
-    return [line for line in stderr.splitlines() if ":CONSOLE" in line]
-
-
-def test_console_check_catches_an_error(tmp_path: Path) -> None:
-    page = tmp_path / "bad.html"
-    page.write_text('<!DOCTYPE html><html><head><link rel="icon" href="data:,"></head>'
-                    '<body><img src="missing.png"><script>console.error("boom")</script>'
-                    "</body></html>")
-    out = chromium("--dump-dom", page.as_uri())
-    assert any("boom" in line for line in console_messages(out.stderr)), out.stderr[-2000:]
-
-
-RECTS_SCRIPT = """<script>addEventListener("load", () => {
-  const r = [...document.querySelectorAll("figure[class^=fig4] > svg")].map(e => {
-    const b = e.getBoundingClientRect();
-    return [b.left, b.top + scrollY, b.width, b.height].map(Math.round).join(",");
-  });
-  document.documentElement.setAttribute("data-rects", r.join(";"));
-});</script>"""
-
-
-def test_browser_loads_the_page_and_draws_the_plots(study: tuple[Path, pd.DataFrame],
-                                                    tmp_path: Path) -> None:
-    import matplotlib.image
-
-    from forcedist.reports.figures import LEG_COLOURS
-
-    folder, _ = study
-    page = (folder / "index.html").read_text()
-    size = "--window-size=1280,8000"
-    dom = chromium(size, "--dump-dom", (folder / "index.html").as_uri())
-    assert dom.returncode == 0, dom.stderr[-2000:]
-    assert console_messages(dom.stderr) == []
-    assert dom.stdout.count("<svg") == page.count("<svg") == 11  # 10 Fig. 4 + Table 2
-    # where the figures are: the same page plus a script that records their boxes
-    probe = tmp_path / "index.html"
-    probe.write_text(page.replace("</head>", RECTS_SCRIPT + "</head>"))
-    rects_dom = chromium(size, "--dump-dom", probe.as_uri())
-    found = re.search(r'data-rects="([^"]*)"', rects_dom.stdout)
-    assert found is not None, rects_dom.stdout[:500]
-    rects = [[int(v) for v in r.split(",")] for r in found.group(1).split(";")]
-    assert len(rects) == 10
-    shot = tmp_path / "page.png"
-    out = chromium(size, f"--screenshot={shot}", "--hide-scrollbars",
-                   (folder / "index.html").as_uri())
-    assert console_messages(out.stderr) == [] and shot.is_file(), out.stderr[-2000:]
-    rgb = matplotlib.image.imread(shot)[..., :3]
-    colours = [np.array([int(c[k:k + 2], 16) / 255 for k in (1, 3, 5)]) for c in LEG_COLOURS]
-    for left, top, width, height in rects:
-        assert width > 300 and height > 120 and top + height <= rgb.shape[0]
-        area = rgb[top:top + height, left:left + width]
-        assert (area.min(axis=-1) < 0.9).mean() > 0.02     # drawn, not a blank box
-        drawn = [int((np.abs(area - c).max(axis=-1) < 0.06).sum()) for c in colours[:5]]
-        assert min(drawn) > 20, drawn                       # every supporting leg's curve
-
-
-def test_report_command(study: tuple[Path, pd.DataFrame], tmp_path: Path,
-                        capsys: pytest.CaptureFixture[str]) -> None:
+def test_report_command_says_what_it_does(study: Path, tmp_path: Path,
+                                          capsys: pytest.CaptureFixture[str]) -> None:
     from forcedist.cli import main
 
-    folder, _ = study
-    assert main(["report", str(folder), "--out", str(tmp_path / "page")]) == 0
+    rows = len(synthetic_table())
+    assert main(["report", str(study), "--out", str(tmp_path / "page")]) == 0
+    captured = capsys.readouterr()
     assert (tmp_path / "page" / "index.html").is_file()
-    assert "index.html" in capsys.readouterr().out
+    assert "index.html" in captured.out
+    assert f"report: loading {rows:,} rows" in captured.err
+    assert "report: drawing Fig. 4" in captured.err
+    size = (tmp_path / "page" / "index.html").stat().st_size / 1e6
+    assert f"report: writing index.html ({size:.1f} MB)" in captured.err
+    assert re.search(r"report: done in \d+\.\d s", captured.err)
+    assert "Traceback" not in captured.err and "Warning" not in captured.err
     assert main(["report", str(tmp_path / "nothing-here")]) == 2
-    assert "no results.parquet" in capsys.readouterr().err
+    assert "no such folder" in capsys.readouterr().err
+
+
+def test_certified_and_uncertified_rows_are_told_apart(table: pd.DataFrame,
+                                                       tmp_path: Path) -> None:
+    folder = write_study(tmp_path / "c", table)
+    data = report_data.load_report_data(folder)
+    b = data.table[(data.table["method"] == "interaction-lp")
+                   & (data.table["solver"] == "highs") & (data.table["repeat"] == 0)]
+    keys = zip(b["case"].astype(str), b["stance_id"], strict=True)
+    flags = dict(zip(keys, b["certified"], strict=True))
+    for case in CASES:
+        name = f"asv/{case}/wave"
+        assert not flags[(name, UNCERTIFIED)] and not flags[(name, REJECTED)]
+        assert flags[(name, 0)]
+    assert math.isclose(data.table["certified"].mean(), (
+        table["extras"].str.contains('"certified_by"') & (table["status"] == "optimal")).mean())

@@ -633,4 +633,5 @@ def pct(value: Any, digits: int = 3) -> str:
     x = 100.0 * float(value)
     if x == 100.0:
         return "100"
-    return fmt(x, digits)
+    text = fmt(x, digits)
+    return ">99.9" if float(text) >= 100.0 else text  # never 100 unless every row

@@ -371,30 +371,63 @@ def timing_figure(ours: dict[str, float], paper: dict[str, float], prefix: str) 
         return to_svg(fig, prefix)
 
 
-def regions_figure(instants: Sequence[tuple[str, Sequence[Any]]], prefix: str) -> str:
-    """Support regions of a few instants, side by side (:func:`forcedist.regions.plot.draw`)."""
-    from forcedist.regions.plot import draw
+#: Line styles of the friction models in the region figures (outlines, so that the
+#: nested polygons stay apart).
+MODEL_STYLES: tuple[Any, ...] = ("-", "--", ":", "-")
 
+
+def regions_figure(instants: Sequence[tuple[str, Sequence[Any]]], prefix: str) -> str:
+    """Support regions of a few instants, side by side: each model's inner polygon outlined.
+
+    The pyramid's region is filled (the paper's model), the others are outlines in
+    their colour and style, the contacts black dots, the CoM a cross, axes at equal
+    scale (the plane's coordinates, metres).
+    """
     with mpl.rc_context(RC):
         n = max(1, len(instants))
-        fig = Figure(figsize=(2.6 * n + 0.4, 3.9), layout="constrained")
+        fig = Figure(figsize=(2.5 * n + 0.4, 3.2), layout="constrained")
+        names: list[str] = []
         for k, (title, regions) in enumerate(instants):
             ax = fig.add_subplot(1, n, k + 1)
-            draw(ax, list(regions), title)
-            legend = ax.get_legend()
-            if legend is not None:
-                legend.remove()
-        if instants:
-            names = [str(r.friction) for r in instants[0][1]]
-            handles: list[Any] = [Patch(facecolor=MODEL_COLOURS[i % len(MODEL_COLOURS)], alpha=0.35,
-                             edgecolor=MODEL_COLOURS[i % len(MODEL_COLOURS)], label=name)
-                       for i, name in enumerate(names)]
-            handles += [Line2D([], [], color="k", marker="o", linestyle="", markersize=3,
-                               label="contacts"),
-                        Line2D([], [], color="k", marker="x", linestyle="", markersize=6,
-                               markeredgewidth=2, label="CoM")]
-            fig.legend(handles=handles, loc="outside lower center", ncol=len(handles),
-                       frameon=False)
+            first = regions[0]
+            shown = [first.contacts, first.com[None, :]]
+            for i, region in enumerate(regions):
+                colour = MODEL_COLOURS[i % len(MODEL_COLOURS)]
+                if k == 0:
+                    names.append(str(region.friction))
+                if region.empty or len(region.vertices) < 2:
+                    continue
+                ring = np.vstack([region.vertices, region.vertices[:1]])
+                if i == 0:
+                    ax.fill(ring[:, 0], ring[:, 1], color=colour, alpha=0.15, linewidth=0)
+                ax.plot(ring[:, 0], ring[:, 1], color=colour, linewidth=1.2,
+                        linestyle=MODEL_STYLES[i % len(MODEL_STYLES)])
+                if region.bounded:
+                    shown.append(region.vertices)
+            ax.plot(first.contacts[:, 0], first.contacts[:, 1], "o", color="k", markersize=3)
+            ax.plot([first.com[0]], [first.com[1]], "x", color="k", markersize=7,
+                    markeredgewidth=2)
+            points = np.vstack(shown)
+            lo, hi = points.min(axis=0), points.max(axis=0)
+            pad = 0.08 * max(float(np.max(hi - lo)), 1e-3)
+            ax.set_xlim(lo[0] - pad, hi[0] + pad)
+            ax.set_ylim(lo[1] - pad, hi[1] + pad)
+            ax.set_aspect("equal")
+            ax.set_xlabel("x (m)")
+            if k == 0:
+                ax.set_ylabel("y (m)")
+            ax.set_title(title, fontsize=7.5)
+            ax.grid(True, linewidth=0.4, alpha=0.5)
+        handles: list[Any] = [
+            Line2D([], [], color=MODEL_COLOURS[i % len(MODEL_COLOURS)], linewidth=1.2,
+                   linestyle=MODEL_STYLES[i % len(MODEL_STYLES)], label=name)
+            for i, name in enumerate(names)]
+        handles += [Line2D([], [], color="k", marker="o", linestyle="", markersize=3,
+                           label="contacts"),
+                    Line2D([], [], color="k", marker="x", linestyle="", markersize=6,
+                           markeredgewidth=2, label="CoM")]
+        fig.legend(handles=handles, loc="outside lower center", ncol=len(handles),
+                   frameon=False)
         return to_svg(fig, prefix)
 
 

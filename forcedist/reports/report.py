@@ -434,8 +434,9 @@ def _regions_html(section: RegionSection | None, ids: _Ids) -> tuple[str, list[T
     svg = regions_figure(section.instants, ids())
     parts = [f'<figure class="regions" data-figure="regions">{svg}<figcaption>Support regions '
              f"(where the CoM may go, on the horizontal plane through it) of "
-             f"{len(section.instants)} instants of {_esc(section.case)}: {_esc(names)}; "
-             "filled: the inner polygon, dashed: the outer one. The instants: spread over "
+             f"{len(section.instants)} instants of {_esc(section.case)}: {_esc(names)}, each "
+             "model's inner (conservative) polygon outlined, the pyramid's filled. The "
+             "instants: spread over "
              "the walk, and the one with the smallest CoM margin under the pyramid."
              "</figcaption></figure>"]
     count = 1
@@ -546,7 +547,9 @@ def build(data: ReportData | pd.DataFrame, meta: dict[str, Any] | None = None,
     body += ['<section id="agreement"><h2>Solver agreement</h2>',
              f'<p class="verdict {"holds" if computed.agreement.holds else "fails"}">'
              f"{_esc(verdict)}</p>", html_table(agree), html_table(statuses),
-             html_table(failures), "</section>"]
+             f"<details><summary>Failures and their reasons: {len(failures.rows)} groups of "
+             f"{sum(int(r[4]) for r in failures.rows)} rows shown</summary>",
+             html_table(failures, heading=False), "</details>", "</section>"]
     body += ['<section id="pyramid-cone"><h2>Pyramid vs cone</h2>', html_table(friction),
              "</section>"]
     body += ['<section id="regions"><h2>Support regions</h2>', region_html,

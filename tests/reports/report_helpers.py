@@ -74,7 +74,7 @@ def _row(case: str, sid: int, variant: tuple[str, ...], repeat: int,
         study="tiny", case=f"{robot}/{case}/wave", robot=robot, terrain=terrain,
         seed=int(seed), gait="wave", stance_id=sid, t=t, event=event, event_leg=leg,
         n_support=len(support), method=method, friction=friction, norm=norm, solver=solver,
-        settings=settings, repeat=repeat, load=load, status="optimal", verified=True,
+        settings=settings, route=solver, repeat=repeat, load=load, status="optimal", verified=True,
         objective=math.nan, message="", build_time_s=1e-3 if solver else 0.0,
         solve_time_s=1e-4 * (1 + sid) * (1 + repeat) * (10 if solver else 1)
         * (1 + 0.3 * len(method)) * (1.2 if solver == "highs" else 1.0),

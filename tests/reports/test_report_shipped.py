@@ -64,7 +64,8 @@ def shipped_table() -> tuple[pd.DataFrame, dict]:
             rows = dict(base)
             phase = 0.1 * j
             rows.update(method=variant.method, friction=variant.friction, norm=variant.norm,
-                        solver=variant.solver, settings=variant.settings, repeat=0,
+                        solver=variant.solver, settings=variant.settings,
+                        route=variant.solver, repeat=0,
                         status="optimal", verified=True,
                         objective=load_n * (0.3 + 0.01 * np.sin(t + phase)), message="",
                         build_time_s=np.where(np.arange(n) < 2, 2e-3, 0.0) if variant.solver

@@ -34,6 +34,11 @@ from forcedist.reports.data import (
 #: The agreement the issue asks of the solvers: no two ``optimal`` rows of one variant and
 #: stance differ by more than this, relative (:func:`relative_difference`).
 AGREEMENT_TOL = 1e-5
+#: The floor of an objective's relative difference, in the objective's unit of load
+#: (1 % of |f| for newtons, of |f|^2 for N^2, 0.01 for a ratio): the floor forcedist's
+#: own cross-certification uses (``formulations.parametrised.CROSS_FLOOR``), so that an
+#: objective near zero (a margin, (e)'s zero) is not judged on its round-off.
+AGREEMENT_FLOOR = 1e-2
 
 #: The paper's Table 2 (VAX 8500, seconds): scheme -> (method, description, t4, t5, average).
 PAPER_TABLE2 = {
@@ -396,7 +401,8 @@ def agreement(data: ReportData) -> Agreement:
     For each variant and stance (case, stance index) with at least two solvers'
     ``optimal`` answers at the chosen settings and the first repetition: the
     objectives' :func:`relative_difference` between the largest and the smallest
-    (scale: the stance's load in the objective's unit), and the same for each
+    (scale: :data:`AGREEMENT_FLOOR` of the stance's load in the objective's unit), and the
+    same for each
     world force component of each leg (scale: the load, newtons).  Computed on
     arrays (group numbers, sorts): no copy of the table.
     """
@@ -445,8 +451,8 @@ def agreement(data: ReportData) -> Agreement:
                            for c in range(len(variants))])
     squared = np.array([units.get(variants[c], "") == "N^2" for c in range(len(variants))])
     vcode = variant_code[og]
-    scale = np.where(unit_scale[vcode] > 0, 1.0,
-                     np.where(squared[vcode], load[og] ** 2, load[og]))
+    scale = AGREEMENT_FLOOR * np.where(unit_scale[vcode] > 0, 1.0,
+                                       np.where(squared[vcode], load[og] ** 2, load[og]))
     obj_rel = np.full(groups, np.nan)
     obj_diff = np.full(groups, np.nan)
     obj_rel[og] = relative_difference(objective[last], objective[first], scale)

@@ -173,9 +173,10 @@ def agreement(result: Agreement) -> Table:
         tuple(out),
         "Over the stances (case, stance index) where at least two solvers answered optimal, "
         "at the chosen settings and the first repetition. Relative difference between the "
-        "largest and the smallest value: |a - b| / max(|a|, |b|, s), s the stance's load |f| "
-        "(weight plus inertial force) in the objective's unit (|f| for N, |f|^2 for N^2, 1 for "
-        "a dimensionless objective), so that an objective near zero does not inflate it. "
+        "largest and the smallest value: |a - b| / max(|a|, |b|, s), s 1 % of the stance's "
+        "load |f| (weight plus inertial force) in the objective's unit (|f| for N, |f|^2 for "
+        "N^2, 1 for a dimensionless objective), so that an objective near zero does not "
+        "inflate it. "
         "The objective is the one each route reports (in the formulation's unit). Forces: "
         "each world force component of each leg, s = |f|; an optimum that is not unique "
         "(no tie-break, or (e)'s any-feasible set) can differ here without either answer "

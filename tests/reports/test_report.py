@@ -218,7 +218,8 @@ def test_agreement_against_every_pair_of_rows(page: str, table: pd.DataFrame) ->
             if len(stance) < 2:
                 continue
             compared += 1
-            worst_obj = max(worst_obj, _pairwise(stance, "objective", stance["load"].iloc[0]))
+            worst_obj = max(worst_obj, _pairwise(stance, "objective",
+                                                      1e-2 * stance["load"].iloc[0]))
             for c in comps:
                 worst_force = max(worst_force, _pairwise(stance, c, stance["load"].iloc[0]))
         row = shown[variant]

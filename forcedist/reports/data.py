@@ -237,15 +237,15 @@ class ReportData:
 
         The first repetition (cached), with :data:`LATE_COLUMNS` read for them,
         sorted by case, variant, time and stance index; or, ``all_repeats``, every
-        repetition's core rows (for times), sorted by case, variant and stance index.
+        repetition's core rows (for times: medians, maxima, means), in the table's order
+        and not copied when every row is a reference solver's (a study of one route per
+        variant: a copy of a million rows is about 100 MB).
         """
         if all_repeats:
-            rows = self.timed
-            return rows[solver_mask(rows, self.reference)].sort_values(
-                ["case", "variant", "stance_id"], kind="stable")
+            return _masked(self.timed, solver_mask(self.timed, self.reference))
         if self._ref is None:
             rows = self.shown
-            rows = rows[solver_mask(rows, self.reference)]
+            rows = _masked(rows, solver_mask(rows, self.reference))
             rows = rows.join(self.take(LATE_COLUMNS, rows))
             self._ref = rows.sort_values(["case", "variant", "t", "stance_id"], kind="stable")
         return self._ref
@@ -635,3 +635,9 @@ def pct(value: Any, digits: int = 3) -> str:
         return "100"
     text = fmt(x, digits)
     return ">99.9" if float(text) >= 100.0 else text  # never 100 unless every row
+
+
+def _masked(rows: pd.DataFrame, mask: np.ndarray | pd.Series) -> pd.DataFrame:
+    """``rows[mask]``, or ``rows`` itself (no copy) when the mask keeps every row."""
+    keep = np.asarray(mask, dtype=bool)
+    return rows if keep.all() else rows[keep]

@@ -402,11 +402,52 @@ def agreement(data: ReportData) -> Agreement:
     ``optimal`` answers at the chosen settings and the first repetition: the
     objectives' :func:`relative_difference` between the largest and the smallest
     (scale: :data:`AGREEMENT_FLOOR` of the stance's load in the objective's unit), and the
-    same for each
-    world force component of each leg (scale: the load, newtons).  Computed on
-    arrays (group numbers, sorts): no copy of the table.
+    same for each world force component of each leg (scale: the load, newtons).
+    Computed on arrays (group numbers, sorts), and only on the rows of variants run
+    through two solvers or more: a variant of one solver has nothing to compare (its
+    row says so, from counts alone), and a study of one route per variant copies nothing.
     """
     rows = data.shown  # every row: closed forms are left out below, by their empty solver
+    with_solver = (rows["solver"] != "").to_numpy()
+    vcodes = rows["variant"].cat.codes.to_numpy().astype(np.int64)
+    nsolvers = len(rows["solver"].cat.categories) + 1
+    pairs = np.unique(vcodes[with_solver] * nsolvers
+                      + rows["solver"].cat.codes.to_numpy()[with_solver])
+    per_variant = np.bincount(pairs // nsolvers, minlength=len(rows["variant"].cat.categories))
+    several = per_variant >= 2
+    multi = several[vcodes] if len(vcodes) else np.zeros(0, dtype=bool)
+    single = [AgreementRow(
+        variant=str(v), unit=objective_unit(str(m)), solvers=1, stances=int(count),
+        compared=0, objective=math.nan, objective_where="-", objective_abs=math.nan,
+        force=math.nan, force_n=math.nan, force_where="-", differing_statuses=0)
+        for v, m, count in _single_solver_variants(rows, with_solver, per_variant)]
+    if not multi.any():
+        single.sort(key=lambda r: variant_order(r.variant))
+        return Agreement(single, AGREEMENT_TOL)
+    found = _agreement(data, rows if multi.all() else rows[multi])
+    out = found.rows + single
+    out.sort(key=lambda r: variant_order(r.variant))
+    return Agreement(out, AGREEMENT_TOL)
+
+
+def _single_solver_variants(rows: pd.DataFrame, with_solver: np.ndarray,
+                            per_variant: np.ndarray) -> list[tuple[str, str, int]]:
+    """(variant, method, stances) of the variants run through exactly one solver: at the
+    chosen settings and first repetition, one row per stance."""
+    codes = rows["variant"].cat.codes.to_numpy()
+    counts = np.bincount(codes[with_solver], minlength=len(per_variant))
+    ones = np.flatnonzero(per_variant == 1)
+    if not len(ones):
+        return []
+    method_of = Groups.of(rows, ("variant", "method"))
+    methods = {v: m for v, m in (method_of.names(c) for c in method_of.present(with_solver))}
+    categories = rows["variant"].cat.categories
+    return [(str(categories[c]), methods[str(categories[c])], int(counts[c])) for c in ones
+            if str(categories[c]) in methods]
+
+
+def _agreement(data: ReportData, rows: pd.DataFrame) -> Agreement:
+    """:func:`agreement` on ``rows`` (a selection of the shown rows; index: table rows)."""
     with_solver = (rows["solver"] != "").to_numpy()
     stance_max = int(rows["stance_id"].max()) + 1 if len(rows) else 1
     wide = (len(rows["variant"].cat.categories) * len(rows["case"].cat.categories)

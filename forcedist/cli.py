@@ -243,7 +243,6 @@ def _number_flag(value: str | None, flag: str, kind: type) -> Any:
 
 
 def _run_study(args: argparse.Namespace) -> int:
-    from forcedist.reports import SUMMARY_COLUMNS, summary_table
     from forcedist.studies import load, run_study
     from forcedist.studies.runner import check_options
 
@@ -264,6 +263,10 @@ def _run_study(args: argparse.Namespace) -> int:
         from forcedist.errors import InputError
 
         raise InputError(f"cannot write the study's output: {exn}") from None
+    # pandas and the report's modules only now: while the workers run, this process
+    # holds what the runner needs (about 50 MB less, resident, beside the workers')
+    from forcedist.reports import SUMMARY_COLUMNS, summary_table
+
     _out(summary_table(load(run.out, columns=SUMMARY_COLUMNS)))
     _out(f"\n{run.rows:,} rows ({run.solved:,} solved now, {run.skipped:,} already done) "
          f"in {run.wall_time_s:.1f} s")

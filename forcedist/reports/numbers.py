@@ -442,8 +442,9 @@ def _single_solver_variants(rows: pd.DataFrame, with_solver: np.ndarray,
     method_of = Groups.of(rows, ("variant", "method"))
     methods = {v: m for v, m in (method_of.names(c) for c in method_of.present(with_solver))}
     categories = rows["variant"].cat.categories
-    return [(str(categories[c]), methods[str(categories[c])], int(counts[c])) for c in ones
-            if str(categories[c]) in methods]
+    names = [str(v) for v in categories]
+    return [(names[c], methods[names[c]], int(counts[c])) for c in ones.tolist()
+            if names[c] in methods]
 
 
 def _agreement(data: ReportData, rows: pd.DataFrame) -> Agreement:

@@ -38,8 +38,10 @@ log = logging.getLogger(__name__)
 
 #: Rows sorted in memory at once: small enough that the memory of one batch is reused
 #: by the next (first-touch page faults took 1.1 of the 1.6 s of a 100,000-row
-#: compaction done in one batch on the development VM; 0.55 s in batches of 20,000).
-BATCH_ROWS = 20_000
+#: compaction done in one batch on the development VM; 0.55 s in batches of 20,000), and
+#: small enough to add little to the runner's memory while the workers run (see
+#: ``dataset.PART_ROWS``).
+BATCH_ROWS = 10_000
 #: ``results.csv``: strings quoted where needed, NaN as ``nan``, booleans ``true``/``false``.
 CSV = pcsv.WriteOptions(quoting_style="needed")
 

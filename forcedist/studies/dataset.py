@@ -43,8 +43,11 @@ log = logging.getLogger(__name__)
 MANIFEST = "manifest.jsonl"
 LOCK = ".lock"
 FORMAT = 1
-#: A part is written once the buffer holds this many rows ...
-PART_ROWS = 10_000
+#: A part is written once the buffer holds this many rows (about 5 MB of Arrow buffers
+#: in the runner's process, beside the workers: 10,000 and compaction batches of 20,000
+#: put the tree of two workers at 545-578 MB PSS on the scale spec, 5,000 and 10,000 at
+#: 492) ...
+PART_ROWS = 5_000
 #: ... or this many seconds after the buffer's first row, whichever comes first.
 FLUSH_S = 20.0
 #: The columns that name a cell (with ``case``; ``stance_id`` ranges over the cell).

@@ -17,7 +17,10 @@ tree's memory is sampled from ``/proc`` every :data:`SAMPLE_S` seconds.  Per run
   and the same in CPU time, ``(CPU of every process - solve CPU - case CPU) /
   rows``, which other work on a shared machine does not inflate;
 - peak memory: the largest sum over the process tree of the resident set (RSS)
-  and of the proportional set (PSS, shared pages split between processes).
+  and of the proportional set (PSS, shared pages split between processes).  The
+  target is judged on PSS: what the tree holds of the machine's memory (a sum of
+  RSS counts each shared library once per process that maps it: numpy, cvxpy and
+  Pinocchio three times with two workers).
 
 Each mode also runs the study's first case alone: the runner's cost splits into
 a fixed start-up (imports, worker processes, spec, compaction of nothing) and a
@@ -253,9 +256,9 @@ def targets(runs: Sequence[ModeRun]) -> list[str]:
     for mode in best:
         rss = max(r.peak_rss_mb for r in full if r.mode == mode)
         pss = max(r.peak_pss_mb for r in full if r.mode == mode)
-        lines.append(f"peak memory {mode}: RSS {rss:.0f} MB, PSS {pss:.0f} MB, summed over "
-                     f"the process tree (target < {TARGET_MEMORY_MB:g} MB; no report): "
-                     f"{'met' if rss < TARGET_MEMORY_MB else 'NOT met'}")
+        lines.append(f"peak memory {mode}: PSS {pss:.0f} MB (RSS {rss:.0f} MB), summed over "
+                     f"the process tree (target < {TARGET_MEMORY_MB:g} MB of PSS; no report): "
+                     f"{'met' if pss < TARGET_MEMORY_MB else 'NOT met'}")
     return lines
 
 

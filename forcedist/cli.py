@@ -243,7 +243,7 @@ def _number_flag(value: str | None, flag: str, kind: type) -> Any:
 
 
 def _run_study(args: argparse.Namespace) -> int:
-    from forcedist.studies import load, run_study
+    from forcedist.studies import run_study
     from forcedist.studies.runner import check_options
 
     # off a terminal (a log file, CI) the progress bar is a log line every 30 s: shown
@@ -265,9 +265,9 @@ def _run_study(args: argparse.Namespace) -> int:
         raise InputError(f"cannot write the study's output: {exn}") from None
     # pandas and the report's modules only now: while the workers run, this process
     # holds what the runner needs (about 50 MB less, resident, beside the workers')
-    from forcedist.reports import SUMMARY_COLUMNS, summary_table
+    from forcedist.reports.summary import read_summary_columns, summary_table
 
-    _out(summary_table(load(run.out, columns=SUMMARY_COLUMNS)))
+    _out(summary_table(read_summary_columns(run.out)))
     _out(f"\n{run.rows:,} rows ({run.solved:,} solved now, {run.skipped:,} already done) "
          f"in {run.wall_time_s:.1f} s")
     csv = " and results.csv" if (run.out / "results.csv").is_file() else ""

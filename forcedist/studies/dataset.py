@@ -44,9 +44,9 @@ MANIFEST = "manifest.jsonl"
 LOCK = ".lock"
 FORMAT = 1
 #: A part is written once the buffer holds this many rows (about 5 MB of Arrow buffers
-#: in the runner's process, beside the workers: 10,000 and compaction batches of 20,000
-#: put the tree of two workers at 545-578 MB PSS on the scale spec, 5,000 and 10,000 at
-#: 492) ...
+#: in the runner's process, beside the workers).  Against 10,000 (and compaction batches
+#: of 20,000), A/B on the scale spec with two workers: 548-550 against 533-576 MB PSS for
+#: the process tree, 28.5-29.5 against 30.1-30.2 s: within the noise of a shared machine ...
 PART_ROWS = 5_000
 #: ... or this many seconds after the buffer's first row, whichever comes first.
 FLUSH_S = 20.0

@@ -1,11 +1,16 @@
 """Local worker processes that can be killed: a crash or a hang costs one row, not the study.
 
-Each worker is a spawned process that imports forcedist (and the spec's
-plugins) once, says it is ready, then solves one chunk at a time
-(:func:`forcedist.studies.tasks.run_chunk`) and sends back its rows as one
-Arrow table.  Before each solve call it sends a heartbeat naming the unit
-(case x cell) and stance (-1: the unit's batch), so the parent, which waits on every worker's
-pipe and process sentinel, knows what a death or a hang belongs to:
+On Linux each worker is forked from the runner's process once forcedist, its
+solvers and Pinocchio are imported there (:data:`START_METHOD`): the workers
+share those pages with the runner until they write to them, which the tree's
+memory shows (scale spec, two workers: 427-429 MB PSS for the tree against
+543-548 spawned), and a worker is ready at once.  Elsewhere a worker is spawned
+and imports them itself.  A worker imports the spec's plugins, says it is ready,
+then solves one chunk at a time (:func:`forcedist.studies.tasks.run_chunk`) and
+sends back its rows as one Arrow table.  Before each solve call it sends a
+heartbeat naming the unit (case x cell) and stance (-1: the unit's batch), so the
+parent, which waits on every worker's pipe and process sentinel, knows what a
+death or a hang belongs to:
 
 - past the time limit, the worker is killed; a dead or killed worker is
   replaced by a fresh one;
@@ -22,7 +27,9 @@ import logging
 import multiprocessing as mp
 import os
 import signal
+import sys
 import time
+import warnings
 from collections import deque
 from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection, wait
@@ -42,6 +49,24 @@ MAX_ATTEMPTS = 3
 #: Chunks in a worker's hands at once: the next one waits in its pipe, so that the
 #: worker does not wait while this process writes the last one's rows.
 PREFETCH = 2
+#: How worker processes start: forked where the platform forks safely (Linux), so that
+#: they share the runner's imported modules; spawned elsewhere.
+START_METHOD = "fork" if sys.platform.startswith("linux") else "spawn"
+
+
+def _quiet_logging() -> None:
+    """A forked worker's logging as a spawned one's: no handler of the parent's (its
+    INFO lines would print beside the progress), default levels."""
+    root = logging.getLogger()
+    for handler in list(root.handlers):
+        root.removeHandler(handler)
+    root.setLevel(logging.WARNING)
+    for logger in logging.Logger.manager.loggerDict.values():
+        if isinstance(logger, logging.Logger):
+            logger.setLevel(logging.NOTSET)
+            for handler in list(logger.handlers):
+                logger.removeHandler(handler)
+            logger.propagate = True
 
 
 def _worker_main(conn: Connection) -> None:
@@ -53,6 +78,8 @@ def _worker_main(conn: Connection) -> None:
     """
     from forcedist.studies.entries import import_plugin
 
+    if START_METHOD == "fork":
+        _quiet_logging()
     os.dup2(os.open(os.devnull, os.O_WRONLY), 1)
     log_warnings()
     conn.send(_READY)
@@ -79,7 +106,12 @@ class _Worker:
     def __init__(self, ctx: Any, plugins: Sequence[str] | None) -> None:
         self.conn, child = ctx.Pipe()
         self.process = ctx.Process(target=_worker_main, args=(child,), daemon=True)
-        self.process.start()
+        with warnings.catch_warnings():
+            # Python 3.12+ warns of forking a process with threads (numpy's BLAS pool):
+            # the child runs only forcedist's own single-threaded loop
+            warnings.filterwarnings("ignore", category=DeprecationWarning,
+                                    message=r".*fork\(\) may lead to deadlocks")
+            self.process.start()
         child.close()
         if plugins is not None:
             self.conn.send(("plugins", tuple(plugins)))
@@ -109,11 +141,13 @@ def _death(code: int | None) -> str:
 
 
 class LocalPool:
-    """Killable worker processes, started early: they import forcedist while the
-    runner's process validates the spec and plans the cases."""
+    """Killable worker processes, started early (spawned ones import forcedist while
+    the runner's process validates the spec and plans the cases)."""
 
     def __init__(self, workers: int) -> None:
-        self.ctx = mp.get_context("spawn")
+        self.ctx = mp.get_context(START_METHOD)
+        if START_METHOD == "fork":  # what the workers run, imported once, here
+            import forcedist.robots.walk  # noqa: F401  (Pinocchio)
         self.plugins: tuple[str, ...] | None = None
         self.workers = [_Worker(self.ctx, None) for _ in range(max(1, workers))]
 

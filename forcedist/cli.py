@@ -268,6 +268,9 @@ def _run_study(args: argparse.Namespace) -> int:
     from forcedist.reports.summary import read_summary_columns, summary_table
 
     _out(summary_table(read_summary_columns(run.out)))
+    from forcedist.reports.data import release_memory
+
+    release_memory()  # the summary's pages back before the report (10^6 rows: 50 MB)
     _out(f"\n{run.rows:,} rows ({run.solved:,} solved now, {run.skipped:,} already done) "
          f"in {run.wall_time_s:.1f} s")
     csv = " and results.csv" if (run.out / "results.csv").is_file() else ""

@@ -21,6 +21,7 @@ Which rows each section shows, for each *variant* (method, friction model, norm)
 
 from __future__ import annotations
 
+import gc
 import logging
 import math
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -124,6 +125,7 @@ def release_memory() -> None:
     (glibc's heap, Arrow's pool): between steps, their peaks added up.  Arrow's
     pool is asked to release its unused memory and, on glibc, ``malloc_trim``.
     """
+    gc.collect()  # pandas objects hold cycles: what they keep is freed now
     _POOL.release_unused()
     pa.default_memory_pool().release_unused()
     try:
@@ -305,6 +307,8 @@ class ReportData:
             for c in wanted:
                 parts[c].append(values[c])
         data = {c: (np.concatenate(parts[c]) if parts[c] else np.zeros(0)) for c in wanted}
+        del parts
+        release_memory()  # the batches read: their buffers back before the next step
         return pd.DataFrame(data, index=pd.Index(positions))
 
     def leg_columns(self, prefixes: Iterable[str] = LEG_PREFIXES) -> list[str]:

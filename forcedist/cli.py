@@ -265,11 +265,11 @@ def _run_study(args: argparse.Namespace) -> int:
         raise InputError(f"cannot write the study's output: {exn}") from None
     # pandas and the report's modules only now: while the workers run, this process
     # holds what the runner needs (about 50 MB less, resident, beside the workers')
+    from forcedist.reports.data import release_memory
     from forcedist.reports.summary import read_summary_columns, summary_table
 
+    release_memory()  # what the run freed, back before the summary and the report
     _out(summary_table(read_summary_columns(run.out)))
-    from forcedist.reports.data import release_memory
-
     release_memory()  # the summary's pages back before the report (10^6 rows: 50 MB)
     _out(f"\n{run.rows:,} rows ({run.solved:,} solved now, {run.skipped:,} already done) "
          f"in {run.wall_time_s:.1f} s")

@@ -302,12 +302,21 @@ class ReportData:
         order = np.argsort(positions, kind="stable")
         positions = positions[order]
         wanted = list(dict.fromkeys(columns))
-        parts: dict[str, list[np.ndarray]] = {c: [] for c in wanted}
-        for _, values in self.stream(wanted, positions):
+        # filled batch by batch into arrays of the final size: no list of batches and
+        # concatenation (twice the columns' memory, 10^6 rows)
+        data: dict[str, np.ndarray] = {}
+        at = 0
+        for where, values in self.stream(wanted, positions):
             for c in wanted:
-                parts[c].append(values[c])
-        data = {c: (np.concatenate(parts[c]) if parts[c] else np.zeros(0)) for c in wanted}
-        del parts
+                if c not in data:
+                    data[c] = np.empty(len(positions), dtype=values[c].dtype)
+                elif values[c].dtype != data[c].dtype:  # a later batch with nulls (float)
+                    data[c] = data[c].astype(np.result_type(data[c].dtype, values[c].dtype))
+                data[c][at: at + len(where)] = values[c]
+            at += len(where)
+        if at != len(positions) or not data:  # rows the dataset does not have: as before
+            data = {c: (data[c][:at] if c in data else np.zeros(0)) for c in wanted}
+            positions = positions[:at]
         release_memory()  # the batches read: their buffers back before the next step
         return pd.DataFrame(data, index=pd.Index(positions))
 

@@ -277,8 +277,27 @@ def _run_study(args: argparse.Namespace) -> int:
     _out(f"results: {run.out / 'results.parquet'}{csv} (dataset: results/), "
          "metadata: meta.json")
     if not args.no_report:
+        if getattr(args, "own_process", False) and os.name == "posix":
+            _exec_report(run.out, run.rows, args.verbose)  # does not return
         _render(run.out, None, run.rows)
     return 0
+
+
+def _exec_report(out: Any, rows: int, verbose: bool) -> NoReturn:
+    """Render the report in this process's place (``exec``): ``forcedist report OUT``.
+
+    The runner's process keeps what the run left (its modules, plans and allocator
+    pages: about 100 MB beside the report's own at 10^6 rows, which put the whole
+    command past 500 MB); a new program image starts from nothing, and its output
+    and exit status are the study's.  Only for the ``forcedist`` command itself
+    (``main()`` called by a program renders in its process).
+    """
+    _flush()
+    sys.stderr.flush()
+    logging.shutdown()
+    argv = [sys.executable, "-m", "forcedist", *(["-v"] if verbose else []), "report",
+            str(out), "--rows", str(rows)]
+    os.execv(sys.executable, argv)
 
 
 def _render(results: Any, out: Any, rows: int | None = None) -> Any:
@@ -309,6 +328,7 @@ def _add_report(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("results", help="a study's output folder (results.parquet or results/, "
                                    "meta.json)")
     p.add_argument("--out", default=None, help="where to write (default: the results folder)")
+    p.add_argument("--rows", type=int, default=None, help=argparse.SUPPRESS)  # from a study
     return p
 
 
@@ -317,6 +337,8 @@ def _run_report(args: argparse.Namespace) -> int:
 
     from forcedist.errors import InputError
 
+    if args.rows is not None and args.rows < 0:
+        raise InputError(f"--rows must be >= 0, got {args.rows}")
     if not Path(args.results).is_dir():
         raise InputError(f"{args.results}: no such folder, so no results.parquet or results "
                          "dataset (forcedist study writes one)")
@@ -324,10 +346,11 @@ def _run_report(args: argparse.Namespace) -> int:
         raise InputError(f"--out {args.out!r} is a file; give a folder (created if missing)")
     try:
         Path(args.out or args.results).mkdir(parents=True, exist_ok=True)  # before the work
-        page = _render(args.results, args.out)
+        page = _render(args.results, args.out, args.rows)
     except OSError as exn:
         raise InputError(f"cannot write the report: {exn}") from None
-    _out(f"tables: {page.with_name('summary.md')}")
+    if args.rows is None:  # not the end of a study's output
+        _out(f"tables: {page.with_name('summary.md')}")
     return 0
 
 
@@ -694,6 +717,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
     except SystemExit as exn:  # --help, --version and usage errors
         return exn.code if isinstance(exn.code, int) else 2
+    args.own_process = argv is None  # the forcedist command, not a program calling main()
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
     try:

@@ -142,3 +142,28 @@ def test_no_python_warning_reaches_the_terminal_from_a_worker(
                  "--no-report"]) == 0
     err = capfd.readouterr().err
     assert "Warning" not in err and "warnings.warn" not in err, err
+
+
+def test_the_command_renders_its_report_in_a_new_program_image(tmp_path: Path) -> None:
+    """``forcedist study`` (the command, not ``main()``) execs ``forcedist report``: the
+    same lines, the study's exit status, and the runner's memory gone (10^6 rows: the
+    whole command's peak in the report, not the runner's leftovers beside it)."""
+    import subprocess
+
+    spec = write_spec(tmp_path)
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "forcedist", "study", str(spec), "--out",
+                           str(out), "--workers", "1", "--no-csv"], capture_output=True,
+                          text=True, timeout=300, check=False)
+    assert done.returncode == 0, done.stderr
+    assert "14 rows (14 solved now, 0 already done)" in done.stdout
+    assert done.stdout.rstrip().splitlines()[-1].startswith(f"report: {out / 'index.html'}")
+    assert "tables:" not in done.stdout  # forcedist report's own last line, not a study's
+    assert "rendering the report of 14 rows" in done.stderr and "report: done in" in done.stderr
+    assert "Traceback" not in done.stderr and "Warning" not in done.stderr
+    assert (out / "index.html").is_file() and (out / "summary.md").is_file()
+
+
+def test_report_rows_flag_is_checked(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "r").mkdir()
+    _refused(capsys, ["report", str(tmp_path / "r"), "--rows", "-3"], "--rows must be >= 0")

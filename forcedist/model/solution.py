@@ -191,7 +191,7 @@ class Solution:
             "violations": dict(self.violations),
             "solve_time_s": self.solve_time_s,
             "build_time_s": self.build_time_s,
-            "extras": _jsonable(self.extras),
+            "extras": jsonable(self.extras),
         }
         if self.message is not None:
             d["message"] = self.message
@@ -204,15 +204,17 @@ def _json_float(x: float | None) -> float | None:
     return float(x)
 
 
-def _jsonable(value: Any) -> Any:
+def jsonable(value: Any) -> Any:
+    """A value as JSON values: arrays as lists, numpy scalars as Python's, non-finite
+    floats as ``None`` (the solve output's and the study rows' extras)."""
     if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): jsonable(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
+        return jsonable(value.tolist())
     if isinstance(value, np.generic):
-        return _jsonable(value.item())
+        return jsonable(value.item())
     if isinstance(value, float):
         return _json_float(value)
     return value

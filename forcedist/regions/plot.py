@@ -25,6 +25,17 @@ COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
 _RC: Any = {"svg.hashsalt": "forcedist-region", "svg.fonttype": "path", "font.size": 9.0}
 
 
+def fit_axes(ax: Axes, shown: Sequence[np.ndarray]) -> None:
+    """Axes around these (k, 2) point sets, 8 % of the larger span as margin (at least
+    1 mm), one metre the same length on both axes."""
+    points = np.vstack(shown)
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    pad = 0.08 * max(float(np.max(hi - lo)), 1e-3)
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    ax.set_aspect("equal")
+
+
 def draw(ax: Axes, regions: Sequence[Region], title: str | None = None) -> None:
     """Draw ``regions`` (one stance, one plane) on ``ax``.
 
@@ -58,12 +69,7 @@ def draw(ax: Axes, regions: Sequence[Region], title: str | None = None) -> None:
             label="contacts")
     ax.plot([first.com[0]], [first.com[1]], "x", color="black", markersize=8,
             markeredgewidth=2, label="CoM")
-    points = np.vstack(shown)
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    pad = 0.08 * max(float(np.max(hi - lo)), 1e-3)
-    ax.set_xlim(lo[0] - pad, hi[0] + pad)
-    ax.set_ylim(lo[1] - pad, hi[1] + pad)
-    ax.set_aspect("equal")
+    fit_axes(ax, shown)
     names = ("x", "y") if first.plane.horizontal_plane else ("u", "v")
     ax.set_xlabel(f"{names[0]} (m)")
     ax.set_ylabel(f"{names[1]} (m)")

@@ -314,9 +314,8 @@ class ReportData:
                     data[c] = data[c].astype(np.result_type(data[c].dtype, values[c].dtype))
                 data[c][at: at + len(where)] = values[c]
             at += len(where)
-        if at != len(positions) or not data:  # rows the dataset does not have: as before
-            data = {c: (data[c][:at] if c in data else np.zeros(0)) for c in wanted}
-            positions = positions[:at]
+        if not data:  # no rows asked for
+            data = {c: np.zeros(0) for c in wanted}
         release_memory()  # the batches read: their buffers back before the next step
         return pd.DataFrame(data, index=pd.Index(positions))
 
@@ -370,16 +369,31 @@ def load_report_data(results_dir: str | Path, progress: Progress = _quiet) -> Re
         tie_break[offset:offset + n] = _marks(text, (TIE_BREAK_MARK,))
         offset += n
     _POOL.release_unused()
-    builder = _Builder(rows, dataset.schema, core)
+    table = _read_columns(folder, dataset.schema, core, rows)
+    table["certified"] = certified[:len(table)]
+    table["tie_break"] = tie_break[:len(table)]
+    return _finish(ReportData(folder, table, read_meta(folder), _legs(names), names))
+
+
+def read_columns(results_dir: str | Path, columns: Sequence[str]) -> pd.DataFrame:
+    """Some columns of a study's dataset as the report holds them: read a batch at a
+    time, numbers in place, strings as (sorted) categories; Arrow's buffers given back."""
+    from forcedist.studies.reader import load
+
+    dataset = load(results_dir, lazy="arrow")
+    return _read_columns(Path(results_dir), dataset.schema, columns, dataset.count_rows())
+
+
+def _read_columns(folder: Path, schema: pa.Schema, columns: Sequence[str],
+                  rows: int) -> pd.DataFrame:
+    builder = _Builder(rows, schema, columns)
     offset = 0
-    for batch in _scan(folder, core):
+    for batch in _scan(folder, columns):
         builder.add(batch, offset)
         offset += batch.num_rows
     table = builder.frame(offset)
-    table["certified"] = certified[:offset]
-    table["tie_break"] = tie_break[:offset]
     _POOL.release_unused()
-    return _finish(ReportData(folder, table, read_meta(folder), _legs(names), names))
+    return table
 
 
 def _scan(folder: Path | None, columns: Sequence[str]) -> Iterator[pa.RecordBatch]:

@@ -26,6 +26,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from forcedist.regions.plot import fit_axes
 from forcedist.reports.data import has_forces
 from forcedist.reports.svg import RC, to_svg
 
@@ -407,12 +408,7 @@ def regions_figure(instants: Sequence[tuple[str, Sequence[Any]]], prefix: str) -
             ax.plot(first.contacts[:, 0], first.contacts[:, 1], "o", color="k", markersize=3)
             ax.plot([first.com[0]], [first.com[1]], "x", color="k", markersize=7,
                     markeredgewidth=2)
-            points = np.vstack(shown)
-            lo, hi = points.min(axis=0), points.max(axis=0)
-            pad = 0.08 * max(float(np.max(hi - lo)), 1e-3)
-            ax.set_xlim(lo[0] - pad, hi[0] + pad)
-            ax.set_ylim(lo[1] - pad, hi[1] + pad)
-            ax.set_aspect("equal")
+            fit_axes(ax, shown)
             ax.set_xlabel("x (m)")
             if k == 0:
                 ax.set_ylabel("y (m)")

@@ -13,20 +13,10 @@ SUMMARY_COLUMNS = [*_GROUP, "status", "verified", "build_time_s", "solve_time_s"
 
 def read_summary_columns(path: str | Path) -> pd.DataFrame:
     """The columns the summary reads, strings as categories (a million rows in about
-    25 MB, not the hundreds of MB of one string per cell), the Arrow buffers given back."""
-    import pyarrow as pa
-    import pyarrow.compute as pc
+    25 MB, not the hundreds of MB of one string per cell): the report's own reader."""
+    from forcedist.reports.data import read_columns
 
-    from forcedist.studies import load
-
-    table = load(path, lazy="arrow").to_table(columns=SUMMARY_COLUMNS)
-    table = pa.table({name: (pc.dictionary_encode(col) if pa.types.is_string(col.type)
-                             else col) for name, col in zip(table.column_names,
-                                                            table.columns, strict=True)})
-    frame = table.to_pandas()
-    del table
-    pa.default_memory_pool().release_unused()
-    return frame
+    return read_columns(path, SUMMARY_COLUMNS)
 
 
 def summary_frame(table: pd.DataFrame) -> pd.DataFrame:
@@ -49,9 +39,8 @@ def summary_table(table: pd.DataFrame) -> str:
     if table.empty:
         return "(no rows)"
     frame = summary_frame(table)
-    for key in _GROUP:  # categories (read_summary_columns) or strings
+    for key in _GROUP:  # categories (read_summary_columns, sorted) or strings
         frame[key] = frame[key].astype(str)
-    frame = frame.sort_values(_GROUP, kind="stable").reset_index(drop=True)
     frame["norm"] = frame["norm"].replace("", "-")
     frame["solver"] = frame["solver"].replace("", "-")
     return frame.to_string(index=False, float_format=lambda x: f"{x:.3g}")

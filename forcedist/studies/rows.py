@@ -25,6 +25,7 @@ import pyarrow as pa
 
 from forcedist.model.batch import Solutions
 from forcedist.model.metrics import LOADED_FRACTION, load_scale
+from forcedist.model.solution import jsonable
 from forcedist.model.stance import Stance
 from forcedist.studies.cases import CaseSource
 from forcedist.studies.results import EMPTY, LEG_QUANTITIES, METRIC_COLUMNS, arrow_schema
@@ -273,22 +274,7 @@ def to_json(value: dict[str, Any]) -> str:
     try:
         return _ENCODER.encode(value)
     except ValueError:  # a NaN or an infinity somewhere: the slow, exact way
-        return json.dumps(_jsonable(value), sort_keys=True)
-
-
-def _jsonable(value: Any) -> Any:
-    """Extras as JSON values: arrays as lists, non-finite floats as ``None``."""
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        return _jsonable(value.item())
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
+        return json.dumps(jsonable(value), sort_keys=True)
 
 
 def _finite(x: np.ndarray) -> np.ndarray:

@@ -14,6 +14,7 @@ import math
 import re
 import shutil
 import subprocess
+import time
 from html.parser import HTMLParser
 from pathlib import Path
 
@@ -274,6 +275,17 @@ PROBE = """<script>addEventListener("load", () => {
   }
   document.documentElement.setAttribute("data-probe", JSON.stringify(out));
 });</script>"""
+
+
+def assert_screenshot_within(page: Path, tmp: Path, seconds: float) -> None:
+    """Headless Chromium takes a screenshot of ``page`` within ``seconds``: no console
+    message, an image of some size."""
+    start = time.perf_counter()
+    shot = tmp / "page.png"
+    out = chromium("--window-size=1280,3000", f"--screenshot={shot}", "--hide-scrollbars",
+                   page.as_uri())
+    assert time.perf_counter() - start < seconds
+    assert console_messages(out.stderr) == [] and shot.stat().st_size > 10_000
 
 
 def probe(page: Path, tmp: Path, size: str = "--window-size=1280,2000") -> dict:

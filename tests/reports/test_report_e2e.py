@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from reports.report_helpers import (
+    assert_screenshot_within,
     cells,
     chromium,
     console_messages,
@@ -217,12 +218,7 @@ def test_browser_loads_the_page_and_draws_every_figure(with_regions: Path,
         assert seen["visible"], variant
         if seen["figure"] is not None:
             assert seen["figure"][0] > 300 and seen["figure"][1] > 150, variant
-    start = time.perf_counter()
-    shot = tmp_path / "page.png"
-    out = chromium("--window-size=1280,3000", f"--screenshot={shot}", "--hide-scrollbars",
-                   page.as_uri())
-    assert time.perf_counter() - start < 10.0
-    assert console_messages(out.stderr) == [] and shot.stat().st_size > 10_000
+    assert_screenshot_within(page, tmp_path, 10.0)
 
 
 def test_console_check_catches_an_error(tmp_path: Path) -> None:

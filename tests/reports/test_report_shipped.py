@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from reports.report_helpers import chromium, console_messages, page_ids, probe
+from reports.report_helpers import assert_screenshot_within, page_ids, probe
 
 from forcedist.reports.report import render
 from forcedist.robots import load, walk_instants
@@ -123,9 +123,4 @@ def test_the_page_loads_in_seconds(shipped: tuple[Path, float, int], tmp_path: P
     assert found["shown"] and all(b.split(",")[1] == "1" for b in found["shown"])
     assert all(v["visible"] for v in found["variants"].values())
     assert all(v["figure"] is None or v["figure"][1] > 150 for v in found["variants"].values())
-    start = time.perf_counter()
-    shot = tmp_path / "page.png"
-    out = chromium("--window-size=1280,3000", f"--screenshot={shot}", "--hide-scrollbars",
-                   page.as_uri())
-    assert time.perf_counter() - start < 10.0
-    assert console_messages(out.stderr) == [] and shot.stat().st_size > 10_000
+    assert_screenshot_within(page, tmp_path, 10.0)

@@ -311,7 +311,13 @@ class Program:
             entry = self.compiled
             assert entry is not None
             run._x, run._y, run._data = answer.x, answer.y, data
-            run._objective = entry.native.objective_value(data, answer.x)
+            cert = outcome.certificate
+            if outcome.status == "optimal" and cert is not None:
+                # the certificate's primal objective: 1/2 x'Px + c'x + offset at this x
+                value = cert.primal_objective
+                run._objective = value if entry.native.minimize else -value
+            else:
+                run._objective = entry.native.objective_value(data, answer.x)
         return run
 
     def _confirm(self, entry: Compiled, run: Run, outcome: NativeOutcome, data: ConicData,

@@ -21,6 +21,7 @@ Formulations can skip even that (:mod:`forcedist.formulations.parametrised`).
 from __future__ import annotations
 
 import logging
+import math
 import weakref
 from dataclasses import dataclass, field
 from typing import Any
@@ -117,12 +118,12 @@ def solve_data(session: Session, data: ConicData, tol: float = CERTIFICATE_TOL,
     claim = answer.status
     if claim in ("optimal", "inaccurate"):
         x, y = answer.x, answer.y
-        if x is None or not np.isfinite(x).all():
+        if x is None or not math.isfinite(float(np.add.reduce(x))):  # NaN or inf in x
             return NativeOutcome("error", answer, None, False,
                                  f"the back-end said {answer.raw_status} but returned no "
                                  "finite solution")
         cert = None
-        if y is not None and np.isfinite(y).all():
+        if y is not None and math.isfinite(float(np.add.reduce(y))):
             cert = certify_optimal(data, x, y, tol)
         if (cert is None or not cert.certified) and polish:
             polished = polish_dual(data, x, y)

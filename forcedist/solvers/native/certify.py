@@ -140,31 +140,64 @@ def _inf_norm(v: NDArray[np.float64]) -> float:
     return float(np.abs(v).max(initial=0.0))
 
 
+#: One zero: stands in for an empty block in :func:`_block_maxima` (max with initial 0).
+_ZERO = np.zeros(1)
+
+
+_STARTS: dict[tuple[int, ...], NDArray[np.intp]] = {}
+
+
+def _block_maxima(blocks: list[NDArray[np.float64]]) -> list[float]:
+    """max |v_i| of each block (0 for an empty one), in one pass over them all."""
+    parts = [v if v.size else _ZERO for v in blocks]
+    sizes = tuple(v.size for v in parts)
+    starts = _STARTS.get(sizes)
+    if starts is None:
+        starts = _STARTS[sizes] = np.cumsum((0, *sizes[:-1]))
+    out: list[float] = np.maximum.reduceat(np.abs(np.concatenate(parts)), starts).tolist()
+    return out
+
+
 def certify_optimal(data: ConicData, x: NDArray[np.float64], y: NDArray[np.float64],
                     tol: float = CERTIFICATE_TOL, by: str = "duals") -> Certificate:
     """Check a primal-dual pair (x, y) for optimality (see the module docstring).
 
     A pair with a non-finite or absurdly large entry (beyond :data:`HUGE`, a
-    diverged back-end's) is not certified, without computing in overflow.
+    diverged back-end's) is not certified, without computing in overflow.  The
+    norms are taken in one pass (this runs on every native answer).
     """
-    if not (_inf_norm(x) < HUGE and _inf_norm(y) < HUGE):
+    x_norm, y_norm = _block_maxima([x, y])
+    if not (x_norm < HUGE and y_norm < HUGE):
         return Certificate("optimal", False, None, None, None, tol=tol, by=by)
-    cones = cones_of(data.dims)
-    s = data.b - data.matvec(x)
-    residual = data.rmatvec(y)
-    residual += data.c
-    Px = data.P @ x if data.P is not None else None
+    dims = data.dims
+    z, k = dims.zero, dims.zero + dims.nonneg
+    b, c = data.b, data.c
+    dense = data.dense
+    if dense is not None:
+        s = b - dense @ x
+        residual = y @ dense
+    else:
+        s = b - data.matvec(x)
+        residual = data.rmatvec(y)
+    residual += c
+    Px = data.pmatvec(x)
     if Px is not None:
         residual += Px
-    b_norm = float(np.abs(data.b).max(initial=0.0))
-    c_norm = float(np.abs(data.c).max(initial=0.0))
-    primal = cones.primal_violation(s) / (1.0 + b_norm)
-    dual = max(float(np.abs(residual).max(initial=0.0)) / (1.0 + c_norm),
-               cones.dual_violation(y) / (1.0 + float(np.abs(y).max(initial=0.0))))
+    # |b|, |c|, |s| on the zero rows, |stationarity|, and how far s and y dip below 0
+    # on the orthant
+    b_norm, c_norm, zero, r_norm, nonneg, y_cone = _block_maxima(
+        [b, c, s[:z], residual, np.minimum(s[z:k], 0.0), np.minimum(y[z:k], 0.0)])
+    worst = zero if zero > nonneg else nonneg
+    if dims.soc:
+        cones = cones_of(dims)
+        worst = max(worst, cones.soc_violation(s))
+        y_cone = max(y_cone, cones.soc_violation(y))
+    primal = worst / (1.0 + b_norm)
+    dual = max(r_norm / (1.0 + c_norm), y_cone / (1.0 + y_norm))
     quad = float(x @ Px) if Px is not None else 0.0
-    linear = float(data.c @ x)
+    linear = float(c @ x)
     primal_objective = 0.5 * quad + linear
-    dual_objective = -0.5 * quad - float(data.b @ y)
+    dual_objective = -0.5 * quad - float(b @ y)
     gap = abs(primal_objective - dual_objective) / (1.0 + abs(primal_objective))
     ok = primal <= tol and dual <= tol and gap <= tol and math.isfinite(gap)
     return Certificate("optimal", ok, primal, dual, gap, primal_objective + data.offset,

@@ -102,6 +102,8 @@ class ConicData:
     AT
         A's transpose as a CSR array sharing A's data (for A'y), ``None`` when
         ``dense`` is kept.
+    dense_P
+        The same P as a dense (n, n) array for small problems, else ``None``.
     """
 
     P: sp.csc_array | None
@@ -112,6 +114,13 @@ class ConicData:
     dims: Dims
     dense: NDArray[np.float64] | None = None
     AT: sp.csr_array | None = None
+    dense_P: NDArray[np.float64] | None = None
+
+    def pmatvec(self, x: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        """P x, or ``None`` for a linear objective."""
+        if self.dense_P is not None:
+            return self.dense_P @ x
+        return None if self.P is None else self.P @ x
 
     def matvec(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """A x."""
@@ -139,9 +148,41 @@ class ConicData:
         if not float(np.abs(x).max(initial=0.0)) < 1e100:
             return math.nan
         value = float(self.c @ x) + self.offset
-        if self.P is not None:
-            value += 0.5 * float(x @ (self.P @ x))
+        Px = self.pmatvec(x)
+        if Px is not None:
+            value += 0.5 * float(x @ Px)
         return value
+
+
+class TensorMap:
+    """A parameter-to-data tensor (rows, width) applied to parameter vectors.
+
+    cvxpy's tensors for forcedist's problems have at most one nonzero a row (each
+    data entry is one parameter entry times a constant, or a constant): the product
+    is then a gather and a scale (``coef * vec[col]``), about a microsecond, where
+    scipy.sparse's product dispatch costs several.  Any other tensor keeps the
+    sparse product.
+    """
+
+    def __init__(self, tensor: sp.csr_array) -> None:
+        self.tensor = tensor
+        self.rows = int(tensor.shape[0])
+        counts = np.diff(tensor.indptr)
+        self.gather = bool(counts.max(initial=0) <= 1)
+        self.col = np.zeros(self.rows, dtype=np.intp)
+        self.coef = np.zeros(self.rows)
+        if self.gather:
+            filled = np.flatnonzero(counts)
+            self.col[filled] = tensor.indices[tensor.indptr[filled]]
+            self.coef[filled] = tensor.data[tensor.indptr[filled]]
+
+    def apply(self, vec: NDArray[np.float64]) -> NDArray[np.float64]:
+        """tensor @ vec for one vector (width,) or a stack of them (width, N)."""
+        if not self.gather:
+            return np.asarray(self.tensor @ vec)
+        if vec.ndim == 1:
+            return self.coef * vec[self.col]
+        return self.coef[:, None] * vec[self.col]
 
 
 @dataclass(frozen=True)
@@ -238,6 +279,7 @@ class NativeProblem:
         self.m: int = m
         nnz = int(indptr[n])
         self._A_tensor = sp.csr_array(pp.reduced_A.reduced_mat)
+        self._A_map = TensorMap(self._A_tensor)
         self._A_nnz = nnz
         self._b_rows = np.asarray(indices[nnz:], dtype=np.int64)
         self._A = sp.csc_array((np.zeros(nnz), np.asarray(indices[:nnz], dtype=np.int32),
@@ -247,7 +289,9 @@ class NativeProblem:
         if q.shape[0] != n + 1:
             raise NotNative("unexpected objective tensor")
         self._q_tensor = q
+        self._q_map = TensorMap(q)
         self._P = None
+        self._P_map: TensorMap | None = None
         self._P_tensor = None
         if pp.P is not None:
             pp.reduced_P.cache(False)
@@ -256,9 +300,16 @@ class NativeProblem:
                 raise NotNative("cvxpy's quadratic tensor has no fixed structure")
             pind, pptr, pshape = pindex
             self._P_tensor = sp.csr_array(pp.reduced_P.reduced_mat)
+            self._P_map = TensorMap(self._P_tensor)
             self._P = sp.csc_array((np.zeros(len(pind)), np.asarray(pind, dtype=np.int32),
                                     np.asarray(pptr, dtype=np.int32)), shape=pshape)
         self.data_view = ConicData(self._P, np.zeros(n), 0.0, self._A, self._b, self.dims)
+        self._P_dense: NDArray[np.float64] | None = None
+        if self._P is not None and n * n <= DENSE_ENTRIES:
+            self._P_dense = np.zeros((n, n))
+            pcols = np.repeat(np.arange(n), np.diff(self._P.indptr))
+            self._P_dense_index = np.asarray(self._P.indices, dtype=np.int64) * n + pcols
+            self.data_view.dense_P = self._P_dense
         if m * n <= DENSE_ENTRIES:
             self._dense: NDArray[np.float64] | None = np.zeros((m, n))
             cols = np.repeat(np.arange(n), np.diff(self._A.indptr))
@@ -363,18 +414,20 @@ class NativeProblem:
         return block.reshape(shape) if shape else block
 
     def data(self, vec: NDArray[np.float64]) -> ConicData:
-        """The conic data for a parameter vector (written into kept arrays; one product each)."""
-        flat = self._A_tensor @ vec
+        """The conic data for a parameter vector (written into kept arrays; one map each)."""
+        flat = self._A_map.apply(vec)
         np.negative(flat[: self._A_nnz], out=self._A.data)
         if self._dense is not None:
             self._dense.ravel()[self._dense_index] = self._A.data
         self._b[self._b_rows] = flat[self._A_nnz:]
-        cd = self._q_tensor @ vec
+        cd = self._q_map.apply(vec)
         view = self.data_view
         view.c = cd[:-1]
         view.offset = float(cd[-1])
-        if self._P is not None and self._P_tensor is not None:
-            self._P.data[:] = self._P_tensor @ vec
+        if self._P is not None and self._P_map is not None:
+            self._P.data[:] = self._P_map.apply(vec)
+            if self._P_dense is not None:
+                self._P_dense.ravel()[self._P_dense_index] = self._P.data
         return view
 
     def data_batch(self, vecs: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
@@ -383,12 +436,12 @@ class NativeProblem:
         A values are (nnz, N) in the structure of :attr:`data_view`'s A; P values
         are (nnz_P, N) or an empty array for a linear objective.
         """
-        flat = self._A_tensor @ vecs
+        flat = self._A_map.apply(vecs)
         A_values = -flat[: self._A_nnz]
         b = np.zeros((self.m, vecs.shape[1]))
         b[self._b_rows] = flat[self._A_nnz:]
-        cd = self._q_tensor @ vecs
-        P_values = (self._P_tensor @ vecs if self._P_tensor is not None
+        cd = self._q_map.apply(vecs)
+        P_values = (self._P_map.apply(vecs) if self._P_map is not None
                     else np.zeros((0, vecs.shape[1])))
         return A_values, b, cd[:-1], cd[-1], P_values
 

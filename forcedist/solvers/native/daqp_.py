@@ -71,10 +71,11 @@ class DaqpSession(Session):
         if data.dense is None:
             A.ravel()[form.c_index] = data.A.data
         self.blower[: form.zero] = data.b[: form.zero]
-        if self.H is not None:
-            self.dense_P.write(data, self.H)
+        H = self.H
+        if H is not None:
+            H = data.dense_P if data.dense_P is not None else self.dense_P.write(data, H)
         start = self.timed()
-        x, _, flag, info = self.daqp_solve(self.H, data.c, A, data.b, self.blower, self.sense,
+        x, _, flag, info = self.daqp_solve(H, data.c, A, data.b, self.blower, self.sense,
                                            **self.settings)
         elapsed = self.timed() - start
         flag = int(flag)

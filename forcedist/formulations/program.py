@@ -312,7 +312,8 @@ class Program:
             assert entry is not None
             run._x, run._y, run._data = answer.x, answer.y, data
             cert = outcome.certificate
-            if outcome.status == "optimal" and cert is not None:
+            if (outcome.status == "optimal" and cert is not None
+                    and cert.primal_objective is not None):
                 # the certificate's primal objective: 1/2 x'Px + c'x + offset at this x
                 value = cert.primal_objective
                 run._objective = value if entry.native.minimize else -value

@@ -236,6 +236,9 @@ class NativeProblem:
     _P_tensor: Any
     _P: sp.csc_array | None
     _dense_index: NDArray[np.int64]
+    _P_dense_index: NDArray[np.int64]
+    _A_map: TensorMap
+    _q_map: TensorMap
     data_view: ConicData
 
     def __init__(self, problem: cp.Problem) -> None:

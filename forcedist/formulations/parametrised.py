@@ -452,8 +452,10 @@ class ConvexFormulation(Formulation):
             if ask.solver is not None:
                 raise
             run = Run("error", route, 0.0, "the default route failed")
+        if ask.solver is not None or run.status not in ("inaccurate", "error"):
+            return run
         reliable = reliable_solver(problem_class)
-        if ask.solver is None and run.status in ("inaccurate", "error") and route != reliable:
+        if route != reliable:
             second = program.solve(reliable, problem_class, profile, settings)
             second.asked = route
             second.solve_time_s += run.solve_time_s

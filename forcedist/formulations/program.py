@@ -38,7 +38,7 @@ from forcedist.solvers.native.session import Answer
 from forcedist.solvers.profiles import settings_for
 from forcedist.solvers.registry import RouteCapabilityError
 from forcedist.solvers.resolve import CVXPY_KEYWORDS
-from forcedist.solvers.routes import CONFIRMERS
+from forcedist.solvers.routes import CONFIRMERS, Route
 
 
 def set_value(param: cp.Parameter, value: Any) -> None:
@@ -249,7 +249,7 @@ class Program:
         settings = settings or {}
         info = get_route(route)
         if info.native:
-            return self._solve_native(route, problem_class, profile, settings)
+            return self._solve_native(info, problem_class, profile, settings)
         self.write_parameters()
         start = time.perf_counter()
         outcome = solve_cvxpy(self.problem, route, problem_class, profile, **settings)
@@ -264,9 +264,9 @@ class Program:
         run.solve_time_s = time.perf_counter() - start
         return run
 
-    def _solve_native(self, route: str, problem_class: str, profile: str,
+    def _solve_native(self, info: Route, problem_class: str, profile: str,
                       settings: dict[str, Any]) -> Run:
-        info = get_route(route)
+        route = info.name
         if problem_class not in info.classes:
             raise RouteCapabilityError(info, problem_class)
         if not info.installed:

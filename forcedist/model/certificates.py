@@ -49,8 +49,12 @@ def friction_margins(stance: Stance, friction: FrictionModel,
 
     See the module docstring; positive inside, negative outside.
     """
-    zeta = foot_components(stance, forces)
-    mus = stance.mus
+    return component_margins(friction, foot_components(stance, forces), stance.mus)
+
+
+def component_margins(friction: FrictionModel, zeta: NDArray[np.float64],
+                      mus: NDArray[np.float64]) -> NDArray[np.float64]:
+    """:func:`friction_margins` from the forces' foot-frame components ζ (n, 3)."""
     if isinstance(friction, Polyhedral):
         mu = friction.coefficient(mus)
         tangential = (zeta[:, :2] @ friction.directions.T).max(axis=1)
@@ -67,13 +71,39 @@ def balance(stance: Stance, forces: NDArray[np.float64]) -> NDArray[np.float64]:
     q' = q + G+ (w - G q), with G and w about the centroid (equation (3)); in
     floating point the residual of q' is at the rounding level, so margins
     computed from q' hold for an exactly balanced force set to that level.
+
+    About the centroid the arms sum to zero, so G G' is block diagonal: n I for
+    the force rows and M = sum R_i R_i' (3 x 3) for the moment rows, and
+    G+ r = G' (G G')+ r spreads the force residual evenly over the contacts and
+    turns the moment residual into R' M+ r_m.  M is inverted in closed form
+    (least squares when it is singular: collinear contacts).
     """
     F = np.asarray(forces, dtype=float)
     n = stance.n
-    G = np.vstack([np.tile(np.eye(3), n), stance.moment_rows])
-    residual = stance.centroid_wrench - G @ F.reshape(-1)
-    correction = np.linalg.lstsq(G, residual, rcond=None)[0]
-    return (F.reshape(-1) + correction).reshape(n, 3)
+    R = stance.moment_rows
+    q = F.reshape(-1)
+    w = stance.centroid_wrench
+    rf = w[:3] - F.sum(axis=0)
+    rm = w[3:] - R @ q
+    M = R @ R.T
+    lam = _solve3(M, rm)
+    out = (q + lam @ R).reshape(n, 3)
+    out += rf / n
+    return out
+
+
+def _solve3(M: NDArray[np.float64], r: NDArray[np.float64]) -> NDArray[np.float64]:
+    """M+ r for a symmetric positive semi-definite 3 x 3 M (adjugate when well conditioned)."""
+    (a, b, c), (_, d, e), (_, _, f) = M.tolist()
+    A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
+    det = a * A + b * B + c * C
+    trace = a + d + f
+    if trace > 0 and det > 1e-9 * trace * trace * trace:
+        D, E, Fc = a * f - c * c, b * c - a * e, a * d - b * b
+        x, y, z = r.tolist()
+        return np.array([A * x + B * y + C * z, B * x + D * y + E * z,
+                         C * x + E * y + Fc * z]) / det
+    return np.linalg.lstsq(M, r, rcond=None)[0]
 
 
 def hard_violation(stance: Stance, forces: NDArray[np.float64]) -> float:
@@ -104,12 +134,19 @@ class PrimalProof:
 
 def primal_proof(stance: Stance, friction: FrictionModel,
                  forces: NDArray[np.float64]) -> PrimalProof:
-    """Balance ``forces`` exactly (:func:`balance`) and measure what they prove."""
-    from forcedist.model.metrics import residuals
+    """Balance ``forces`` exactly (:func:`balance`) and measure what they prove.
+
+    One product with the stance's verification matrix gives the balanced set's
+    residual wrench and its foot-frame components.
+    """
+    from forcedist.model.metrics import relative_residuals
 
     balanced = balance(stance, forces)
-    margin = float(friction_margins(stance, friction, balanced).min())
-    force_res, moment_res = residuals(stance, balanced)
+    v = stance.verification_matrix @ balanced.reshape(-1)
+    v[:6] -= stance.centroid_wrench
+    zeta = v[6:].reshape(stance.n, 3)
+    margin = float(component_margins(friction, zeta, stance.mus).min())
+    force_res, moment_res = relative_residuals(stance, v[:6])
     return PrimalProof(margin, hard_violation(stance, balanced), max(force_res, moment_res))
 
 

@@ -52,7 +52,12 @@ def residuals(stance: Stance, forces: ArrayLike) -> tuple[float, float]:
     The force residual over |f|, the moment residual about the centroid over |f|
     times the stance size (neither depends on the world origin).
     """
-    r = residual_wrench(stance, np.asarray(forces, dtype=float)).tolist()
+    return relative_residuals(stance, residual_wrench(stance, np.asarray(forces, dtype=float)))
+
+
+def relative_residuals(stance: Stance, wrench: NDArray[np.float64]) -> tuple[float, float]:
+    """:func:`residuals` of a residual wrench G q - w (6,) about the centroid."""
+    r = wrench.tolist()
     scale = stance.load_scale
     force_res = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) / scale
     moment_res = math.sqrt(r[3] * r[3] + r[4] * r[4] + r[5] * r[5]) / (

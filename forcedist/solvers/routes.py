@@ -67,6 +67,21 @@ class RawOutcome:
 Backend = Callable[[cp.Problem, dict[str, Any]], RawOutcome]
 
 
+#: Modules found importable (a module once found stays so; a missing one is looked for
+#: again at each ask, so that an install during a session is seen).
+_FOUND: set[str] = set()
+
+
+def _importable(module: str) -> bool:
+    """True when ``module`` can be imported (remembered once true: this runs every solve)."""
+    if module in _FOUND:
+        return True
+    if importlib.util.find_spec(module) is None:
+        return False
+    _FOUND.add(module)
+    return True
+
+
 @dataclass(frozen=True)
 class Route:
     """One way to reach a solver back-end.
@@ -115,7 +130,7 @@ class Route:
     @property
     def installed(self) -> bool:
         """True when every module the route needs can be imported (and cvxpy sees it)."""
-        if not all(importlib.util.find_spec(m) is not None for m in self.modules):
+        if not all(_importable(m) for m in self.modules):
             return False
         return self.cvxpy_solver is None or self.cvxpy_solver in _cvxpy_installed()
 

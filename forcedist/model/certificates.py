@@ -103,7 +103,7 @@ def _solve3(M: NDArray[np.float64], r: NDArray[np.float64]) -> NDArray[np.float6
         x, y, z = r.tolist()
         return np.array([A * x + B * y + C * z, B * x + D * y + E * z,
                          C * x + E * y + Fc * z]) / det
-    return np.linalg.lstsq(M, r, rcond=None)[0]
+    return np.asarray(np.linalg.lstsq(M, r, rcond=None)[0], dtype=float)
 
 
 def hard_violation(stance: Stance, forces: NDArray[np.float64]) -> float:

@@ -298,7 +298,7 @@ def finalize(
         forces, objective = None, None
     if forces is not None:
         forces = np.asarray(forces, dtype=float).reshape(stance.n, 3)
-        if not np.all(np.isfinite(forces)):
+        if not np.isfinite(forces).all():
             status, forces, objective = "error", None, None
             message = "the method returned non-finite forces"
     if objective is not None and not np.isfinite(objective):

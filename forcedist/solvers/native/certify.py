@@ -275,9 +275,16 @@ def _least_squares(data: ConicData, rows: NDArray[np.int64],
                    rhs: NDArray[np.float64]) -> NDArray[np.float64]:
     y = np.zeros(data.m)
     if rows.size:
-        M = data.A[rows].toarray().T  # (n, active)
+        M = _rows_of(data, rows).T  # (n, active)
         y[rows] = np.linalg.lstsq(M, rhs, rcond=None)[0]
     return y
+
+
+def _rows_of(data: ConicData, rows: NDArray[np.int64]) -> NDArray[np.float64]:
+    """Rows of A as a dense array (from the kept dense A where there is one)."""
+    if data.dense is not None:
+        return data.dense[rows]
+    return np.asarray(data.A[rows].toarray())
 
 
 def _nonnegative_least_squares(data: ConicData, rows: NDArray[np.int64],
@@ -288,7 +295,7 @@ def _nonnegative_least_squares(data: ConicData, rows: NDArray[np.int64],
     y = np.zeros(data.m)
     if not rows.size:
         return y
-    M = data.A[rows].toarray().T
+    M = _rows_of(data, rows).T
     free = rows < zero
     system = np.hstack([M, -M[:, free]])
     sol, _ = nnls(system, rhs, maxiter=50 * system.shape[1])

@@ -30,6 +30,7 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import NDArray
 
+from forcedist.solvers.native.batch import refine_on_working_set
 from forcedist.solvers.native.certify import (
     CERTIFICATE_TOL,
     Certificate,
@@ -131,6 +132,12 @@ def solve_data(session: Session, data: ConicData, tol: float = CERTIFICATE_TOL,
                 second = certify_optimal(data, x, polished, tol, by="polish")
                 if second.certified or cert is None:
                     cert, answer.y = second, polished
+        if (cert is None or not cert.certified) and polish and y is not None:
+            refined = refine_on_working_set(data, x, y)
+            if refined is not None:
+                third = certify_optimal(data, refined[0], refined[1], tol, by="working set")
+                if third.certified:
+                    cert, (answer.x, answer.y) = third, refined
         if cert is not None and cert.certified:
             return NativeOutcome("optimal", answer, cert, True)
         detail = ("no dual to certify it" if cert is None else

@@ -137,6 +137,44 @@ def working_set(data: ConicData, x: NDArray[np.float64], y: NDArray[np.float64],
     return chosen
 
 
+def refine_on_working_set(data: ConicData, x: NDArray[np.float64], y: NDArray[np.float64]
+                          ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """One instance's exact primal-dual pair on the working set of an inexact answer.
+
+    Where a back-end stopped near the optimum without reaching it to the
+    certificate's tolerance (DAQP's proximal iterations on a QP whose P is
+    singular: the tie-break's), the working set of its (x, y)
+    (:func:`working_set`) held as equalities gives the exact pair by one KKT
+    solve.  For small problems with a dense A only; ``None`` when there is no
+    working set, the system is singular or the pair is not finite.  The result
+    is certified like any answer.
+    """
+    A = data.dense
+    if A is None or not data.dims.linear:
+        return None
+    rows = working_set(data, x, y, active_tol=1e-7)
+    if rows is None:
+        return None
+    n, k = data.n, len(rows)
+    A_W = A[rows]
+    K = np.zeros((n + k, n + k))
+    if data.dense_P is not None:
+        K[:n, :n] = data.dense_P
+    elif data.P is not None:
+        K[:n, :n] = data.P.toarray()
+    K[:n, n:] = A_W.T
+    K[n:, :n] = A_W
+    try:
+        sol = np.linalg.solve(K, np.concatenate([-data.c, data.b[rows]]))
+    except np.linalg.LinAlgError:
+        return None
+    if not np.isfinite(sol).all():
+        return None
+    y_new = np.zeros(data.m)
+    y_new[rows] = sol[n:]
+    return sol[:n], y_new
+
+
 def solve_on_working_set(batch: BatchData, rows: NDArray[np.int64], tol: float
                          ) -> tuple[NDArray[Any], NDArray[Any], NDArray[np.bool_]]:
     """Solve every instance's problem on the working set ``rows``; certify each (see above).

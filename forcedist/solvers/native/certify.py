@@ -62,8 +62,10 @@ class Certificate:
         The tolerance the checks used.
     by
         Where the dual came from: ``"duals"`` (the back-end's own), ``"polish"``
-        (recomputed from the active set), ``"ray"`` (an infeasibility or
-        unboundedness direction).
+        (recomputed from the active set), ``"working set"`` (x and y both
+        recomputed on the answer's working set:
+        :func:`forcedist.solvers.native.batch.refine_on_working_set`), ``"ray"`` (an
+        infeasibility or unboundedness direction).
     """
 
     kind: str

@@ -98,14 +98,24 @@ class Cones:
             start += q
         #: Per SOC dimension q: (k, q) row indices of the k cones of that size.
         self.soc = [np.asarray(starts)[:, None] + np.arange(q) for q, starts in groups.items()]
+        #: The same as (head (k,), tail (k, q - 1)) index arrays, and the tail's two
+        #: columns for the three-dimensional cones of friction (a hypot)
+        self._blocks = [(rows[:, 0].copy(), rows[:, 1:].copy(),
+                         (rows[:, 1].copy(), rows[:, 2].copy()) if rows.shape[1] == 3 else None)
+                        for rows in self.soc]
 
     def soc_violation(self, v: NDArray[np.float64]) -> float:
         """Largest ||u|| - t over the second-order blocks (t, u) of ``v`` (0 when inside)."""
         worst = 0.0
-        for rows in self.soc:
-            block = v[rows]
-            excess = np.sqrt(np.einsum("ij,ij->i", block[:, 1:], block[:, 1:])) - block[:, 0]
-            worst = max(worst, float(excess.max(initial=0.0)))
+        for head, tail, pair in self._blocks:
+            if pair is not None:
+                norm = np.hypot(v[pair[0]], v[pair[1]])
+            else:
+                block = v[tail]
+                norm = np.sqrt(np.einsum("ij,ij->i", block, block))
+            excess = float(np.maximum.reduce(norm - v[head]))
+            if excess > worst:
+                worst = excess
         return worst
 
     def primal_violation(self, s: NDArray[np.float64]) -> float:

@@ -69,9 +69,12 @@ def parameter_vectors(program: Program, values: dict[int, NDArray[np.float64]],
 #: After this many seeds, the batch goes on only if each seed's working set solved at least
 #: :data:`MIN_SHARED` other stances on average: a seed costs a simplex solve (about twice
 #: the default route's), a failed window a KKT solve.  Consecutive instants of a walk
-#: share tens; 60 independently perturbed stances share none, and the one-by-one default
-#: route is 4.5x faster for them.
-PROBE_SEEDS = 8
+#: share tens; independently perturbed stances share none (286 distinct optimal vertices
+#: among 300 perturbed six-contact stances), and the one-by-one default route is 4.5x
+#: faster for them.  Three seeds decide it: on 699 instants of a rough-terrain walk, 418
+#: were solved on shared working sets with three as with eight, and solve_many on the
+#: bench's 60 perturbed stances went from 213 to 158 us a stance (measured).
+PROBE_SEEDS = 3
 MIN_SHARED = 2
 
 

@@ -1,48 +1,46 @@
-"""A batch of stances through one program, on shared working sets.
+"""A batch of stances through one program: data for all at once, the back-end per stance.
 
 The engine is :mod:`forcedist.solvers.native.batch`.
 
 :func:`solve_program_batch` solves one program (a formulation's main problem,
 or its tie-break) for every stance of a batch: the stances' parameter vectors
-at once, the dense data at once, then, in the batch's order: *solve one
-stance on the back-end (a seed), then the stances after it on the seed's
-working set, in one batched KKT solve per window of 1, 2, 4, 8... stances,
-until one fails its certificate*; that one seeds the next run.  Consecutive
-instants of a walk share working sets for tens of stances (measured: runs of
-about 64 on the ASV's walk sampled every 2 ms), so most stances cost a share of
-a batched linear solve; a stance whose certificate fails is solved on the
-back-end, as it would be alone.  Every returned answer carries forcedist's
-certificate.
+at once, then each stance's data from its vector and the default route's kept
+session on it, one stance after another, and forcedist's certificate over the
+whole batch at once (:func:`forcedist.solvers.native.batch.certify_batch`).
+A stance the back-end does not call optimal, or whose answer fails the
+certificate, is left to the one-by-one path, which solves it as it would be
+alone (polish, refinement, confirmation, the reliable route).
+
+An earlier version shared working sets between consecutive stances (a seed
+solved by the simplex, the following stances by batched KKT solves on its
+working set until one failed).  It was slower than this direct loop on every
+batch measured: 99-113 against 64-65 us a stance on 1,551 instants of a
+rough-terrain walk sampled every 2 ms (79 % of them shared a working set),
+116-121 against 56-68 on one sampled every 10 ms, and 320 against 184 on 60
+independently perturbed stances (which share none): each break of a run cost
+a simplex solve.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from forcedist.formulations.program import Program
+from forcedist.formulations.program import Program, route_settings
 from forcedist.solvers import get_route
-from forcedist.solvers.native.batch import BatchData, batch_data, solve_on_working_set, working_set
-from forcedist.solvers.profiles import settings_for
+from forcedist.solvers.native.batch import BatchData, batch_data, certify_batch
 
 
 @dataclass
 class BatchAnswer:
-    """Canonical answers of a program for a batch: x (N, n), which are certified, by what."""
+    """Canonical answers of a program for a batch: x (N, n) and which are certified."""
 
     x: NDArray[np.float64]
     done: NDArray[np.bool_]
-    seed: NDArray[np.int64]
     objective: NDArray[np.float64]
     data: BatchData
-
-
-def _rows_of(data: BatchData, rows: NDArray[np.int64]) -> BatchData:
-    return BatchData(data.A[rows], data.b[rows], data.c[rows], data.offset[rows],
-                     None if data.P is None else data.P[rows], data.dims)
 
 
 def parameter_vectors(program: Program, values: dict[int, NDArray[np.float64]],
@@ -66,80 +64,47 @@ def parameter_vectors(program: Program, values: dict[int, NDArray[np.float64]],
     return vectors
 
 
-#: After this many seeds, the batch goes on only if each seed's working set solved at least
-#: :data:`MIN_SHARED` other stances on average: a seed costs a simplex solve (about twice
-#: the default route's), a failed window a KKT solve.  Consecutive instants of a walk
-#: share tens; independently perturbed stances share none (286 distinct optimal vertices
-#: among 300 perturbed six-contact stances), and the one-by-one default route is 4.5x
-#: faster for them.  Three seeds decide it: on 699 instants of a rough-terrain walk, 418
-#: were solved on shared working sets with three as with eight, and solve_many on the
-#: bench's 60 perturbed stances went from 213 to 158 us a stance (measured).
-PROBE_SEEDS = 3
-MIN_SHARED = 2
-
-
 def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]],
-                        set_row: Any, route: str, problem_class: str, profile: str,
-                        count: int) -> BatchAnswer | None:
-    """Solve ``program`` for ``count`` stances (see the module docstring).
+                        route: str, problem_class: str, profile: str, count: int
+                        ) -> BatchAnswer | None:
+    """Solve ``program`` for ``count`` stances on ``route`` (see the module docstring).
 
     Parameters
     ----------
     values
         Parameter id -> (N, *shape) values of every stance.
-    set_row
-        ``set_row(i)`` puts stance i's values into the program's value dict (for the
-        stances solved on the back-end).
     route
         A native route taking ``problem_class``.
 
-    Returns ``None`` when the program has no native form or its cone is not linear.
+    Returns ``None`` when the program has no native form, its cone is not linear
+    or the route is not native, installed and capable.
     """
     info = get_route(route)
     entry = program.compiled
-    if entry is None or not info.native or not entry.native.dims.linear:
+    if (entry is None or not info.native or not entry.native.dims.linear
+            or problem_class not in info.classes or not info.installed):
         return None
     native = entry.native
-    _, gates = settings_for(info.profile_key, profile, {})
-    tol = gates["certificate_tol"]
-    data = batch_data(native, parameter_vectors(program, values, count))
-    x = np.full((count, native.n), np.nan)
-    done = np.zeros(count, dtype=bool)
-    seed = np.full(count, -1, dtype=np.int64)
-    position = seeds = shared = 0
-    while position < count:
-        if seeds >= PROBE_SEEDS and shared < MIN_SHARED * seeds:
-            break  # the stances share too few working sets: the rest go one by one
-        first = position
-        seeds += 1
-        set_row(first)
-        run = program.solve(route, problem_class, profile)
-        position += 1
-        if run.status != "optimal" or not run.native or run._x is None or run._y is None:
-            continue  # this stance goes one by one; the next one seeds
-        x[first], done[first], seed[first] = run._x, True, first
-        assert run._data is not None
-        rows = working_set(run._data, run._x, run._y)
-        if rows is None:
-            continue
-        window = 1
-        while position < count:  # the following stances, in growing windows, until one fails
-            chunk = np.arange(position, min(position + window, count))
-            xs, _, ok = solve_on_working_set(_rows_of(data, chunk), rows, tol)
-            if not ok.any():
-                break
-            stop = int(np.argmin(ok)) if not ok.all() else len(ok)
-            x[chunk[:stop]] = xs[:stop]
-            done[chunk[:stop]] = True
-            seed[chunk[:stop]] = first
-            position += stop
-            shared += stop
-            if stop < len(ok):
-                break
-            window *= 2
-    linear = np.einsum("bn,bn->b", data.c, np.where(done[:, None], x, 0.0)) + data.offset
+    vectors = parameter_vectors(program, values, count)
+    data = batch_data(native, vectors)
+    key, options, tol = route_settings(route, profile, {})
+    m, n = native.m, native.n
+    x, y = np.full((count, n), np.nan), np.zeros((count, m))
+    claimed = np.zeros(count, dtype=bool)
+    try:
+        session = entry.session(key, native.data(vectors[0]), options)
+        for i in range(count):
+            answer = session.solve(native.data(vectors[i]))
+            if answer.status == "optimal" and answer.x is not None and answer.y is not None:
+                x[i], y[i], claimed[i] = answer.x, answer.y, True
+    except Exception:  # a back-end's own error: the one-by-one path reports it
+        claimed[:] = False
+    with np.errstate(all="ignore"):
+        done = claimed & certify_batch(data, x, y, tol)
+    x[~done] = np.nan
+    x0 = np.where(done[:, None], x, 0.0)
+    linear = np.einsum("bn,bn->b", data.c, x0) + data.offset
     if data.P is not None:
-        x0 = np.where(done[:, None], x, 0.0)
         linear += 0.5 * np.einsum("bi,bij,bj->b", x0, data.P, x0)
     objective = np.where(done, linear if native.minimize else -linear, np.nan)
-    return BatchAnswer(x, done, seed, objective, data)
+    return BatchAnswer(x, done, objective, data)

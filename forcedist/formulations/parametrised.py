@@ -348,7 +348,7 @@ class ConvexFormulation(Formulation):
                       values: dict[int, NDArray[np.float64]], out: BatchResult,
                       opts: dict[str, Any], problem_class: str, solver: str | None
                       ) -> NDArray[np.bool_]:
-        """The batch on shared working sets (:mod:`forcedist.formulations.batched`).
+        """The batch on the route's kept session (:mod:`forcedist.formulations.batched`).
 
         Fills ``out`` for the stances it certifies (and, with the tie-break, whose
         tie-break it certifies too) and returns which; the others are left to the
@@ -357,22 +357,13 @@ class ConvexFormulation(Formulation):
         start = time.perf_counter()
         sp, count = built.sp, len(batch)
         route = Ask(solver, batch.n).route(problem_class)
-        if solver is None and problem_class == "LP":
-            # the working sets come from vertices: the simplex ends on one; DAQP's LP mode
-            # ends on the optimal face's point nearest its start, often not a vertex
-            route = reliable_solver("LP")
         if not get_route(route).native:
             return np.zeros(count, dtype=bool)
         profile = opts.get("profile", "default")
         program = built.program()
-
-        def set_row(i: int) -> None:
-            for pid, array in values.items():
-                sp.values[pid] = array[i]
-
-        set_row(0)
-        first = solve_program_batch(program, values, set_row, route, problem_class, profile,
-                                    count)
+        for pid, array in values.items():  # the first stance's values (a first compile)
+            sp.values[pid] = array[0]
+        first = solve_program_batch(program, values, route, problem_class, profile, count)
         if first is None:
             return np.zeros(count, dtype=bool)
         entry = program.compiled
@@ -388,16 +379,11 @@ class ConvexFormulation(Formulation):
             bounds = first.objective[rows] + (slack if built.minimise else -slack)
             tie_values = {pid: array[rows] for pid, array in values.items()}
             tie_values[bound.id] = bounds
-
-            def set_tie_row(j: int) -> None:
-                set_row(int(rows[j]))
-                sp.values[bound.id] = np.array(bounds[j])
-
-            set_tie_row(0)
+            sp.values[bound.id] = np.array(bounds[0])
             tie_class = "QP" if problem_class in ("LP", "QP") else "SOCP"
             tie_route = Ask(None, batch.n).route(tie_class)
-            second = solve_program_batch(tie, tie_values, set_tie_row, tie_route, tie_class,
-                                         profile, len(rows))
+            second = solve_program_batch(tie, tie_values, tie_route, tie_class, profile,
+                                         len(rows))
             if second is None:
                 done[:] = False
             else:
@@ -426,7 +412,7 @@ class ConvexFormulation(Formulation):
         F_list = F.tolist()
         for i in rows_done.tolist():
             extras: dict[str, Any] = {
-                "certified_by": f"{route} (working set of stance {int(first.seed[i])})",
+                "certified_by": f"{route} (duals, certified with its batch)",
                 "scale": {"force_N": F_list[i], "length_m": lengths[i], "origin_m": origins[i]},
                 "cached": True}
             if tie_route is not None:

@@ -164,7 +164,7 @@ class Run:
 _SETTINGS: dict[tuple[str, str], tuple[str, dict[str, Any], float]] = {}
 
 
-def _route_settings(route: str, profile: str, settings: dict[str, Any]
+def route_settings(route: str, profile: str, settings: dict[str, Any]
                     ) -> tuple[str, dict[str, Any], float]:
     """A native route's back-end key, its options and the certificate's tolerance
     (memoised per route and profile when no per-solve settings are given)."""
@@ -294,7 +294,7 @@ class Program:
 
     def _native_outcome(self, entry: Compiled, route: str, data: ConicData, profile: str,
                         settings: dict[str, Any]) -> NativeOutcome:
-        key, options, tol = _route_settings(route, profile, settings)
+        key, options, tol = route_settings(route, profile, settings)
         try:
             session = entry.session(key, data, options)
             return solve_data(session, data, tol)

@@ -246,8 +246,8 @@ def test_solver_default_takes_forcedist_s_route_and_names_it(tmp_path: Path) -> 
         stance = forcedist.Stance.from_json(spec.parent / "stances"
                                             / f"stance-{row.stance_id}.json")
         sol = forcedist.solve(stance, "min-max-force", friction=row.friction)
-        # a batch's LPs run on the working sets of native:highs's vertices, a lone
-        # stance on native:daqp: the route differs, the tie-broken forces do not
+        # a batch's LPs run on the default route's kept session, a lone stance on a
+        # fresh solve of the same route: the tie-broken forces agree
         assert row.route.startswith("native:") and sol.solver.startswith("native:")
         legs = [f"{q}.{name}" for name in stance.names for q in ("fx", "fy", "fz")]
         np.testing.assert_allclose(row[legs].to_numpy(float), sol.forces.reshape(-1),

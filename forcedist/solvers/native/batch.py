@@ -1,20 +1,13 @@
-"""Many instances of one compiled LP or QP at once, on a shared working set.
+"""Many instances of one compiled LP or QP, and working sets.
 
-A batch of stances of one shape gives N instances of the same conic structure
-(:meth:`NativeProblem.data_batch`).  Neighbouring stances share their optimal
-working set, which is what lets a simplex or active-set solver restart in a
-pivot or two; here that restart is done for the whole batch at once:
-
-1. one instance is solved by a back-end, and its *working set* W (the zero
-   rows and the inequalities it keeps active, :func:`working_set`) read off its
-   certified primal-dual pair;
-2. for every instance, the equality-constrained problem on W is solved in one
-   batched linear solve of its KKT system
-   [[P, A_W'], [A_W, 0]] [x; y_W] = [-c; b_W] (:func:`solve_on_working_set`);
-3. each (x, y) is certified as any answer is (primal rows outside W feasible,
-   multipliers of W's inequalities non-negative, the stationarity residual and
-   the gap within the tolerance); an instance whose optimal working set differs
-   fails its certificate and is solved by the back-end instead.
+- :func:`batch_data`: the dense conic data of N instances of one structure at
+  once (:meth:`NativeProblem.data_batch`), and :func:`certify_batch`,
+  forcedist's certificate (:func:`forcedist.solvers.native.certify.certify_optimal`)
+  vectorised over them: what :mod:`forcedist.formulations.batched` solves a
+  batch of stances with.
+- :func:`working_set`: the rows an optimal pair keeps as equalities (a basis of
+  its KKT system), and :func:`refine_on_working_set`: an inexact answer's exact
+  primal-dual pair on its working set, by one KKT solve.
 
 Nothing is assumed: an instance is ``optimal`` only with its certificate.
 Knows no stance.
@@ -54,21 +47,6 @@ class BatchData:
 
     def __len__(self) -> int:
         return int(self.A.shape[0])
-
-    def instance(self, i: int, into: ConicData) -> ConicData:
-        """Write instance i into a kept :class:`ConicData` (its sparse and dense A, b, c)."""
-        A = self.A[i]
-        into.A.data[:] = A.ravel()[_csc_flat(into)]
-        if into.dense is not None:
-            into.dense[...] = A
-        into.b[:] = self.b[i]
-        into.c = self.c[i].copy()
-        into.offset = float(self.offset[i])
-        if into.P is not None and self.P is not None:
-            P = self.P[i]
-            cols = np.repeat(np.arange(P.shape[1]), np.diff(into.P.indptr))
-            into.P.data[:] = P[into.P.indices, cols]
-        return into
 
 
 def _csc_flat(data: ConicData) -> NDArray[np.int64]:
@@ -175,62 +153,8 @@ def refine_on_working_set(data: ConicData, x: NDArray[np.float64], y: NDArray[np
     return sol[:n], y_new
 
 
-def solve_on_working_set(batch: BatchData, rows: NDArray[np.int64], tol: float
-                         ) -> tuple[NDArray[Any], NDArray[Any], NDArray[np.bool_]]:
-    """Solve every instance's problem on the working set ``rows``; certify each (see above).
-
-    Returns x (N, n), y (N, m) and which instances are certified optimal.
-    """
-    count, m, n = batch.A.shape
-    k = len(rows)
-    A_W = batch.A[:, rows, :]
-    y = np.zeros((count, m))
-    with np.errstate(all="ignore"):
-        if batch.P is None:
-            if k != n:
-                return np.full((count, n), np.nan), y, np.zeros(count, dtype=bool)
-            try:
-                x = np.linalg.solve(A_W, batch.b[:, rows, None])[..., 0]
-                y_W = np.linalg.solve(np.transpose(A_W, (0, 2, 1)), -batch.c[..., None])[..., 0]
-            except np.linalg.LinAlgError:
-                return _one_by_one(batch, rows, tol) if count > 1 else _none(batch)
-        else:
-            K = np.zeros((count, n + k, n + k))
-            K[:, :n, :n] = batch.P
-            K[:, :n, n:] = np.transpose(A_W, (0, 2, 1))
-            K[:, n:, :n] = A_W
-            rhs = np.concatenate([-batch.c, batch.b[:, rows]], axis=1)
-            try:
-                sol = np.linalg.solve(K, rhs[..., None])[..., 0]
-            except np.linalg.LinAlgError:
-                return _one_by_one(batch, rows, tol) if count > 1 else _none(batch)
-            x, y_W = sol[:, :n], sol[:, n:]
-        y[:, rows] = y_W
-        x = np.asarray(x, dtype=np.float64)
-        return x, y, _certified(batch, x, y, tol)
-
-
-def _none(batch: BatchData) -> tuple[NDArray[Any], NDArray[Any], NDArray[np.bool_]]:
-    count, m, n = batch.A.shape
-    return np.full((count, n), np.nan), np.zeros((count, m)), np.zeros(count, dtype=bool)
-
-
-def _one_by_one(batch: BatchData, rows: NDArray[np.int64], tol: float
-                ) -> tuple[NDArray[Any], NDArray[Any], NDArray[np.bool_]]:
-    """The same solve instance by instance, where one instance's system is singular."""
-    count, m, n = batch.A.shape
-    xs, ys, ok = np.full((count, n), np.nan), np.zeros((count, m)), np.zeros(count, dtype=bool)
-    for i in range(count):
-        single = BatchData(batch.A[i:i + 1], batch.b[i:i + 1], batch.c[i:i + 1],
-                           batch.offset[i:i + 1], None if batch.P is None else batch.P[i:i + 1],
-                           batch.dims)
-        x, y, good = solve_on_working_set(single, rows, tol)
-        xs[i], ys[i], ok[i] = x[0], y[0], bool(good[0])
-    return xs, ys, ok
-
-
-def _certified(batch: BatchData, x: NDArray[Any], y: NDArray[Any],
-               tol: float) -> NDArray[np.bool_]:
+def certify_batch(batch: BatchData, x: NDArray[Any], y: NDArray[Any],
+                  tol: float) -> NDArray[np.bool_]:
     """Forcedist's certificate (:func:`forcedist.solvers.native.certify.certify_optimal`),
     vectorised over the instances."""
     z = batch.dims.zero

@@ -98,3 +98,17 @@ def test_stance_batch_from_arrays_and_bad_rows() -> None:
         bad[0, 1] = bad[0, 0]
         forcedist.StanceBatch.from_arrays(bad, np.stack([base.normals] * 3), 0.4,
                                           np.stack([base.wrench] * 3))
+
+
+def test_a_batch_of_one_shape_solves_on_the_default_route_as_alone() -> None:
+    # 12 six-contact stances: one batch on the default route's kept session, certified
+    # together; each answer is the one forcedist.solve gives (the same back-end, cold)
+    stances = [hexapod(seed=10 + s) for s in range(12)]
+    many = forcedist.solve_many(stances, "min-max-force", norm="inf", tie_break=False)
+    for i, stance in enumerate(stances):
+        one = forcedist.solve(stance, "min-max-force", norm="inf", tie_break=False)
+        assert many.status[i] == one.status == "optimal"
+        assert many.solver[i] == one.solver
+        assert "certified with its batch" in many.extras[i]["certified_by"]
+        assert many.objective[i] == pytest.approx(one.objective, rel=1e-9)
+        np.testing.assert_allclose(many.forces[i], one.forces, atol=1e-9 * stance.load)

@@ -8,10 +8,14 @@ orientation of the friction pyramid: its side constraints bound F·x and F·y.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 _PARALLEL_TOL = 1e-9
+#: Up to this many normals :func:`foot_axes` works on Python floats.
+SCALAR_NORMALS = 14
 
 
 def unit(v: ArrayLike) -> NDArray[np.float64]:
@@ -50,14 +54,29 @@ def foot_axes(unit_normals: NDArray[np.float64]) -> NDArray[np.float64]:
     """The foot frames' axes as rows: ``axes[i]`` is R_Ci^E.T (x, y, z axes of frame i).
 
     The same frames as :func:`foot_frames` (transposed), from unit normals, with
-    the cross products written out (a handful of array operations for any n).
+    the cross products written out: on Python floats for up to
+    :data:`SCALAR_NORMALS` normals (numpy's per-call cost dominates there), else
+    in a handful of array operations; both give the same numbers.
+
+    Parameters
+    ----------
+    unit_normals
+        Unit normals, shape (n, 3).
+
+    Returns
+    -------
+    ndarray, shape (n, 3, 3)
+        A new array; ``axes[i]``'s rows are frame i's x, y and z axes.
     """
     n = unit_normals
+    if len(n) <= SCALAR_NORMALS:
+        few = _few_foot_axes(n)
+        return few if few is not None else np.transpose(foot_frames(n), (0, 2, 1))
     nx, ny, nz = n[:, 0], n[:, 1], n[:, 2]
     s = np.sqrt(nx * nx + nz * nz)
-    out = np.empty((len(n), 3, 3))
-    if np.all(s >= _PARALLEL_TOL):
+    if np.minimum.reduce(s) >= _PARALLEL_TOL:  # no normal along ŷ (NaN fails too)
         # x = (nz, 0, -nx) / s; y = n × x = (-nx ny, s², -ny nz) / s
+        out = np.empty((len(n), 3, 3))
         inv = 1.0 / s
         out[:, 0, 0] = nz * inv
         out[:, 0, 1] = 0.0
@@ -68,6 +87,22 @@ def foot_axes(unit_normals: NDArray[np.float64]) -> NDArray[np.float64]:
         out[:, 2, :] = n
         return out
     return np.transpose(foot_frames(n), (0, 2, 1))
+
+
+def _few_foot_axes(unit_normals: NDArray[np.float64]) -> NDArray[np.float64] | None:
+    """:func:`foot_axes` on Python floats, or ``None`` when a normal lies along ŷ (or is NaN)."""
+    # x = (nz, 0, -nx) / s; y = n × x = (-nx ny, s², -ny nz) / s, s = |ŷ × n|: the same
+    # operations, in the same order, as the array code
+    values: list[float] = []
+    extend = values.extend
+    sqrt = math.sqrt
+    for nx, ny, nz in unit_normals.tolist():
+        s = sqrt(nx * nx + nz * nz)
+        if not s >= _PARALLEL_TOL:
+            return None
+        inv = 1.0 / s
+        extend((nz * inv, 0.0, -nx * inv, -nx * ny * inv, s, -ny * nz * inv, nx, ny, nz))
+    return np.array(values).reshape(len(unit_normals), 3, 3)
 
 
 def foot_frame(normal: ArrayLike) -> NDArray[np.float64]:

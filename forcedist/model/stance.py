@@ -10,11 +10,10 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import Any, Generic, Self, TypeVar, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -34,6 +33,41 @@ from forcedist.model.limits import (
 
 #: Two contacts closer than this fraction of the stance size (or 1e-9 m) coincide.
 COINCIDENT_TOL = 1e-9
+
+_T = TypeVar("_T")
+
+
+class _cached_property(Generic[_T]):
+    """:func:`functools.cached_property` without the lock it takes on Python 3.11.
+
+    Python 3.12 dropped that lock (it serialised the first computation of a property
+    across all instances); here it cost about 0.3 us on each first access of the
+    stance's derived arrays, which every solve of a new stance makes.  The value is
+    computed on the first access and kept in the instance's ``__dict__``, where later
+    accesses find it without calling the descriptor (as functools' does).
+    """
+
+    def __init__(self, func: Callable[[Any], _T]) -> None:
+        self.func = func
+        self.attrname = func.__name__
+        self.__doc__ = func.__doc__
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.attrname = name
+
+    @overload
+    def __get__(self, instance: None, owner: type | None = None) -> Self: ...
+
+    @overload
+    def __get__(self, instance: object, owner: type | None = None) -> _T: ...
+
+    def __get__(self, instance: object | None, owner: type | None = None) -> Self | _T:
+        if instance is None:
+            return self
+        value = self.func(instance)
+        instance.__dict__[self.attrname] = value
+        return value
+
 
 _CONTACT_KEYS = {"name", "position", "normal", "mu", "max_normal_force"}
 _STANCE_KEYS = {"contacts", "mu", "wrench", "body", "linear_constraints"}
@@ -122,6 +156,59 @@ class LinearConstraints:
         """Largest violation max(A q - b, 0) in the rows' units (N for force rows)."""
         q = np.asarray(forces, dtype=float).reshape(-1)
         return float(max(0.0, np.max(self.A @ q - self.b, initial=0.0)))
+
+
+#: Per contact count n: :func:`_moment_scatter` and :func:`_verification_layout`.
+_MOMENT_SCATTER: dict[int, tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]] = {}
+_VERIFICATION_LAYOUT: dict[int, tuple[NDArray[np.float64], NDArray[np.intp]]] = {}
+
+
+def _moment_scatter(n: int) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]:
+    """Where the arms go in :attr:`Stance.moment_rows`, for n contacts (made once per n).
+
+    Returns
+    -------
+    dst, src, sign
+        ``rows.reshape(-1)[dst] = arms.reshape(-1)[src] * sign`` fills the (3, 3n)
+        rows [R_1 ... R_n] with R_i = [[0, -z, y], [z, 0, -x], [-y, x, 0]] of arm i.
+    """
+    try:
+        return _MOMENT_SCATTER[n]
+    except KeyError:
+        pass
+    # (row, column in the block, arm component, sign) of the six non-zero entries
+    entries = ((0, 1, 2, -1.0), (0, 2, 1, 1.0), (1, 0, 2, 1.0), (1, 2, 0, -1.0),
+               (2, 0, 1, -1.0), (2, 1, 0, 1.0))
+    dst = np.array([r * 3 * n + 3 * i + c for i in range(n) for r, c, _, _ in entries],
+                   dtype=np.intp)
+    src = np.array([3 * i + j for i in range(n) for _, _, j, _ in entries], dtype=np.intp)
+    sign = np.array([s for _ in range(n) for _, _, _, s in entries])
+    for a in (dst, src, sign):
+        a.setflags(write=False)
+    return _MOMENT_SCATTER.setdefault(n, (dst, src, sign))
+
+
+def _verification_layout(n: int) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+    """The layout of :attr:`Stance.verification_matrix` for n contacts (made once per n).
+
+    Returns
+    -------
+    template, blocks
+        The (6 + 3n, 3n) matrix with its force rows [I ... I] and zeros elsewhere
+        (copy it), and the flat indices of its foot-frame blocks in the order of
+        ``axes.reshape(-1)``: block i holds ``axes[i]`` at rows 6 + 3i, columns 3i.
+    """
+    try:
+        return _VERIFICATION_LAYOUT[n]
+    except KeyError:
+        pass
+    template = np.zeros((6 + 3 * n, 3 * n))
+    template[:3] = np.tile(np.eye(3), n)
+    blocks = np.array([(6 + 3 * i + a) * 3 * n + 3 * i + b
+                       for i in range(n) for a in range(3) for b in range(3)], dtype=np.intp)
+    template.setflags(write=False)
+    blocks.setflags(write=False)
+    return _VERIFICATION_LAYOUT.setdefault(n, (template, blocks))
 
 
 class _LazyContacts(Sequence["Contact"]):
@@ -236,12 +323,12 @@ class Stance:
         """Number of contacts."""
         return len(self.contacts)
 
-    @cached_property
+    @_cached_property
     def positions(self) -> NDArray[np.float64]:
         """Contact positions, shape (n, 3)."""
         return np.array([c.position for c in self.contacts])
 
-    @cached_property
+    @_cached_property
     def normals(self) -> NDArray[np.float64]:
         """Unit normals, shape (n, 3)."""
         raw = np.array([c.normal for c in self.contacts])
@@ -249,19 +336,19 @@ class Stance:
         out.setflags(write=False)
         return out
 
-    @cached_property
+    @_cached_property
     def mus(self) -> NDArray[np.float64]:
         """Friction coefficient of each contact, shape (n,)."""
         return np.array([c.mu if c.mu is not None else self.mu for c in self.contacts])
 
-    @cached_property
+    @_cached_property
     def max_normal_forces(self) -> NDArray[np.float64]:
         """Per-contact normal-force limits (N), ``inf`` where none, shape (n,)."""
         return np.array(
             [np.inf if c.max_normal_force is None else c.max_normal_force for c in self.contacts]
         )
 
-    @cached_property
+    @_cached_property
     def has_limits(self) -> bool:
         """True when some contact has a ``max_normal_force``."""
         return bool(np.isfinite(self.max_normal_forces).any())
@@ -283,16 +370,17 @@ class Stance:
         assert self.wrench is not None
         return self.wrench[3:]
 
-    @cached_property
+    @_cached_property
     def centroid(self) -> NDArray[np.float64]:
         """Centroid of the contact positions."""
-        return self.positions.sum(axis=0) / self.n
+        return np.add.reduce(self.positions, 0) / self.n
 
-    @cached_property
+    @_cached_property
     def size(self) -> float:
         """Length scale: the largest distance of a contact from the centroid (m)."""
-        arms = self.arms
-        return math.sqrt(float(np.einsum("ij,ij->i", arms, arms).max()))
+        # squares summed as numpy's einsum sums three on SIMD machines, x² + z² first
+        # (the value of sqrt(max(einsum("ij,ij->i", arms, arms))) there, to the bit)
+        return math.sqrt(max([x * x + z * z + y * y for x, y, z in self.arms.tolist()]))
 
     @property
     def load(self) -> float:
@@ -300,7 +388,7 @@ class Stance:
         fx, fy, fz = self.force.tolist()
         return math.sqrt(fx * fx + fy * fy + fz * fz)
 
-    @cached_property
+    @_cached_property
     def load_scale(self) -> float:
         """|f|, or the moment over the stance size when the force part is zero (N)."""
         f = self.load
@@ -308,61 +396,58 @@ class Stance:
             return f
         return max(float(np.linalg.norm(self.moment)) / max(self.size, 1e-12), 1e-12)
 
-    @cached_property
+    @_cached_property
     def axes(self) -> NDArray[np.float64]:
         """Foot-frame axes (n, 3, 3): ``axes[i]`` rows are frame i's x, y, z (R_Ci^E.T)."""
         a = foot_axes(self.normals)
         a.setflags(write=False)
         return a
 
-    @cached_property
+    @_cached_property
     def arms(self) -> NDArray[np.float64]:
         """Contact positions relative to the centroid (n, 3), m."""
         return self.positions - self.centroid
 
-    @cached_property
+    @_cached_property
     def moment_rows(self) -> NDArray[np.float64]:
         """The moment rows of the grasp matrix about the centroid (3, 3n): [R_1 ... R_n].
 
         ``moment_rows @ q`` is the moment of the stacked forces q about the
         centroid (equation (3) with the origin moved to the centroid).
         """
-        x, y, z = self.arms.T
-        rows = np.zeros((3, self.n, 3))
-        rows[0, :, 1], rows[0, :, 2] = -z, y
-        rows[1, :, 0], rows[1, :, 2] = z, -x
-        rows[2, :, 0], rows[2, :, 1] = -y, x
-        out = rows.reshape(3, 3 * self.n)
+        n = self.n
+        dst, src, sign = _moment_scatter(n)
+        rows = np.zeros(9 * n)
+        rows[dst] = self.arms.reshape(-1)[src] * sign
+        out = rows.reshape(3, 3 * n)
         out.setflags(write=False)
         return out
 
-    @cached_property
+    @_cached_property
     def mu_list(self) -> list[float]:
         """:attr:`mus` as Python floats (verification of a few contacts)."""
-        return [float(m) for m in self.mus]
+        out: list[float] = self.mus.tolist()
+        return out
 
-    @cached_property
+    @_cached_property
     def verification_matrix(self) -> NDArray[np.float64]:
         """(6 + 3n, 3n): the stacked forces q to [sum of forces; moment about the centroid;
         each force's foot-frame components ζ_i] in one product (verification)."""
-        n = self.n
-        out = np.zeros((6 + 3 * n, 3 * n))
-        out[:3] = np.tile(np.eye(3), n)
+        template, blocks = _verification_layout(self.n)
+        out = template.copy()
         out[3:6] = self.moment_rows
-        blocks = out[6:].reshape(n, 3, n, 3)
-        blocks[np.arange(n), :, np.arange(n), :] = self.axes
+        out.reshape(-1)[blocks] = self.axes.reshape(-1)
         out.setflags(write=False)
         return out
 
-    @cached_property
+    @_cached_property
     def centroid_wrench(self) -> NDArray[np.float64]:
         """The load wrench with its moment about the centroid (6,)."""
         assert self.wrench is not None
-        f = self.wrench[:3]
-        c = self.centroid
-        m = self.wrench[3:] - np.array([c[1] * f[2] - c[2] * f[1], c[2] * f[0] - c[0] * f[2],
-                                        c[0] * f[1] - c[1] * f[0]])
-        return np.concatenate([f, m])
+        f0, f1, f2, m0, m1, m2 = self.wrench.tolist()
+        c0, c1, c2 = self.centroid.tolist()
+        return np.array([f0, f1, f2, m0 - (c1 * f2 - c2 * f1), m1 - (c2 * f0 - c0 * f2),
+                         m2 - (c0 * f1 - c1 * f0)])
 
     # ----- construction and I/O -------------------------------------------
     @classmethod

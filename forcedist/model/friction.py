@@ -71,6 +71,13 @@ class FrictionModel(ABC):
         return f"<friction {self.name}>"
 
 
+def _check_lengths(zeta: Sequence[float], mus: Sequence[float]) -> None:
+    """:meth:`FrictionModel.largest_violation`'s arguments: three components per coefficient."""
+    if len(zeta) != 3 * len(mus):
+        raise ValueError(f"{len(zeta)} foot-frame components for {len(mus)} friction "
+                         "coefficients; give three per contact")
+
+
 @dataclass(frozen=True, repr=False)
 class Polyhedral(FrictionModel):
     """A k-facet polyhedral friction cone, inscribed in or circumscribing the Coulomb cone.
@@ -127,12 +134,23 @@ class Polyhedral(FrictionModel):
     def largest_violation(self, zeta: Sequence[float], mus: Sequence[float]) -> float:
         if self.facets != 4 or self.outer:
             return super().largest_violation(zeta, mus)
-        worst, scale = 0.0, self.scale
-        for k, mu in zip(range(0, len(zeta), 3), mus, strict=True):
+        # :meth:`violation`'s operations on Python floats; the distance only for a force
+        # outside its pyramid (inside, it is not above the 0 that the result starts at)
+        _check_lengths(zeta, mus)
+        worst, scale, k = 0.0, self.scale, 0
+        for mu in mus:
+            x, y = zeta[k], zeta[k + 1]
+            if x < 0.0:
+                x = -x
+            if y < 0.0:
+                y = -y
             m = scale * mu
-            tangential = max(abs(zeta[k]), abs(zeta[k + 1]))
-            excess = (tangential - m * zeta[k + 2]) / math.sqrt(1.0 + m * m)
-            worst = max(worst, excess)
+            excess = (x if x >= y else y) - m * zeta[k + 2]
+            k += 3
+            if excess > 0.0:
+                excess /= math.sqrt(1.0 + m * m)
+                if excess > worst:
+                    worst = excess
         return worst
 
     def violation(self, zeta: ArrayLike, mu: ArrayLike) -> NDArray[np.float64]:
@@ -168,13 +186,16 @@ class Cone(FrictionModel):
             return np.where(z[:, 2] > 0, t / z[:, 2], np.inf)
 
     def largest_violation(self, zeta: Sequence[float], mus: Sequence[float]) -> float:
-        worst = 0.0
-        for k, mu in zip(range(0, len(zeta), 3), mus, strict=True):
-            t, n = math.hypot(zeta[k], zeta[k + 1]), zeta[k + 2]
+        _check_lengths(zeta, mus)
+        worst, hypot, k = 0.0, math.hypot, 0
+        for mu in mus:
+            t, n = hypot(zeta[k], zeta[k + 1]), zeta[k + 2]
+            k += 3
             if t <= mu * n:
                 continue
-            dist = math.hypot(t, n) if mu * t <= -n else (t - mu * n) / math.sqrt(1.0 + mu * mu)
-            worst = max(worst, dist)
+            dist = hypot(t, n) if mu * t <= -n else (t - mu * n) / math.sqrt(1.0 + mu * mu)
+            if dist > worst:
+                worst = dist
         return worst
 
     def violation(self, zeta: ArrayLike, mu: ArrayLike) -> NDArray[np.float64]:

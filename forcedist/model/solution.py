@@ -82,26 +82,39 @@ def verify(
     scale = stance.load_scale
     n = stance.n
     # one product: the residual of equation (3) about the centroid, then the foot-frame
-    # components of every force (the stance's cached verification matrix)
-    v = stance.verification_matrix @ F.reshape(-1)
-    v[:6] -= stance.centroid_wrench
-    r0, r1, r2, r3, r4, r5 = v[:6].tolist()
-    force_res = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) / scale
-    moment_res = math.sqrt(r3 * r3 + r4 * r4 + r5 * r5) / (scale * max(stance.size, 1e-12))
-    zeta = v[6:].reshape(n, 3)
+    # components of every force (the stance's cached verification matrix); np.dot makes
+    # the BLAS product that @ makes, without the ufunc's dispatch (0.2 us of a few)
+    q = F.reshape(-1)
+    v = np.dot(stance.verification_matrix, q)
     if n <= SCALAR_CONTACTS:  # a few contacts: Python floats beat numpy's per-call cost
-        f = F.reshape(-1).tolist()
-        z = v[6:].tolist()
-        mags = [math.sqrt(f[k] * f[k] + f[k + 1] * f[k + 1] + f[k + 2] * f[k + 2])
-                for k in range(0, 3 * n, 3)]
+        sqrt = math.sqrt
+        p = v.tolist()
+        w0, w1, w2, w3, w4, w5 = stance.centroid_wrench.tolist()
+        r0, r1, r2, r3, r4, r5 = p[0] - w0, p[1] - w1, p[2] - w2, p[3] - w3, p[4] - w4, p[5] - w5
+        z = p[6:]
         normal = z[2::3]
         floor = LOADED_FRACTION * scale
-        ratios = [math.hypot(z[k], z[k + 1]) / z[k + 2] for k in range(0, 3 * n, 3)
-                  if z[k + 2] > floor]
+        hypot = math.hypot
+        mags: list[float] = []
+        ratios: list[float] = []
+        mag, ratio = mags.append, ratios.append
+        fi, zi = iter(q.tolist()), iter(z)
+        for a, b, c, x, y, w in zip(fi, fi, fi, zi, zi, zi, strict=True):
+            mag(sqrt(a * a + b * b + c * c))
+            if w > floor:
+                ratio(hypot(x, y) / w)
         eps = max(ratios) if ratios else None
         min_normal = min(normal)
         max_force, sum_force = max(mags), math.fsum(mags)
+        fric = friction.largest_violation(z, stance.mu_list)
+        limits = 0.0
+        if stance.has_limits:
+            bounds = stance.max_normal_forces.tolist()
+            limits = max(0.0, max([w - b for w, b in zip(normal, bounds, strict=True)]))
     else:
+        v[:6] -= stance.centroid_wrench
+        r0, r1, r2, r3, r4, r5 = v[:6].tolist()
+        zeta = v[6:].reshape(n, 3)
         fn = zeta[:, 2]
         mags_a = np.sqrt(np.einsum("ij,ij->i", F, F))
         ft = np.sqrt(zeta[:, 0] * zeta[:, 0] + zeta[:, 1] * zeta[:, 1])
@@ -109,13 +122,12 @@ def verify(
         eps = float((ft[loaded] / fn[loaded]).max()) if loaded.any() else None
         min_normal = float(fn.min())
         max_force, sum_force = float(mags_a.max()), math.fsum(mags_a.tolist())
-    if n <= SCALAR_CONTACTS:
-        fric = friction.largest_violation(z, stance.mu_list)
-    else:
         fric = float(friction.violation(zeta, stance.mus).max())
-    limits = 0.0
-    if stance.has_limits:
-        limits = max(0.0, float(np.max(zeta[:, 2] - stance.max_normal_forces)))
+        limits = 0.0
+        if stance.has_limits:
+            limits = max(0.0, float(np.max(zeta[:, 2] - stance.max_normal_forces)))
+    force_res = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) / scale
+    moment_res = math.sqrt(r3 * r3 + r4 * r4 + r5 * r5) / (scale * max(stance.size, 1e-12))
     lc = stance.linear_constraints
     linear = lc.violation(F) if lc is not None else 0.0
     viol = {"friction": fric, "normal_limits": limits, "linear_constraints": linear}

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from forcedist.errors import UnknownFrictionError
-from forcedist.model.friction import CONE, PYRAMID, Polyhedral, get_friction
+from forcedist.model.friction import CONE, PYRAMID, FrictionModel, Polyhedral, get_friction
 
 
 def test_names_and_the_pyramid_is_the_inscribed_four_facet_cone() -> None:
@@ -67,3 +67,23 @@ def test_ratio_measures() -> None:
     zeta = np.array([[3.0, 4.0, 10.0], [1.0, 0.0, 0.0]])
     np.testing.assert_allclose(CONE.ratio(zeta), [0.5, np.inf])
     np.testing.assert_allclose(PYRAMID.ratio(zeta)[0], 0.4)
+
+
+@pytest.mark.parametrize("model", [PYRAMID, CONE])
+def test_largest_violation_is_the_largest_of_violation(model: FrictionModel) -> None:
+    """The Python-float loops of the pyramid and the cone (verify's, for a few contacts)
+    against the array code: equal to the bit for the pyramid, to 1e-14 N for the cone
+    (math.hypot against numpy's norm); three components per coefficient or an error."""
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        n = int(rng.integers(1, 12))
+        zeta = rng.normal(0, 100.0, (n, 3)) + [0.0, 0.0, rng.uniform(-50, 200)]
+        mus = rng.uniform(0.1, 1.5, n)
+        expected = float(model.violation(zeta, mus).max())
+        got = model.largest_violation(zeta.reshape(-1).tolist(), mus.tolist())
+        if model is PYRAMID:
+            assert got == expected
+        else:
+            assert got == pytest.approx(expected, rel=1e-14, abs=1e-14)
+    with pytest.raises(ValueError, match="three per contact"):
+        model.largest_violation([1.0, 2.0, 3.0, 4.0], [0.5])

@@ -10,11 +10,15 @@ inside and outside friction, limits and linear constraints.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from forcedist.model.friction import get_friction
-from forcedist.model.metrics import compute_metrics, residuals
+from forcedist.model.friction import FrictionModel, get_friction
+from forcedist.model.metrics import LOADED_FRACTION, compute_metrics, residuals
 from forcedist.model.solution import SCALAR_CONTACTS, verify, violations
 from forcedist.model.stance import Contact, LinearConstraints, Stance
 
@@ -76,3 +80,64 @@ def test_a_balanced_force_set_inside_friction_is_verified() -> None:
     assert not ok and viol["friction"] == pytest.approx((200 - m * 250) / np.sqrt(1 + m * m))
     ok, viol, _ = verify(stance, forces, get_friction("cone"))
     assert viol["friction"] == pytest.approx((200 - 0.5 * 250) / np.sqrt(1.25))
+
+
+def _straightforward(stance: Stance, forces: np.ndarray, friction: FrictionModel
+                     ) -> tuple[bool, dict[str, float], dict[str, float | None]]:
+    """verify's quantities one numpy formula at a time, from the same product."""
+    F = forces
+    scale = stance.load_scale
+    v = stance.verification_matrix @ F.reshape(-1)
+    r = v[:6] - stance.centroid_wrench
+    zeta = v[6:].reshape(stance.n, 3)
+    mags = np.linalg.norm(F, axis=1)
+    fn, ft = zeta[:, 2], np.linalg.norm(zeta[:, :2], axis=1)
+    loaded = fn > LOADED_FRACTION * scale
+    force_res = float(np.linalg.norm(r[:3])) / scale
+    moment_res = float(np.linalg.norm(r[3:])) / (scale * max(stance.size, 1e-12))
+    metrics: dict[str, float | None] = {
+        "max_force": float(mags.max()), "sum_force": math.fsum(mags.tolist()),
+        "max_friction_ratio": float((ft[loaded] / fn[loaded]).max()) if loaded.any() else None,
+        "min_normal_force": float(fn.min()),
+        "force_residual": force_res, "moment_residual": moment_res,
+    }
+    lc = stance.linear_constraints
+    viol = {
+        "friction": float(friction.violation(zeta, stance.mus).max()),
+        "normal_limits": max(0.0, float((fn - stance.max_normal_forces).max())),
+        "linear_constraints": lc.violation(F) if lc is not None else 0.0,
+    }
+    ok = force_res <= 1e-6 and moment_res <= 1e-6 and max(viol.values()) <= 1e-6 * scale
+    return ok, viol, metrics
+
+
+@settings(derandomize=True, deadline=None, max_examples=300)
+@given(st.integers(2, SCALAR_CONTACTS + 8), st.integers(0, 2**32 - 1), st.booleans(),
+       st.booleans(), st.sampled_from(FRICTIONS))
+def test_verify_matches_the_straightforward_formulas(n: int, seed: int, limits: bool,
+                                                     balanced: bool, friction: str) -> None:
+    """Both sides of the switch to Python floats, forces inside and outside friction:
+    the metrics to 1e-14 relative, the violations to 1e-14 relative or 1e-14 of the
+    load (a violation near zero is a difference that cancels), the verdict alike."""
+    stance, forces = _stance(n, seed, limits)
+    rng = np.random.default_rng(seed)
+    if rng.random() < 0.5:  # pressed along the normals, mostly inside friction
+        forces = stance.normals * rng.uniform(0.0, 900.0, (n, 1)) + rng.normal(0, 20.0, (n, 3))
+    if rng.random() < 0.2:
+        forces[rng.integers(n)] = 0.0
+    if balanced:
+        stance = stance.with_wrench(np.concatenate(
+            [forces.sum(axis=0), np.cross(stance.positions, forces).sum(axis=0)]))
+    model = get_friction(friction)
+    ok, viol, metrics = verify(stance, forces, model)
+    ok_ref, viol_ref, metrics_ref = _straightforward(stance, forces, model)
+    assert list(metrics) == list(metrics_ref) and list(viol) == list(viol_ref)
+    for key, value in metrics_ref.items():
+        assert (metrics[key] is None) == (value is None), key
+        if value is not None:
+            assert type(metrics[key]) is float
+            assert metrics[key] == pytest.approx(value, rel=1e-14, abs=0.0), key
+    for key, value in viol_ref.items():
+        assert type(viol[key]) is float
+        assert viol[key] == pytest.approx(value, rel=1e-14, abs=1e-14 * stance.load_scale), key
+    assert ok == ok_ref

@@ -113,36 +113,52 @@ def numbers(value: Any, shape: Sequence[int | str], what: str, kind: str | None,
     StanceError
         Non-finite entries, or an entry beyond the limit.
     """
-    expected = _shape_text(shape)
     if isinstance(value, np.ndarray) and value.dtype.kind not in "fiuO":
-        raise StanceFormatError(f"{what} must be numbers of shape {expected}, "
+        raise StanceFormatError(f"{what} must be numbers of shape {_shape_text(shape)}, "
                                 f"got an array of {value.dtype}", contact)
     if not isinstance(value, (list, tuple, np.ndarray)):
-        raise StanceFormatError(f"{what} must be a list of numbers of shape {expected}, "
-                                f"got {_short(value)}", contact)
-    bad = _bad_leaf(value, len(shape))
+        raise StanceFormatError(f"{what} must be a list of numbers of shape "
+                                f"{_shape_text(shape)}, got {_short(value)}", contact)
+    # an array of numbers has no leaf to look at (the walk would return at once)
+    numeric = isinstance(value, np.ndarray) and value.dtype.kind in "fiu"
+    bad = None if numeric else _bad_leaf(value, len(shape))
     if bad is not None and bad[0] == "type":
-        raise StanceFormatError(f"{what} must be numbers of shape {expected} (JSON numbers: "
-                                f"not strings, booleans or null), got {_short(bad[1])}", contact)
+        raise StanceFormatError(f"{what} must be numbers of shape {_shape_text(shape)} (JSON "
+                                f"numbers: not strings, booleans or null), got "
+                                f"{_short(bad[1])}", contact)
     if bad is not None:
-        raise StanceFormatError(f"{what} must have shape {expected}, it nests deeper", contact)
+        raise StanceFormatError(f"{what} must have shape {_shape_text(shape)}, it nests deeper",
+                                contact)
     try:
         a = np.array(value, dtype=float)
     except (TypeError, ValueError, OverflowError) as exn:
         reason = "out of range" if isinstance(exn, OverflowError) else "a ragged list"
-        raise StanceFormatError(f"{what} must be numbers of shape {expected}, got {reason}",
-                                contact) from exn
-    if a.ndim != len(shape) or any(isinstance(s, int) and s != n
-                                   for s, n in zip(shape, a.shape, strict=True)):
-        raise StanceFormatError(f"{what} must have shape {expected}, got {a.shape}", contact)
-    if not np.all(np.isfinite(a)):
-        raise StanceError(f"{what} has non-finite values", contact)
-    if kind is not None and a.size and float(np.abs(a).max()) > LIMITS[kind][0]:
-        raise StanceError(f"{what} has a value of magnitude {_beyond(np.abs(a).max(), kind)}, "
-                          f"beyond the limit {_limit(kind)} (docs/stance-format.md, Limits)",
-                          contact)
+        raise StanceFormatError(f"{what} must be numbers of shape {_shape_text(shape)}, "
+                                f"got {reason}", contact) from exn
+    if not _fits(a.shape, shape):
+        raise StanceFormatError(f"{what} must have shape {_shape_text(shape)}, got {a.shape}",
+                                contact)
+    if a.size:
+        # the largest magnitude is NaN or infinite exactly when an entry is
+        top = float(np.maximum.reduce(np.abs(a), axis=None))
+        if not math.isfinite(top):
+            raise StanceError(f"{what} has non-finite values", contact)
+        if kind is not None and top > LIMITS[kind][0]:
+            raise StanceError(f"{what} has a value of magnitude {_beyond(top, kind)}, "
+                              f"beyond the limit {_limit(kind)} (docs/stance-format.md, Limits)",
+                              contact)
     a.setflags(write=False)
     return a
+
+
+def _fits(dims: tuple[int, ...], shape: Sequence[int | str]) -> bool:
+    """Whether an array's shape is ``shape`` (a name in it matches any length)."""
+    if len(dims) != len(shape):
+        return False
+    for s, d in zip(shape, dims, strict=True):
+        if s != d and isinstance(s, int):
+            return False
+    return True
 
 
 def number(value: Any, what: str, kind: str, contact: int | None = None, *,

@@ -22,6 +22,7 @@ from forcedist.errors import StanceError, StanceFormatError
 from forcedist.model.body import RigidBody
 from forcedist.model.frames import foot_axes
 from forcedist.model.limits import (
+    LIMITS,
     MAX_CONSTRAINT_ROWS,
     MAX_CONTACTS,
     MAX_FILE_BYTES,
@@ -69,6 +70,19 @@ class _cached_property(Generic[_T]):
         return value
 
 
+#: The coincidence test runs contact by contact only for two contacts closer than this
+#: many times its tolerance (far above the rounding that separates the two distances).
+_COINCIDENT_MARGIN = 1.5
+
+
+def _closest_squared(pos: NDArray[np.float64]) -> float:
+    """The smallest squared distance between two of the positions (n, 3), n >= 2."""
+    d = pos[:, None, :] - pos[None, :, :]
+    sq = np.add.reduce(d * d, 2)
+    sq.reshape(-1)[:: len(pos) + 1] = np.inf  # not a contact and itself
+    return float(np.minimum.reduce(sq, None))
+
+
 _CONTACT_KEYS = {"name", "position", "normal", "mu", "max_normal_force"}
 _STANCE_KEYS = {"contacts", "mu", "wrench", "body", "linear_constraints"}
 
@@ -103,7 +117,10 @@ class Contact:
         object.__setattr__(self, "name", contact_name(name))
         object.__setattr__(self, "position", numbers(self.position, (3,), "position", "length"))
         object.__setattr__(self, "normal", numbers(self.normal, (3,), "normal", "normal"))
-        if np.linalg.norm(self.normal) < MIN_NORMAL_LENGTH:
+        x, y, z = self.normal.tolist()
+        # numpy's norm decides, asked only when the length is near the bound or below it
+        if (x * x + y * y + z * z < (2 * MIN_NORMAL_LENGTH) ** 2
+                and np.linalg.norm(self.normal) < MIN_NORMAL_LENGTH):
             raise StanceError(f"normal is zero (length below {MIN_NORMAL_LENGTH:g}); "
                               "give the outward terrain normal")
         if self.mu is not None:
@@ -111,6 +128,19 @@ class Contact:
         if self.max_normal_force is not None:
             object.__setattr__(self, "max_normal_force",
                                number(self.max_normal_force, "max_normal_force", "force"))
+
+    @classmethod
+    def _checked(cls, name: Any, position: NDArray[np.float64], normal: NDArray[np.float64],
+                 mu: float | None) -> Contact:
+        """A contact whose position and normal the caller checked as :meth:`__post_init__`
+        does (read-only float arrays (3,), within their limits, the normal not zero); the
+        name and mu are checked here, as there."""
+        contact = cls.__new__(cls)
+        contact.__dict__.update(
+            name=contact_name(name if isinstance(name, str) else str(name)),
+            position=position, normal=normal,
+            mu=None if mu is None else number(mu, "mu", "mu"), max_normal_force=None)
+        return contact
 
     @property
     def unit_normal(self) -> NDArray[np.float64]:
@@ -211,6 +241,43 @@ def _verification_layout(n: int) -> tuple[NDArray[np.float64], NDArray[np.intp]]
     return _VERIFICATION_LAYOUT.setdefault(n, (template, blocks))
 
 
+def _within(a: NDArray[np.float64], kind: str) -> bool:
+    """Whether every entry of ``a`` is finite and within ``LIMITS[kind]``."""
+    if not a.size:
+        return True
+    top = float(np.maximum.reduce(np.abs(a), axis=None))
+    return math.isfinite(top) and top <= LIMITS[kind][0]
+
+
+def _array_contacts(names: list[Any], pos: NDArray[np.float64], nor: NDArray[np.float64],
+                    mus: NDArray[np.float64] | None) -> list[Contact]:
+    """The contacts of :meth:`Stance.from_arrays`: those of ``Contact(name, p, q[, mu])``
+    row by row, their numbers checked once for all rows.
+
+    When a number fails, the contacts are made one by one as before, so that the
+    first failing contact raises its own error; the names and coefficients are
+    checked contact by contact either way, in the same order.
+    """
+    # the normals' lengths far from the zero bound, else Contact's own check decides
+    checked = (_within(pos, "length") and _within(nor, "normal")
+               and (not len(nor) or float(np.minimum.reduce(np.einsum("ij,ij->i", nor, nor)))
+                    >= (2 * MIN_NORMAL_LENGTH) ** 2))
+    if not checked:
+        if mus is None:
+            return [Contact(nm, p, q) for nm, p, q in zip(names, pos, nor, strict=True)]
+        return [Contact(nm, p, q, float(m))
+                for nm, p, q, m in zip(names, pos, nor, mus, strict=True)]
+    # one read-only copy of each array; a contact's position and normal are its rows
+    pos, nor = np.array(pos), np.array(nor)
+    pos.setflags(write=False)
+    nor.setflags(write=False)
+    if mus is None:
+        return [Contact._checked(nm, p, q, None)
+                for nm, p, q in zip(names, pos, nor, strict=True)]
+    return [Contact._checked(nm, p, q, float(m))
+            for nm, p, q, m in zip(names, pos, nor, mus, strict=True)]
+
+
 class _LazyContacts(Sequence["Contact"]):
     """The contacts of a :meth:`Stance.trusted` stance, made from its arrays when asked for."""
 
@@ -287,8 +354,11 @@ class Stance:
             object.__setattr__(self, "wrench", self.body.wrench())
         what = "wrench (from body)" if self.body is not None else "wrench"
         wrench = numbers(self.wrench, (6,), what, None)
-        numbers(wrench[:3], (3,), f"{what}: the force part", "force")
-        numbers(wrench[3:], (3,), f"{what}: the moment part", "moment")
+        f0, f1, f2, m0, m1, m2 = wrench.tolist()  # finite: only the magnitudes to check
+        if max(abs(f0), abs(f1), abs(f2)) > LIMITS["force"][0]:
+            numbers(wrench[:3], (3,), f"{what}: the force part", "force")  # raises
+        if max(abs(m0), abs(m1), abs(m2)) > LIMITS["moment"][0]:
+            numbers(wrench[3:], (3,), f"{what}: the moment part", "moment")  # raises
         object.__setattr__(self, "wrench", wrench)
         pos = np.array([c.position for c in contacts])
         pos.setflags(write=False)
@@ -304,12 +374,16 @@ class Stance:
         limits = [c.max_normal_force for c in contacts]
         d["has_limits"] = any(v is not None for v in limits)
         d["max_normal_forces"] = np.array([np.inf if v is None else v for v in limits])
-        tol = COINCIDENT_TOL * max(1.0, float(np.ptp(pos, axis=0).max()))
-        for i in range(len(contacts)):
-            d = np.linalg.norm(pos[i + 1 :] - pos[i], axis=1)
-            if d.size and d.min() < tol:
-                j = i + 1 + int(np.argmin(d))
-                raise StanceError(f"coincides with contact {j} ({contacts[j].name})", i)
+        # np.ptp(pos, axis=0).max() (the same two reductions)
+        extent = np.maximum.reduce(pos, 0) - np.minimum.reduce(pos, 0)
+        tol = COINCIDENT_TOL * max(1.0, float(np.maximum.reduce(extent)))
+        if _closest_squared(pos) < (_COINCIDENT_MARGIN * tol) ** 2:
+            # two contacts within about tol: the exact test, contact by contact, decides
+            for i in range(len(contacts)):
+                dist = np.linalg.norm(pos[i + 1 :] - pos[i], axis=1)
+                if dist.size and dist.min() < tol:
+                    j = i + 1 + int(np.argmin(dist))
+                    raise StanceError(f"coincides with contact {j} ({contacts[j].name})", i)
         lc = self.linear_constraints
         if lc is not None and lc.A.shape[1] != 3 * len(contacts):
             raise StanceFormatError(
@@ -487,15 +561,13 @@ class Stance:
             )
         names = list(names) if names is not None else [f"c{i}" for i in range(len(pos))]
         if np.ndim(mu) == 0:
-            contacts = [Contact(nm, p, q) for nm, p, q in zip(names, pos, nor, strict=True)]
+            contacts = _array_contacts(names, pos, nor, None)
             return cls(tuple(contacts), wrench=np.asarray(wrench, dtype=float),
                        mu=float(np.asarray(mu)))
         mus = np.asarray(mu, dtype=float)
         if mus.shape != (len(pos),):
             raise StanceFormatError(f"mu must be a scalar or ({len(pos)},), got {mus.shape}")
-        contacts = [
-            Contact(nm, p, q, float(m)) for nm, p, q, m in zip(names, pos, nor, mus, strict=True)
-        ]
+        contacts = _array_contacts(names, pos, nor, mus)
         return cls(tuple(contacts), wrench=np.asarray(wrench, dtype=float))
 
     def with_wrench(self, wrench: ArrayLike) -> Stance:

@@ -4,15 +4,19 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
+from hypothesis import strategies as st
 from stances import stances
 
 from forcedist import Stance
 from forcedist.errors import InputError, StanceError, StanceFormatError
+from forcedist.model.limits import MIN_NORMAL_LENGTH
+from forcedist.model.stance import COINCIDENT_TOL, Contact
 
 EXAMPLE = Path(__file__).parents[2] / "forcedist" / "data" / "asv-uneven.json"
 
@@ -141,3 +145,118 @@ def test_json_round_trip_is_exact(stance: Stance) -> None:
     assert again.to_json() == text
     np.testing.assert_array_equal(again.wrench, stance.wrench)
     np.testing.assert_array_equal(again.positions, stance.positions)
+
+
+def _outcome(make: Callable[[], Stance]) -> tuple[object, ...]:
+    """What making a stance gives: its error (type, message, contact) or its contents."""
+    try:
+        s = make()
+    except (ValueError, TypeError) as exn:
+        return type(exn).__name__, str(exn), getattr(exn, "contact", None)
+    assert all(not c.position.flags.writeable and not c.normal.flags.writeable
+               for c in s.contacts)
+    assert all(type(c.name) is str and (c.mu is None or type(c.mu) is float)
+               for c in s.contacts)
+    return ("ok", s.to_json(), s.positions.tolist(), s.normals.tolist(), s.mus.tolist())
+
+
+_DEFECTS = ["none", "nan position", "inf normal", "far position", "long normal", "zero normal",
+            "short normal", "bad name", "repeated name", "names short", "bad mu", "big force",
+            "big moment", "coincident", "integer names", "normal along y"]
+
+
+@settings(derandomize=True, deadline=None, max_examples=300)
+@given(st.integers(2, 20), st.integers(0, 2**32 - 1), st.sampled_from(_DEFECTS), st.booleans())
+def test_from_arrays_is_the_contact_by_contact_construction(n: int, seed: int, defect: str,
+                                                            scalar_mu: bool) -> None:
+    """from_arrays checks the numbers of all contacts at once: it must give what making
+    the contacts one by one gives, the same stance or the same first error."""
+    rng = np.random.default_rng(seed)
+    pos = rng.normal(0, 1, (n, 3)) * 10 ** rng.uniform(-2, 2)
+    nor = np.column_stack([rng.normal(0, 0.3, (n, 2)), np.ones(n)])
+    wrench = rng.normal(0, 100, 6)
+    names: list = [f"c{i}" for i in range(n)]
+    mu: float | np.ndarray = 0.5 if scalar_mu else rng.uniform(0.2, 1.0, n)
+    i = int(rng.integers(n))
+    if defect == "nan position":
+        pos[i, rng.integers(3)] = np.nan
+    elif defect == "inf normal":
+        nor[i, rng.integers(3)] = -np.inf
+    elif defect == "far position":
+        pos[i, rng.integers(3)] = rng.choice([1e6, 1.0000001e6])
+    elif defect == "long normal":
+        nor[i] = [0.0, 0.0, rng.choice([1e6, 1.01e6])]
+    elif defect == "zero normal":
+        nor[i] = 0.0
+    elif defect == "short normal":
+        nor[i] = [0.0, 0.0, rng.choice([1e-300, 0.99e-12, 1e-12, 1.01e-12, 2e-12, 2.01e-12])]
+    elif defect == "bad name":
+        names[i] = rng.choice(["", "x" * 65, "a\nb"])
+    elif defect == "repeated name":
+        names[i] = names[(i + 1) % n]
+    elif defect == "names short":
+        names = names[:-1]
+    elif defect == "bad mu":
+        bad = float(rng.choice([0.0, -1.0, np.nan, 101.0]))
+        if scalar_mu:
+            mu = bad
+        else:
+            assert isinstance(mu, np.ndarray)
+            mu[i] = bad
+    elif defect == "big force":
+        wrench[rng.integers(3)] = rng.choice([1e9, 1.0000001e9])
+    elif defect == "big moment":
+        wrench[3 + rng.integers(3)] = rng.choice([1e15, 2e15])
+    elif defect == "coincident":
+        scale = max(1.0, float(np.ptp(pos, axis=0).max()))
+        pos[(i + 1) % n] = pos[i] + [rng.choice([0.0, 0.999, 1.001, 1.6]) * 1e-9 * scale, 0, 0]
+    elif defect == "integer names":
+        names = list(range(n))
+    elif defect == "normal along y":
+        nor[i] = [0.0, -1.0, 0.0]
+
+    def one_by_one() -> Stance:
+        if isinstance(mu, np.ndarray):
+            contacts = [Contact(nm, p, q, float(m))
+                        for nm, p, q, m in zip(names, pos, nor, mu, strict=True)]
+            return Stance(tuple(contacts), wrench=wrench)
+        contacts = [Contact(nm, p, q) for nm, p, q in zip(names, pos, nor, strict=True)]
+        return Stance(tuple(contacts), wrench=wrench, mu=mu)
+
+    expected = _outcome(one_by_one)
+    assert _outcome(lambda: Stance.from_arrays(pos, nor, mu, wrench, names)) == expected
+    if defect == "none":
+        assert expected[0] == "ok"
+
+
+@pytest.mark.parametrize("factor", [0.0, 0.5, 0.999, 1.0, 1.001, 1.2, 1.5, 1.6, 3.0])
+def test_coincident_contacts_at_the_tolerance(factor: float) -> None:
+    """Contacts within COINCIDENT_TOL of the stance's extent coincide, decided (near the
+    tolerance) by the distance contact by contact; far beyond it, one test of all pairs."""
+    rng = np.random.default_rng(int(factor * 1000))
+    pos = rng.normal(0, 3.0, (6, 3))
+    tol = COINCIDENT_TOL * max(1.0, float(np.ptp(pos, axis=0).max()))
+    pos[4] = pos[1] + [0.0, factor * tol, 0.0]
+    tol = COINCIDENT_TOL * max(1.0, float(np.ptp(pos, axis=0).max()))
+    close = [(i, j) for i in range(6) for j in range(i + 1, 6)
+             if np.linalg.norm(pos[j] - pos[i]) < tol]
+    make = lambda: Stance.from_arrays(pos, [[0, 0, 1]] * 6, 0.5, [0, 0, 10, 0, 0, 0])  # noqa: E731
+    if not close:
+        make()
+        return
+    i, j = close[0]
+    with pytest.raises(StanceError, match=f"contact {i}: coincides with contact {j} "
+                                          rf"\(c{j}\)") as info:
+        make()
+    assert info.value.contact == i
+
+
+@pytest.mark.parametrize("length", [0.0, 1e-300, 0.5e-12, 0.999e-12, 1e-12, 1.001e-12,
+                                    1.999e-12, 2e-12, 2.001e-12, 1.0])
+def test_normal_lengths_at_the_bound(length: float) -> None:
+    normal = np.array([0.6, 0.0, 0.8]) * length
+    if np.linalg.norm(normal) < MIN_NORMAL_LENGTH:
+        with pytest.raises(StanceError, match="normal is zero"):
+            Contact("a", [0, 0, 0], normal)
+    else:
+        assert Contact("a", [0, 0, 0], normal).normal.tolist() == normal.tolist()

@@ -452,9 +452,7 @@ class Stance:
     @_cached_property
     def size(self) -> float:
         """Length scale: the largest distance of a contact from the centroid (m)."""
-        # squares summed as numpy's einsum sums three on SIMD machines, x² + z² first
-        # (the value of sqrt(max(einsum("ij,ij->i", arms, arms))) there, to the bit)
-        return math.sqrt(max([x * x + z * z + y * y for x, y, z in self.arms.tolist()]))
+        return math.sqrt(max([x * x + y * y + z * z for x, y, z in self.arms.tolist()]))
 
     @property
     def load(self) -> float:

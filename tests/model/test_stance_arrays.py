@@ -10,8 +10,8 @@ switch), with normals along ŷ (the frames' fallback) and zero coordinates:
 * bit for bit (the same floating point operations in the same order): centroid,
   arms, moment rows, verification matrix, centroid wrench, the friction
   coefficients and the foot axes (Python floats against the array code);
-* the stance size to 1e-15 relative: it sums x² + z² + y² in the order numpy's
-  einsum sums three squares on SIMD builds (equal to the bit there, an ulp elsewhere);
+* the stance size to 1e-15 relative (Python floats sum the three squares in their
+  own order, numpy's einsum in its own);
 * the foot axes against the cross products of :func:`foot_frames` to 1e-15.
 """
 

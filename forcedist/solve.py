@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from forcedist.errors import InputError, SolverError, StanceError
 from forcedist.formulations.base import (
@@ -23,7 +24,7 @@ from forcedist.formulations.base import (
     Result,
     get_formulation,
 )
-from forcedist.model.batch import Solutions
+from forcedist.model.batch import ExtrasColumns, Solutions
 from forcedist.model.friction import FrictionModel, get_friction
 from forcedist.model.metrics import METRIC_NAMES
 from forcedist.model.solution import DEFAULT_TOLERANCES, Solution, Tolerances, verify
@@ -31,6 +32,9 @@ from forcedist.model.stance import Stance
 from forcedist.model.stance_batch import StanceBatch, verify_batch
 
 log = logging.getLogger(__name__)
+
+#: The violations every verified answer reports (:func:`forcedist.model.solution.verify`).
+VIOLATION_NAMES = ("friction", "normal_limits", "linear_constraints")
 
 
 def solve(
@@ -134,9 +138,9 @@ def solve_many(
     formulation.check_options(options)
     tol = tolerances or DEFAULT_TOLERANCES
     if isinstance(stances, StanceBatch):
-        groups: list[tuple[list[int], StanceBatch | list[Stance]]] = [
-            (list(range(len(stances))), stances)]
-        counts = [stances.n] * len(stances)
+        groups: list[tuple[NDArray[np.int64], StanceBatch | list[Stance]]] = [
+            (np.arange(len(stances)), stances)]
+        counts = np.full(len(stances), stances.n, dtype=np.int64)
     else:
         stances = list(stances)
         for i, stance in enumerate(stances):
@@ -148,21 +152,21 @@ def solve_many(
             plain = not stance.has_limits and stance.linear_constraints is None
             keyed.setdefault((stance.n, plain), []).append(i)
         groups = []
-        for (_, plain), idx in keyed.items():
-            members = [stances[i] for i in idx]
-            groups.append((idx, StanceBatch.from_stances(members) if plain else members))
-        counts = [s.n for s in stances]
+        for (_, plain), rows in keyed.items():
+            members = [stances[i] for i in rows]
+            groups.append((np.asarray(rows, dtype=np.int64),
+                           StanceBatch.from_stances(members) if plain else members))
+        counts = np.asarray([s.n for s in stances], dtype=np.int64)
     out = _Collector(formulation.name, model.name, counts)
     for idx, group in groups:
-        result = None
+        done = 0
         if isinstance(group, StanceBatch):
-            result = formulation.solve_batch(group, model, solver, **options)
-        if result is not None and isinstance(group, StanceBatch):
-            out.take_batch(idx, group, formulation, model, result, tol)
-            continue
-        members = [group.stance(i) for i in range(len(group))] if isinstance(
+            done = _solve_group(out, idx, group, formulation, model, solver, tol, options)
+            if done == len(group):
+                continue
+        members = [group.stance(i) for i in range(done, len(group))] if isinstance(
             group, StanceBatch) else group
-        for i, stance in zip(idx, members, strict=True):
+        for i, stance in zip(idx[done:].tolist(), members, strict=True):
             try:
                 out.take(i, solve(stance, method, friction=model, solver=solver,
                                   tolerances=tol, **options))
@@ -171,101 +175,196 @@ def solve_many(
     return out.solutions()
 
 
-class _Collector:
-    """The arrays of a :class:`Solutions`, filled group by group."""
+#: Contacts per slice of a closed form's batched solve (4096 six-contact stances).  A
+#: slice's working arrays, some forty of (n, stances), stay in the core's cache and are
+#: reused from one slice to the next, where a whole batch's would be fresh memory, page by
+#: page.  Measured on 10^5 six-contact stances: slices of 3072 to 8192 stances equally
+#: fast (within the machine's noise), all about twice as fast as the whole batch at once.
+CLOSED_FORM_SLICE = 24_576
 
-    def __init__(self, method: str, friction: str, counts: list[int]) -> None:
+
+def _solve_group(out: _Collector, idx: NDArray[np.int64], group: StanceBatch,
+                 formulation: Formulation, model: FrictionModel, solver: str | None,
+                 tol: Tolerances, options: dict[str, Any]) -> int:
+    """Solve a batch by the formulation's batched form into ``out``: how many stances it took
+    (from the first; 0 when the formulation has no batched form for these options).
+
+    Closed forms go slice by slice (:data:`CLOSED_FORM_SLICE` contacts), each stance's
+    answer independent of the others; optimisers get the whole batch (consecutive stances
+    share working sets).
+    """
+    count = len(group)
+    step = max(count if formulation.optimiser else CLOSED_FORM_SLICE // group.n, 1)
+    for start in range(0, count, step):
+        stop = min(start + step, count)
+        part = group if stop - start == count else group._rows(start, stop)
+        result = formulation.solve_batch(part, model, solver, **options)
+        if result is None:
+            return start
+        # a group's indices increase: one that has every row is the whole output, in order
+        rows = slice(start, stop) if len(idx) == len(out.n) else idx[start:stop]
+        out.take_batch(rows, part, formulation, model, result, tol)
+    return count
+
+
+class _Collector:
+    """The arrays of a :class:`Solutions`, filled group by group (a batch slice by slice).
+
+    Every row is written once, by :meth:`take`, :meth:`fail` or :meth:`take_batch`, each
+    writing the whole row of every array allocated empty here (status, forces,
+    objective, metrics, violations): the output is not filled twice.
+    """
+
+    def __init__(self, method: str, friction: str, counts: NDArray[np.int64]) -> None:
         self.method, self.friction = method, friction
         N = len(counts)
-        self.n = np.asarray(counts, dtype=np.int64)
-        self.status = np.full(N, "error", dtype=STATUS_DTYPE)
-        self.forces = np.full((N, int(self.n.max(initial=0)), 3), np.nan)
-        self.objective = np.full(N, np.nan)
+        self.n = counts
+        self.status = np.empty(N, dtype=STATUS_DTYPE)
+        self.forces = np.empty((N, int(self.n.max(initial=0)), 3))
+        self.objective = np.empty(N)
         self.verified = np.zeros(N, dtype=bool)
-        self.solver = np.full(N, "", dtype=ROUTE_DTYPE)
+        self.solver = np.zeros(N, dtype=ROUTE_DTYPE)  # "" everywhere
         self.solve_time = np.zeros(N)
         self.build_time = np.zeros(N)
-        self.metrics = {k: np.full(N, np.nan) for k in METRIC_NAMES}
-        self.violations = {k: np.full(N, np.nan)
-                           for k in ("friction", "normal_limits", "linear_constraints")}
+        self.metrics = {k: np.empty(N) for k in METRIC_NAMES}
+        self.violations = {k: np.empty(N) for k in VIOLATION_NAMES}
         self.extras: Sequence[dict[str, Any] | None] = [None] * N
         self.messages: list[str | None] = [None] * N
+        #: Lazy extras of consecutive slices covering the batch from row 0, in order.
+        self.columns: list[ExtrasColumns] = []
+        self.covered = 0
 
     def take(self, i: int, sol: Solution) -> None:
-        if not isinstance(self.extras, list):
-            self.extras = list(self.extras)
+        extras = self._extras_list()
         self.status[i] = sol.status
+        self.forces[i] = np.nan
         if sol.forces is not None:
             self.forces[i, : len(sol.forces)] = sol.forces
         self.objective[i] = np.nan if sol.objective is None else sol.objective
         self.verified[i] = sol.verified
         self.solver[i] = sol.solver or ""
         self.solve_time[i], self.build_time[i] = sol.solve_time_s, sol.build_time_s
-        for k, v in sol.metrics.items():
-            self.metrics[k][i] = np.nan if v is None else v
-        for k, v in sol.violations.items():
-            self.violations[k][i] = v
-        self.extras[i], self.messages[i] = sol.extras, sol.message  # type: ignore[index]
+        for k, values in self.metrics.items():
+            v = sol.metrics.get(k)
+            values[i] = np.nan if v is None else v
+        for k, values in self.violations.items():
+            values[i] = sol.violations.get(k, np.nan)
+        extras[i], self.messages[i] = sol.extras, sol.message
 
     def fail(self, i: int, message: str) -> None:
         self.status[i], self.messages[i] = "error", message
+        self.forces[i] = self.objective[i] = np.nan
+        for values in (*self.metrics.values(), *self.violations.values()):
+            values[i] = np.nan
 
-    def take_batch(self, idx: list[int], batch: StanceBatch, formulation: Formulation,
-                   friction: FrictionModel, result: BatchResult, tol: Tolerances) -> None:
-        rows = np.asarray(idx)
-        status = result.status.astype(STATUS_DTYPE)
-        has = (status == "optimal") | (status == "inaccurate")
-        forces = result.forces
-        forces_c = result.forces_c
+    def _extras_list(self) -> list[dict[str, Any] | None]:
+        if not isinstance(self.extras, list):
+            self.extras = list(self.extras)
+        return self.extras
+
+    def take_batch(self, rows: slice | NDArray[np.int64], batch: StanceBatch,
+                   formulation: Formulation, friction: FrictionModel, result: BatchResult,
+                   tol: Tolerances) -> None:
+        """Verify a batch's result (:func:`verify_batch`) and file it at ``rows``.
+
+        ``rows`` is a slice when the batch is consecutive rows of the output (a slice of
+        a :class:`StanceBatch`), else the rows' indices.
+        """
+        count = len(batch)
+        status = result.status.astype(STATUS_DTYPE, copy=False)
+        has = status == "optimal"
+        if not has.all():
+            has |= status == "inaccurate"
+        forces, forces_c = result.forces, result.forces_c
         if not has.all():
             forces[~has] = np.nan
-            forces_c = None
-        bad = has & np.isnan(forces.reshape(len(status), -1).sum(axis=1))
+            if forces_c is not None:
+                forces_c[:, :, ~has] = np.nan
+        total = (forces_c.reshape(-1, count).sum(axis=0) if forces_c is not None
+                 else forces.reshape(count, -1).sum(axis=1))
+        bad = has & np.isnan(total)
+        messages = result.messages
         if bad.any():
             forces[bad] = np.nan
+            if forces_c is not None:
+                forces_c[:, :, bad] = np.nan
             status[bad] = "error"
             has &= ~bad
-            forces_c = None
+            messages = list(messages)
+            for j in np.flatnonzero(bad):
+                messages[j] = "the method returned non-finite forces"
         verified, violations, metrics = verify_batch(batch, forces, friction, tol, forces_c)
-        messages = list(result.messages)
-        for j in np.flatnonzero(bad):
-            messages[j] = "the method returned non-finite forces"
         if formulation.optimiser:
             demoted = (status == "optimal") & ~verified
-            status[demoted] = "inaccurate"
-            for j in np.flatnonzero(demoted):
-                messages[j] = messages[j] or "the solver's answer fails forcedist's checks"
+            if demoted.any():
+                status[demoted] = "inaccurate"
+                messages = list(messages)
+                for j in np.flatnonzero(demoted):
+                    messages[j] = messages[j] or "the solver's answer fails forcedist's checks"
         n = batch.n
-        objective = np.where(has, result.objective, np.nan)
-        solver = result.solver if formulation.optimiser else np.full(len(rows), "", ROUTE_DTYPE)
-        if len(rows) == len(self.extras) and n == self.forces.shape[1]:
+        objective = result.objective if has.all() else np.where(has, result.objective, np.nan)
+        if (isinstance(rows, slice) and rows.start == 0 and rows.stop == len(self.n)
+                and n == self.forces.shape[1]):
             # the whole batch in one group, in order: adopt the arrays
-            self.status, self.forces, self.objective = status, forces, objective
-            self.verified, self.solver = verified, solver.astype(ROUTE_DTYPE)
+            self.status, self.objective = status, objective
+            self.forces = np.ascontiguousarray(forces)
+            self.verified = verified
+            if formulation.optimiser:
+                self.solver = result.solver.astype(ROUTE_DTYPE)
             self.solve_time, self.build_time = result.solve_time_s, result.build_time_s
             self.metrics, self.violations = metrics, violations
-            self.extras, self.messages = result.extras, messages  # (extras may be lazy)
+            self.extras, self.messages = result.extras, list(messages)  # (extras may be lazy)
             return
         self.status[rows] = status
         self.forces[rows, :n] = forces
+        if n < self.forces.shape[1]:
+            self.forces[rows, n:] = np.nan
         self.objective[rows] = objective
         self.verified[rows] = verified
-        self.solver[rows] = solver
+        if formulation.optimiser:
+            self.solver[rows] = result.solver
         self.solve_time[rows], self.build_time[rows] = result.solve_time_s, result.build_time_s
-        for k, v in metrics.items():
-            self.metrics[k][rows] = v
-        for k, v in violations.items():
-            self.violations[k][rows] = v
-        extras = self.extras if isinstance(self.extras, list) else list(self.extras)
-        for at, row in enumerate(idx):
-            extras[row], self.messages[row] = result.extras[at], messages[at]
-        self.extras = extras
+        for k, values in self.metrics.items():
+            values[rows] = metrics[k]
+        for k, values in self.violations.items():
+            values[rows] = violations[k]
+        extras = result.extras
+        if isinstance(rows, slice):
+            if rows.start == self.covered and isinstance(extras, ExtrasColumns):
+                self.columns.append(extras)  # kept lazy: joined by solutions()
+                self.covered = rows.stop
+            else:
+                self._extras_list()[rows] = list(extras)
+            self.messages[rows] = list(messages)
+            return
+        listed = self._extras_list()
+        for at, row in enumerate(rows.tolist()):
+            listed[row], self.messages[row] = extras[at], messages[at]
 
     def solutions(self) -> Solutions:
+        extras = self.extras
+        if self.columns:
+            joined = _join_columns(self.columns)
+            if self.covered == len(self.n):
+                extras = joined
+            else:
+                extras = list(extras)
+                extras[: self.covered] = list(joined)
         return Solutions(self.method, self.friction, self.status, self.n,
                          self.forces, self.objective, self.verified, self.metrics,
                          self.solver, self.solve_time, self.build_time,
-                         self.violations, self.extras, self.messages)
+                         self.violations, extras, self.messages)
+
+
+def _join_columns(parts: list[ExtrasColumns]) -> Sequence[dict[str, Any] | None]:
+    """Consecutive slices' lazy extras as one sequence (still lazy when their names agree)."""
+    if len(parts) == 1:
+        return parts[0]
+    keys = parts[0].columns.keys()
+    if all(p.columns.keys() == keys for p in parts):
+        return ExtrasColumns({k: np.concatenate([p.columns[k] for p in parts]) for k in keys},
+                             np.concatenate([p.valid for p in parts]))
+    return [e for p in parts for e in p]
 
 
 def failed_checks(stance: Stance, violations: dict[str, float],

@@ -7,7 +7,7 @@ import pytest
 from stances import hexapod
 
 import forcedist
-from forcedist.errors import InputError, UnknownMethodError
+from forcedist.errors import InputError, StanceError, UnknownMethodError
 
 BATCH = [hexapod(seed=s, n=n) for s, n in ((0, 6), (1, 5), (2, 4), (3, 6), (4, 5))]
 
@@ -98,3 +98,117 @@ def test_stance_batch_from_arrays_and_bad_rows() -> None:
         bad[0, 1] = bad[0, 0]
         forcedist.StanceBatch.from_arrays(bad, np.stack([base.normals] * 3), 0.4,
                                           np.stack([base.wrench] * 3))
+
+
+def _random_stances(count: int, seed: int) -> list[forcedist.Stance]:
+    """Random stances of 3 to 6 contacts in one list: tilted normals (one along y now and
+    then, the foot frame's special case), a friction coefficient per contact, loads with
+    sideways force and moment; every fifth collinear (feet on a line) or with no force part
+    (a pure moment), which the planar methods refuse."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(count):
+        n = int(rng.integers(3, 7))
+        angles = 2 * np.pi * np.arange(n) / n + rng.uniform(-0.4, 0.4, n)
+        radius = rng.uniform(0.4, 2.0, n)
+        pos = np.column_stack([radius * np.cos(angles), radius * np.sin(angles),
+                               rng.normal(0, 0.2, n)])
+        normals = np.column_stack([rng.normal(0, 0.15, (n, 2)), np.ones(n)])
+        if i % 7 == 3:
+            normals[0] = [0.0, 1.0, 0.0]
+        mass = rng.uniform(1.0, 5000.0)
+        force = mass * (rng.normal(0, 0.3, 3) + [0, 0, 9.81])
+        com = np.array([*rng.normal(0, 0.3, 2), rng.uniform(0.3, 1.5)])
+        moment = np.cross(com, force) + rng.normal(0, 0.05, 3) * mass
+        if i % 5 == 1:
+            pos[:, 1:] = 0.0
+            pos[:, 0] = np.linspace(-1.0, 1.0, n)
+        if i % 5 == 2:
+            force = np.zeros(3)
+        mus = rng.uniform(0.2, 1.0, n)
+        out.append(forcedist.Stance.from_arrays(pos, normals, mus,
+                                                np.concatenate([force, moment])))
+    return out
+
+
+@pytest.mark.parametrize("method", ["pseudo-inverse", "equilibrating", "variable-compliance"])
+@pytest.mark.parametrize("friction", ["pyramid", "cone", "polyhedral-8"])
+def test_solve_many_of_closed_forms_on_random_mixed_stances_equals_solve(
+        method: str, friction: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """solve_many against solve on random stances of 3 to 6 contacts mixed in one call, the
+    batch cut into slices of 2 to 6 stances.  Tolerances: forces and violations to 1e-9 of
+    the load (absolute), metrics and extras to 1e-9 relative (or 1e-9 of the load); status,
+    verified and the reason of a refused stance exactly."""
+    import importlib
+
+    monkeypatch.setattr(importlib.import_module("forcedist.solve"), "CLOSED_FORM_SLICE", 13)
+    stances = _random_stances(70, seed=sum(map(ord, method + friction)))
+    many = forcedist.solve_many(stances, method, friction=friction)
+    assert many.forces.shape == (len(stances), 6, 3)
+    for i, stance in enumerate(stances):
+        got = many[i]
+        assert many.n_contacts[i] == stance.n
+        assert np.isnan(many.forces[i, stance.n:]).all()
+        try:
+            one = forcedist.solve(stance, method, friction=friction)
+        except StanceError as exn:  # collinear, or no force part: the same reason, an error row
+            assert got.status == "error" and got.forces is None
+            assert got.message == str(exn)
+            continue
+        assert got.status == one.status == "optimal"
+        assert got.verified == one.verified
+        assert one.forces is not None and got.forces is not None
+        load = stance.load_scale
+        np.testing.assert_allclose(got.forces, one.forces, rtol=0, atol=1e-9 * load)
+        for name, value in one.metrics.items():
+            if value is None:
+                assert got.metrics[name] is None
+            else:
+                assert got.metrics[name] == pytest.approx(value, rel=1e-9, abs=1e-9 * load)
+        for name, value in one.violations.items():
+            assert got.violations[name] == pytest.approx(value, abs=1e-9 * load)
+        assert got.extras.keys() == one.extras.keys()
+        for name, value in one.extras.items():
+            np.testing.assert_allclose(got.extras[name], value, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("method", ["pseudo-inverse", "equilibrating", "variable-compliance"])
+def test_closed_form_slices_change_no_answer(method: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A StanceBatch solved in slices of 3 stances (the last of one) gives the answers of one
+    slice: statuses, messages and extras the same, numbers to rounding (1e-12 relative, or
+    1e-12 of the load; numpy may sum a slice of one stance in another order); the extras
+    of the slices stay lazy columns."""
+    import importlib
+
+    from forcedist.model.batch import ExtrasColumns
+
+    base = hexapod(seed=5)
+    rng = np.random.default_rng(1)
+    count = 40
+    positions = base.positions[None] + rng.normal(0, 0.05, (count, 6, 3))
+    normals = base.normals[None] + rng.normal(0, 0.1, (count, 6, 3))
+    wrenches = np.asarray(base.wrench)[None] * (1 + rng.normal(0, 0.05, (count, 6)))
+    positions[7, :, 1:] = 0.0  # collinear: an error row for the planar methods
+    batch = forcedist.StanceBatch.from_arrays(positions, normals, rng.uniform(0.3, 0.8, 6),
+                                              wrenches)
+    whole = forcedist.solve_many(batch, method)
+    module = importlib.import_module("forcedist.solve")
+    monkeypatch.setattr(module, "CLOSED_FORM_SLICE", 3 * 6)
+    sliced = forcedist.solve_many(batch, method)
+    tol = {"rtol": 1e-12, "atol": 1e-12 * base.load}
+    for name in ("status", "verified", "solver", "n_contacts"):
+        np.testing.assert_array_equal(getattr(sliced, name), getattr(whole, name))
+    for name in ("forces", "objective"):
+        np.testing.assert_allclose(getattr(sliced, name), getattr(whole, name), **tol)
+    for group in ("metrics", "violations"):
+        for key, values in getattr(whole, group).items():
+            np.testing.assert_allclose(getattr(sliced, group)[key], values, **tol)
+    assert list(sliced.messages) == list(whole.messages)
+    for i in range(count):
+        a, b = sliced[i].extras, whole[i].extras
+        assert a.keys() == b.keys()
+        for key in a:
+            np.testing.assert_allclose(a[key], b[key], rtol=1e-12)
+    if method != "pseudo-inverse":
+        assert isinstance(sliced.extras, ExtrasColumns)
+        assert whole.status[7] == "error" and "collinear" in (whole.messages[7] or "")

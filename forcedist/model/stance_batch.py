@@ -177,6 +177,18 @@ class StanceBatch:
         return Stance.trusted(self.positions[i], self.normals[i], self.mus[i], self.wrenches[i],
                               self.names, cached)
 
+    def _rows(self, start: int, stop: int) -> StanceBatch:
+        """Stances ``start:stop`` as a batch on views of this one's arrays (not re-checked).
+
+        :func:`forcedist.solve_many` solves a closed form slice by slice: each slice's
+        derived arrays are computed afresh and stay in the cache while they are used.
+        """
+        part = StanceBatch.__new__(StanceBatch)
+        for key in ("positions", "normals", "mus", "wrenches"):
+            object.__setattr__(part, key, getattr(self, key)[start:stop])
+        object.__setattr__(part, "names", self.names)
+        return part
+
     # ----- derived arrays ------------------------------------------------------------
     # Arrays named ``*_c`` are laid out contacts first, batch last: (3, n, N) or (n, N).
     # Reductions over the contacts then run along a long contiguous axis (measured 10 to
@@ -199,12 +211,14 @@ class StanceBatch:
     @cached_property
     def centroid_c(self) -> NDArray[np.float64]:
         """(3, N) centroids."""
-        return np.asarray(self.positions_c.sum(axis=1) / self.n)
+        c = self.positions_c.sum(axis=1)
+        c /= self.n
+        return c
 
     @cached_property
     def arms_c(self) -> NDArray[np.float64]:
         """(3, n, N) positions relative to the centroids."""
-        return np.asarray(self.positions_c - self.centroid_c[:, None, :])
+        return np.subtract(self.positions_c, self.centroid_c[:, None, :])
 
     @cached_property
     def centroid(self) -> NDArray[np.float64]:
@@ -220,20 +234,40 @@ class StanceBatch:
     def size(self) -> NDArray[np.float64]:
         """(N,) largest distance of a contact from its centroid (m), at least 1e-12."""
         a = self.arms_c
-        return np.maximum(np.sqrt((a[0] ** 2 + a[1] ** 2 + a[2] ** 2).max(axis=0)), 1e-12)
+        out = np.einsum("ijk,ijk->jk", a, a).max(axis=0)
+        return np.maximum(np.sqrt(out, out=out), 1e-12, out=out)
+
+    @cached_property
+    def _arm_moments(self) -> NDArray[np.float64]:
+        """(6, N) second moments of the arms about each centroid: the sums over the contacts
+        of x x, y y, z z, x y, x z, y z (G G' of equation (4) about the centroid is
+        diag(n I, M) with M = sum_i (|r_i|^2 I - r_i r_i'), made of these)."""
+        x, y, z = self.arms_c
+        out = np.empty((6, len(self)))
+        for row, (a, b) in enumerate(((x, x), (y, y), (z, z), (x, y), (x, z), (y, z))):
+            np.einsum("ij,ij->j", a, b, out=out[row])
+        return out
+
+    @cached_property
+    def _wrenches_c(self) -> NDArray[np.float64]:
+        """(6, N) wrenches about the world origin, component by component."""
+        return np.ascontiguousarray(self.wrenches.T)
 
     @cached_property
     def load(self) -> NDArray[np.float64]:
         """(N,) |f|."""
-        f = self.wrenches
-        return np.asarray(np.sqrt(f[:, 0] ** 2 + f[:, 1] ** 2 + f[:, 2] ** 2))
+        f = self._wrenches_c
+        return np.asarray(np.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2))
 
     @cached_property
     def load_scale(self) -> NDArray[np.float64]:
         """(N,) |f|, or |m| over the size where f is zero (as :attr:`Stance.load_scale`)."""
-        m = self.wrenches
-        moment = np.sqrt(m[:, 3] ** 2 + m[:, 4] ** 2 + m[:, 5] ** 2) / self.size
-        return np.where(self.load > 0, self.load, np.maximum(moment, 1e-12))
+        m = self._wrenches_c
+        load = self.load
+        if (load > 0).all():
+            return load.copy()
+        moment = np.sqrt(m[3] ** 2 + m[4] ** 2 + m[5] ** 2) / self.size
+        return np.where(load > 0, load, np.maximum(moment, 1e-12))
 
     @cached_property
     def axes(self) -> NDArray[np.float64]:
@@ -267,18 +301,18 @@ class StanceBatch:
     @cached_property
     def centroid_wrench(self) -> NDArray[np.float64]:
         """(N, 6) wrenches with their moments about the centroids."""
-        f = self.wrenches
-        c = self.centroid
-        out = self.wrenches.copy()
-        out[:, 3] -= c[:, 1] * f[:, 2] - c[:, 2] * f[:, 1]
-        out[:, 4] -= c[:, 2] * f[:, 0] - c[:, 0] * f[:, 2]
-        out[:, 5] -= c[:, 0] * f[:, 1] - c[:, 1] * f[:, 0]
-        return out
+        return np.ascontiguousarray(self.centroid_wrench_c.T)
 
     @cached_property
     def centroid_wrench_c(self) -> NDArray[np.float64]:
         """(6, N) wrenches about the centroids."""
-        return np.ascontiguousarray(self.centroid_wrench.T)
+        f = self._wrenches_c
+        c = self.centroid_c
+        out = f.copy()
+        out[3] -= c[1] * f[2] - c[2] * f[1]
+        out[4] -= c[2] * f[0] - c[0] * f[2]
+        out[5] -= c[0] * f[1] - c[1] * f[0]
+        return out
 
 
 def foot_components_c(normals_c: NDArray[np.float64], F: NDArray[np.float64]
@@ -288,17 +322,29 @@ def foot_components_c(normals_c: NDArray[np.float64], F: NDArray[np.float64]
     From the unit normals (3, n, N) directly (the foot frame of the stance format:
     x = (n_z, 0, -n_x)/s, y = (-n_x n_y, s^2, -n_y n_z)/s with s^2 = n_x^2 + n_z^2),
     without building the frames; normals along y use the frames of
-    :func:`forcedist.model.frames.foot_axes`.
+    :func:`forcedist.model.frames.foot_axes`.  The arrays returned are new (the
+    caller may overwrite them).
     """
     nx, ny, nz = normals_c
     fx, fy, fz = F
-    s = np.sqrt(nx * nx + nz * nz)
-    ok = s >= 1e-9
-    inv = 1.0 / np.where(ok, s, 1.0)
-    zx = (nz * fx - nx * fz) * inv
-    zy = (s * s * fy - ny * (nx * fx + nz * fz)) * inv
-    zz = nx * fx + ny * fy + nz * fz
-    if not ok.all():
+    s2 = nx * nx
+    s2 += nz * nz
+    s = np.sqrt(s2)
+    every = bool(s.min(initial=np.inf) >= 1e-9)
+    ok = None if every else s >= 1e-9
+    inv = np.divide(1.0, s, out=s) if ok is None else 1.0 / np.where(ok, s, 1.0)
+    h = nx * fx  # F · (n_x, 0, n_z)
+    h += nz * fz
+    zz = ny * fy
+    zz += h
+    zx = nz * fx
+    zx -= nx * fz
+    zx *= inv
+    zy = np.multiply(s2, fy, out=s2)
+    h *= ny
+    zy -= h
+    zy *= inv
+    if ok is not None:
         from forcedist.model.frames import foot_axes
 
         bad = ~ok
@@ -319,6 +365,11 @@ def from_components(forces_c: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.ascontiguousarray(forces_c.transpose(2, 1, 0))
 
 
+def _contact_dot(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(N,) sums over the contacts of a * b, both (n, N): one pass, no temporary."""
+    return np.asarray(np.einsum("ij,ij->j", a, b))
+
+
 def verify_batch(batch: StanceBatch, forces: NDArray[np.float64], friction: FrictionModel,
                  tolerances: Tolerances, forces_c: NDArray[np.float64] | None = None
                  ) -> tuple[NDArray[np.bool_], dict[str, NDArray[np.float64]],
@@ -326,38 +377,43 @@ def verify_batch(batch: StanceBatch, forces: NDArray[np.float64], friction: Fric
     """:func:`forcedist.model.solution.verify` for a whole batch: (verified, violations, metrics).
 
     The same quantities (residuals of equation (3) about each centroid, friction
-    violations in newtons, the paper's epsilon over loaded contacts, magnitudes),
-    written component by component in the batch's contact-major layout
-    (``forces_c``, (3, n, N), when the caller has it).  Rows of ``forces``
-    (N, n, 3) that are NaN give NaN metrics and ``False``.
+    violations in newtons against equation (10)'s pyramid or the cone, the paper's
+    epsilon over loaded contacts, magnitudes), written component by component in the
+    batch's contact-major layout (``forces_c``, (3, n, N), when the caller has it).
+    Rows of ``forces`` (N, n, 3) that are NaN give NaN metrics and ``False``.
     """
     from forcedist.model.metrics import LOADED_FRACTION
 
     F = to_components(forces) if forces_c is None else forces_c
     count = len(batch)
     scale = batch.load_scale
-    zx, zy, zz = foot_components_c(batch.normals_c, F)
     fx, fy, fz = F
     ax, ay, az = batch.arms_c
     w = batch.centroid_wrench_c
-    rf0, rf1, rf2 = fx.sum(axis=0) - w[0], fy.sum(axis=0) - w[1], fz.sum(axis=0) - w[2]
-    rm0 = (ay * fz - az * fy).sum(axis=0) - w[3]
-    rm1 = (az * fx - ax * fz).sum(axis=0) - w[4]
-    rm2 = (ax * fy - ay * fx).sum(axis=0) - w[5]
+    # the residual of equation (3) about each centroid
+    rf = F.sum(axis=1)
+    rf -= w[:3]
+    rf0, rf1, rf2 = rf
+    rm0 = _contact_dot(ay, fz) - _contact_dot(az, fy) - w[3]
+    rm1 = _contact_dot(az, fx) - _contact_dot(ax, fz) - w[4]
+    rm2 = _contact_dot(ax, fy) - _contact_dot(ay, fx) - w[5]
     force_res = np.sqrt(rf0 * rf0 + rf1 * rf1 + rf2 * rf2) / scale
     moment_res = np.sqrt(rm0 * rm0 + rm1 * rm1 + rm2 * rm2) / (scale * batch.size)
-    mags = np.sqrt(fx * fx + fy * fy + fz * fz)
-    ft = np.sqrt(zx * zx + zy * zy)
+    mags = np.einsum("ijk,ijk->jk", F, F)
+    np.sqrt(mags, out=mags)
+    zx, zy, zz = foot_components_c(batch.normals_c, F)
+    ft = zx * zx
+    ft += zy * zy
+    np.sqrt(ft, out=ft)
     loaded = zz > LOADED_FRACTION * scale
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratios = np.where(loaded, ft / np.where(loaded, zz, 1.0), -np.inf)
+    ratios = np.full_like(ft, -np.inf)
+    np.divide(ft, zz, out=ratios, where=loaded)
     eps = ratios.max(axis=0)
-    eps = np.where(np.isfinite(eps), eps, np.nan)
-    fric = _friction_violation(friction, zx, zy, zz, batch.mus_c).max(axis=0)
-    zeros = np.zeros(count)
-    nan = np.isnan(fx.sum(axis=0))
-    violations = {"friction": fric, "normal_limits": zeros.copy(),
-                  "linear_constraints": zeros.copy()}
+    eps[~np.isfinite(eps)] = np.nan
+    fric = _largest_friction_violation(friction, zx, zy, zz, ft, batch.mus_c)
+    nan = np.isnan(rf0)
+    violations = {"friction": fric, "normal_limits": np.zeros(count),
+                  "linear_constraints": np.zeros(count)}
     metrics = {"max_force": mags.max(axis=0), "sum_force": mags.sum(axis=0),
                "max_friction_ratio": eps, "min_normal_force": zz.min(axis=0),
                "force_residual": force_res, "moment_residual": moment_res}
@@ -370,21 +426,39 @@ def verify_batch(batch: StanceBatch, forces: NDArray[np.float64], friction: Fric
     return verified & ~nan, violations, metrics
 
 
-def _friction_violation(friction: FrictionModel, zx: NDArray[np.float64],
-                        zy: NDArray[np.float64], zz: NDArray[np.float64],
-                        mus: NDArray[np.float64]) -> NDArray[np.float64]:
-    """:meth:`FrictionModel.violation` on component arrays of one shape."""
-    from forcedist.model.friction import Polyhedral
+def _largest_friction_violation(friction: FrictionModel, zx: NDArray[np.float64],
+                                zy: NDArray[np.float64], zz: NDArray[np.float64],
+                                ft: NDArray[np.float64], mus: NDArray[np.float64]
+                                ) -> NDArray[np.float64]:
+    """(N,) the largest :meth:`FrictionModel.violation` over the contacts, from the foot-frame
+    components (n, N) and the tangential magnitudes ``ft``; overwrites ``zx`` and ``zy``.
+
+    The largest of max(v_i, 0) is max(largest v_i, 0), so the clip is taken once per stance.
+    """
+    from forcedist.model.friction import Cone, Polyhedral
 
     if isinstance(friction, Polyhedral):
         m = friction.scale * mus
-        u = friction.directions
         if friction.facets == 4 and not friction.outer:  # the paper's pyramid: u = ±x, ±y
-            tangential = np.maximum(np.abs(zx), np.abs(zy))
+            np.abs(zx, out=zx)
+            tangential = np.maximum(zx, np.abs(zy, out=zy), out=zx)
         else:
+            u = friction.directions
             tangential = zx * u[0, 0] + zy * u[0, 1]
             for ux, uy in u[1:]:
                 np.maximum(tangential, zx * ux + zy * uy, out=tangential)
-        return np.asarray(np.maximum((tangential - m * zz) / np.sqrt(1.0 + m * m), 0.0))
+        tangential -= m * zz
+        np.multiply(m, m, out=m)
+        m += 1.0
+        tangential /= np.sqrt(m, out=m)
+        worst = tangential.max(axis=0)
+        return np.maximum(worst, 0.0, out=worst)
+    if isinstance(friction, Cone):  # Cone.violation, on the components
+        inside = ft <= mus * zz
+        polar = mus * ft <= -zz
+        dist = (ft - mus * zz) / np.sqrt(1.0 + mus * mus)
+        dist[polar] = np.hypot(ft[polar], zz[polar])
+        dist[inside] = 0.0
+        return np.asarray(dist.max(axis=0))
     flat = np.stack([zx.ravel(), zy.ravel(), zz.ravel()], axis=1)
-    return np.asarray(friction.violation(flat, mus.ravel()).reshape(zx.shape))
+    return np.asarray(friction.violation(flat, mus.ravel()).reshape(zx.shape).max(axis=0))

@@ -175,12 +175,13 @@ def solve_many(
     return out.solutions()
 
 
-#: Contacts per slice of a closed form's batched solve (4096 six-contact stances).  A
+#: Contacts per slice of a closed form's batched solve (6144 six-contact stances).  A
 #: slice's working arrays, some forty of (n, stances), stay in the core's cache and are
 #: reused from one slice to the next, where a whole batch's would be fresh memory, page by
-#: page.  Measured on 10^5 six-contact stances: slices of 3072 to 8192 stances equally
-#: fast (within the machine's noise), all about twice as fast as the whole batch at once.
-CLOSED_FORM_SLICE = 24_576
+#: page.  Measured on 10^5 six-contact stances (median of 7, all three closed forms):
+#: slices of 4096 to 8192 stances within 5 % of each other, 6144 the fastest, 2048 and
+#: 12288 slower, the whole batch at once about twice as slow.
+CLOSED_FORM_SLICE = 36_864
 
 
 def _solve_group(out: _Collector, idx: NDArray[np.int64], group: StanceBatch,

@@ -11,6 +11,7 @@ from __future__ import annotations
 import importlib
 import pkgutil
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, TypeVar
 
@@ -217,3 +218,22 @@ class BatchResult:
         return cls(np.full(count, "error", dtype=STATUS_DTYPE), np.full((count, n, 3), np.nan),
                    np.full(count, np.nan), np.full(count, "", dtype=ROUTE_DTYPE),
                    np.zeros(count), np.zeros(count), [None] * count, [None] * count)
+
+    @classmethod
+    def closed_form(cls, forces_c: NDArray[np.float64], good: NDArray[np.bool_] | None,
+                    elapsed: float, messages: list[str | None] | None = None,
+                    extras: Sequence[dict[str, Any] | None] | None = None) -> BatchResult:
+        """A closed form's result from its (3, n, N) force components: ``optimal`` where
+        ``good`` (everywhere when ``None``), else ``error``; no objective; the elapsed time
+        spread evenly.  ``forces`` is the (N, n, 3) view of ``forces_c`` (no copy), ``solver``
+        a read-only view of one empty name."""
+        count = forces_c.shape[2]
+        if good is None:
+            status = np.full(count, "optimal", dtype=STATUS_DTYPE)
+        else:
+            status = np.where(good, "optimal", "error").astype(STATUS_DTYPE)
+        return cls(status, forces_c.transpose(2, 1, 0), np.full(count, np.nan),
+                   np.broadcast_to(np.array("", dtype=ROUTE_DTYPE), (count,)),
+                   np.full(count, elapsed / max(count, 1)),
+                   np.zeros(count), [None] * count if extras is None else extras,  # type: ignore[arg-type]
+                   [None] * count if messages is None else messages, forces_c)

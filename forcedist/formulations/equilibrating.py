@@ -25,7 +25,7 @@ from forcedist.model.batch import ExtrasColumns
 from forcedist.model.friction import FrictionModel
 from forcedist.model.grasp import ZERO_FORCE_TOL, WrenchFrame, wrench_frame
 from forcedist.model.stance import Stance
-from forcedist.model.stance_batch import StanceBatch, from_components
+from forcedist.model.stance_batch import StanceBatch, _contact_dot
 
 #: Contacts whose W-plane projections have a singular-value ratio below this are collinear.
 COLLINEAR_TOL = 1e-9
@@ -80,14 +80,9 @@ def equilibrating_forces(
     return wf.to_world(forces_w), wf
 
 
-def batch_wrench_frames(batch: StanceBatch) -> dict[str, Any]:
-    """The W frame of every stance of a batch, component by component (contacts first).
-
-    The same frame as :func:`forcedist.model.grasp.wrench_frame`: ``axes`` (3, 3, N)
-    (``axes[k]`` is the k-th W axis, x, y, z = f/|f|, in world components), ``f``
-    (N,) = |f|, ``pitch`` c, ``x_w``, ``y_w`` (N,), ``positions`` (3, n, N) in W
-    coordinates, ``ok`` (N,) where the force part is not (near) zero.
-    """
+def _wrench_axes(batch: StanceBatch) -> dict[str, Any]:
+    """:func:`batch_wrench_frames` without the contacts' W coordinates (``positions``): the W
+    frame of equations (6)-(9) (origin at the centroid, Z_W along the wrench force)."""
     w = batch.centroid_wrench_c
     f, m = w[:3], w[3:]
     fnorm = batch.load
@@ -105,11 +100,26 @@ def batch_wrench_frames(batch: StanceBatch) -> dict[str, Any]:
     x /= np.sqrt(x[0] ** 2 + x[1] ** 2 + x[2] ** 2)
     y = np.stack([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2],
                   z[0] * x[1] - z[1] * x[0]])
-    a = batch.arms_c
-    positions = np.stack([(k[:, None, :] * a).sum(axis=0) for k in (x, y, z)])
     return {"axes": np.stack([x, y, z]), "f": fnorm, "pitch": (z * m).sum(axis=0),
             "x_w": -(y * m).sum(axis=0) / f_safe, "y_w": (x * m).sum(axis=0) / f_safe,
-            "positions": positions, "ok": ok}
+            "ok": ok}
+
+
+def batch_wrench_frames(batch: StanceBatch) -> dict[str, Any]:
+    """The W frame of every stance of a batch, component by component (contacts first).
+
+    The same frame as :func:`forcedist.model.grasp.wrench_frame`: ``axes`` (3, 3, N)
+    (``axes[k]`` is the k-th W axis, x, y, z = f/|f|, in world components), ``f``
+    (N,) = |f|, ``pitch`` c, ``x_w``, ``y_w`` (N,), ``positions`` (3, n, N) in W
+    coordinates, ``ok`` (N,) where the force part is not (near) zero.
+    """
+    frames = _wrench_axes(batch)
+    a = batch.arms_c
+    positions = np.empty_like(a)
+    for k in range(3):  # the arms' components along each W axis
+        np.einsum("kb,knb->nb", frames["axes"][k], a, out=positions[k])
+    frames["positions"] = positions
+    return frames
 
 
 def batch_equilibrating(batch: StanceBatch, stiffness: NDArray[np.float64] | None = None
@@ -124,39 +134,71 @@ def batch_equilibrating(batch: StanceBatch, stiffness: NDArray[np.float64] | Non
     axis, gets NaN forces and its reason.
     """
     frames = batch_wrench_frames(batch)
+    forces, good, messages = _equilibrating_c(batch, frames, stiffness)
+    return forces, good, messages, frames
+
+
+def _equilibrating_c(batch: StanceBatch, frames: dict[str, Any],
+                     stiffness: NDArray[np.float64] | None
+                     ) -> tuple[NDArray[np.float64], NDArray[np.bool_], list[str | None]]:
+    """Equations (6)-(9), or (12)-(14) with stiffnesses k (n, N), over a batch, in the W
+    frames ``frames`` (:func:`batch_wrench_frames`): forces (3, n, N), good (N,), messages.
+
+    The in-plane forces of equation (7) are (-g y_i, g x_i) with g = c / sum(x^2 + y^2);
+    the forces along Z_W are k_i (Δz + y_i ∂Θx - x_i ∂Θy) (equation (14); equation (9)
+    with k = 1), the 3 x 3 system of equation (13) solved by its adjugate.  Equal
+    stiffnesses make every world force an affine function of the contact's (x_i, y_i),
+    written so (two products and two sums per component over the contacts).
+    """
     px, py, pz = frames["positions"]
     fnorm, pitch, x_w, y_w, ok = (frames[k] for k in ("f", "pitch", "x_w", "y_w", "ok"))
-    n_i = (px * px + py * py).sum(axis=0)
-    n_i = np.where(n_i > 0, n_i, 1.0)
-    planar_x = -pitch * py / n_i
-    planar_y = pitch * px / n_i
-    k = np.ones_like(px) if stiffness is None else stiffness
-    # (M k M') with M = [1; y; -x]: a symmetric 3 x 3 per stance
-    s00, s01, s02 = k.sum(axis=0), (k * py).sum(axis=0), -(k * px).sum(axis=0)
-    s11, s12, s22 = (k * py * py).sum(axis=0), -(k * px * py).sum(axis=0), (
-        k * px * px).sum(axis=0)
-    c00, c11, c22 = s11 * s22 - s12 * s12, s00 * s22 - s02 * s02, s00 * s11 - s01 * s01
-    c01, c02, c12 = s02 * s12 - s01 * s22, s01 * s12 - s02 * s11, s01 * s02 - s00 * s12
-    det = s00 * c00 + s01 * c01 + s02 * c02
-    # collinear contacts (seen along the axis): the unweighted Gram matrix is singular
-    g00, g01, g02 = float(batch.n), py.sum(axis=0), -px.sum(axis=0)
-    g11, g12, g22 = (py * py).sum(axis=0), -(px * py).sum(axis=0), (px * px).sum(axis=0)
+    # the unweighted sums: the Gram matrix of M = [1; y; -x] (collinearity) and eq. (7)
+    sum_x, sum_y = px.sum(axis=0), py.sum(axis=0)
+    sum_xx, sum_xy, sum_yy = _contact_dot(px, px), _contact_dot(px, py), _contact_dot(py, py)
+    n_i = sum_xx + sum_yy
+    g = pitch / np.where(n_i > 0, n_i, 1.0)  # equation (7): F_x = -g y_i, F_y = g x_i
+    g00, g01, g02, g11, g12, g22 = float(batch.n), sum_y, -sum_x, sum_yy, -sum_xy, sum_xx
     gram_det = (g00 * (g11 * g22 - g12 * g12) - g01 * (g01 * g22 - g12 * g02)
                 + g02 * (g01 * g12 - g11 * g02))
     trace = g00 + g11 + g22
     collinear = gram_det <= (COLLINEAR_TOL**2) * trace**3
+    # (M k M'): a symmetric 3 x 3 per stance
+    if stiffness is None:
+        k = None
+        s00, s01, s02, s11, s12, s22 = g00, g01, g02, g11, g12, g22
+    else:
+        k = stiffness
+        kx, ky = k * px, k * py
+        s00, s01, s02 = k.sum(axis=0), ky.sum(axis=0), -kx.sum(axis=0)
+        s11, s12, s22 = _contact_dot(ky, py), -_contact_dot(kx, py), _contact_dot(kx, px)
+    c00, c11, c22 = s11 * s22 - s12 * s12, s00 * s22 - s02 * s02, s00 * s11 - s01 * s01
+    c01, c02, c12 = s02 * s12 - s01 * s22, s01 * s12 - s02 * s11, s01 * s02 - s00 * s12
+    det = s00 * c00 + s01 * c01 + s02 * c02
     good = np.asarray(ok, dtype=bool) & ~collinear & (det > 0)
     inv = 1.0 / np.where(good, det, 1.0)
+    # right-hand side of equation (13): (f, f y_w + sum z_i F_iy, -f x_w - sum z_i F_ix)
     r0 = fnorm
-    r1 = fnorm * y_w + (pz * planar_y).sum(axis=0)
-    r2 = -fnorm * x_w - (pz * planar_x).sum(axis=0)
+    r1 = fnorm * y_w + g * _contact_dot(pz, px)
+    r2 = -fnorm * x_w + g * _contact_dot(pz, py)
     d0 = (c00 * r0 + c01 * r1 + c02 * r2) * inv
     d1 = (c01 * r0 + c11 * r1 + c12 * r2) * inv
     d2 = (c02 * r0 + c12 * r1 + c22 * r2) * inv
-    normal = k * (d0 + py * d1 - px * d2)
-    axes = frames["axes"]
-    forces = (axes[0][:, None, :] * planar_x + axes[1][:, None, :] * planar_y
-              + axes[2][:, None, :] * normal)
+    X, Y, Z = frames["axes"]
+    forces = np.empty((3, batch.n, len(batch)))
+    if k is None:  # F = X (-g y) + Y (g x) + Z (d0 + d1 y - d2 x), affine in (x, y)
+        for c in range(3):
+            out = np.multiply(py, Z[c] * d1 - g * X[c], out=forces[c])
+            out += px * (g * Y[c] - Z[c] * d2)
+            out += Z[c] * d0
+    else:
+        normal = py * d1
+        normal -= px * d2
+        normal += d0
+        normal *= k
+        for c in range(3):
+            out = np.multiply(normal, Z[c], out=forces[c])
+            out -= py * (g * X[c])
+            out += px * (g * Y[c])
     forces[:, :, ~good] = np.nan
     messages: list[str | None] = [None] * len(batch)
     for i in np.flatnonzero(~good):
@@ -165,19 +207,14 @@ def batch_equilibrating(batch: StanceBatch, stiffness: NDArray[np.float64] | Non
                        "pseudo-inverse" if not ok[i] else
                        f"the {batch.n} contacts are collinear (seen along the wrench axis); "
                        "this method needs three non-collinear contacts")
-    return forces, good, messages, frames
+    return forces, good, messages
 
 
 def _batch_result(batch: StanceBatch, forces_c: NDArray[np.float64], good: NDArray[np.bool_],
                   messages: list[str | None], elapsed: float,
                   extras: Sequence[dict[str, Any] | None]) -> BatchResult:
-    out = BatchResult.empty(len(batch), batch.n)
-    out.status[good] = "optimal"
-    out.forces, out.forces_c = from_components(forces_c), forces_c
-    out.solve_time_s[:] = elapsed / max(len(batch), 1)
-    out.messages = messages
-    out.extras = list(extras) if not isinstance(extras, ExtrasColumns) else extras  # type: ignore[assignment]
-    return out
+    return BatchResult.closed_form(forces_c, None if good.all() else good, elapsed, messages,
+                                   extras if isinstance(extras, ExtrasColumns) else list(extras))
 
 
 @register
@@ -202,7 +239,8 @@ class Equilibrating(Formulation):
     def solve_batch(self, batch: StanceBatch, friction: FrictionModel, solver: str | None,
                     **options: Any) -> BatchResult:
         start = time.perf_counter()
-        forces, good, messages, frames = batch_equilibrating(batch)
+        frames = batch_wrench_frames(batch)
+        forces, good, messages = _equilibrating_c(batch, frames, None)
         elapsed = time.perf_counter() - start
         extras = ExtrasColumns({"pitch_moment": frames["pitch"],
                                 "wrench_axis_point": np.stack([frames["x_w"], frames["y_w"]],

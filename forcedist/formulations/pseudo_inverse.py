@@ -19,7 +19,7 @@ from forcedist.formulations.base import BatchResult, Formulation, Result, regist
 from forcedist.model.friction import FrictionModel
 from forcedist.model.grasp import grasp_matrix, shift_wrench
 from forcedist.model.stance import Stance
-from forcedist.model.stance_batch import StanceBatch, from_components
+from forcedist.model.stance_batch import StanceBatch
 
 
 def batch_minimum_norm_forces(batch: StanceBatch) -> NDArray[np.float64]:
@@ -31,9 +31,7 @@ def batch_minimum_norm_forces(batch: StanceBatch) -> NDArray[np.float64]:
     centroid), solved here by M's adjugate.  Where M is singular (collinear contacts)
     the stance goes through :func:`numpy.linalg.pinv` instead.
     """
-    x, y, z = batch.arms_c
-    xx, yy, zz = (x * x).sum(axis=0), (y * y).sum(axis=0), (z * z).sum(axis=0)
-    xy, xz, yz = (x * y).sum(axis=0), (x * z).sum(axis=0), (y * z).sum(axis=0)
+    xx, yy, zz, xy, xz, yz = batch._arm_moments
     a, b, c = yy + zz, xx + zz, xx + yy  # M's diagonal; its off-diagonal is -xy, -xz, -yz
     # adjugate of M = [[a, -xy, -xz], [-xy, b, -yz], [-xz, -yz, c]]
     c00, c11, c22 = b * c - yz * yz, a * c - xz * xz, a * b - xy * xy
@@ -48,10 +46,14 @@ def batch_minimum_norm_forces(batch: StanceBatch) -> NDArray[np.float64]:
     vy = (c01 * mx + c11 * my + c12 * mz) * inv_det
     vz = (c02 * mx + c12 * my + c22 * mz) * inv_det
     n = batch.n
+    x, y, z = batch.arms_c
     forces = np.empty((3, n, len(batch)))
-    forces[0] = w[0] / n + vy * z - vz * y
-    forces[1] = w[1] / n + vz * x - vx * z
-    forces[2] = w[2] / n + vx * y - vy * x
+    for out, (p, vp), (q, vq), f in ((forces[0], (z, vy), (y, vz), w[0]),
+                                     (forces[1], (x, vz), (z, vx), w[1]),
+                                     (forces[2], (y, vx), (x, vy), w[2])):
+        np.multiply(p, vp, out=out)  # (v x r)_k = v_i r_j - v_j r_i, then f_k / n
+        out -= q * vq
+        out += f / n
     for i in np.flatnonzero(~regular):
         forces[:, :, i] = minimum_norm_forces(batch.stance(int(i))).T
     return forces
@@ -117,12 +119,7 @@ class PseudoInverse(Formulation):
                     **options: Any) -> BatchResult:
         start = time.perf_counter()
         forces_c = batch_minimum_norm_forces(batch)
-        elapsed = time.perf_counter() - start
-        out = BatchResult.empty(len(batch), batch.n)
-        out.status[:] = "optimal"
-        out.forces, out.forces_c = from_components(forces_c), forces_c
-        out.solve_time_s[:] = elapsed / max(len(batch), 1)
-        return out
+        return BatchResult.closed_form(forces_c, None, time.perf_counter() - start)
 
 
 @register

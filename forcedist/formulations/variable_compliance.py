@@ -31,7 +31,7 @@ from forcedist.errors import OptionError
 from forcedist.formulations.base import BatchResult, Formulation, Result, option_float, register
 from forcedist.formulations.equilibrating import (
     _batch_result,
-    batch_equilibrating,
+    _equilibrating_c,
     batch_wrench_frames,
     equilibrating_forces,
 )
@@ -52,6 +52,19 @@ def friction_margin_stiffness(
 ) -> NDArray[np.float64]:
     """Default stiffness rule: k_i = max(floor, cos θ_i - sin θ_i / mu_i)."""
     return np.maximum(floor, np.cos(angles) - np.sin(angles) / mu)
+
+
+def _margin_stiffness_c(cosines: NDArray[np.float64], mu: NDArray[np.float64],
+                        floor: float) -> NDArray[np.float64]:
+    """:func:`friction_margin_stiffness` (the stiffnesses k_i of equations (13)-(14)) from
+    cos θ_i in [-1, 1] (overwritten), without the angles: sin θ = sqrt(1 - cos^2 θ) for θ in
+    [0, π]."""
+    sine = np.multiply(cosines, cosines)
+    np.subtract(1.0, sine, out=sine)
+    np.sqrt(sine, out=sine)
+    sine /= mu
+    cosines -= sine
+    return np.maximum(cosines, floor, out=cosines)
 
 
 def axis_angles(stance: Stance) -> NDArray[np.float64]:
@@ -119,11 +132,11 @@ class VariableCompliance(Formulation):
         floor = option_float(options.get("floor", 0.05), "floor")
         if not 0 < floor <= 1:
             raise OptionError(f"floor must lie in (0, 1], got {floor}")
-        axis = batch_wrench_frames(batch)["axes"][2]  # (3, N): the wrench axis z = f / |f|
-        normals = batch.normals_c
-        cosines = np.clip((normals * axis[:, None, :]).sum(axis=0), -1.0, 1.0)
-        k = friction_margin_stiffness(np.arccos(cosines), batch.mus_c, floor)
-        forces, good, messages, _ = batch_equilibrating(batch, stiffness=k)
+        frames = batch_wrench_frames(batch)
+        # cos θ_i = n_i · z with z = f / |f| the wrench axis, for every contact at once
+        cosines = np.einsum("kb,knb->nb", frames["axes"][2], batch.normals_c)
+        k = _margin_stiffness_c(np.clip(cosines, -1.0, 1.0, out=cosines), batch.mus_c, floor)
+        forces, good, messages = _equilibrating_c(batch, frames, k)
         elapsed = time.perf_counter() - start
         extras = ExtrasColumns({"stiffness": (k / k.max(axis=0)).T}, good)
         return _batch_result(batch, forces, good, messages, elapsed, extras)

@@ -168,3 +168,35 @@ def test_certificate_catches_a_wrong_dual() -> None:
                      (answer.x * np.nan, answer.y)):
             assert not certify_optimal(data, x, y).certified
         assert math.isnan(data.objective(answer.x * 1e200))
+
+
+def test_a_diverged_answer_is_inaccurate_with_its_reason() -> None:
+    # a back-end that claims optimal with a pair past 1e100 (diverged): solve_data says
+    # inaccurate and why, computes nothing in overflow and raises nothing
+    from forcedist.solvers.native import solve_data
+    from forcedist.solvers.native.session import Answer
+
+    _, problem = _problem("min-max-force", "pyramid", ring(6, seed=2))
+    assert solve_cvxpy(problem, "native:daqp", "LP").status == "optimal"
+    entry = compiled_for(problem)
+    assert entry is not None
+    data = entry.native.data(entry.native.parameter_vector(entry.vector))
+    good = entry.sessions["daqp"].solve(data)
+    assert good.x is not None and good.y is not None
+
+    class Diverged:
+        def __init__(self, x: np.ndarray, y: np.ndarray) -> None:
+            self.x, self.y = x, y
+
+        def solve(self, data: object) -> Answer:
+            return Answer("optimal", "optimal", self.x.copy(), self.y.copy())
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        outcome = solve_data(Diverged(good.x * 1e200, good.y), data)  # type: ignore[arg-type]
+        assert outcome.status == "inaccurate"
+        assert outcome.message is not None and "certif" in outcome.message
+        # a right x with a diverged dual: forcedist recomputes the dual from x and certifies
+        outcome = solve_data(Diverged(good.x, good.y * 1e200), data)  # type: ignore[arg-type]
+        assert outcome.status == "optimal" and outcome.certificate is not None
+        assert outcome.certificate.by == "polish"

@@ -124,8 +124,10 @@ def solve_data(session: Session, data: ConicData, tol: float = CERTIFICATE_TOL,
                                  f"the back-end said {answer.raw_status} but returned no "
                                  "finite solution")
         cert = None
-        if y is not None and math.isfinite(float(np.add.reduce(y))):
+        if y is not None:
             cert = certify_optimal(data, x, y, tol)
+            if cert.primal is None:  # a non-finite or diverged dual: none to certify with
+                cert = None
         if (cert is None or not cert.certified) and polish:
             polished = polish_dual(data, x, y)
             if polished is not None:
@@ -140,9 +142,13 @@ def solve_data(session: Session, data: ConicData, tol: float = CERTIFICATE_TOL,
                     cert, (answer.x, answer.y) = third, refined
         if cert is not None and cert.certified:
             return NativeOutcome("optimal", answer, cert, True)
-        detail = ("no dual to certify it" if cert is None else
-                  f"not certified: primal {cert.primal:.2g}, dual {cert.dual:.2g}, "
-                  f"gap {cert.gap:.2g} (tolerance {tol:g})")
+        if cert is None:
+            detail = "no dual to certify it"
+        elif cert.primal is None or cert.dual is None or cert.gap is None:
+            detail = "an answer too large to certify (a diverged back-end)"
+        else:
+            detail = (f"not certified: primal {cert.primal:.2g}, dual {cert.dual:.2g}, "
+                      f"gap {cert.gap:.2g} (tolerance {tol:g})")
         return NativeOutcome("inaccurate", answer, cert, False,
                              f"the back-end said {answer.raw_status}; {detail}")
     if claim == "infeasible":

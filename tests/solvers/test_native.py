@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from typing import Any
 
 import numpy as np
 import pytest
@@ -145,16 +146,21 @@ def test_socp_through_native_clarabel(n: int) -> None:
         _close(a, b, tol)
 
 
-def test_certificate_catches_a_wrong_dual() -> None:
-    """The certificate is forcedist's own: flip one multiplier and it fails."""
-    _, problem = _problem("min-norm-friction", "pyramid", ring(6, seed=1))
-    assert solve_cvxpy(problem, "native:clarabel", "QP").status == "optimal"
+def _solved_data(method: str, seed: int, route: str, problem_class: str) -> tuple[Any, Any]:
+    """The compiled data of ``method`` on a six-contact ring, and ``route``'s answer on it."""
+    _, problem = _problem(method, "pyramid", ring(6, seed=seed))
+    assert solve_cvxpy(problem, route, problem_class).status == "optimal"
     entry = compiled_for(problem)
     assert entry is not None
     data = entry.native.data(entry.native.parameter_vector(entry.vector))
-    session = entry.sessions["clarabel"]
-    answer = session.solve(data)
+    answer = entry.sessions[route.split(":", 1)[1]].solve(data)
     assert answer.x is not None and answer.y is not None
+    return data, answer
+
+
+def test_certificate_catches_a_wrong_dual() -> None:
+    """The certificate is forcedist's own: flip one multiplier and it fails."""
+    data, answer = _solved_data("min-norm-friction", 1, "native:clarabel", "QP")
     assert certify_optimal(data, answer.x, answer.y).certified
     wrong = answer.y.copy()
     wrong[np.argmax(np.abs(wrong))] *= -1.0
@@ -176,13 +182,7 @@ def test_a_diverged_answer_is_inaccurate_with_its_reason() -> None:
     from forcedist.solvers.native import solve_data
     from forcedist.solvers.native.session import Answer
 
-    _, problem = _problem("min-max-force", "pyramid", ring(6, seed=2))
-    assert solve_cvxpy(problem, "native:daqp", "LP").status == "optimal"
-    entry = compiled_for(problem)
-    assert entry is not None
-    data = entry.native.data(entry.native.parameter_vector(entry.vector))
-    good = entry.sessions["daqp"].solve(data)
-    assert good.x is not None and good.y is not None
+    data, good = _solved_data("min-max-force", 2, "native:daqp", "LP")
 
     class Diverged:
         def __init__(self, x: np.ndarray, y: np.ndarray) -> None:

@@ -533,11 +533,14 @@ def _run_bench(args: argparse.Namespace) -> int:
         for line in growth.format_rows(grown):
             _out("  " + line)
         cross = growth.crossover(grown)
-        _out(f"native:daqp is faster than native:highs up to {cross} contacts "
-             "(the LP default switches beyond: forcedist.solvers.routes.DEFAULTS)")
+        _out(f"native:daqp is the fastest native route up to {cross} contacts, "
+             f"{growth.fastest_beyond(grown)} at {max(r.contacts for r in grown)} "
+             "(the LP default switches between: forcedist.solvers.routes.DEFAULTS)")
         extra["growth"] = [vars(g) for g in grown]
         extra["crossover"] = cross
     results = bsolve.targets(rows, certificate, closed)
+    if "growth" in extra:
+        results += growth.targets(grown)
     _out("targets (ratios measured in this run):")
     for t in results:
         value = "-" if t["value"] is None else f"{t['value']:.3g}"

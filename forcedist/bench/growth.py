@@ -3,9 +3,14 @@
 LP (c) (``min-max-force``, pyramid, norm inf, no tie-break) on ring stances of
 4, 8, 16, 32 and 64 contacts: :func:`forcedist.solve` on the default route and
 on each native route, beside each back-end called directly.  The LP default
-switches from DAQP (an active-set method, fastest on small problems) to HiGHS
-where HiGHS becomes faster (:data:`forcedist.solvers.routes.DEFAULTS` records
+switches from DAQP (an active-set method, fastest on small problems) to the
+fastest native route beyond (:data:`forcedist.solvers.routes.DEFAULTS` records
 the measured crossover).
+
+The native route that is the default at a size is not timed a second time: the
+routes share their kept sessions, and HiGHS's keeps its basis, so a second solve
+of the stance just solved costs nothing (0.9 against 5.2 ms at 64 contacts,
+measured): the default's own time stands for it.
 """
 
 from __future__ import annotations
@@ -50,12 +55,14 @@ def run(sizes: Sequence[int] = SIZES, count: int = 30, rounds: int = 2) -> list[
         index = {id(s): i for i, s in enumerate(stances)}
         variants: dict[str, Callable[[Any], Any]] = {"default": _route(None, opts)}
         for route in NATIVE:
-            variants[route] = _route(route, opts)
+            if route != default:  # the default's own time stands for it (module docstring)
+                variants[route] = _route(route, opts)
         for name, call in direct.items():
             variants[f"direct:{name}"] = _indexed(call, index)
         medians = interleave(variants, stances, rounds=rounds, warmup=2)
         rows.append(GrowthRow(n, default, 1e6 * medians["default"],
-                              {r: 1e6 * medians[r] for r in NATIVE},
+                              {r: 1e6 * medians[r if r != default else "default"]
+                               for r in NATIVE},
                               {k.split(":", 1)[1]: 1e6 * v for k, v in medians.items()
                                if k.startswith("direct:")}))
     return rows
@@ -66,9 +73,18 @@ def _route(route: str | None, opts: dict[str, Any]) -> Callable[[Any], Any]:
 
 
 def crossover(rows: Sequence[GrowthRow]) -> int | None:
-    """The largest size at which native:daqp is still faster than native:highs."""
-    faster = [r.contacts for r in rows if r.native_us["native:daqp"] <= r.native_us["native:highs"]]
+    """The largest size at which native:daqp is still the fastest native route."""
+    faster = [r.contacts for r in rows
+              if r.native_us["native:daqp"] <= min(r.native_us.values())]
     return max(faster) if faster else None
+
+
+def fastest_beyond(rows: Sequence[GrowthRow]) -> str | None:
+    """The fastest native route at the largest size measured."""
+    if not rows:
+        return None
+    last = max(rows, key=lambda r: r.contacts)
+    return min(last.native_us, key=last.native_us.__getitem__)
 
 
 def format_rows(rows: Sequence[GrowthRow]) -> list[str]:
@@ -80,3 +96,21 @@ def format_rows(rows: Sequence[GrowthRow]) -> list[str]:
                      + "".join(f"{r.native_us[k]:>10.0f}" for k in NATIVE)
                      + "".join(f"{v:>12.0f}" for v in r.direct_us.values()))
     return lines
+
+
+def targets(rows: Sequence[GrowthRow]) -> list[dict[str, Any]]:
+    """The issue's growth target: from the smallest size to the largest, the default's
+    time grows by no more than the best direct back-end's (each size's fastest)."""
+    if len(rows) < 2:
+        return []
+    first = min(rows, key=lambda r: r.contacts)
+    last = max(rows, key=lambda r: r.contacts)
+    ours = last.default_us / first.default_us
+    best = last.best_direct / first.best_direct
+    ratio = ours / best
+    return [{"target": f"growth {first.contacts} -> {last.contacts} contacts: default / best "
+                       "direct call's", "value": ratio, "bound": 1.0, "met": ratio <= 1.0,
+             "note": f"default x{ours:.1f} ({first.default_us:.0f} -> {last.default_us:.0f} us), "
+                     f"best direct x{best:.1f} ({first.best_direct:.0f} -> "
+                     f"{last.best_direct:.0f} us); at {last.contacts} contacts "
+                     f"{last.default_us / last.best_direct:.2f}x the best direct call"}]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.metadata
+import math
 from typing import Any
 
 from forcedist.solvers.routes import (
@@ -18,14 +19,17 @@ def default_for(name: str) -> list[str]:
     """Where route ``name`` is the default: ``"LP (up to 16 contacts)"``, ``"SOCP"``..."""
     out = []
     for cls in PROBLEM_CLASSES:
-        lower = 0
+        lower: float = 0
         for bound, route in DEFAULTS[cls]:
             if route == name:
-                out.append(f"{cls} ({lower + 1}-{bound} contacts)" if lower else
-                           f"{cls} (up to {bound} contacts)")
+                if math.isinf(bound):
+                    out.append(f"{cls} (beyond {lower:g} contacts)" if lower else cls)
+                else:
+                    out.append(f"{cls} ({lower + 1:g}-{bound:g} contacts)" if lower else
+                               f"{cls} (up to {bound:g} contacts)")
             lower = bound
-        if RELIABLE[cls] == name:
-            out.append(f"{cls} (beyond {lower} contacts)" if lower else cls)
+        if RELIABLE[cls] == name and not math.isinf(lower):
+            out.append(f"{cls} (beyond {lower:g} contacts)" if lower else cls)
     return out
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import importlib.metadata
 import importlib.util
+import math
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -157,17 +158,22 @@ def _cvxpy_installed() -> frozenset[str]:
 _ROUTES: dict[str, Route] = {}
 
 #: The default route per problem class, by contact count: (largest count, route), in
-#: order; beyond the last bound the reliable route of :data:`RELIABLE` (see
-#: :func:`default_solver`).  The crossovers, measured by ``forcedist bench`` (growth;
-#: medians of forcedist.solve in us, ring stances, 2 cores):
+#: order (``inf``: every count beyond the one before); beyond the last bound the reliable
+#: route of :data:`RELIABLE` (see :func:`default_solver`).  The crossovers, measured by
+#: ``forcedist bench`` (growth; medians of forcedist.solve in us, ring stances, 2 cores,
+#: 2026-12-15):
 #:
-#: - LP (c): DAQP 204 / 310 / 832 / 4314 / 26240 at 4 / 8 / 16 / 32 / 64 contacts,
-#:   HiGHS 577 / 714 / 1147 / 1077 / 1613: DAQP up to 16 contacts, HiGHS beyond;
+#: - LP (c): DAQP 289 / 344 / 579 / 758-937 / 1397 / 3839-3872 / 23998-24496 at 4 / 8 /
+#:   12 / 16 / 20 / 32 / 64 contacts, Clarabel 295 / 430 / 692 / 781-922 / 1079 /
+#:   1593-1943 / 3201-3440, HiGHS 475 / 595 / 923 / 991-1134 / 1644 / 2521-2544 /
+#:   5935-6238 (ranges: three runs): DAQP up to 16 contacts (a toss-up with Clarabel
+#:   there), Clarabel beyond.  HiGHS had the default beyond 16 on figures in which its
+#:   kept basis re-solved the stance just solved (``forcedist.bench.growth``);
 #: - QP (min-norm-friction): DAQP 239 / 221 / 296 / 366 / 595 at 4 / 8 / 16 / 32 / 64,
 #:   Clarabel 242 / 284 / 484 / 686 / 1147: DAQP at every size forcedist takes (64);
 #: - SOCP: Clarabel, the one native route that takes cones.
-DEFAULTS: dict[str, tuple[tuple[int, str], ...]] = {
-    "LP": ((16, "native:daqp"),),
+DEFAULTS: dict[str, tuple[tuple[float, str], ...]] = {
+    "LP": ((16, "native:daqp"), (math.inf, "native:clarabel")),
     "QP": ((64, "native:daqp"),),
     "SOCP": (),
 }

@@ -78,3 +78,15 @@ def test_cli_bench_writes_json(tmp_path, capsys) -> None:
     text = capsys.readouterr().out
     assert "min-norm-friction" in text and "targets" in text and "floor" in text
     assert json.loads(out.read_text())["rows"][0]["method"] == "min-norm-friction"
+
+
+def test_growth_target_compares_growth_factors() -> None:
+    rows = [growth.GrowthRow(4, "native:daqp", 300.0, {"native:daqp": 300.0},
+                             {"daqp": 50.0, "clarabel": 110.0}),
+            growth.GrowthRow(64, "native:clarabel", 3300.0, {"native:clarabel": 3300.0},
+                             {"daqp": 24000.0, "clarabel": 3200.0})]
+    (t,) = growth.targets(rows)
+    # ours x11 against the best direct call's x64 (50 -> 3200 us): met, by the ratio 11/64
+    assert t["value"] == pytest.approx(11.0 / 64.0) and t["met"]
+    assert "1.03x the best direct call" in t["note"]
+    assert growth.targets(rows[:1]) == []

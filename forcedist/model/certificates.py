@@ -26,6 +26,7 @@ A stability verdict needs a proof either way:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -68,42 +69,14 @@ def component_margins(friction: FrictionModel, zeta: NDArray[np.float64],
 def balance(stance: Stance, forces: NDArray[np.float64]) -> NDArray[np.float64]:
     """The force set moved onto G q = w by the minimum-norm correction of its residual.
 
-    q' = q + G+ (w - G q), with G and w about the centroid (equation (3)); in
-    floating point the residual of q' is at the rounding level, so margins
-    computed from q' hold for an exactly balanced force set to that level.
-
-    About the centroid the arms sum to zero, so G G' is block diagonal: n I for
-    the force rows and M = sum R_i R_i' (3 x 3) for the moment rows, and
-    G+ r = G' (G G')+ r spreads the force residual evenly over the contacts and
-    turns the moment residual into R' M+ r_m.  M is inverted in closed form
-    (least squares when it is singular: collinear contacts).
+    q' = q + G+ (w - G q), with G and w about the centroid (equation (3)) and G+
+    the stance's :attr:`~forcedist.model.stance.Stance.grasp_pinv`; in floating
+    point the residual of q' is at the rounding level, so margins computed from
+    q' hold for an exactly balanced force set to that level.
     """
-    F = np.asarray(forces, dtype=float)
-    n = stance.n
-    R = stance.moment_rows
-    q = F.reshape(-1)
-    w = stance.centroid_wrench
-    rf = w[:3] - F.sum(axis=0)
-    rm = w[3:] - R @ q
-    M = R @ R.T
-    lam = _solve3(M, rm)
-    out = (q + lam @ R).reshape(n, 3)
-    out += rf / n
-    return out
-
-
-def _solve3(M: NDArray[np.float64], r: NDArray[np.float64]) -> NDArray[np.float64]:
-    """M+ r for a symmetric positive semi-definite 3 x 3 M (adjugate when well conditioned)."""
-    (a, b, c), (_, d, e), (_, _, f) = M.tolist()
-    A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
-    det = a * A + b * B + c * C
-    trace = a + d + f
-    if trace > 0 and det > 1e-9 * trace * trace * trace:
-        D, E, Fc = a * f - c * c, b * c - a * e, a * d - b * b
-        x, y, z = r.tolist()
-        return np.array([A * x + B * y + C * z, B * x + D * y + E * z,
-                         C * x + E * y + Fc * z]) / det
-    return np.asarray(np.linalg.lstsq(M, r, rcond=None)[0], dtype=float)
+    q = np.asarray(forces, dtype=float).reshape(-1)
+    residual = stance.centroid_wrench - stance.verification_matrix[:6] @ q
+    return (q + stance.grasp_pinv @ residual).reshape(stance.n, 3)
 
 
 def hard_violation(stance: Stance, forces: NDArray[np.float64]) -> float:
@@ -132,6 +105,31 @@ class PrimalProof:
         return self.margin_N > threshold_N and self.hard_violation_N <= threshold_N
 
 
+#: Up to this many contacts :func:`primal_proof` takes the margins on Python floats.
+SCALAR_CONTACTS = 16
+
+
+def smallest_margin(friction: FrictionModel, zeta: list[float], mus: list[float]) -> float:
+    """min over contacts of :func:`component_margins`, from flat foot-frame components
+    (ζ_1x, ζ_1y, ζ_1z, ζ_2x, ...) and coefficients as Python floats (a few contacts)."""
+    worst = math.inf
+    if isinstance(friction, Cone):
+        for k, mu in zip(range(0, len(zeta), 3), mus, strict=True):
+            m = (mu * zeta[k + 2] - math.hypot(zeta[k], zeta[k + 1])) / math.sqrt(1.0 + mu * mu)
+            worst = m if m < worst else worst
+        return worst
+    if isinstance(friction, Polyhedral):
+        directions = friction.directions.tolist()
+        for k, mu in zip(range(0, len(zeta), 3), mus, strict=True):
+            mu = friction.scale * mu
+            zx, zy = zeta[k], zeta[k + 1]
+            tangential = max(ux * zx + uy * zy for ux, uy in directions)
+            m = (mu * zeta[k + 2] - tangential) / math.sqrt(1.0 + mu * mu)
+            worst = m if m < worst else worst
+        return worst
+    raise TypeError(f"no margin for friction model {friction.name!r}")
+
+
 def primal_proof(stance: Stance, friction: FrictionModel,
                  forces: NDArray[np.float64]) -> PrimalProof:
     """Balance ``forces`` exactly (:func:`balance`) and measure what they prove.
@@ -144,8 +142,11 @@ def primal_proof(stance: Stance, friction: FrictionModel,
     balanced = balance(stance, forces)
     v = stance.verification_matrix @ balanced.reshape(-1)
     v[:6] -= stance.centroid_wrench
-    zeta = v[6:].reshape(stance.n, 3)
-    margin = float(component_margins(friction, zeta, stance.mus).min())
+    if stance.n <= SCALAR_CONTACTS:
+        margin = smallest_margin(friction, v[6:].tolist(), stance.mu_list)
+    else:
+        zeta = v[6:].reshape(stance.n, 3)
+        margin = float(component_margins(friction, zeta, stance.mus).min())
     force_res, moment_res = relative_residuals(stance, v[:6])
     return PrimalProof(margin, hard_violation(stance, balanced), max(force_res, moment_res))
 

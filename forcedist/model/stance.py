@@ -75,6 +75,19 @@ class _cached_property(Generic[_T]):
 _COINCIDENT_MARGIN = 1.5
 
 
+def _pinv_psd3(M: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The (pseudo-)inverse of a symmetric positive semi-definite 3 x 3 matrix: its
+    adjugate over its determinant when well conditioned, numpy's pinv otherwise."""
+    (a, b, c), (_, d, e), (_, _, f) = M.tolist()
+    A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
+    det = a * A + b * B + c * C
+    trace = a + d + f
+    if trace > 0 and det > 1e-9 * trace * trace * trace:
+        D, E, F = a * f - c * c, b * c - a * e, a * d - b * b
+        return np.array([[A, B, C], [B, D, E], [C, E, F]]) / det
+    return np.asarray(np.linalg.pinv(M, hermitian=True), dtype=float)
+
+
 def _closest_squared(pos: NDArray[np.float64]) -> float:
     """The smallest squared distance between two of the positions (n, 3), n >= 2."""
     d = pos[:, None, :] - pos[None, :, :]
@@ -492,6 +505,25 @@ class Stance:
         rows = np.zeros(9 * n)
         rows[dst] = self.arms.reshape(-1)[src] * sign
         out = rows.reshape(3, 3 * n)
+        out.setflags(write=False)
+        return out
+
+    @_cached_property
+    def grasp_pinv(self) -> NDArray[np.float64]:
+        """G+ (3n, 6): the pseudo-inverse of the grasp matrix about the centroid (eq. 3).
+
+        About the centroid the arms sum to zero, so G G' is block diagonal: n I for
+        the force rows and M = sum R_i R_i' (3 x 3) for the moment rows, and
+        G+ = G' (G G')+ = [T' / n, R' M+] with T = [I ... I]: a force residual spread
+        evenly over the contacts, a moment residual turned into R' M+ r_m.  M is
+        inverted in closed form, by a pseudo-inverse when it is singular (collinear
+        contacts).  ``grasp_pinv @ r`` is the minimum-norm force set of wrench r.
+        """
+        n = self.n
+        R = self.moment_rows
+        out = np.empty((3 * n, 6))
+        out[:, :3] = np.tile(np.eye(3) / n, (n, 1))
+        out[:, 3:] = R.T @ _pinv_psd3(R @ R.T)
         out.setflags(write=False)
         return out
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -53,3 +54,27 @@ def test_primal_proof_measures_the_balanced_forces() -> None:
     mu = 0.5 / np.sqrt(2.0)
     assert abs(proof.margin_N - mu * 250.0 / np.sqrt(1.0 + mu * mu)) <= 1e-9
     assert proof.residual <= 1e-15 and proof.hard_violation_N == 0.0
+
+
+@settings(max_examples=60, deadline=None)
+@given(stances(min_contacts=2, max_contacts=8))
+def test_grasp_pinv_is_the_pseudo_inverse_of_g(stance: Stance) -> None:
+    G = np.vstack([np.tile(np.eye(3), stance.n), stance.moment_rows])
+    want = np.linalg.pinv(G)
+    # entries to 1e-9 of the largest (a 2-contact stance's M is singular: pinv's branch)
+    assert np.abs(stance.grasp_pinv - want).max() <= 1e-9 * np.abs(want).max()
+
+
+@settings(max_examples=60, deadline=None)
+@given(stances(min_contacts=2, max_contacts=8), st.integers(0, 2**31 - 1),
+       st.sampled_from(["pyramid", "cone", "polyhedral-8", "polyhedral-5-outer"]))
+def test_smallest_margin_on_floats_equals_the_array_margins(stance: Stance, seed: int,
+                                                            name: str) -> None:
+    from forcedist.model.certificates import component_margins, smallest_margin
+
+    friction = get_friction(name)
+    rng = np.random.default_rng(seed)
+    zeta = rng.normal(0.0, 100.0, (stance.n, 3)) + [0.0, 0.0, 150.0]
+    want = float(component_margins(friction, zeta, stance.mus).min())
+    got = smallest_margin(friction, zeta.reshape(-1).tolist(), stance.mu_list)
+    assert got == pytest.approx(want, rel=1e-12, abs=1e-12)

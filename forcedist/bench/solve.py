@@ -13,6 +13,16 @@ copies of the stance, in interleaved rounds (:mod:`forcedist.bench.timing`):
   ``computeEquilibriumRobustness`` on the same (gravity-only) stances, for the
   stability verdict, when the optional peer is installed (in a subprocess).
 
+What is compared is interleaved, pair by pair (:func:`bench_case`): first the
+back-ends' direct calls among themselves, which names the floor; then
+``native`` with the floor's call (and with the same back-end's, where the
+target asks for it); then ``native`` with the cvxpy route.  An earlier version
+interleaved all of them in one loop: the cvxpy route and the other back-ends
+(HiGHS, Clarabel, PIQP) between two native solves left ``native`` with cold
+caches and not the floor's small C call (LP (c): native 314 us against 78 us
+for DAQP; in a loop with DAQP's call alone 138 against 47 us, and 214 against
+80 us with the cvxpy route between them; all three measured).
+
 The issue's targets are judged on ratios measured in the same run
 (:func:`targets`); absolute figures depend on the machine and its load.
 """
@@ -141,14 +151,28 @@ def bench_case(case: Case, count: int, rounds: int, use_hpp: bool = True) -> Row
     def native(s: Stance) -> Any:
         return forcedist.solve(s, case.method, friction=case.friction, **opts)
 
-    variants: dict[str, Callable[[Any], Any]] = {"native": native}
+    calls = {name: _indexed(call, index) for name, call in direct.items()}
+    # the back-ends among themselves: which is the floor
+    direct_us = {k: 1e6 * v for k, v in interleave(calls, stances, rounds=rounds).items()}
+    floor_backend = min(direct_us, key=direct_us.__getitem__)
+    backend = route.split(":", 1)[1] if route.startswith("native:") else ""
+    # native against the floor's call (and the same back-end's, where it differs)
+    pair: dict[str, Callable[[Any], Any]] = {"native": native, "floor": calls[floor_backend]}
+    if backend in calls and backend != floor_backend:
+        pair["same"] = calls[backend]
+    medians = interleave(pair, stances, rounds=rounds)
+    floor_us = 1e6 * medians["floor"]
+    same_us = (1e6 * medians["same"] if "same" in medians
+               else floor_us if backend == floor_backend else None)
+    cvxpy_us = None
     cvxpy_route = CVXPY_OF.get(route)
     if cvxpy_route:
-        variants["cvxpy"] = lambda s: forcedist.solve(s, case.method, friction=case.friction,
-                                                      solver=cvxpy_route, **opts)
-    for name, call in direct.items():
-        variants[f"direct:{name}"] = _indexed(call, index)
-    medians = interleave(variants, stances, rounds=rounds)
+        def via_cvxpy(s: Stance) -> Any:
+            return forcedist.solve(s, case.method, friction=case.friction, solver=cvxpy_route,
+                                   **opts)
+
+        cvxpy_us = 1e6 * interleave({"native": native, "cvxpy": via_cvxpy}, stances,
+                                    rounds=rounds)["cvxpy"]
     many = median_of_passes(lambda: forcedist.solve_many(stances, case.method,
                                                          friction=case.friction, **opts),
                             passes=rounds) / count
@@ -156,19 +180,13 @@ def bench_case(case: Case, count: int, rounds: int, use_hpp: bool = True) -> Row
     if case.peer and use_hpp:
         hpp = hpp_times(stances, rounds)
         hpp_us = None if hpp is None else 1e6 * hpp
-    direct_us = {k.split(":", 1)[1]: 1e6 * v for k, v in medians.items()
-                 if k.startswith("direct:")}
-    floor_backend = min(direct_us, key=direct_us.__getitem__)
-    backend = route.split(":", 1)[1] if route.startswith("native:") else ""
     statuses: dict[str, int] = {}
     for s in stances:
         status = native(s).status
         statuses[status] = statuses.get(status, 0) + 1
     return Row(case.label, case.stance, base.n, case.method, case.friction, problem_class,
-               route, 1e6 * medians["native"],
-               1e6 * medians["cvxpy"] if "cvxpy" in medians else None,
-               direct_us[floor_backend], floor_backend, direct_us.get(backend), 1e6 * many,
-               hpp_us, direct_us, statuses, count)
+               route, 1e6 * medians["native"], cvxpy_us, floor_us, floor_backend, same_us,
+               1e6 * many, hpp_us, direct_us, statuses, count)
 
 
 def _indexed(call: Callable[[int], Any], index: dict[int, int]) -> Callable[[Any], Any]:

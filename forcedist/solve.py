@@ -191,8 +191,8 @@ def _solve_group(out: _Collector, idx: NDArray[np.int64], group: StanceBatch,
     (from the first; 0 when the formulation has no batched form for these options).
 
     Closed forms go slice by slice (:data:`CLOSED_FORM_SLICE` contacts), each stance's
-    answer independent of the others; optimisers get the whole batch (consecutive stances
-    share working sets).
+    answer independent of the others; optimisers get the whole batch (one kept session,
+    one certificate pass).
     """
     count = len(group)
     step = max(count if formulation.optimiser else CLOSED_FORM_SLICE // group.n, 1)

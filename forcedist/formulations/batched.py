@@ -80,9 +80,10 @@ def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]]
     or the route is not native, installed and capable.
     """
     info = get_route(route)
+    if not info.native or problem_class not in info.classes or not info.installed:
+        return None
     entry = program.compiled
-    if (entry is None or not info.native or not entry.native.dims.linear
-            or problem_class not in info.classes or not info.installed):
+    if entry is None or not entry.native.dims.linear:
         return None
     native = entry.native
     vectors = parameter_vectors(program, values, count)

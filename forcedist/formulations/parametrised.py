@@ -50,7 +50,7 @@ from forcedist.model.frames import to_foot_components
 from forcedist.model.friction import FrictionModel
 from forcedist.model.stance import Stance
 from forcedist.model.stance_batch import StanceBatch
-from forcedist.solvers import default_solver, get_route, reliable_solver
+from forcedist.solvers import default_solver, reliable_solver
 
 #: The tie-break keeps the first objective within this (relative, solver units) of its optimum.
 TIE_BREAK_TOL = 1e-7
@@ -338,7 +338,7 @@ class ConvexFormulation(Formulation):
         return out
 
     def batchable(self, friction: FrictionModel, count: int) -> bool:
-        """True when a batch can be solved on shared working sets: the base's one solve
+        """True when a batch can go through :meth:`solve_batched`: the base's one solve
         (and tie-break) per stance, no parameters of the formulation's own, an LP or QP."""
         own = type(self)
         return (count >= 2 and friction.linear and own.run is ConvexFormulation.run
@@ -357,8 +357,6 @@ class ConvexFormulation(Formulation):
         start = time.perf_counter()
         sp, count = built.sp, len(batch)
         route = Ask(solver, batch.n).route(problem_class)
-        if not get_route(route).native:
-            return np.zeros(count, dtype=bool)
         profile = opts.get("profile", "default")
         program = built.program()
         for pid, array in values.items():  # the first stance's values (a first compile)

@@ -17,7 +17,6 @@ from numpy.typing import ArrayLike, NDArray
 from forcedist.errors import OptionError
 from forcedist.formulations.base import BatchResult, Formulation, Result, register
 from forcedist.model.friction import FrictionModel
-from forcedist.model.grasp import grasp_matrix, shift_wrench
 from forcedist.model.stance import Stance
 from forcedist.model.stance_batch import StanceBatch
 
@@ -66,9 +65,10 @@ MAX_REFERENCE_FACTOR = 1e6
 def minimum_norm_forces(stance: Stance, reference: ArrayLike | None = None) -> NDArray[np.float64]:
     """q = G+ w (+ (I - G+ G) q_a): equation (4) and its null-space variant.
 
-    G is built about the contacts' centroid, which leaves the solution
+    G is taken about the contacts' centroid, which leaves the solution
     unchanged (the solution set and its norm do not depend on the origin)
-    and keeps G well scaled.
+    and keeps G well scaled; G+ is the stance's
+    :attr:`~forcedist.model.stance.Stance.grasp_pinv`.
 
     Parameters
     ----------
@@ -79,10 +79,9 @@ def minimum_norm_forces(stance: Stance, reference: ArrayLike | None = None) -> N
     -------
     ndarray, shape (n, 3)
     """
-    G = grasp_matrix(stance.positions, origin=stance.centroid)
-    w = shift_wrench(stance.wrench, stance.centroid)  # type: ignore[arg-type]
-    G_pinv = np.linalg.pinv(G)
-    q = G_pinv @ w
+    G = stance.verification_matrix[:6]  # [I ... I; R_1 ... R_n] about the centroid
+    G_pinv = stance.grasp_pinv
+    q = G_pinv @ stance.centroid_wrench
     if reference is not None:
         try:
             q_a = np.asarray(reference, dtype=float).reshape(-1)

@@ -49,29 +49,19 @@ class BatchData:
         return int(self.A.shape[0])
 
 
-def _csc_flat(data: ConicData) -> NDArray[np.int64]:
-    """Positions of a CSC matrix's nonzeros in the C-ordered dense matrix."""
-    A = data.A
-    cols = np.repeat(np.arange(A.shape[1]), np.diff(A.indptr))
-    return np.asarray(A.indices, dtype=np.int64) * A.shape[1] + cols
-
-
 def batch_data(native: NativeProblem, vectors: NDArray[np.float64]) -> BatchData:
     """The dense data of N parameter vectors (N, width), one sparse product per block."""
     if not native.dims.linear:
-        raise ValueError("batched working-set solves take LPs and QPs only")
+        raise ValueError("batched data and certificates take LPs and QPs only")
     A_values, b, c, offset, P_values = native.data_batch(vectors.T)
     count = vectors.shape[0]
     m, n = native.m, native.n
     A = np.zeros((count, m * n))
-    A[:, _csc_flat(native.data_view)] = A_values.T
+    A[:, native.A_positions] = A_values.T
     P: NDArray[np.float64] | None = None
-    if native.data_view.P is not None:
-        Pm = native.data_view.P
-        cols = np.repeat(np.arange(n), np.diff(Pm.indptr))
-        flat = np.asarray(Pm.indices, dtype=np.int64) * n + cols
+    if native.P_positions is not None:
         dense_P = np.zeros((count, n * n))
-        dense_P[:, flat] = P_values.T
+        dense_P[:, native.P_positions] = P_values.T
         P = dense_P.reshape(count, n, n)
     dims: Dims = native.dims
     return BatchData(A.reshape(count, m, n), b.T.copy(), c.T.copy(), np.asarray(offset),

@@ -184,13 +184,8 @@ def certify_optimal(data: ConicData, x: NDArray[np.float64], y: NDArray[np.float
     dims = data.dims
     z, k = dims.zero, dims.zero + dims.nonneg
     b, c = data.b, data.c
-    dense = data.dense
-    if dense is not None:
-        s = b - dense @ x
-        residual = y @ dense
-    else:
-        s = b - data.matvec(x)
-        residual = data.rmatvec(y)
+    s = b - data.matvec(x)
+    residual = data.rmatvec(y)
     residual += c
     Px = data.pmatvec(x)
     if Px is not None:

@@ -43,7 +43,7 @@ from numpy.typing import NDArray
 
 log = logging.getLogger(__name__)
 
-__all__ = ["ConicData", "Dims", "NativeProblem", "NotNative", "compile_problem"]
+__all__ = ["ConicData", "Dims", "NativeProblem", "NotNative", "compile_problem", "dense_positions"]
 
 
 class NotNative(Exception):
@@ -154,6 +154,12 @@ class ConicData:
         return value
 
 
+def dense_positions(M: sp.csc_array) -> NDArray[np.int64]:
+    """Where each nonzero of a CSC matrix goes in its C-ordered dense matrix, flattened."""
+    cols = np.repeat(np.arange(M.shape[1]), np.diff(M.indptr))
+    return np.asarray(M.indices, dtype=np.int64) * M.shape[1] + cols
+
+
 class TensorMap:
     """A parameter-to-data tensor (rows, width) applied to parameter vectors.
 
@@ -166,11 +172,11 @@ class TensorMap:
 
     def __init__(self, tensor: sp.csr_array) -> None:
         self.tensor = tensor
-        self.rows = int(tensor.shape[0])
+        rows = int(tensor.shape[0])
         counts = np.diff(tensor.indptr)
         self.gather = bool(counts.max(initial=0) <= 1)
-        self.col = np.zeros(self.rows, dtype=np.intp)
-        self.coef = np.zeros(self.rows)
+        self.col = np.zeros(rows, dtype=np.intp)
+        self.coef = np.zeros(rows)
         if self.gather:
             filled = np.flatnonzero(counts)
             self.col[filled] = tensor.indices[tensor.indptr[filled]]
@@ -235,8 +241,8 @@ class NativeProblem:
     _q_tensor: Any
     _P_tensor: Any
     _P: sp.csc_array | None
-    _dense_index: NDArray[np.int64]
-    _P_dense_index: NDArray[np.int64]
+    A_positions: NDArray[np.int64]
+    P_positions: NDArray[np.int64] | None
     _A_map: TensorMap
     _q_map: TensorMap
     data_view: ConicData
@@ -307,16 +313,16 @@ class NativeProblem:
             self._P = sp.csc_array((np.zeros(len(pind)), np.asarray(pind, dtype=np.int32),
                                     np.asarray(pptr, dtype=np.int32)), shape=pshape)
         self.data_view = ConicData(self._P, np.zeros(n), 0.0, self._A, self._b, self.dims)
+        #: Where A's (and P's) nonzeros go in the dense matrices (the kept dense copies,
+        #: the dense data of a batch)
+        self.A_positions = dense_positions(self._A)
+        self.P_positions = None if self._P is None else dense_positions(self._P)
         self._P_dense: NDArray[np.float64] | None = None
         if self._P is not None and n * n <= DENSE_ENTRIES:
             self._P_dense = np.zeros((n, n))
-            pcols = np.repeat(np.arange(n), np.diff(self._P.indptr))
-            self._P_dense_index = np.asarray(self._P.indices, dtype=np.int64) * n + pcols
             self.data_view.dense_P = self._P_dense
         if m * n <= DENSE_ENTRIES:
             self._dense: NDArray[np.float64] | None = np.zeros((m, n))
-            cols = np.repeat(np.arange(n), np.diff(self._A.indptr))
-            self._dense_index = np.asarray(self._A.indices, dtype=np.int64) * n + cols
             self.data_view.dense = self._dense
         else:
             self._dense = None
@@ -421,7 +427,7 @@ class NativeProblem:
         flat = self._A_map.apply(vec)
         np.negative(flat[: self._A_nnz], out=self._A.data)
         if self._dense is not None:
-            self._dense.ravel()[self._dense_index] = self._A.data
+            self._dense.ravel()[self.A_positions] = self._A.data
         self._b[self._b_rows] = flat[self._A_nnz:]
         cd = self._q_map.apply(vec)
         view = self.data_view
@@ -429,8 +435,8 @@ class NativeProblem:
         view.offset = float(cd[-1])
         if self._P is not None and self._P_map is not None:
             self._P.data[:] = self._P_map.apply(vec)
-            if self._P_dense is not None:
-                self._P_dense.ravel()[self._P_dense_index] = self._P.data
+            if self._P_dense is not None and self.P_positions is not None:
+                self._P_dense.ravel()[self.P_positions] = self._P.data
         return view
 
     def data_batch(self, vecs: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:

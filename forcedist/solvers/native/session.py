@@ -25,7 +25,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from forcedist.solvers.native.compiler import ConicData
+from forcedist.solvers.native.compiler import ConicData, dense_positions
 
 #: Bound used for "no bound" where a back-end wants a finite number.
 BIG = 1e20
@@ -154,11 +154,7 @@ class DenseP:
     def __init__(self, data: ConicData) -> None:
         self.n = data.n
         P = data.P
-        if P is None:
-            self.index = np.zeros(0, dtype=np.int64)
-        else:
-            cols = np.repeat(np.arange(P.shape[1]), np.diff(P.indptr))
-            self.index = P.indices.astype(np.int64) * self.n + cols  # symmetric: any order
+        self.index = np.zeros(0, dtype=np.int64) if P is None else dense_positions(P)
 
     def write(self, data: ConicData, out: NDArray[np.float64]) -> NDArray[np.float64]:
         """Write P's values into ``out`` (n, n); zeros stay zero (the structure is fixed)."""

@@ -12,8 +12,8 @@ STAMP  := $(VENV)/.installed
 install: $(STAMP)
 
 # Installs into .venv only (pip inside the venv, forcedist editable with its dev extra);
-# redone when pyproject.toml changes.
-$(STAMP): pyproject.toml
+# redone when pyproject.toml, setup.py or the compiled kernel's source changes.
+$(STAMP): pyproject.toml setup.py forcedist/_kernel.c
 	@echo "==> install: $(VENV) (python -m venv, then pip install -e '.[dev,peers]' into it)"
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip

@@ -56,6 +56,13 @@ class FrictionModel(ABC):
     def coefficient(self, mu: ArrayLike) -> NDArray[np.float64]:
         """The bound that :meth:`ratio` must respect for friction coefficient mu."""
 
+    @property
+    def kernel_form(self) -> tuple[int, float, NDArray[np.float64]] | None:
+        """How the compiled verification (:mod:`forcedist.kernel`) checks this model:
+        (kind, mu'/mu, unit tangent directions (k, 2)), or ``None`` when it cannot (a
+        model of the user's own: verified in numpy)."""
+        return None
+
     def largest_violation(self, zeta: Sequence[float], mus: Sequence[float]) -> float:
         """max over contacts of :meth:`violation`, from flat foot-frame components
         (ζ_1x, ζ_1y, ζ_1z, ζ_2x, ...) and per-contact coefficients as Python floats:
@@ -69,6 +76,13 @@ class FrictionModel(ABC):
 
     def __repr__(self) -> str:
         return f"<friction {self.name}>"
+
+
+#: The directions argument of a kernel form that has none.
+_NO_DIRECTIONS = np.zeros((0, 2))
+_NO_DIRECTIONS.setflags(write=False)
+#: The cone's kernel form (kind 1).
+_CONE_FORM = (1, 1.0, _NO_DIRECTIONS)
 
 
 def _check_lengths(zeta: Sequence[float], mus: Sequence[float]) -> None:
@@ -118,6 +132,12 @@ class Polyhedral(FrictionModel):
 
     def coefficient(self, mu: ArrayLike) -> NDArray[np.float64]:
         return self.scale * np.asarray(mu, dtype=float)
+
+    @cached_property
+    def kernel_form(self) -> tuple[int, float, NDArray[np.float64]] | None:  # type: ignore[override]
+        if self.facets == 4 and not self.outer:  # kind 0: the pyramid's max(|x|, |y|)
+            return 0, self.scale, _NO_DIRECTIONS
+        return 2, self.scale, self.directions
 
     def rows(self, mu: float) -> NDArray[np.float64]:
         """Foot-frame constraint rows C (k, 3) with C ζ <= 0: [u_j, -mu'] (equation (10))."""
@@ -178,6 +198,10 @@ class Cone(FrictionModel):
 
     def coefficient(self, mu: ArrayLike) -> NDArray[np.float64]:
         return np.asarray(mu, dtype=float)
+
+    @property
+    def kernel_form(self) -> tuple[int, float, NDArray[np.float64]] | None:
+        return _CONE_FORM
 
     def ratio(self, zeta: ArrayLike) -> NDArray[np.float64]:
         z = np.asarray(zeta, dtype=float)

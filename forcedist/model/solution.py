@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+import forcedist.kernel as kernel
 from forcedist.model.friction import FrictionModel
 from forcedist.model.metrics import LOADED_FRACTION
 
@@ -41,8 +42,12 @@ class Tolerances:
 
 
 DEFAULT_TOLERANCES = Tolerances()
-#: Up to this many contacts :func:`verify` computes its metrics on Python floats.
+#: Up to this many contacts :func:`verify` computes its metrics on Python floats (where
+#: the compiled kernel is not built).
 SCALAR_CONTACTS = 16
+#: Up to this many contacts :func:`verify` runs in the compiled kernel (:mod:`forcedist.kernel`);
+#: beyond, numpy's BLAS product is faster than the kernel's plain loops.
+KERNEL_CONTACTS = 32
 
 
 def violations(
@@ -85,6 +90,21 @@ def verify(
     # components of every force (the stance's cached verification matrix); np.dot makes
     # the BLAS product that @ makes, without the ufunc's dispatch (0.2 us of a few)
     q = F.reshape(-1)
+    compiled, form = kernel.compiled, friction.kernel_form
+    if compiled is not None and form is not None and n <= KERNEL_CONTACTS:
+        try:  # the same checks in compiled code (forcedist.kernel)
+            (force_res, moment_res, max_force, sum_force, eps, min_normal, fric,
+             limits) = compiled.verify(
+                stance.verification_matrix, q, stance.centroid_wrench, stance.mus, form[0],
+                form[1], form[2], LOADED_FRACTION * scale,
+                stance.max_normal_forces if stance.has_limits else None)
+        except (TypeError, ValueError, BufferError):  # an array the kernel cannot read
+            pass
+        else:
+            force_res /= scale
+            moment_res /= scale * max(stance.size, 1e-12)
+            return _verdict(stance, F, scale, tolerances, fric, limits, max_force, sum_force,
+                            eps, min_normal, force_res, moment_res)
     v = np.dot(stance.verification_matrix, q)
     if n <= SCALAR_CONTACTS:  # a few contacts: Python floats beat numpy's per-call cost
         sqrt = math.sqrt
@@ -128,6 +148,15 @@ def verify(
             limits = max(0.0, float(np.max(zeta[:, 2] - stance.max_normal_forces)))
     force_res = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) / scale
     moment_res = math.sqrt(r3 * r3 + r4 * r4 + r5 * r5) / (scale * max(stance.size, 1e-12))
+    return _verdict(stance, F, scale, tolerances, fric, limits, max_force, sum_force, eps,
+                    min_normal, force_res, moment_res)
+
+
+def _verdict(stance: Stance, F: NDArray[np.float64], scale: float, tolerances: Tolerances,
+             fric: float, limits: float, max_force: float, sum_force: float,
+             eps: float | None, min_normal: float, force_res: float, moment_res: float
+             ) -> tuple[bool, dict[str, float], dict[str, float | None]]:
+    """:func:`verify`'s result from its quantities (the linear constraints checked here)."""
     lc = stance.linear_constraints
     linear = lc.violation(F) if lc is not None else 0.0
     viol = {"friction": fric, "normal_limits": limits, "linear_constraints": linear}

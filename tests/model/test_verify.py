@@ -14,9 +14,10 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+import forcedist.kernel as kernel
 from forcedist.model.friction import FrictionModel, get_friction
 from forcedist.model.metrics import LOADED_FRACTION, compute_metrics, residuals
 from forcedist.model.solution import SCALAR_CONTACTS, verify, violations
@@ -111,14 +112,30 @@ def _straightforward(stance: Stance, forces: np.ndarray, friction: FrictionModel
     return ok, viol, metrics
 
 
-@settings(derandomize=True, deadline=None, max_examples=300)
-@given(st.integers(2, SCALAR_CONTACTS + 8), st.integers(0, 2**32 - 1), st.booleans(),
-       st.booleans(), st.sampled_from(FRICTIONS))
-def test_verify_matches_the_straightforward_formulas(n: int, seed: int, limits: bool,
-                                                     balanced: bool, friction: str) -> None:
-    """Both sides of the switch to Python floats, forces inside and outside friction:
-    the metrics to 1e-14 relative, the violations to 1e-14 relative or 1e-14 of the
-    load (a violation near zero is a difference that cancels), the verdict alike."""
+@pytest.fixture(params=["kernel", "numpy"])
+def checks(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
+    """verify through the compiled kernel, then through numpy (the kernel switched off)."""
+    if request.param == "kernel":
+        assert kernel.compiled is not None, "forcedist._kernel is not built"
+    else:
+        monkeypatch.setattr(kernel, "compiled", None)
+    return str(request.param)
+
+
+# the fixture's switch holds for the whole test, every example alike
+@settings(derandomize=True, deadline=None, max_examples=300,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(n=st.integers(2, SCALAR_CONTACTS + 8), seed=st.integers(0, 2**32 - 1),
+       limits=st.booleans(), balanced=st.booleans(), friction=st.sampled_from(FRICTIONS))
+def test_verify_matches_the_straightforward_formulas(checks: str, n: int, seed: int,
+                                                     limits: bool, balanced: bool,
+                                                     friction: str) -> None:
+    """Both paths (the compiled kernel, numpy on both sides of its switch to Python
+    floats), forces inside and outside friction: the metrics to 1e-14 relative, the
+    residuals also to 1e-15 of the load (a residual is a difference that cancels: the
+    kernel sums it in compensated arithmetic, the reference in BLAS's order), the
+    violations to 1e-14 relative or 1e-14 of the load (a violation near zero cancels
+    too), the verdict alike."""
     stance, forces = _stance(n, seed, limits)
     rng = np.random.default_rng(seed)
     if rng.random() < 0.5:  # pressed along the normals, mostly inside friction
@@ -136,7 +153,8 @@ def test_verify_matches_the_straightforward_formulas(n: int, seed: int, limits: 
         assert (metrics[key] is None) == (value is None), key
         if value is not None:
             assert type(metrics[key]) is float
-            assert metrics[key] == pytest.approx(value, rel=1e-14, abs=0.0), key
+            floor = 1e-15 if key.endswith("_residual") else 0.0
+            assert metrics[key] == pytest.approx(value, rel=1e-14, abs=floor), key
     for key, value in viol_ref.items():
         assert type(viol[key]) is float
         assert viol[key] == pytest.approx(value, rel=1e-14, abs=1e-14 * stance.load_scale), key

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+import forcedist.kernel as kernel
 from forcedist.solvers.native.compiler import ConicData, Dims
 
 #: Default tolerance of every certificate check (relative, nondimensional units).
@@ -178,6 +179,21 @@ def certify_optimal(data: ConicData, x: NDArray[np.float64], y: NDArray[np.float
     diverged back-end's) is not certified, without computing in overflow.  The
     norms are taken in one pass (this runs on every native answer).
     """
+    compiled = kernel.compiled
+    if compiled is not None and data.dense is not None and (data.P is None
+                                                            or data.dense_P is not None):
+        try:  # the same checks in compiled code (forcedist.kernel)
+            found = compiled.certify(data.dense, data.b, data.c, data.dense_P, x, y,
+                                     data.dims.zero, data.dims.nonneg, data.dims.soc)
+        except (TypeError, ValueError, BufferError):  # an array the kernel cannot read
+            pass
+        else:
+            if found is None:
+                return Certificate("optimal", False, None, None, None, tol=tol, by=by)
+            primal, dual, gap, pobj, dobj = found
+            ok = primal <= tol and dual <= tol and gap <= tol and math.isfinite(gap)
+            return Certificate("optimal", ok, primal, dual, gap, pobj + data.offset,
+                               dobj + data.offset, tol, by)
     x_norm, y_norm = _block_maxima([x, y])
     if not (x_norm < HUGE and y_norm < HUGE):
         return Certificate("optimal", False, None, None, None, tol=tol, by=by)

@@ -1,0 +1,452 @@
+/*
+ * forcedist._kernel: the per-answer checks in compiled code.
+ *
+ * Two functions run on every answer forcedist returns, and on a few contacts
+ * numpy's per-call cost (about a microsecond a call) is most of their time:
+ *
+ *   certify(A, b, c, P, x, y, zero, nonneg, soc)
+ *       the optimality certificate of a primal-dual pair of the conic problem
+ *       min 1/2 x'Px + c'x  s.t.  A x + s = b, s in K
+ *       (forcedist.solvers.native.certify.certify_optimal), on dense A and P;
+ *   verify(V, q, wrench, mus, kind, scale, directions, floor, limits)
+ *       the equilibrium residual of equation (3), the friction, normal-limit
+ *       and metric checks of one force set
+ *       (forcedist.model.solution.verify), through the stance's verification
+ *       matrix V (6 + 3n, 3n).
+ *
+ * Both compute what their numpy versions compute, in the same order of
+ * operations where it matters (the results agree to rounding; the tests hold
+ * them to it), and both are pure functions of their arguments.  Arrays come
+ * through the buffer protocol: C-contiguous float64 (the callers' arrays are),
+ * anything else is a TypeError.  Nothing here imports numpy or keeps state.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <string.h>
+
+/* Entries past this mean a diverged back-end (certify.HUGE). */
+#define HUGE_ENTRY 1e100
+
+typedef struct {
+    Py_buffer view;
+    int held;
+} Buf;
+
+static int get_doubles(PyObject *obj, Buf *buf, Py_ssize_t expected, const char *name) {
+    buf->held = 0;
+    if (PyObject_GetBuffer(obj, &buf->view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        return -1;
+    }
+    buf->held = 1;
+    const char *fmt = buf->view.format;
+    if (fmt == NULL || !(strcmp(fmt, "d") == 0 || strcmp(fmt, "<d") == 0 ||
+                         strcmp(fmt, "=d") == 0)) {
+        PyErr_Format(PyExc_TypeError, "%s must hold float64 values", name);
+        return -1;
+    }
+    if (expected >= 0 && buf->view.len != expected * (Py_ssize_t)sizeof(double)) {
+        PyErr_Format(PyExc_ValueError, "%s has %zd values, expected %zd", name,
+                     buf->view.len / (Py_ssize_t)sizeof(double), expected);
+        return -1;
+    }
+    return 0;
+}
+
+static void release(Buf *buf) {
+    if (buf->held) {
+        PyBuffer_Release(&buf->view);
+        buf->held = 0;
+    }
+}
+
+#define DATA(b_) ((const double *)(b_).view.buf)
+#define COUNT(b_) ((b_).view.len / (Py_ssize_t)sizeof(double))
+
+/* max |v_i| over v[0..n), NaN when one is NaN, 0 for n = 0. */
+static double inf_norm(const double *v, Py_ssize_t n) {
+    double worst = 0.0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double a = fabs(v[i]);
+        if (a > worst) {
+            worst = a;
+        } else if (a != a) {
+            return NAN;
+        }
+    }
+    return worst;
+}
+
+/* Largest ||u|| - t over the second-order blocks (t, u) of v from row `start`
+ * (0 when every block is inside; NaN propagates). */
+static double soc_violation(const double *v, Py_ssize_t start, const Py_ssize_t *sizes,
+                            Py_ssize_t count) {
+    double worst = 0.0;
+    Py_ssize_t row = start;
+    for (Py_ssize_t k = 0; k < count; k++) {
+        Py_ssize_t q = sizes[k];
+        double t = v[row], norm;
+        if (q == 3) {
+            norm = hypot(v[row + 1], v[row + 2]);
+        } else {
+            double sum = 0.0;
+            for (Py_ssize_t j = 1; j < q; j++) {
+                sum += v[row + j] * v[row + j];
+            }
+            norm = sqrt(sum);
+        }
+        double excess = norm - t;
+        if (excess > worst) {
+            worst = excess;
+        } else if (excess != excess) {
+            return NAN;
+        }
+        row += q;
+    }
+    return worst;
+}
+
+static double nan_max(double a, double b) {
+    if (a != a || b != b) {
+        return NAN;
+    }
+    return a > b ? a : b;
+}
+
+PyDoc_STRVAR(certify_doc,
+"certify(A, b, c, P, x, y, zero, nonneg, soc) -> None or (primal, dual, gap, pobj, dobj)\n\n"
+"The optimality certificate of (x, y) for min 1/2 x'Px + c'x s.t. A x + s = b, s in K,\n"
+"K = {0}^zero x R+^nonneg x the second-order cones of sizes `soc` (a tuple of ints).\n"
+"A is dense (m, n) C-ordered, P dense (n, n) or None.  Returns None when x or y has an\n"
+"entry that is not finite or past 1e100 (a diverged back-end's); otherwise the relative\n"
+"primal and dual violations, the relative gap and both objectives (without offset), as\n"
+"forcedist.solvers.native.certify.certify_optimal defines them.");
+
+static PyObject *certify(PyObject *self, PyObject *args) {
+    PyObject *oA, *ob, *oc, *oP, *ox, *oy, *osoc;
+    Py_ssize_t zero, nonneg;
+    if (!PyArg_ParseTuple(args, "OOOOOOnnO", &oA, &ob, &oc, &oP, &ox, &oy, &zero, &nonneg,
+                          &osoc)) {
+        return NULL;
+    }
+    Buf A = {0}, b = {0}, c = {0}, P = {0}, x = {0}, y = {0};
+    PyObject *result = NULL;
+    double *work = NULL;
+    Py_ssize_t sizes_small[64];
+    Py_ssize_t *sizes = sizes_small;
+    Py_ssize_t cones = 0;
+
+    if (get_doubles(ox, &x, -1, "x") < 0 || get_doubles(oy, &y, -1, "y") < 0) {
+        goto done;
+    }
+    const Py_ssize_t n = COUNT(x), m = COUNT(y);
+    if (get_doubles(oA, &A, m * n, "A") < 0 || get_doubles(ob, &b, m, "b") < 0 ||
+        get_doubles(oc, &c, n, "c") < 0) {
+        goto done;
+    }
+    const int quadratic = oP != Py_None;
+    if (quadratic && get_doubles(oP, &P, n * n, "P") < 0) {
+        goto done;
+    }
+    if (!PyTuple_Check(osoc)) {
+        PyErr_SetString(PyExc_TypeError, "soc must be a tuple of cone sizes");
+        goto done;
+    }
+    cones = PyTuple_GET_SIZE(osoc);
+    if (cones > 64) {
+        sizes = PyMem_Malloc(sizeof(Py_ssize_t) * (size_t)cones);
+        if (sizes == NULL) {
+            PyErr_NoMemory();
+            goto done;
+        }
+    }
+    Py_ssize_t total = zero + nonneg;
+    for (Py_ssize_t k = 0; k < cones; k++) {
+        Py_ssize_t q = PyLong_AsSsize_t(PyTuple_GET_ITEM(osoc, k));
+        if (q == -1 && PyErr_Occurred()) {
+            goto done;
+        }
+        if (q < 1) {
+            PyErr_SetString(PyExc_ValueError, "a second-order cone has at least one row");
+            goto done;
+        }
+        sizes[k] = q;
+        total += q;
+    }
+    if (zero < 0 || nonneg < 0 || total != m) {
+        PyErr_Format(PyExc_ValueError, "the cone has %zd rows, y has %zd", total, m);
+        goto done;
+    }
+
+    const double *Ad = DATA(A), *bd = DATA(b), *cd = DATA(c), *xd = DATA(x), *yd = DATA(y);
+    const double *Pd = quadratic ? DATA(P) : NULL;
+    const double x_norm = inf_norm(xd, n), y_norm = inf_norm(yd, m);
+    if (!(x_norm < HUGE_ENTRY && y_norm < HUGE_ENTRY)) {
+        Py_INCREF(Py_None);
+        result = Py_None;
+        goto done;
+    }
+    work = PyMem_Malloc(sizeof(double) * (size_t)(m + 2 * n + 1));
+    if (work == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    double *s = work, *residual = work + m, *Px = work + m + n;
+
+    /* s = b - A x; residual = A'y + c + P x */
+    for (Py_ssize_t j = 0; j < n; j++) {
+        residual[j] = 0.0;
+    }
+    for (Py_ssize_t i = 0; i < m; i++) {
+        const double *row = Ad + i * n;
+        double dot = 0.0, yi = yd[i];
+        for (Py_ssize_t j = 0; j < n; j++) {
+            dot += row[j] * xd[j];
+            residual[j] += row[j] * yi;
+        }
+        s[i] = bd[i] - dot;
+    }
+    double quad = 0.0;
+    for (Py_ssize_t j = 0; j < n; j++) {
+        residual[j] += cd[j];
+    }
+    if (quadratic) {
+        for (Py_ssize_t i = 0; i < n; i++) {
+            const double *row = Pd + i * n;
+            double dot = 0.0;
+            for (Py_ssize_t j = 0; j < n; j++) {
+                dot += row[j] * xd[j];
+            }
+            Px[i] = dot;
+            residual[i] += dot;
+            quad += xd[i] * dot;
+        }
+    }
+    const double b_norm = inf_norm(bd, m), c_norm = inf_norm(cd, n);
+    const double zero_v = inf_norm(s, zero), r_norm = inf_norm(residual, n);
+    double nonneg_v = 0.0, y_cone = 0.0;
+    for (Py_ssize_t i = zero; i < zero + nonneg; i++) {
+        if (-s[i] > nonneg_v || s[i] != s[i]) {
+            nonneg_v = nan_max(nonneg_v, -s[i]);
+        }
+        if (-yd[i] > y_cone || yd[i] != yd[i]) {
+            y_cone = nan_max(y_cone, -yd[i]);
+        }
+    }
+    double worst = nan_max(zero_v, nonneg_v);
+    if (cones) {
+        worst = nan_max(worst, soc_violation(s, zero + nonneg, sizes, cones));
+        y_cone = nan_max(y_cone, soc_violation(yd, zero + nonneg, sizes, cones));
+    }
+    const double primal = worst / (1.0 + b_norm);
+    const double dual = nan_max(r_norm / (1.0 + c_norm), y_cone / (1.0 + y_norm));
+    double linear = 0.0, by = 0.0;
+    for (Py_ssize_t j = 0; j < n; j++) {
+        linear += cd[j] * xd[j];
+    }
+    for (Py_ssize_t i = 0; i < m; i++) {
+        by += bd[i] * yd[i];
+    }
+    const double pobj = 0.5 * quad + linear;
+    const double dobj = -0.5 * quad - by;
+    const double gap = fabs(pobj - dobj) / (1.0 + fabs(pobj));
+    result = Py_BuildValue("(ddddd)", primal, dual, gap, pobj, dobj);
+
+done:
+    if (sizes != sizes_small) {
+        PyMem_Free(sizes);
+    }
+    PyMem_Free(work);
+    release(&A);
+    release(&b);
+    release(&c);
+    release(&P);
+    release(&x);
+    release(&y);
+    return result;
+}
+
+/* Neumaier's compensated sum of non-negative terms (verify's sum of force magnitudes,
+ * which the numpy path takes with math.fsum: the two agree to an ulp or so). */
+static double compensated_sum(const double *v, Py_ssize_t n) {
+    double sum = 0.0, carry = 0.0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double t = sum + v[i];
+        if (fabs(sum) >= fabs(v[i])) {
+            carry += (sum - t) + v[i];
+        } else {
+            carry += (v[i] - t) + sum;
+        }
+        sum = t;
+    }
+    return sum + carry;
+}
+
+PyDoc_STRVAR(verify_doc,
+"verify(V, q, wrench, mus, kind, scale, directions, floor, limits)\n"
+"    -> (force_res, moment_res, max_force, sum_force, ratio, min_normal, friction, limits)\n\n"
+"One force set's checks (forcedist.model.solution.verify) for n contacts: V the stance's\n"
+"verification matrix (6 + 3n, 3n), q the stacked forces (3n,), wrench the load wrench about\n"
+"the centroid (6,), mus (n,).  kind 0: the inscribed four-sided pyramid; 1: the cone;\n"
+"2: a polyhedral model with unit tangent directions (k, 2); scale mu'/mu.  floor is the\n"
+"normal force below which a contact counts as unloaded; limits (n,) the normal-force\n"
+"limits or None.  The residuals are absolute norms (N and N m); ratio is None when no\n"
+"contact is loaded.");
+
+static PyObject *verify(PyObject *self, PyObject *args) {
+    PyObject *oV, *oq, *ow, *omu, *odir, *olim;
+    int kind;
+    double scale, floor_;
+    if (!PyArg_ParseTuple(args, "OOOOidOdO", &oV, &oq, &ow, &omu, &kind, &scale, &odir,
+                          &floor_, &olim)) {
+        return NULL;
+    }
+    Buf V = {0}, q = {0}, w = {0}, mu = {0}, dir = {0}, lim = {0};
+    PyObject *result = NULL;
+    double *work = NULL;
+    if (get_doubles(oq, &q, -1, "q") < 0) {
+        goto done;
+    }
+    const Py_ssize_t dof = COUNT(q), n = dof / 3;
+    if (dof % 3 != 0 || n == 0) {
+        PyErr_SetString(PyExc_ValueError, "q must hold 3 values a contact, for one or more");
+        goto done;
+    }
+    if (get_doubles(oV, &V, (6 + dof) * dof, "V") < 0 || get_doubles(ow, &w, 6, "wrench") < 0 ||
+        get_doubles(omu, &mu, n, "mus") < 0) {
+        goto done;
+    }
+    Py_ssize_t facets = 0;
+    if (kind == 2) {
+        if (get_doubles(odir, &dir, -1, "directions") < 0) {
+            goto done;
+        }
+        facets = COUNT(dir) / 2;
+        if (facets < 3 || COUNT(dir) != 2 * facets) {
+            PyErr_SetString(PyExc_ValueError, "directions must be (k, 2) with k >= 3");
+            goto done;
+        }
+    } else if (kind != 0 && kind != 1) {
+        PyErr_Format(PyExc_ValueError, "unknown friction kind %d", kind);
+        goto done;
+    }
+    const int limited = olim != Py_None;
+    if (limited && get_doubles(olim, &lim, n, "limits") < 0) {
+        goto done;
+    }
+    work = PyMem_Malloc(sizeof(double) * (size_t)(6 + dof + n));
+    if (work == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    const double *Vd = DATA(V), *qd = DATA(q), *wd = DATA(w), *mud = DATA(mu);
+    double *v = work, *mags = work + 6 + dof;
+    /* the residual rows in compensated arithmetic (Ogita, Rump and Oishi's Dot2, the
+     * wrench's term included): a residual is a difference that cancels */
+    double r[6];
+    for (Py_ssize_t i = 0; i < 6; i++) {
+        const double *row = Vd + i * dof;
+        double sum = -wd[i], carry = 0.0;
+        for (Py_ssize_t j = 0; j < dof; j++) {
+            const double p = row[j] * qd[j], perr = fma(row[j], qd[j], -p);
+            const double t = sum + p, bb = t - sum;
+            carry += ((sum - (t - bb)) + (p - bb)) + perr;
+            sum = t;
+        }
+        r[i] = sum + carry;
+    }
+    for (Py_ssize_t i = 6; i < 6 + dof; i++) {
+        const double *row = Vd + i * dof;
+        double dot = 0.0;
+        for (Py_ssize_t j = 0; j < dof; j++) {
+            dot += row[j] * qd[j];
+        }
+        v[i] = dot;
+    }
+    const double force_res = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+    const double moment_res = sqrt(r[3] * r[3] + r[4] * r[4] + r[5] * r[5]);
+    const double *z = v + 6;
+    double max_force = 0.0, ratio = -1.0, min_normal = INFINITY, fric = 0.0, limit = 0.0;
+    int loaded = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double a = qd[3 * i], b = qd[3 * i + 1], c = qd[3 * i + 2];
+        const double mag = sqrt(a * a + b * b + c * c);
+        mags[i] = mag;
+        if (mag > max_force) {
+            max_force = mag;
+        }
+        const double zx = z[3 * i], zy = z[3 * i + 1], zn = z[3 * i + 2];
+        if (zn > floor_) {
+            const double rr = hypot(zx, zy) / zn;
+            if (!loaded || rr > ratio) {
+                ratio = rr;
+            }
+            loaded = 1;
+        }
+        if (zn < min_normal) {
+            min_normal = zn;
+        }
+        double excess = 0.0;
+        if (kind == 0) {
+            const double ax = fabs(zx), ay = fabs(zy), mm = scale * mud[i];
+            excess = ((ax >= ay ? ax : ay) - mm * zn);
+            if (excess > 0.0) {
+                excess /= sqrt(1.0 + mm * mm);
+            }
+        } else if (kind == 1) {
+            const double t = hypot(zx, zy), mm = mud[i];
+            if (t > mm * zn) {
+                excess = (mm * t <= -zn) ? hypot(t, zn) : (t - mm * zn) / sqrt(1.0 + mm * mm);
+            }
+        } else {
+            const double *u = DATA(dir), mm = scale * mud[i];
+            double tangential = -INFINITY;
+            for (Py_ssize_t j = 0; j < facets; j++) {
+                const double d = zx * u[2 * j] + zy * u[2 * j + 1];
+                if (d > tangential) {
+                    tangential = d;
+                }
+            }
+            excess = (tangential - mm * zn) / sqrt(1.0 + mm * mm);
+        }
+        if (excess > fric) {
+            fric = excess;
+        }
+        if (limited) {
+            const double over = zn - DATA(lim)[i];
+            if (over > limit) {
+                limit = over;
+            }
+        }
+    }
+    const double sum_force = compensated_sum(mags, n);
+    PyObject *oratio = loaded ? PyFloat_FromDouble(ratio) : (Py_INCREF(Py_None), Py_None);
+    if (oratio == NULL) {
+        goto done;
+    }
+    result = Py_BuildValue("(ddddNddd)", force_res, moment_res, max_force, sum_force, oratio,
+                           min_normal, fric, limit);
+
+done:
+    PyMem_Free(work);
+    release(&V);
+    release(&q);
+    release(&w);
+    release(&mu);
+    release(&dir);
+    release(&lim);
+    return result;
+}
+
+static PyMethodDef methods[] = {
+    {"certify", certify, METH_VARARGS, certify_doc},
+    {"verify", verify, METH_VARARGS, verify_doc},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "forcedist._kernel",
+    "The per-answer checks of forcedist in compiled code (see _kernel.c).", -1, methods,
+};
+
+PyMODINIT_FUNC PyInit__kernel(void) { return PyModule_Create(&module); }

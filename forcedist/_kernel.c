@@ -1,8 +1,8 @@
 /*
- * forcedist._kernel: the per-answer checks in compiled code.
+ * forcedist._kernel: the per-solve checks and parameters in compiled code.
  *
- * Two functions run on every answer forcedist returns, and on a few contacts
- * numpy's per-call cost (about a microsecond a call) is most of their time:
+ * Three computations run on every solve, and on a few contacts numpy's per-call
+ * cost (about a microsecond a call) is most of their time:
  *
  *   certify(A, b, c, P, x, y, zero, nonneg, soc)
  *       the optimality certificate of a primal-dual pair of the conic problem
@@ -12,7 +12,10 @@
  *       the equilibrium residual of equation (3), the friction, normal-limit
  *       and metric checks of one force set
  *       (forcedist.model.solution.verify), through the stance's verification
- *       matrix V (6 + 3n, 3n).
+ *       matrix V (6 + 3n, 3n);
+ *   friction_rows(out, directions, axes, normals, mus)
+ *       the unit rows of equation (10) in world axes, a parameter of every
+ *       polyhedral problem (forcedist.formulations.convex.StanceProblem).
  *
  * Both compute what their numpy versions compute, in the same order of
  * operations where it matters (the results agree to rounding; the tests hold
@@ -438,15 +441,81 @@ done:
     return result;
 }
 
+
+PyDoc_STRVAR(friction_rows_doc,
+"friction_rows(out, directions, axes, normals, mus)\n\n"
+"The unit friction rows of equation (10) in world axes, written into out (n k, 3):\n"
+"row j of contact i is (u_j0 x_i + u_j1 y_i - m_i n_i) / sqrt(1 + m_i^2), with the\n"
+"facets' tangent directions u (k, 2), the foot axes x_i, y_i (rows 0 and 1 of axes (n, 3, 3)),\n"
+"the unit normals n_i (n, 3) and the polyhedral coefficients m_i = mu_i' (n,).");
+
+static PyObject *friction_rows(PyObject *self, PyObject *args) {
+    PyObject *oout, *odir, *oaxes, *onorm, *omu;
+    if (!PyArg_ParseTuple(args, "OOOOO", &oout, &odir, &oaxes, &onorm, &omu)) {
+        return NULL;
+    }
+    Buf dir = {0}, axes = {0}, normals = {0}, mu = {0};
+    Py_buffer out;
+    int out_held = 0;
+    PyObject *result = NULL;
+    if (get_doubles(omu, &mu, -1, "mus") < 0 || get_doubles(odir, &dir, -1, "directions") < 0) {
+        goto done;
+    }
+    const Py_ssize_t n = COUNT(mu), k = COUNT(dir) / 2;
+    if (COUNT(dir) != 2 * k || get_doubles(oaxes, &axes, 9 * n, "axes") < 0 ||
+        get_doubles(onorm, &normals, 3 * n, "normals") < 0) {
+        if (!PyErr_Occurred()) {
+            PyErr_SetString(PyExc_ValueError, "directions must be (k, 2)");
+        }
+        goto done;
+    }
+    if (PyObject_GetBuffer(oout, &out, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+        goto done;
+    }
+    out_held = 1;
+    if (out.format == NULL || strcmp(out.format, "d") != 0 ||
+        out.len != 3 * n * k * (Py_ssize_t)sizeof(double)) {
+        PyErr_Format(PyExc_ValueError, "out must be float64 with %zd values", 3 * n * k);
+        goto done;
+    }
+    double *o = (double *)out.buf;
+    const double *u = DATA(dir), *R = DATA(axes), *nn = DATA(normals), *m = DATA(mu);
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double *x = R + 9 * i, *y = R + 9 * i + 3, *normal = nn + 3 * i;
+        const double mi = m[i], root = sqrt(1.0 + mi * mi);
+        for (Py_ssize_t j = 0; j < k; j++) {
+            const double u0 = u[2 * j], u1 = u[2 * j + 1];
+            for (int a = 0; a < 3; a++) {
+                const double t = u0 * x[a] + u1 * y[a];
+                *o++ = (t - mi * normal[a]) / root;
+            }
+        }
+    }
+    Py_INCREF(Py_None);
+    result = Py_None;
+
+done:
+    if (out_held) {
+        PyBuffer_Release(&out);
+    }
+    release(&dir);
+    release(&axes);
+    release(&normals);
+    release(&mu);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"certify", certify, METH_VARARGS, certify_doc},
     {"verify", verify, METH_VARARGS, verify_doc},
+    {"friction_rows", friction_rows, METH_VARARGS, friction_rows_doc},
     {NULL, NULL, 0, NULL},
 };
 
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "forcedist._kernel",
-    "The per-answer checks of forcedist in compiled code (see _kernel.c).", -1, methods,
+    "forcedist's per-solve checks and parameters in compiled code (see _kernel.c).", -1,
+    methods,
 };
 
 PyMODINIT_FUNC PyInit__kernel(void) { return PyModule_Create(&module); }

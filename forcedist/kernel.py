@@ -1,9 +1,10 @@
-"""The compiled per-answer checks (``forcedist._kernel``, built from ``_kernel.c``), when built.
+"""The compiled per-solve kernel (``forcedist._kernel``, built from ``_kernel.c``), when built.
 
 :data:`compiled` is the module, or ``None`` where it was not built (no C
 compiler at install time) or where ``FORCEDIST_KERNEL=0`` is set: the callers
 (:func:`forcedist.solvers.native.certify.certify_optimal`,
-:func:`forcedist.model.solution.verify`) then run the same checks in numpy.
+:func:`forcedist.model.solution.verify` and the friction rows of
+:class:`forcedist.formulations.convex.StanceProblem`) then compute the same in numpy.
 Both paths compute the same quantities; the tests compare them.  This module
 sits on the ground floor with :mod:`forcedist.errors`: it imports nothing of
 forcedist's.

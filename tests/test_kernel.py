@@ -17,6 +17,7 @@ import pytest
 import scipy.sparse as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from stances import stances
 
 import forcedist
 import forcedist.kernel as kernel
@@ -162,3 +163,43 @@ def test_bad_arguments_raise_clear_errors() -> None:
         KERNEL.verify(V, q, w, mus, 2, 1.0, np.zeros((2, 2)), 0.0, None)
     with pytest.raises(ValueError, match="limits has 1 values"):
         KERNEL.verify(V, q, w, mus, 1, 1.0, np.zeros((0, 2)), 0.0, np.zeros(1))
+
+
+@pytest.mark.skipif(KERNEL is None, reason="forcedist._kernel is not built")
+@settings(derandomize=True, deadline=None, max_examples=60)
+@given(stance=stances(2, 12), friction=st.sampled_from(
+    ["pyramid", "polyhedral-3", "polyhedral-8", "polyhedral-6-outer"]))
+def test_friction_rows_match_numpy(stance: forcedist.Stance, friction: str) -> None:
+    """The parameter rows of equation (10): the kernel's against numpy's, to 1e-15 (the
+    rows have unit norm; the same operations in the same order, BLAS's matmul aside)."""
+    from forcedist.formulations.convex import StanceProblem, Structure
+
+    model = forcedist.get_friction(friction)
+    problem = StanceProblem(Structure.of(stance, model))
+    mu = model.coefficient(stance.mus)
+    rows = problem._friction_rows(stance.axes, stance.normals, mu)
+    saved = kernel.compiled
+    kernel.compiled = None
+    try:
+        reference = problem._friction_rows(stance.axes, stance.normals, mu)
+    finally:
+        kernel.compiled = saved
+    assert rows.shape == reference.shape == (problem.k * stance.n, 3)
+    np.testing.assert_allclose(rows, reference, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(np.linalg.norm(rows, axis=1), 1.0, rtol=0, atol=1e-15)
+
+
+@pytest.mark.skipif(KERNEL is None, reason="forcedist._kernel is not built")
+def test_friction_rows_check_their_arguments() -> None:
+    assert KERNEL is not None
+    u, axes, normals, mus = np.zeros((4, 2)), np.zeros((2, 3, 3)), np.zeros((2, 3)), np.ones(2)
+    with pytest.raises(ValueError, match="out must be float64 with 24 values"):
+        KERNEL.friction_rows(np.zeros((7, 3)), u, axes, normals, mus)
+    with pytest.raises(ValueError, match="axes has 9 values"):
+        KERNEL.friction_rows(np.zeros((8, 3)), u, axes[:1], normals, mus)
+    with pytest.raises(ValueError, match="directions"):
+        KERNEL.friction_rows(np.zeros((8, 3)), np.zeros(7), axes, normals, mus)
+    readonly = np.zeros((8, 3))
+    readonly.setflags(write=False)
+    with pytest.raises((ValueError, BufferError)):
+        KERNEL.friction_rows(readonly, u, axes, normals, mus)

@@ -269,7 +269,9 @@ def certificate_share(count: int = 200) -> dict[str, float]:
     pairs = []
     for it in items:
         dims = Dims(it.zero, it.nonneg, it.soc)
-        data = ConicData(it.P, it.c, 0.0, it.A, it.b, dims, dense=it.dense)
+        # C-ordered, as the native path keeps it (the floor's F-ordered copy is DAQP's)
+        data = ConicData(it.P, it.c, 0.0, it.A, it.b, dims,
+                         dense=np.ascontiguousarray(it.dense))
         lower = np.concatenate([it.b[: it.zero], np.full(it.nonneg, -1e20)])
         sense = np.zeros(it.zero + it.nonneg, dtype=np.int32)
         sense[: it.zero] = 5

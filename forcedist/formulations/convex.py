@@ -29,6 +29,7 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import NDArray
 
+import forcedist.kernel as kernel
 from forcedist.errors import OptionError
 from forcedist.model.friction import Cone, FrictionModel, Polyhedral
 from forcedist.model.stance import Stance
@@ -234,12 +235,7 @@ class StanceProblem:
         if self.rows is not None:
             assert isinstance(s.friction, Polyhedral)
             mu = s.friction.coefficient(mus)
-            # rows [u_j, -mu'] of eq. (10) in world axes, unit length: the foot axes are
-            # orthonormal and |u_j| = 1, so every row of contact i has norm sqrt(1 + mu_i'^2)
-            rows = np.matmul(self.directions, R_T[:, :2, :])
-            rows -= mu[:, None, None] * stance.normals[:, None, :]
-            rows /= np.sqrt(1.0 + mu * mu)[:, None, None]
-            values[self.rows.id] = rows.reshape(-1, 3)
+            values[self.rows.id] = self._friction_rows(R_T, stance.normals, mu)
         else:
             assert self.mu_normal is not None and self.cone_root is not None
             values[self.mu_normal.id] = mus[:, None] * stance.normals
@@ -253,6 +249,28 @@ class StanceProblem:
             A, norms = _unit_rows(np.asarray(lc.A))
             values[self.A.id] = A
             values[self.b.id] = np.asarray(lc.b) / (norms * F)
+
+    def _friction_rows(self, R_T: NDArray[np.float64], normals: NDArray[np.float64],
+                       mu: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The unit rows [u_j, -mu'] of equation (10) in world axes (n k, 3).
+
+        The foot axes are orthonormal and |u_j| = 1, so every row of contact i has
+        norm sqrt(1 + mu_i'^2).  Computed by the compiled kernel where it is built
+        (:mod:`forcedist.kernel`; the same operations in the same order), else in numpy.
+        """
+        compiled = kernel.compiled
+        if compiled is not None:
+            out = np.empty((self.k * len(mu), 3))
+            try:
+                compiled.friction_rows(out, self.directions, R_T, normals, mu)
+            except (TypeError, ValueError, BufferError):  # an array the kernel cannot read
+                pass
+            else:
+                return out
+        rows = np.matmul(self.directions, R_T[:, :2, :])
+        rows -= mu[:, None, None] * normals[:, None, :]
+        rows /= np.sqrt(1.0 + mu * mu)[:, None, None]
+        return rows.reshape(-1, 3)
 
     def batch_values(self, batch: StanceBatch) -> dict[int, NDArray[np.float64]]:
         """:meth:`set_stance`'s values for every stance of a batch: id -> (N, *shape) arrays.

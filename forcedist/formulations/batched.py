@@ -30,7 +30,12 @@ from numpy.typing import NDArray
 
 from forcedist.formulations.program import Program, route_settings
 from forcedist.solvers import get_route
-from forcedist.solvers.native.batch import BatchData, batch_data, certify_batch
+from forcedist.solvers.native.batch import (
+    BatchCertificate,
+    BatchData,
+    batch_data,
+    certify_batch,
+)
 
 
 @dataclass
@@ -41,6 +46,7 @@ class BatchAnswer:
     done: NDArray[np.bool_]
     objective: NDArray[np.float64]
     data: BatchData
+    certificate: BatchCertificate
 
 
 def parameter_vectors(program: Program, values: dict[int, NDArray[np.float64]],
@@ -101,11 +107,10 @@ def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]]
     except Exception:  # a back-end's own error: the one-by-one path reports it
         claimed[:] = False
     with np.errstate(all="ignore"):
-        done = claimed & certify_batch(data, x, y, tol)
+        certificate = certify_batch(data, x, y, tol)
+    done = claimed & certificate.certified
     x[~done] = np.nan
-    x0 = np.where(done[:, None], x, 0.0)
-    linear = np.einsum("bn,bn->b", data.c, x0) + data.offset
-    if data.P is not None:
-        linear += 0.5 * np.einsum("bi,bij,bj->b", x0, data.P, x0)
-    objective = np.where(done, linear if native.minimize else -linear, np.nan)
-    return BatchAnswer(x, done, objective, data)
+    # the certificate's primal objective: 1/2 x'Px + c'x + offset, in the problem's sense
+    value = certificate.primal_objective
+    objective = np.where(done, value if native.minimize else -value, np.nan)
+    return BatchAnswer(x, done, objective, data, certificate)

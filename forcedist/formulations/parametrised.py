@@ -43,7 +43,7 @@ from numpy.typing import NDArray
 
 from forcedist.errors import OptionError, SolverError, StanceError
 from forcedist.formulations.base import BatchResult, Formulation, Result
-from forcedist.formulations.batched import solve_program_batch
+from forcedist.formulations.batched import BatchAnswer, solve_program_batch
 from forcedist.formulations.convex import Scaling, StanceProblem, Structure
 from forcedist.formulations.program import Program, Run
 from forcedist.model.frames import to_foot_components
@@ -355,48 +355,18 @@ class ConvexFormulation(Formulation):
         one-by-one loop of :meth:`solve_batch`.
         """
         start = time.perf_counter()
-        sp, count = built.sp, len(batch)
-        route = Ask(solver, batch.n).route(problem_class)
-        profile = opts.get("profile", "default")
-        program = built.program()
-        for pid, array in values.items():  # the first stance's values (a first compile)
-            sp.values[pid] = array[0]
-        first = solve_program_batch(program, values, route, problem_class, profile, count)
-        if first is None:
+        count = len(batch)
+        solved = self.batch_main(built, batch, values, opts, problem_class, solver)
+        if solved is None:
             return np.zeros(count, dtype=bool)
-        entry = program.compiled
-        assert entry is not None
-        select = entry.native.variables[sp.q.id]
+        first, route = solved
         x, done = first.x, first.done.copy()
         tie_route = None
         if opts.get("tie_break") and done.any():
-            tie = self.tie_program(built)
-            bound = built.extra["objective_bound"]
-            rows = np.flatnonzero(done)
-            slack = TIE_BREAK_TOL * (1.0 + np.abs(first.objective[rows]))
-            bounds = first.objective[rows] + (slack if built.minimise else -slack)
-            tie_values = {pid: array[rows] for pid, array in values.items()}
-            tie_values[bound.id] = bounds
-            sp.values[bound.id] = np.array(bounds[0])
-            tie_class = "QP" if problem_class in ("LP", "QP") else "SOCP"
-            tie_route = Ask(None, batch.n).route(tie_class)
-            second = solve_program_batch(tie, tie_values, tie_route, tie_class, profile,
-                                         len(rows))
-            if second is None:
-                done[:] = False
-            else:
-                tie_entry = tie.compiled
-                assert tie_entry is not None
-                tie_select = tie_entry.native.variables[sp.q.id]
-                q_tie = tie_select.sign * second.x[:, tie_select.index]
-                done[rows[~second.done]] = False
-                x = x.copy()
-                q_rows = select.index
-                x[rows[second.done][:, None], q_rows] = (select.sign * q_tie[second.done])
-        n = batch.n
+            x, tie_route = self.batch_tie_break(built, batch, values, first, done,
+                                                problem_class, opts)
+        forces = self.batch_forces(built, batch, x)
         F = batch.load_scale
-        q = select.sign * x[:, select.index]
-        forces = q.reshape(count, n, 3) * F[:, None, None]
         unit = {"N": F, "N^2": F * F, "1": np.ones(count)}[self.objective_unit]
         objective = first.objective * unit
         elapsed = (time.perf_counter() - start) / max(int(done.sum()), 1)
@@ -404,11 +374,78 @@ class ConvexFormulation(Formulation):
         out.status[rows_done] = "optimal"
         out.forces[rows_done] = forces[rows_done]
         out.objective[rows_done] = objective[rows_done]
-        out.solver[rows_done] = route
-        out.solve_time_s[rows_done] = elapsed
-        lengths, origins = batch.size.tolist(), batch.centroid.tolist()
-        F_list = F.tolist()
-        for i in rows_done.tolist():
+        self.batch_records(batch, out, rows_done, route, tie_route, elapsed)
+        return done
+
+    def batch_main(self, built: Built, batch: StanceBatch,
+                   values: dict[int, NDArray[np.float64]], opts: dict[str, Any],
+                   problem_class: str, solver: str | None) -> tuple[BatchAnswer, str] | None:
+        """The main problem of every stance of the batch on the route's kept session, and
+        the route (``None`` when the batch cannot go that way)."""
+        route = Ask(solver, batch.n).route(problem_class)
+        program = built.program()
+        for pid, array in values.items():  # the first stance's values (a first compile)
+            built.sp.values[pid] = array[0]
+        first = solve_program_batch(program, values, route, problem_class,
+                                    opts.get("profile", "default"), len(batch))
+        return None if first is None else (first, route)
+
+    def batch_tie_break(self, built: Built, batch: StanceBatch,
+                        values: dict[int, NDArray[np.float64]], first: BatchAnswer,
+                        done: NDArray[np.bool_], problem_class: str, opts: dict[str, Any]
+                        ) -> tuple[NDArray[np.float64], str]:
+        """The tie-break of the ``done`` stances in one batch: the canonical answers with
+        their forces replaced, and the tie-break's route.  ``done`` loses (in place)
+        the stances whose tie-break is not certified."""
+        sp = built.sp
+        entry = built.program().compiled
+        assert entry is not None
+        select = entry.native.variables[sp.q.id]
+        tie = self.tie_program(built)
+        bound = built.extra["objective_bound"]
+        rows = np.flatnonzero(done)
+        slack = TIE_BREAK_TOL * (1.0 + np.abs(first.objective[rows]))
+        bounds = first.objective[rows] + (slack if built.minimise else -slack)
+        tie_values = {pid: array[rows] for pid, array in values.items()}
+        tie_values[bound.id] = bounds
+        sp.values[bound.id] = np.array(bounds[0])
+        tie_class = "QP" if problem_class in ("LP", "QP") else "SOCP"
+        tie_route = Ask(None, batch.n).route(tie_class)
+        second = solve_program_batch(tie, tie_values, tie_route, tie_class,
+                                     opts.get("profile", "default"), len(rows))
+        x = first.x
+        if second is None:
+            done[:] = False
+            return x, tie_route
+        tie_entry = tie.compiled
+        assert tie_entry is not None
+        tie_select = tie_entry.native.variables[sp.q.id]
+        q_tie = tie_select.sign * second.x[:, tie_select.index]
+        done[rows[~second.done]] = False
+        x = x.copy()
+        x[rows[second.done][:, None], select.index] = select.sign * q_tie[second.done]
+        return x, tie_route
+
+    def batch_forces(self, built: Built, batch: StanceBatch, x: NDArray[np.float64]
+                     ) -> NDArray[np.float64]:
+        """The forces (N, n, 3) in newtons of the batch's canonical answers x (N, width)."""
+        entry = built.program().compiled
+        assert entry is not None
+        select = entry.native.variables[built.sp.q.id]
+        q = select.sign * x[:, select.index]
+        return q.reshape(len(batch), batch.n, 3) * batch.load_scale[:, None, None]
+
+    @staticmethod
+    def batch_records(batch: StanceBatch, out: BatchResult, rows: NDArray[np.int64],
+                      route: str, tie_route: str | None, elapsed: float,
+                      extra: list[dict[str, Any]] | None = None) -> None:
+        """The route, time and extras of the batch's stances ``rows`` (``extra``: each
+        row's own records, merged in)."""
+        out.solver[rows] = route
+        out.solve_time_s[rows] = elapsed
+        F_list, lengths, origins = (batch.load_scale.tolist(), batch.size.tolist(),
+                                    batch.centroid.tolist())
+        for k, i in enumerate(rows.tolist()):
             extras: dict[str, Any] = {
                 "certified_by": f"{route} (duals, certified with its batch)",
                 "scale": {"force_N": F_list[i], "length_m": lengths[i], "origin_m": origins[i]},
@@ -416,8 +453,9 @@ class ConvexFormulation(Formulation):
             if tie_route is not None:
                 extras["tie_break"] = {"status": "optimal", "solver": tie_route,
                                        "solve_time_s": 0.0}
+            if extra is not None:
+                extras.update(extra[k])
             out.extras[i] = extras
-        return done
 
     def _solve(self, program: Program, ask: Ask, problem_class: str, opts: dict[str, Any],
                settings: dict[str, Any]) -> Run:

@@ -143,8 +143,29 @@ def refine_on_working_set(data: ConicData, x: NDArray[np.float64], y: NDArray[np
     return sol[:n], y_new
 
 
+@dataclass
+class BatchCertificate:
+    """:func:`certify_batch`'s checks of N instances, (N,) arrays in the problem's units.
+
+    Attributes
+    ----------
+    certified
+        Every check within the tolerance (and x, y finite).
+    dual
+        The relative dual violation (stationarity and dual cone), as
+        :attr:`forcedist.solvers.native.certify.Certificate.dual`.
+    primal_objective, dual_objective
+        Both objectives of each pair, the data's offsets included.
+    """
+
+    certified: NDArray[np.bool_]
+    dual: NDArray[np.float64]
+    primal_objective: NDArray[np.float64]
+    dual_objective: NDArray[np.float64]
+
+
 def certify_batch(batch: BatchData, x: NDArray[Any], y: NDArray[Any],
-                  tol: float) -> NDArray[np.bool_]:
+                  tol: float) -> BatchCertificate:
     """Forcedist's certificate (:func:`forcedist.solvers.native.certify.certify_optimal`),
     vectorised over the instances."""
     z = batch.dims.zero
@@ -167,4 +188,6 @@ def certify_batch(batch: BatchData, x: NDArray[Any], y: NDArray[Any],
     primal_objective = 0.5 * quad + np.einsum("bi,bi->b", batch.c, x0)
     dual_objective = -0.5 * quad - np.einsum("bi,bi->b", batch.b, y0)
     gap = np.abs(primal_objective - dual_objective) / (1.0 + np.abs(primal_objective))
-    return np.asarray(finite & (primal <= tol) & (dual <= tol) & (gap <= tol), dtype=bool)
+    certified = np.asarray(finite & (primal <= tol) & (dual <= tol) & (gap <= tol), dtype=bool)
+    return BatchCertificate(certified, dual, primal_objective + batch.offset,
+                            dual_objective + batch.offset)

@@ -226,3 +226,93 @@ def test_closed_form_slices_change_no_answer(method: str, monkeypatch: pytest.Mo
     if method != "pseudo-inverse":
         assert isinstance(sliced.extras, ExtrasColumns)
         assert whole.status[7] == "error" and "collinear" in (whole.messages[7] or "")
+
+
+def _verdict_stances(count: int, seed: int) -> list[forcedist.Stance]:
+    """Stable and unstable stances of one shape (every third pushed sideways by 0.9 of
+    its weight), with a few on a line (collinear feet: not decided in the batch)."""
+    out = []
+    for i, base in enumerate(_random_stances(count, seed)):
+        w = np.array(base.wrench, dtype=float)
+        if i % 3 == 0:
+            w[0] += 0.9 * abs(w[2])
+        out.append(base.with_wrench(w))
+    return out
+
+
+@pytest.mark.parametrize("friction", ["pyramid", "polyhedral-8"])
+@pytest.mark.parametrize("options", [{"tie_break": False}, {}, {"margin": True}])
+def test_batched_verdicts_equal_solve(friction: str, options: dict[str, bool]) -> None:
+    """solve_many(feasibility) decides a batch's stances as solve decides each alone
+    (stable with forces, unstable with its dual bound, marginal ones and collinear feet
+    one by one): statuses and verdicts alike, margins and their bounds to 1e-9 of the
+    load, forces to 1e-6 of the load (the tie-break's QP), and every batch-decided
+    stance says so."""
+    stances = _verdict_stances(60, seed=5)
+    many = forcedist.solve_many(stances, "feasibility", friction=friction, **options)
+    decided = decidable = 0
+    verdicts = set()
+    for i, stance in enumerate(stances):
+        one = forcedist.solve(stance, "feasibility", friction=friction, **options)
+        got = many[i]
+        assert got.status == one.status, i
+        assert got.extras["verdict"] == one.extras["verdict"], i
+        verdicts.add(one.extras["verdict"])
+        load = stance.load_scale
+        for key in ("margin_N", "margin"):
+            a, b = one.extras[key], got.extras[key]
+            assert (a is None) == (b is None)
+            if a is not None:
+                unit = load if key == "margin_N" else 1.0
+                assert b == pytest.approx(a, abs=1e-9 * unit)
+        for a, b in zip(one.extras["margin_bounds_N"], got.extras["margin_bounds_N"],
+                        strict=True):
+            assert (a is None) == (b is None)
+            if a is not None:
+                assert b == pytest.approx(a, abs=1e-9 * load)
+        if one.forces is not None:
+            assert got.forces is not None
+            np.testing.assert_allclose(got.forces, one.forces, atol=1e-6 * stance.load)
+        if "certified with its batch" in str(got.extras.get("certified_by")):
+            decided += 1
+            if got.status == "infeasible":
+                assert not options.get("margin")  # the Farkas ray is checked alone
+        if options.get("margin") and one.status == "infeasible":
+            mine, theirs = got.extras["certificate"], one.extras["certificate"]
+            assert mine.keys() == theirs.keys()
+            if "check" in theirs:
+                assert mine["check"]["checked"] == theirs["check"]["checked"]
+                assert mine["check"]["work"] == pytest.approx(theirs["check"]["work"],
+                                                              rel=1e-9)
+        collinear = np.linalg.matrix_rank(stance.positions - stance.centroid) < 2
+        if not collinear and (one.extras["verdict"] == "stable" or (
+                one.extras["verdict"] == "unstable" and not options.get("margin"))):
+            decidable += 1
+    assert verdicts >= {"stable", "unstable"}
+    assert decided >= 0.9 * decidable  # nearly all that the batch can decide
+
+
+def test_balanced_margins_of_a_batch_equal_the_primal_proof() -> None:
+    """balanced_margins_batch against primal_proof stance by stance (1e-12 of the load),
+    and collinear feet left undecided."""
+    from forcedist.model.certificates import balanced_margins_batch, primal_proof
+    from forcedist.model.stance_batch import StanceBatch
+
+    rng = np.random.default_rng(3)
+    for n in (3, 4, 6):
+        stances = [s for s in _random_stances(80, seed=n) if s.n == n]
+        batch = StanceBatch.from_stances(stances)
+        forces = np.stack([s.normals * s.load_scale / s.n for s in stances])
+        forces += rng.normal(0, 0.05, forces.shape) * batch.load_scale[:, None, None]
+        for friction in ("pyramid", "cone", "polyhedral-6-outer"):
+            model = forcedist.get_friction(friction)
+            margins, ok = balanced_margins_batch(batch, model, forces)
+            for i, stance in enumerate(stances):
+                collinear = np.linalg.matrix_rank(stance.positions - stance.centroid) < 2
+                if collinear:
+                    assert not ok[i]
+                    continue
+                assert ok[i]
+                proof = primal_proof(stance, model, forces[i])
+                assert margins[i] == pytest.approx(proof.margin_N,
+                                                   abs=1e-12 * stance.load_scale)

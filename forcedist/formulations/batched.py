@@ -7,9 +7,11 @@ or its tie-break) for every stance of a batch: the stances' parameter vectors
 at once, then each stance's data from its vector and the default route's kept
 session on it, one stance after another, and forcedist's certificate over the
 whole batch at once (:func:`forcedist.solvers.native.batch.certify_batch`).
-A stance the back-end does not call optimal, or whose answer fails the
-certificate, is left to the one-by-one path, which solves it as it would be
-alone (polish, refinement, confirmation, the reliable route).
+An answer that fails the certificate is certified another way where it can be,
+as it would be alone (:func:`forcedist.solvers.native.rescue`: the polished dual,
+the working set's refinement).  A stance the back-end does not call optimal, or
+whose answer still fails, is left to the one-by-one path, which solves it as it
+would be alone (confirmation, the reliable route).
 
 An earlier version shared working sets between consecutive stances (a seed
 solved by the simplex, the following stances by batched KKT solves on its
@@ -30,6 +32,7 @@ from numpy.typing import NDArray
 
 from forcedist.formulations.program import Program, route_settings
 from forcedist.solvers import get_route
+from forcedist.solvers.native import rescue
 from forcedist.solvers.native.batch import (
     BatchCertificate,
     BatchData,
@@ -47,6 +50,8 @@ class BatchAnswer:
     objective: NDArray[np.float64]
     data: BatchData
     certificate: BatchCertificate
+    #: Where each certified answer's dual came from (``duals``, ``polish``, ``working set``).
+    by: NDArray[np.object_]
 
 
 def parameter_vectors(program: Program, values: dict[int, NDArray[np.float64]],
@@ -109,8 +114,19 @@ def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]]
     with np.errstate(all="ignore"):
         certificate = certify_batch(data, x, y, tol)
     done = claimed & certificate.certified
+    by = np.full(count, "duals", dtype=object)
+    for i in np.flatnonzero(claimed & ~done).tolist():  # certified another way, as alone
+        cert, x_i, y_i = rescue(native.data(vectors[i]), x[i].copy(), y[i].copy(), None, tol)
+        if cert is not None and cert.certified:
+            x[i], y[i], done[i], by[i] = x_i, y_i, True, cert.by
+            assert cert.dual is not None and cert.primal_objective is not None
+            assert cert.dual_objective is not None
+            certificate.certified[i] = True
+            certificate.dual[i] = cert.dual
+            certificate.primal_objective[i] = cert.primal_objective
+            certificate.dual_objective[i] = cert.dual_objective
     x[~done] = np.nan
     # the certificate's primal objective: 1/2 x'Px + c'x + offset, in the problem's sense
     value = certificate.primal_objective
     objective = np.where(done, value if native.minimize else -value, np.nan)
-    return BatchAnswer(x, done, objective, data, certificate)
+    return BatchAnswer(x, done, objective, data, certificate, by)

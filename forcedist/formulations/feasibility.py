@@ -34,6 +34,7 @@ forcedist checks the ray itself (:func:`forcedist.model.certificates.check_farka
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import cvxpy as cp
@@ -41,14 +42,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from forcedist.errors import OptionError
-from forcedist.formulations.base import Result, register
+from forcedist.formulations.base import BatchResult, Result, register
 from forcedist.formulations.convex import Scaling
-from forcedist.formulations.max_margin import MarginFormulation, MarginVerdict
+from forcedist.formulations.max_margin import MARGINAL_TOL, MarginFormulation, MarginVerdict
 from forcedist.formulations.parametrised import PROFILE_OPTION, TIE_BREAK_OPTION, Ask, Built
 from forcedist.formulations.program import Run
-from forcedist.model.certificates import check_farkas
+from forcedist.model.certificates import balanced_margins_batch, check_farkas
 from forcedist.model.friction import FrictionModel
 from forcedist.model.stance import Stance
+from forcedist.model.stance_batch import StanceBatch
 
 #: |ω| below this (solver units) makes the certificate a pure sliding motion.
 PURE_TRANSLATION_TOL = 1e-9
@@ -130,6 +132,76 @@ class Feasibility(MarginFormulation):
                            settings)
             result.objective = 0.0  # Phase I: any feasible force set; no objective
         return result
+
+    def batchable(self, friction: FrictionModel, count: int) -> bool:
+        """A batch of polyhedral stances goes through :meth:`solve_batched`."""
+        return count >= 2 and friction.linear
+
+    def solve_batched(self, built: Built, batch: StanceBatch,
+                      values: dict[int, NDArray[np.float64]], out: BatchResult,
+                      opts: dict[str, Any], problem_class: str, solver: str | None
+                      ) -> NDArray[np.bool_]:
+        """The verdicts of a batch: the margin problem of every stance on the route's kept
+        session, the stability proofs over the whole batch at once.
+
+        A stance is decided here as :meth:`run` decides it alone, with the same
+        proofs: ``stable`` (status ``optimal``) when its forces, balanced exactly,
+        keep every contact more than the tolerance inside friction
+        (:func:`forcedist.model.certificates.balanced_margins_batch`), ``unstable``
+        (``infeasible``) when the certified dual bound, less its error, lies below
+        -tolerance (without ``margin=True``, whose Farkas ray is checked one stance
+        at a time).  The others (uncertified answers, marginal stances, collinear
+        contacts, force closure) are left to the one-by-one path.
+        """
+        start = time.perf_counter()
+        count = len(batch)
+        solved = self.batch_main(built, batch, values, opts, problem_class, solver)
+        if solved is None:
+            return np.zeros(count, dtype=bool)
+        first, route = solved
+        done = first.done
+        F = batch.load_scale
+        x0 = np.where(done[:, None], first.x, 0.0)
+        forces = self.batch_forces(built, batch, x0)
+        lower, decidable = balanced_margins_batch(batch, built.sp.structure.friction, forces)
+        cert = first.certificate
+        # Run.dual_bound and Run.dual_bound_error of each answer, in newtons
+        upper = (cert.dual_objective if built.minimise else -cert.dual_objective) * F
+        c_norm = np.abs(first.data.c).max(axis=1, initial=0.0)
+        error = cert.dual * (1.0 + c_norm) * 2.0 * (1.0 + np.abs(x0).sum(axis=1)) * F
+        margin_N = first.objective * F
+        tol = MARGINAL_TOL * F
+        stable = done & decidable & (lower > tol)
+        unstable = done & decidable & ~stable & (upper + error < -tol)
+        if opts["margin"]:
+            unstable[:] = False  # the Farkas ray: one stance at a time
+        tie_route = None
+        x = first.x
+        if opts.get("tie_break") and stable.any():
+            x, tie_route = self.batch_tie_break(built, batch, values, first, stable,
+                                                problem_class, opts)
+            forces = self.batch_forces(built, batch, np.where(stable[:, None], x, 0.0))
+        decided = stable | unstable
+        elapsed = (time.perf_counter() - start) / max(int(decided.sum()), 1)
+        for mask, route_of_tie in ((stable, tie_route), (unstable, None)):
+            rows = np.flatnonzero(mask)
+            is_stable = mask is stable
+            out.status[rows] = "optimal" if is_stable else "infeasible"
+            if is_stable:
+                out.forces[rows] = forces[rows]
+                out.objective[rows] = 0.0
+            records = []
+            for low, up, value, unit in zip(lower[rows].tolist(), upper[rows].tolist(),
+                                            margin_N[rows].tolist(), F[rows].tolist(),
+                                            strict=True):
+                verdict = MarginVerdict("stable" if is_stable else "unstable", value, low, up,
+                                        proof="primal" if is_stable else "dual")
+                extras = verdict.to_extras()
+                extras["margin"] = value / unit
+                records.append(extras)
+            self.batch_records(batch, out, rows, route, route_of_tie, elapsed, first.by[rows],
+                               records)
+        return decided
 
     def force_closure_forces(self, built: Built, scale: Scaling, result: Result, ask: Ask,
                              problem_class: str, opts: dict[str, Any],

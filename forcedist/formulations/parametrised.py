@@ -374,7 +374,8 @@ class ConvexFormulation(Formulation):
         out.status[rows_done] = "optimal"
         out.forces[rows_done] = forces[rows_done]
         out.objective[rows_done] = objective[rows_done]
-        self.batch_records(batch, out, rows_done, route, tie_route, elapsed)
+        self.batch_records(batch, out, rows_done, route, tie_route, elapsed,
+                           first.by[rows_done])
         return done
 
     def batch_main(self, built: Built, batch: StanceBatch,
@@ -437,17 +438,18 @@ class ConvexFormulation(Formulation):
 
     @staticmethod
     def batch_records(batch: StanceBatch, out: BatchResult, rows: NDArray[np.int64],
-                      route: str, tie_route: str | None, elapsed: float,
+                      route: str, tie_route: str | None, elapsed: float, by: NDArray[Any],
                       extra: list[dict[str, Any]] | None = None) -> None:
-        """The route, time and extras of the batch's stances ``rows`` (``extra``: each
-        row's own records, merged in)."""
+        """The route, time and extras of the batch's stances ``rows``: ``by`` where each
+        row's certified dual came from (:attr:`BatchAnswer.by`, indexed by ``rows``),
+        ``extra`` each row's own records, merged in."""
         out.solver[rows] = route
         out.solve_time_s[rows] = elapsed
         F_list, lengths, origins = (batch.load_scale.tolist(), batch.size.tolist(),
                                     batch.centroid.tolist())
         for k, i in enumerate(rows.tolist()):
             extras: dict[str, Any] = {
-                "certified_by": f"{route} (duals, certified with its batch)",
+                "certified_by": f"{route} ({by[k]}, certified with its batch)",
                 "scale": {"force_N": F_list[i], "length_m": lengths[i], "origin_m": origins[i]},
                 "cached": True}
             if tie_route is not None:

@@ -37,6 +37,7 @@ from forcedist.model.friction import Cone, FrictionModel, Polyhedral
 
 if TYPE_CHECKING:
     from forcedist.model.stance import Stance
+    from forcedist.model.stance_batch import StanceBatch
 
 
 def foot_components(stance: Stance, forces: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -149,6 +150,41 @@ def primal_proof(stance: Stance, friction: FrictionModel,
         margin = float(component_margins(friction, zeta, stance.mus).min())
     force_res, moment_res = relative_residuals(stance, v[:6])
     return PrimalProof(margin, hard_violation(stance, balanced), max(force_res, moment_res))
+
+
+def balanced_margins_batch(batch: StanceBatch, friction: FrictionModel,
+                           forces: NDArray[np.float64]
+                           ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """:func:`primal_proof`'s smallest margin (N) for every stance of a batch (N, n, 3).
+
+    Each force set is balanced as :func:`balance` balances one (q + G+ (w - G q),
+    moments about the centroid), with M = sum R_i R_i' inverted in closed form;
+    where M is ill-conditioned (collinear contacts), the stance is not decided here
+    (``False`` in the second array: prove it one stance at a time).  A batch has no
+    normal-force limits or linear constraints, so there is no hard violation.
+    """
+    count, n = len(batch), batch.n
+    q = forces.reshape(count, 3 * n)
+    R = batch.moment_rows
+    w = batch.centroid_wrench
+    r_force = w[:, :3] - forces.sum(axis=1)
+    r_moment = w[:, 3:] - np.einsum("bij,bj->bi", R, q)
+    M = np.einsum("bij,bkj->bik", R, R)
+    a, b, c, d, e, f = (M[:, 0, 0], M[:, 0, 1], M[:, 0, 2], M[:, 1, 1], M[:, 1, 2],
+                        M[:, 2, 2])
+    A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
+    det = a * A + b * B + c * C
+    trace = a + d + f
+    ok = (trace > 0) & (det > 1e-9 * trace * trace * trace)
+    D, E, Fm = a * f - c * c, b * c - a * e, a * d - b * b
+    inverse = np.stack([A, B, C, B, D, E, C, E, Fm], axis=1).reshape(count, 3, 3)
+    inverse /= np.where(ok, det, 1.0)[:, None, None]
+    moment = np.einsum("bij,bj->bi", inverse, r_moment)
+    balanced = (forces + r_force[:, None, :] / n
+                + np.einsum("bji,bj->bi", R, moment).reshape(count, n, 3))
+    zeta = np.einsum("bnij,bnj->bni", batch.axes, balanced)
+    margins = component_margins(friction, zeta.reshape(-1, 3), batch.mus.reshape(-1))
+    return margins.reshape(count, n).min(axis=1), np.asarray(ok, dtype=bool)
 
 
 def dual_cone_violation(stance: Stance, friction: FrictionModel,

@@ -112,6 +112,32 @@ class NativeOutcome:
     message: str | None = None
 
 
+def rescue(data: ConicData, x: NDArray[np.float64], y: NDArray[np.float64] | None,
+           cert: Certificate | None, tol: float = CERTIFICATE_TOL
+           ) -> tuple[Certificate | None, NDArray[np.float64], NDArray[np.float64] | None]:
+    """An answer whose pair failed its certificate (``cert``, ``None`` without a usable
+    dual), certified another way where it can be: the dual polished from x's active
+    set (:func:`~forcedist.solvers.native.certify.polish_dual`), then the pair refined
+    on y's working set (:func:`~forcedist.solvers.native.batch.refine_on_working_set`).
+
+    Returns the certificate that stands (the polished one also when there was none
+    before) and the pair it is about.
+    """
+    y_out = y
+    polished = polish_dual(data, x, y)
+    if polished is not None:
+        second = certify_optimal(data, x, polished, tol, by="polish")
+        if second.certified or cert is None:
+            cert, y_out = second, polished
+    if (cert is None or not cert.certified) and y is not None:
+        refined = refine_on_working_set(data, x, y)
+        if refined is not None:
+            third = certify_optimal(data, refined[0], refined[1], tol, by="working set")
+            if third.certified:
+                return third, refined[0], refined[1]
+    return cert, x, y_out
+
+
 def solve_data(session: Session, data: ConicData, tol: float = CERTIFICATE_TOL,
                polish: bool = True) -> NativeOutcome:
     """Solve one instance and decide its status by forcedist's own certificate."""
@@ -129,17 +155,7 @@ def solve_data(session: Session, data: ConicData, tol: float = CERTIFICATE_TOL,
             if cert.primal is None:  # a non-finite or diverged dual: none to certify with
                 cert = None
         if (cert is None or not cert.certified) and polish:
-            polished = polish_dual(data, x, y)
-            if polished is not None:
-                second = certify_optimal(data, x, polished, tol, by="polish")
-                if second.certified or cert is None:
-                    cert, answer.y = second, polished
-        if (cert is None or not cert.certified) and polish and y is not None:
-            refined = refine_on_working_set(data, x, y)
-            if refined is not None:
-                third = certify_optimal(data, refined[0], refined[1], tol, by="working set")
-                if third.certified:
-                    cert, (answer.x, answer.y) = third, refined
+            cert, answer.x, answer.y = rescue(data, x, y, cert, tol)
         if cert is not None and cert.certified:
             return NativeOutcome("optimal", answer, cert, True)
         if cert is None:

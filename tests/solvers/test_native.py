@@ -200,3 +200,47 @@ def test_a_diverged_answer_is_inaccurate_with_its_reason() -> None:
         outcome = solve_data(Diverged(good.x, good.y * 1e200), data)  # type: ignore[arg-type]
         assert outcome.status == "optimal" and outcome.certificate is not None
         assert outcome.certificate.by == "polish"
+
+
+def test_daqp_takes_proximal_iterations_on_a_semidefinite_qp() -> None:
+    """The tie-break QP (P = 2 I on the forces, 0 on the epigraph variables) gets DAQP's
+    proximal-point iterations (SEMIDEFINITE_PROX) unless the options set eps_prox; a
+    positive-definite QP does not.  With them DAQP's answers on 20 perturbed six-contact
+    stances are all certified (without, 5-6 of 60 cycled or fell short of the gap)."""
+    from forcedist.bench.stances import asv_six, perturbed
+    from forcedist.formulations.parametrised import Ask, tie_bound
+    from forcedist.solvers.native import solve_data
+    from forcedist.solvers.native.daqp_ import SEMIDEFINITE_PROX, DaqpSession
+
+    formulation = get_formulation("min-max-force")
+    assert isinstance(formulation, ConvexFormulation)
+    model = get_friction("pyramid")
+    opts, _ = formulation.resolved(model, {"norm": "inf", "tie_break": True})
+    certified = 0
+    stances = perturbed(asv_six(), 20, seed=4)
+    for stance in stances:
+        built, _ = formulation.built_for(stance, model, opts)
+        built.sp.set_stance(stance, Scaling.of(stance))
+        run = formulation._solve(built.program(), Ask(None, stance.n), "LP", opts, {})
+        assert run.status == "optimal" and run.objective is not None
+        tie = formulation.tie_program(built)
+        built.sp.assign(built.extra["objective_bound"],
+                        np.array(tie_bound(built, run.objective)))
+        entry = tie.compiled
+        assert entry is not None
+        data = tie.native_data()
+        session = DaqpSession(data, {"primal_tol": 1e-9})
+        assert session.semidefinite and session.settings["eps_prox"] == SEMIDEFINITE_PROX
+        assert DaqpSession(data, {"eps_prox": 0.5}).settings["eps_prox"] == 0.5
+        certified += solve_data(session, data).status == "optimal"
+    assert certified == len(stances)
+    qp = get_formulation("min-norm-friction")
+    assert isinstance(qp, ConvexFormulation)
+    stance = stances[0]
+    qopts, _ = qp.resolved(model, {})
+    built, _ = qp.built_for(stance, model, qopts)
+    built.sp.set_stance(stance, Scaling.of(stance))
+    program = built.program()
+    assert program.compiled is not None
+    session = DaqpSession(program.native_data(), {})
+    assert not session.semidefinite and "eps_prox" not in session.settings

@@ -31,6 +31,14 @@ from numpy.typing import NDArray
 from forcedist.solvers.native.compiler import ConicData
 from forcedist.solvers.native.session import BIG, Answer, DenseP, LinearForm, Session
 
+#: DAQP's proximal-point parameter for a QP with a semidefinite P (unless the options set
+#: one): its iterations converge to the QP's own optimum.  On the tie-break QPs of LP (c)
+#: (P = 2 I on the forces, 0 on the epigraph variables; 60 perturbed six-contact stances)
+#: DAQP without it cycled or stopped short on 5-6 (certified elsewhere: Clarabel, about
+#: 570 us), with 0.1 on none, and the certified solve took 67-68 against 117-124 us
+#: (1e-3: 81-113 us, 1e-2: 111, 1: 75; measured 2026-12-18).
+SEMIDEFINITE_PROX = 0.1
+
 STATUS = {1: "optimal", 2: "optimal", -1: "infeasible", -2: "error", -3: "unbounded",
           -4: "inaccurate", -5: "error", -6: "error", -7: "inaccurate"}
 RAW = {1: "optimal", 2: "soft optimal", -1: "infeasible", -2: "cycling", -3: "unbounded",
@@ -59,11 +67,16 @@ class DaqpSession(Session):
         self.blower = np.full(m, -BIG)
         self.sense = np.zeros(m, dtype=np.int32)
         self.sense[: form.zero] = 5
+        #: A QP whose P leaves some variable out (a column without nonzeros): semidefinite
+        self.semidefinite = self.quadratic and bool(
+            data.P is not None and (np.diff(data.P.indptr) == 0).any())
         self.configure(options)
 
     def configure(self, options: dict[str, Any]) -> None:
         super().configure(options)
         self.settings = {k: float(v) if k == "time_limit" else v for k, v in options.items()}
+        if self.semidefinite:
+            self.settings.setdefault("eps_prox", SEMIDEFINITE_PROX)
 
     def solve(self, data: ConicData) -> Answer:
         form = self.form

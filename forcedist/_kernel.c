@@ -1,7 +1,7 @@
 /*
  * forcedist._kernel: the per-solve checks and parameters in compiled code.
  *
- * Three computations run on every solve, and on a few contacts numpy's per-call
+ * Four computations run on every solve, and on a few contacts numpy's per-call
  * cost (about a microsecond a call) is most of their time:
  *
  *   certify(A, b, c, P, x, y, zero, nonneg, soc)
@@ -15,7 +15,10 @@
  *       matrix V (6 + 3n, 3n);
  *   friction_rows(out, directions, axes, normals, mus)
  *       the unit rows of equation (10) in world axes, a parameter of every
- *       polyhedral problem (forcedist.formulations.convex.StanceProblem).
+ *       polyhedral problem (forcedist.formulations.convex.StanceProblem);
+ *   margin(V, q, wrench, Gpinv, mus, kind, scale, directions)
+ *       the stability proof of a force set: balanced exactly, its smallest
+ *       friction margin (forcedist.model.certificates.primal_proof).
  *
  * Both compute what their numpy versions compute, in the same order of
  * operations where it matters (the results agree to rounding; the tests hold
@@ -505,10 +508,147 @@ done:
     return result;
 }
 
+PyDoc_STRVAR(margin_doc,
+"margin(V, q, wrench, Gpinv, mus, kind, scale, directions) -> (margin, force_res, moment_res)\n\n"
+"The stability proof of one force set (forcedist.model.certificates.primal_proof): q\n"
+"(3n,) balanced as q' = q + G+ (w - G q) with G+ the stance's grasp pseudo-inverse Gpinv\n"
+"(3n, 6) and G q the first six rows of V (6 + 3n, 3n), then the smallest friction margin\n"
+"(N) of q' over the contacts (kind 0 or 2: the polyhedral models' distance inside the side\n"
+"planes, mu' = scale mu; 1: the cone's distance inside its surface) and the absolute norms\n"
+"of q''s force and moment residuals.");
+
+static PyObject *margin(PyObject *self, PyObject *args) {
+    PyObject *oV, *oq, *ow, *oG, *omu, *odir;
+    int kind;
+    double scale;
+    if (!PyArg_ParseTuple(args, "OOOOOidO", &oV, &oq, &ow, &oG, &omu, &kind, &scale, &odir)) {
+        return NULL;
+    }
+    Buf V = {0}, q = {0}, w = {0}, G = {0}, mu = {0}, dir = {0};
+    PyObject *result = NULL;
+    double *work = NULL;
+    if (get_doubles(oq, &q, -1, "q") < 0) {
+        goto done;
+    }
+    const Py_ssize_t dof = COUNT(q), n = dof / 3;
+    if (dof % 3 != 0 || n == 0) {
+        PyErr_SetString(PyExc_ValueError, "q must hold 3 values a contact, for one or more");
+        goto done;
+    }
+    if (get_doubles(oV, &V, (6 + dof) * dof, "V") < 0 || get_doubles(ow, &w, 6, "wrench") < 0 ||
+        get_doubles(oG, &G, dof * 6, "Gpinv") < 0 || get_doubles(omu, &mu, n, "mus") < 0) {
+        goto done;
+    }
+    Py_ssize_t facets = 0;
+    if (kind == 2) {
+        if (get_doubles(odir, &dir, -1, "directions") < 0) {
+            goto done;
+        }
+        facets = COUNT(dir) / 2;
+        if (facets < 3 || COUNT(dir) != 2 * facets) {
+            PyErr_SetString(PyExc_ValueError, "directions must be (k, 2) with k >= 3");
+            goto done;
+        }
+    } else if (kind != 0 && kind != 1) {
+        PyErr_Format(PyExc_ValueError, "unknown friction kind %d", kind);
+        goto done;
+    }
+    work = PyMem_Malloc(sizeof(double) * (size_t)(dof + 6 + dof));
+    if (work == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    const double *Vd = DATA(V), *qd = DATA(q), *wd = DATA(w), *Gd = DATA(G), *mud = DATA(mu);
+    double *balanced = work, *v = work + dof;
+    double r[6];
+    for (int i = 0; i < 6; i++) {
+        const double *row = Vd + i * dof;
+        double dot = 0.0;
+        for (Py_ssize_t j = 0; j < dof; j++) {
+            dot += row[j] * qd[j];
+        }
+        r[i] = wd[i] - dot;
+    }
+    for (Py_ssize_t j = 0; j < dof; j++) {
+        const double *row = Gd + j * 6;
+        double dot = 0.0;
+        for (int i = 0; i < 6; i++) {
+            dot += row[i] * r[i];
+        }
+        balanced[j] = qd[j] + dot;
+    }
+    /* the residual rows in compensated arithmetic (as verify: a residual cancels) */
+    double res[6];
+    for (Py_ssize_t i = 0; i < 6; i++) {
+        const double *row = Vd + i * dof;
+        double sum = -wd[i], carry = 0.0;
+        for (Py_ssize_t j = 0; j < dof; j++) {
+            const double p = row[j] * balanced[j], perr = fma(row[j], balanced[j], -p);
+            const double t = sum + p, bb = t - sum;
+            carry += ((sum - (t - bb)) + (p - bb)) + perr;
+            sum = t;
+        }
+        res[i] = sum + carry;
+    }
+    for (Py_ssize_t i = 6; i < 6 + dof; i++) {
+        const double *row = Vd + i * dof;
+        double dot = 0.0;
+        for (Py_ssize_t j = 0; j < dof; j++) {
+            dot += row[j] * balanced[j];
+        }
+        v[i - 6] = dot;
+    }
+    double worst = INFINITY;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double zx = v[3 * i], zy = v[3 * i + 1], zn = v[3 * i + 2];
+        double m;
+        if (kind == 1) {
+            const double mm = mud[i];
+            m = (mm * zn - hypot(zx, zy)) / sqrt(1.0 + mm * mm);
+        } else {
+            const double mm = scale * mud[i];
+            double tangential;
+            if (kind == 0) {
+                tangential = zx;
+                if (zy > tangential) tangential = zy;
+                if (-zx > tangential) tangential = -zx;
+                if (-zy > tangential) tangential = -zy;
+            } else {
+                const double *u = DATA(dir);
+                tangential = -INFINITY;
+                for (Py_ssize_t j = 0; j < facets; j++) {
+                    const double d = u[2 * j] * zx + u[2 * j + 1] * zy;
+                    if (d > tangential) {
+                        tangential = d;
+                    }
+                }
+            }
+            m = (mm * zn - tangential) / sqrt(1.0 + mm * mm);
+        }
+        if (m < worst || m != m) {
+            worst = m;
+        }
+    }
+    result = Py_BuildValue("(ddd)", worst,
+                           sqrt(res[0] * res[0] + res[1] * res[1] + res[2] * res[2]),
+                           sqrt(res[3] * res[3] + res[4] * res[4] + res[5] * res[5]));
+
+done:
+    PyMem_Free(work);
+    release(&V);
+    release(&q);
+    release(&w);
+    release(&G);
+    release(&mu);
+    release(&dir);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"certify", certify, METH_VARARGS, certify_doc},
     {"verify", verify, METH_VARARGS, verify_doc},
     {"friction_rows", friction_rows, METH_VARARGS, friction_rows_doc},
+    {"margin", margin, METH_VARARGS, margin_doc},
     {NULL, NULL, 0, NULL},
 };
 

@@ -203,3 +203,43 @@ def test_friction_rows_check_their_arguments() -> None:
     readonly.setflags(write=False)
     with pytest.raises((ValueError, BufferError)):
         KERNEL.friction_rows(readonly, u, axes, normals, mus)
+
+
+@pytest.mark.skipif(KERNEL is None, reason="forcedist._kernel is not built")
+@settings(derandomize=True, deadline=None, max_examples=80)
+@given(stance=stances(2, 12), seed=st.integers(0, 2**32 - 1), friction=st.sampled_from(
+    ["pyramid", "cone", "polyhedral-8", "polyhedral-6-outer"]))
+def test_primal_proof_matches_numpy(stance: forcedist.Stance, seed: int, friction: str) -> None:
+    """The stability proof (balance, smallest margin, residual): the kernel's against
+    numpy's, the margin to 1e-13 of the load, the residual to 1e-15, forces inside and
+    outside friction."""
+    from forcedist.model.certificates import primal_proof
+
+    rng = np.random.default_rng(seed)
+    model = forcedist.get_friction(friction)
+    forces = (stance.normals * stance.load_scale / stance.n
+              + rng.normal(0, 0.1, (stance.n, 3)) * stance.load_scale)
+    proof = primal_proof(stance, model, forces)
+    saved = kernel.compiled
+    kernel.compiled = None
+    try:
+        reference = primal_proof(stance, model, forces)
+    finally:
+        kernel.compiled = saved
+    assert proof.margin_N == pytest.approx(reference.margin_N, abs=1e-13 * stance.load_scale)
+    assert proof.residual == pytest.approx(reference.residual, abs=1e-15)
+    assert proof.hard_violation_N == reference.hard_violation_N == 0.0
+
+
+@pytest.mark.skipif(KERNEL is None, reason="forcedist._kernel is not built")
+def test_margin_checks_its_arguments() -> None:
+    assert KERNEL is not None
+    V, q, w, G, mus = np.zeros((12, 6)), np.zeros(6), np.zeros(6), np.zeros((6, 6)), np.ones(2)
+    none = np.zeros((0, 2))
+    assert KERNEL.margin(V, q, w, G, mus, 1, 1.0, none) == (0.0, 0.0, 0.0)
+    with pytest.raises(ValueError, match="Gpinv has 18 values"):
+        KERNEL.margin(V, q, w, np.zeros((3, 6)), mus, 1, 1.0, none)
+    with pytest.raises(ValueError, match="unknown friction kind"):
+        KERNEL.margin(V, q, w, G, mus, 5, 1.0, none)
+    with pytest.raises(ValueError, match="directions"):
+        KERNEL.margin(V, q, w, G, mus, 2, 1.0, np.zeros((1, 2)))

@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+import forcedist.kernel as kernel
 from forcedist.model.friction import Cone, FrictionModel, Polyhedral
 
 if TYPE_CHECKING:
@@ -106,8 +107,14 @@ class PrimalProof:
         return self.margin_N > threshold_N and self.hard_violation_N <= threshold_N
 
 
-#: Up to this many contacts :func:`primal_proof` takes the margins on Python floats.
+#: Up to this many contacts :func:`primal_proof` takes the margins on Python floats (where
+#: the compiled kernel is not built).
 SCALAR_CONTACTS = 16
+#: The kernel's directions argument for the cone (it has none).
+_NO_DIRECTIONS = np.zeros((0, 2))
+#: Up to this many contacts :func:`primal_proof` runs in the compiled kernel
+#: (:mod:`forcedist.kernel`; stances without normal-force limits or linear constraints).
+KERNEL_CONTACTS = 32
 
 
 def smallest_margin(friction: FrictionModel, zeta: list[float], mus: list[float]) -> float:
@@ -140,6 +147,22 @@ def primal_proof(stance: Stance, friction: FrictionModel,
     """
     from forcedist.model.metrics import relative_residuals
 
+    compiled = kernel.compiled
+    if (compiled is not None and stance.n <= KERNEL_CONTACTS and not stance.has_limits
+            and stance.linear_constraints is None and isinstance(friction, Polyhedral | Cone)):
+        kind, mu_scale, directions = ((1, 1.0, _NO_DIRECTIONS) if isinstance(friction, Cone)
+                                      else (2, friction.scale, friction.directions))
+        try:  # the same proof in compiled code (forcedist.kernel)
+            margin, force_abs, moment_abs = compiled.margin(
+                stance.verification_matrix, np.asarray(forces, dtype=float).reshape(-1),
+                stance.centroid_wrench, stance.grasp_pinv, stance.mus, kind, mu_scale,
+                directions)
+        except (TypeError, ValueError, BufferError):  # an array the kernel cannot read
+            pass
+        else:
+            scale = stance.load_scale
+            residual = max(force_abs / scale, moment_abs / (scale * max(stance.size, 1e-12)))
+            return PrimalProof(margin, 0.0, residual)
     balanced = balance(stance, forces)
     v = stance.verification_matrix @ balanced.reshape(-1)
     v[:6] -= stance.centroid_wrench

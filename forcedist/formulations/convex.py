@@ -224,11 +224,10 @@ class StanceProblem:
         values = self.values
         # moment rows of G about the centroid (equation (3)), lengths over L
         values[self.G.id] = stance.moment_rows / L
-        w = stance.centroid_wrench
-        wv = np.empty(6)
-        wv[:3] = w[:3] / F
-        wv[3:] = w[3:] / (F * L)
-        values[self.w.id] = wv
+        # the same divisions as on arrays, on six Python floats (cheaper than four ufuncs)
+        w0, w1, w2, w3, w4, w5 = stance.centroid_wrench.tolist()
+        FL = F * L
+        values[self.w.id] = np.array([w0 / F, w1 / F, w2 / F, w3 / FL, w4 / FL, w5 / FL])
         self.R_T = R_T = stance.axes
         values[self.frames.id] = R_T.reshape(3 * s.n, 3)
         mus = stance.mus

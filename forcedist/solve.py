@@ -108,8 +108,8 @@ def solve_many(
 
     Parameters are those of :func:`solve`; ``stances`` is a sequence of
     :class:`Stance` (contact counts may differ) or a :class:`StanceBatch`.
-    Stances are grouped by shape (contact count; stances with force limits or
-    linear constraints on their own); a group is solved by the formulation's
+    Stances are grouped by shape (contact count and which contacts have a normal-force
+    limit; stances with linear constraints on their own); a group is solved by the formulation's
     batched form where it has one (closed forms vectorised over the batch,
     optimisers on kept native sessions with the stances' parameters computed for
     the whole batch at once), one stance at a time otherwise.  Every answer is
@@ -147,12 +147,16 @@ def solve_many(
             if not isinstance(stance, Stance):
                 raise InputError(f"stances[{i}] must be a forcedist.Stance, "
                                  f"got {type(stance).__name__}")
-        keyed: dict[tuple[int, bool], list[int]] = {}
+        # one batch per shape: the contact count and which contacts have a normal-force
+        # limit; stances with linear constraints one by one
+        keyed: dict[tuple[int, bool, tuple[int, ...]], list[int]] = {}
         for i, stance in enumerate(stances):
-            plain = not stance.has_limits and stance.linear_constraints is None
-            keyed.setdefault((stance.n, plain), []).append(i)
+            plain = stance.linear_constraints is None
+            limited = (tuple(np.flatnonzero(np.isfinite(stance.max_normal_forces)).tolist())
+                       if stance.has_limits else ())
+            keyed.setdefault((stance.n, plain, limited), []).append(i)
         groups = []
-        for (_, plain), rows in keyed.items():
+        for (_, plain, _), rows in keyed.items():
             members = [stances[i] for i in rows]
             groups.append((np.asarray(rows, dtype=np.int64),
                            StanceBatch.from_stances(members) if plain else members))

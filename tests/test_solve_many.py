@@ -306,7 +306,8 @@ def test_balanced_margins_of_a_batch_equal_the_primal_proof() -> None:
         forces += rng.normal(0, 0.05, forces.shape) * batch.load_scale[:, None, None]
         for friction in ("pyramid", "cone", "polyhedral-6-outer"):
             model = forcedist.get_friction(friction)
-            margins, ok = balanced_margins_batch(batch, model, forces)
+            margins, ok, hard = balanced_margins_batch(batch, model, forces)
+            assert (hard == 0.0).all()
             for i, stance in enumerate(stances):
                 collinear = np.linalg.matrix_rank(stance.positions - stance.centroid) < 2
                 if collinear:
@@ -316,3 +317,86 @@ def test_balanced_margins_of_a_batch_equal_the_primal_proof() -> None:
                 proof = primal_proof(stance, model, forces[i])
                 assert margins[i] == pytest.approx(proof.margin_N,
                                                    abs=1e-12 * stance.load_scale)
+
+
+def _limited(stance: forcedist.Stance, fraction: float, which: tuple[int, ...]) -> forcedist.Stance:
+    """The stance with a normal-force limit of ``fraction`` of its load on contacts ``which``."""
+    from forcedist.model.stance import Contact
+
+    limit = fraction * stance.load_scale
+    return forcedist.Stance(tuple(
+        Contact(c.name, c.position, c.normal, c.mu, limit if i in which else None)
+        for i, c in enumerate(stance.contacts)), wrench=stance.wrench, mu=stance.mu)
+
+
+@pytest.mark.parametrize(("method", "options"), [
+    ("min-max-force", {"norm": "inf", "tie_break": False}), ("min-max-force", {}),
+    ("feasibility", {"tie_break": False}), ("feasibility", {}), ("min-norm-friction", {}),
+    ("equilibrating", {}), ("pseudo-inverse", {})])
+def test_stances_with_normal_limits_are_batched_and_equal_solve(
+        method: str, options: dict[str, object]) -> None:
+    """Stances whose contacts have normal-force limits go through the batch paths (grouped
+    by which contacts are limited) and answer as solve does: statuses, verdicts, the
+    normal-limit violations, forces to 1e-6 of the load; the optimisers keep the limits
+    (0.17 of the load on a six-legged stance: some bind, some cannot hold the load), the
+    closed forms report them."""
+    stances = []
+    for k in range(24):
+        base = hexapod(seed=40 + k)
+        which = (0, 1, 2, 3, 4, 5) if k % 3 else (1, 4)
+        stances.append(_limited(base, 0.17 if k % 2 else 0.35, which))
+    stances.append(hexapod(seed=99))  # no limits: a group of its own
+    many = forcedist.solve_many(stances, method, **options)
+    batched = binding = 0
+    for i, stance in enumerate(stances):
+        one = forcedist.solve(stance, method, **options)
+        got = many[i]
+        assert got.status == one.status, i
+        assert got.verified == one.verified, i
+        if "verdict" in one.extras:
+            assert got.extras["verdict"] == one.extras["verdict"], i
+        for key, value in one.violations.items():
+            assert got.violations[key] == pytest.approx(value, abs=1e-6 * stance.load), key
+        if one.forces is not None:
+            assert got.forces is not None
+            np.testing.assert_allclose(got.forces, one.forces, atol=1e-6 * stance.load)
+            normal = np.einsum("ij,ij->i", one.forces, stance.normals)
+            binding += bool(np.any(normal > stance.max_normal_forces - 1e-6 * stance.load))
+        extras = got.extras or {}
+        batched += "certified with its batch" in str(extras.get("certified_by", "")) or (
+            not forcedist.get_formulation(method).optimiser)
+    assert batched >= 20
+    if forcedist.get_formulation(method).optimiser and method != "feasibility":
+        assert binding >= 1  # the limits hold the answers somewhere
+
+
+def test_a_stance_batch_keeps_normal_limits() -> None:
+    """from_stances stacks the limits (inf where none), views and stances keep them, row
+    slices slice them; bad limits are refused with the stance and contact named."""
+    from forcedist.model.stance_batch import StanceBatch
+
+    stances = [_limited(hexapod(seed=s), 0.3, (0, 2)) for s in range(3)]
+    batch = StanceBatch.from_stances(stances)
+    assert batch.has_limits and batch.max_normal_forces is not None
+    assert batch.max_normal_forces.shape == (3, 6)
+    for i, stance in enumerate(stances):
+        np.testing.assert_array_equal(batch.max_normal_forces[i], stance.max_normal_forces)
+        view = batch.view(i)
+        assert view.has_limits
+        np.testing.assert_array_equal(view.max_normal_forces, stance.max_normal_forces)
+        assert [c.max_normal_force for c in view.contacts] == [
+            c.max_normal_force for c in stance.contacts]
+        full = batch.stance(i)
+        assert [c.max_normal_force for c in full.contacts] == [
+            c.max_normal_force for c in stance.contacts]
+    part = batch._rows(1, 3)
+    assert part.max_normal_forces is not None and part.max_normal_forces.shape == (2, 6)
+    assert not StanceBatch.from_stances([hexapod(seed=1)]).has_limits
+    bad = np.array(batch.max_normal_forces)
+    bad[1, 3] = -1.0
+    with pytest.raises(StanceError, match="stance 1: contact 3: max_normal_force"):
+        StanceBatch(batch.positions, batch.normals, batch.mus, batch.wrenches,
+                    max_normal_forces=bad)
+    with pytest.raises(forcedist.errors.StanceFormatError, match=r"\(3, 6\)"):
+        StanceBatch(batch.positions, batch.normals, batch.mus, batch.wrenches,
+                    max_normal_forces=np.ones((3, 5)))

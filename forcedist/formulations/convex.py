@@ -277,8 +277,15 @@ class StanceProblem:
         The units are each stance's own (:class:`Scaling`: load, size, centroid).
         """
         s = self.structure
-        if batch.n != s.n or s.limited or s.n_linear:
-            raise OptionError("a batch needs the structure's contact count and no limits")
+        if batch.n != s.n or s.n_linear:
+            raise OptionError("a batch needs the structure's contact count and no linear "
+                              "constraints")
+        limits = batch.max_normal_forces
+        pattern = np.zeros(s.n, dtype=bool)
+        pattern[list(s.limited)] = True
+        if (limits is None and s.limited) or (limits is not None and not (
+                np.isfinite(limits) == pattern).all()):
+            raise OptionError("a batch's stances must all limit the structure's contacts")
         count = len(batch)
         F, L = batch.load_scale, batch.size
         out: dict[int, NDArray[np.float64]] = {}
@@ -302,6 +309,10 @@ class StanceProblem:
             assert self.mu_normal is not None and self.cone_root is not None
             out[self.mu_normal.id] = mus[:, :, None] * batch.normals
             out[self.cone_root.id] = np.sqrt(1.0 + mus * mus)
+        if self.limit_values is not None and self.limit_normals is not None:
+            assert limits is not None
+            out[self.limit_normals.id] = batch.normals[:, list(s.limited)]
+            out[self.limit_values.id] = limits[:, list(s.limited)] / F[:, None]
         return out
 
     def forces_of(self, run: Any, scale: Scaling) -> NDArray[np.float64] | None:

@@ -163,7 +163,8 @@ class Feasibility(MarginFormulation):
         F = batch.load_scale
         x0 = np.where(done[:, None], first.x, 0.0)
         forces = self.batch_forces(built, batch, x0)
-        lower, decidable = balanced_margins_batch(batch, built.sp.structure.friction, forces)
+        lower, decidable, hard = balanced_margins_batch(batch, built.sp.structure.friction,
+                                                        forces)
         cert = first.certificate
         # Run.dual_bound and Run.dual_bound_error of each answer, in newtons
         upper = (cert.dual_objective if built.minimise else -cert.dual_objective) * F
@@ -171,6 +172,7 @@ class Feasibility(MarginFormulation):
         error = cert.dual * (1.0 + c_norm) * 2.0 * (1.0 + np.abs(x0).sum(axis=1)) * F
         margin_N = first.objective * F
         tol = MARGINAL_TOL * F
+        decidable &= hard <= tol  # the balanced forces keep the limits: the margin is a proof
         stable = done & decidable & (lower > tol)
         unstable = done & decidable & ~stable & (upper + error < -tol)
         if opts["margin"]:

@@ -177,14 +177,17 @@ def primal_proof(stance: Stance, friction: FrictionModel,
 
 def balanced_margins_batch(batch: StanceBatch, friction: FrictionModel,
                            forces: NDArray[np.float64]
-                           ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """:func:`primal_proof`'s smallest margin (N) for every stance of a batch (N, n, 3).
+                           ) -> tuple[NDArray[np.float64], NDArray[np.bool_],
+                                      NDArray[np.float64]]:
+    """:func:`primal_proof`'s smallest margin (N) for every stance of a batch (N, n, 3),
+    whether it is decided here, and the hard violation (N) of the balanced forces.
 
     Each force set is balanced as :func:`balance` balances one (q + G+ (w - G q),
     moments about the centroid), with M = sum R_i R_i' inverted in closed form;
     where M is ill-conditioned (collinear contacts), the stance is not decided here
-    (``False`` in the second array: prove it one stance at a time).  A batch has no
-    normal-force limits or linear constraints, so there is no hard violation.
+    (``False`` in the second array: prove it one stance at a time).  The hard
+    violation is :func:`hard_violation`'s: the balanced normal forces beyond their
+    limits (0 without limits; a batch has no linear constraints).
     """
     count, n = len(batch), batch.n
     q = forces.reshape(count, 3 * n)
@@ -207,7 +210,11 @@ def balanced_margins_batch(batch: StanceBatch, friction: FrictionModel,
                 + np.einsum("bji,bj->bi", R, moment).reshape(count, n, 3))
     zeta = np.einsum("bnij,bnj->bni", batch.axes, balanced)
     margins = component_margins(friction, zeta.reshape(-1, 3), batch.mus.reshape(-1))
-    return margins.reshape(count, n).min(axis=1), np.asarray(ok, dtype=bool)
+    hard = np.zeros(count)
+    if batch.max_normal_forces is not None:
+        normal = np.einsum("bij,bij->bi", balanced, batch.normals)
+        hard = np.maximum((normal - batch.max_normal_forces).max(axis=1), 0.0)
+    return margins.reshape(count, n).min(axis=1), np.asarray(ok, dtype=bool), hard
 
 
 def dual_cone_violation(stance: Stance, friction: FrictionModel,

@@ -295,15 +295,19 @@ class _LazyContacts(Sequence["Contact"]):
     """The contacts of a :meth:`Stance.trusted` stance, made from its arrays when asked for."""
 
     def __init__(self, positions: NDArray[np.float64], normals: NDArray[np.float64],
-                 mus: NDArray[np.float64], names: Sequence[str]) -> None:
+                 mus: NDArray[np.float64], names: Sequence[str],
+                 limits: NDArray[np.float64] | None = None) -> None:
         self._arrays = (positions, normals, mus, tuple(names))
+        self._limits = limits
         self._made: tuple[Contact, ...] | None = None
 
     def _contacts(self) -> tuple[Contact, ...]:
         if self._made is None:
             pos, nor, mus, names = self._arrays
-            self._made = tuple(Contact(nm, p, q, float(m))
-                               for nm, p, q, m in zip(names, pos, nor, mus, strict=True))
+            limits = ([None] * len(pos) if self._limits is None else
+                      [float(f) if math.isfinite(f) else None for f in self._limits.tolist()])
+            self._made = tuple(Contact(nm, p, q, float(m), f) for nm, p, q, m, f in
+                               zip(names, pos, nor, mus, limits, strict=True))
         return self._made
 
     def __len__(self) -> int:
@@ -557,18 +561,23 @@ class Stance:
     @classmethod
     def trusted(cls, positions: NDArray[np.float64], unit_normals: NDArray[np.float64],
                 mus: NDArray[np.float64], wrench: NDArray[np.float64], names: Sequence[str],
-                cached: dict[str, Any] | None = None) -> Stance:
+                cached: dict[str, Any] | None = None,
+                max_normal_forces: NDArray[np.float64] | None = None) -> Stance:
         """A stance from arrays that a :class:`~forcedist.model.stance_batch.StanceBatch`
-        validated already: no check, derived arrays taken from ``cached``.
+        validated already: no check, derived arrays taken from ``cached``;
+        ``max_normal_forces`` (n,) the normal-force limits, ``inf`` where none.
 
         The contacts are made only when something asks for them (most solves do not).
         """
         stance = cls.__new__(cls)
         d = stance.__dict__
-        d.update(contacts=_LazyContacts(positions, unit_normals, mus, names), wrench=wrench,
-                 mu=None, body=None, linear_constraints=None, positions=positions,
-                 normals=unit_normals, mus=mus, has_limits=False,
-                 max_normal_forces=np.full(len(positions), np.inf))
+        limited = max_normal_forces is not None and bool(np.isfinite(max_normal_forces).any())
+        d.update(contacts=_LazyContacts(positions, unit_normals, mus, names,
+                                        max_normal_forces if limited else None),
+                 wrench=wrench, mu=None, body=None, linear_constraints=None,
+                 positions=positions, normals=unit_normals, mus=mus, has_limits=limited,
+                 max_normal_forces=(max_normal_forces if max_normal_forces is not None
+                                    else np.full(len(positions), np.inf)))
         if cached:
             d.update(cached)
         return stance

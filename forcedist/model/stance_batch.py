@@ -2,13 +2,14 @@
 
 A planner checking thousands of footholds has them as arrays already; building a
 :class:`~forcedist.model.stance.Stance` per foothold would cost more than solving
-it.  A :class:`StanceBatch` holds N stances of n contacts each, without
-per-contact force limits or linear constraints, as arrays (positions (N, n, 3),
-unit normals (N, n, 3), friction coefficients (N, n), wrenches (N, 6) about the
-world origin), validated as the stance format validates one stance, and derives
-what the formulations and the verification need (centroids, foot axes, the grasp
-matrix's moment rows, wrenches about the centroids) for the whole batch in a few
-array operations.  ``batch.stance(i)`` is the i-th as a :class:`Stance`.
+it.  A :class:`StanceBatch` holds N stances of n contacts each, without linear
+constraints, as arrays (positions (N, n, 3), unit normals (N, n, 3), friction
+coefficients (N, n), wrenches (N, 6) about the world origin, and optionally
+normal-force limits (N, n), ``inf`` where a contact has none), validated as the
+stance format validates one stance, and derives what the formulations and the
+verification need (centroids, foot axes, the grasp matrix's moment rows, wrenches
+about the centroids) for the whole batch in a few array operations.
+``batch.stance(i)`` is the i-th as a :class:`Stance`.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from forcedist.errors import StanceError, StanceFormatError
 from forcedist.model.limits import LIMITS, MAX_CONTACTS, MIN_NORMAL_LENGTH
-from forcedist.model.stance import COINCIDENT_TOL, Stance
+from forcedist.model.stance import COINCIDENT_TOL, Contact, Stance
 
 if TYPE_CHECKING:
     from forcedist.model.friction import FrictionModel
@@ -56,6 +57,9 @@ class StanceBatch:
         (N, 6) load wrenches [f, m] about the world origin.
     names
         Contact names shared by the batch (``c0, c1 ...`` by default).
+    max_normal_forces
+        (N, n) normal-force limits (N), ``inf`` where a contact has none, or ``None``
+        for a batch without limits.
     """
 
     positions: NDArray[np.float64]
@@ -63,6 +67,7 @@ class StanceBatch:
     mus: NDArray[np.float64]
     wrenches: NDArray[np.float64]
     names: tuple[str, ...] = ()
+    max_normal_forces: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         try:
@@ -105,6 +110,21 @@ class StanceBatch:
         names = tuple(self.names) or tuple(f"c{i}" for i in range(n))
         if len(names) != n or len(set(names)) != n:
             raise StanceFormatError(f"names must be {n} distinct contact names")
+        limits = None
+        if self.max_normal_forces is not None:
+            try:
+                limits = np.array(self.max_normal_forces, dtype=float)
+            except (TypeError, ValueError) as exn:
+                raise StanceFormatError("max_normal_forces must be numbers") from exn
+            if limits.shape != (count, n):
+                raise StanceFormatError(f"max_normal_forces must be ({count}, {n}), got "
+                                        f"{limits.shape}")
+            if np.isnan(limits).any() or (limits <= 0).any():
+                bad = np.argwhere(np.isnan(limits) | (limits <= 0))[0]
+                raise StanceError(f"stance {int(bad[0])}: contact {int(bad[1])}: "
+                                  "max_normal_force must be positive (inf for none)")
+            limits.setflags(write=False)
+        object.__setattr__(self, "max_normal_forces", limits)
         for array in (pos, nor, mus, wre):
             array.setflags(write=False)
         object.__setattr__(self, "positions", pos)
@@ -133,15 +153,16 @@ class StanceBatch:
 
     @classmethod
     def from_stances(cls, stances: Sequence[Stance]) -> StanceBatch:
-        """Stack stances of one contact count, none with limits or linear constraints."""
+        """Stack stances of one contact count, none with linear constraints (normal-force
+        limits are kept: :attr:`max_normal_forces`)."""
         if not stances:
             raise StanceError("a stance batch needs at least one stance")
         n = stances[0].n
         for i, s in enumerate(stances):
             if s.n != n:
                 raise StanceError(f"stance {i} has {s.n} contacts, the batch {n}")
-            if s.has_limits or s.linear_constraints is not None:
-                raise StanceError(f"stance {i} has force limits or linear constraints: "
+            if s.linear_constraints is not None:
+                raise StanceError(f"stance {i} has linear constraints: "
                                   "solve it on its own (forcedist.solve_many does)")
         batch = cls.__new__(cls)  # the stances are valid already: stack, do not re-check
         arrays = {
@@ -150,9 +171,15 @@ class StanceBatch:
             "mus": np.stack([s.mus for s in stances]),
             "wrenches": np.stack([np.asarray(s.wrench) for s in stances]),
         }
+        limits = (np.stack([s.max_normal_forces for s in stances])
+                  if any(s.has_limits for s in stances) else None)
+        if limits is not None:
+            arrays["max_normal_forces"] = limits
         for key, value in arrays.items():
             value.setflags(write=False)
             object.__setattr__(batch, key, value)
+        if limits is None:
+            object.__setattr__(batch, "max_normal_forces", None)
         object.__setattr__(batch, "names", tuple(stances[0].names))
         return batch
 
@@ -166,16 +193,27 @@ class StanceBatch:
 
     def stance(self, i: int) -> Stance:
         """The i-th stance (a full :class:`Stance`, validated)."""
-        return Stance.from_arrays(self.positions[i], self.normals[i], self.mus[i],
-                                  self.wrenches[i], list(self.names))
+        if self.max_normal_forces is None:
+            return Stance.from_arrays(self.positions[i], self.normals[i], self.mus[i],
+                                      self.wrenches[i], list(self.names))
+        limits = [float(f) if np.isfinite(f) else None for f in self.max_normal_forces[i]]
+        return Stance(tuple(Contact(nm, p, q, float(m), f) for nm, p, q, m, f in zip(
+            self.names, self.positions[i], self.normals[i], self.mus[i], limits, strict=True)),
+            wrench=self.wrenches[i])
+
+    @property
+    def has_limits(self) -> bool:
+        """True when some stance of the batch has a normal-force limit."""
+        return self.max_normal_forces is not None
 
     def view(self, i: int) -> Stance:
         """The i-th stance without a second validation, its derived arrays from the batch's."""
         cached = {"centroid": self.centroid[i], "arms": self.arms[i], "size": float(self.size[i]),
                   "load_scale": float(self.load_scale[i]), "axes": self.axes[i],
                   "moment_rows": self.moment_rows[i], "centroid_wrench": self.centroid_wrench[i]}
+        limits = None if self.max_normal_forces is None else self.max_normal_forces[i]
         return Stance.trusted(self.positions[i], self.normals[i], self.mus[i], self.wrenches[i],
-                              self.names, cached)
+                              self.names, cached, limits)
 
     def _rows(self, start: int, stop: int) -> StanceBatch:
         """Stances ``start:stop`` as a batch on views of this one's arrays (not re-checked).
@@ -186,6 +224,9 @@ class StanceBatch:
         part = StanceBatch.__new__(StanceBatch)
         for key in ("positions", "normals", "mus", "wrenches"):
             object.__setattr__(part, key, getattr(self, key)[start:stop])
+        limits = self.max_normal_forces
+        object.__setattr__(part, "max_normal_forces",
+                           None if limits is None else limits[start:stop])
         object.__setattr__(part, "names", self.names)
         return part
 
@@ -411,8 +452,12 @@ def verify_batch(batch: StanceBatch, forces: NDArray[np.float64], friction: Fric
     eps = ratios.max(axis=0)
     eps[~np.isfinite(eps)] = np.nan
     fric = _largest_friction_violation(friction, zx, zy, zz, ft, batch.mus_c)
+    limits = np.zeros(count)
+    if batch.max_normal_forces is not None:  # the normal components beyond their limits
+        over = (zz - batch.max_normal_forces.T).max(axis=0)
+        limits = np.maximum(over, 0.0, out=over)
     nan = np.isnan(rf0)
-    violations = {"friction": fric, "normal_limits": np.zeros(count),
+    violations = {"friction": fric, "normal_limits": limits,
                   "linear_constraints": np.zeros(count)}
     metrics = {"max_force": mags.max(axis=0), "sum_force": mags.sum(axis=0),
                "max_friction_ratio": eps, "min_normal_force": zz.min(axis=0),
@@ -422,7 +467,7 @@ def verify_batch(batch: StanceBatch, forces: NDArray[np.float64], friction: Fric
             values[nan] = np.nan
     with np.errstate(invalid="ignore"):
         verified = ((force_res <= tolerances.residual) & (moment_res <= tolerances.residual)
-                    & (fric <= tolerances.force * scale))
+                    & (np.maximum(fric, limits) <= tolerances.force * scale))
     return verified & ~nan, violations, metrics
 
 

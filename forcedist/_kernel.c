@@ -288,6 +288,72 @@ static double compensated_sum(const double *v, Py_ssize_t n) {
     return sum + carry;
 }
 
+/* The arguments every check of a force set takes: q (3n,) for n >= 1 contacts, the
+ * verification matrix V (6 + 3n, 3n), the wrench (6,) and mus (n,); -1 with an exception
+ * set when one is off (the buffers held so far are released by the caller). */
+static int force_set(PyObject *oV, PyObject *oq, PyObject *ow, PyObject *omu, Buf *V, Buf *q,
+                     Buf *w, Buf *mu) {
+    if (get_doubles(oq, q, -1, "q") < 0) {
+        return -1;
+    }
+    const Py_ssize_t dof = COUNT(*q), n = dof / 3;
+    if (dof % 3 != 0 || n == 0) {
+        PyErr_SetString(PyExc_ValueError, "q must hold 3 values a contact, for one or more");
+        return -1;
+    }
+    if (get_doubles(oV, V, (6 + dof) * dof, "V") < 0 || get_doubles(ow, w, 6, "wrench") < 0 ||
+        get_doubles(omu, mu, n, "mus") < 0) {
+        return -1;
+    }
+    return 0;
+}
+
+/* A friction model's kind (0 the pyramid, 1 the cone, 2 polyhedral with tangent
+ * directions (k, 2), held in dir with k in facets); -1 with an exception set when off. */
+static int friction_form(int kind, PyObject *odir, Buf *dir, Py_ssize_t *facets) {
+    *facets = 0;
+    if (kind == 2) {
+        if (get_doubles(odir, dir, -1, "directions") < 0) {
+            return -1;
+        }
+        *facets = COUNT(*dir) / 2;
+        if (*facets < 3 || COUNT(*dir) != 2 * *facets) {
+            PyErr_SetString(PyExc_ValueError, "directions must be (k, 2) with k >= 3");
+            return -1;
+        }
+    } else if (kind != 0 && kind != 1) {
+        PyErr_Format(PyExc_ValueError, "unknown friction kind %d", kind);
+        return -1;
+    }
+    return 0;
+}
+
+/* V q - w on the first six rows of V (6 + 3n, 3n) in compensated arithmetic (Ogita, Rump
+ * and Oishi's Dot2, the wrench's term included: a residual is a difference that
+ * cancels), and the foot-frame components z (3n) = the other rows times q. */
+static void residual_and_components(const double *V, const double *q, const double *w,
+                                    Py_ssize_t dof, double res[6], double *z) {
+    for (Py_ssize_t i = 0; i < 6; i++) {
+        const double *row = V + i * dof;
+        double sum = -w[i], carry = 0.0;
+        for (Py_ssize_t j = 0; j < dof; j++) {
+            const double p = row[j] * q[j], perr = fma(row[j], q[j], -p);
+            const double t = sum + p, bb = t - sum;
+            carry += ((sum - (t - bb)) + (p - bb)) + perr;
+            sum = t;
+        }
+        res[i] = sum + carry;
+    }
+    for (Py_ssize_t i = 6; i < 6 + dof; i++) {
+        const double *row = V + i * dof;
+        double dot = 0.0;
+        for (Py_ssize_t j = 0; j < dof; j++) {
+            dot += row[j] * q[j];
+        }
+        z[i - 6] = dot;
+    }
+}
+
 PyDoc_STRVAR(verify_doc,
 "verify(V, q, wrench, mus, kind, scale, directions, floor, limits)\n"
 "    -> (force_res, moment_res, max_force, sum_force, ratio, min_normal, friction, limits)\n\n"
@@ -310,68 +376,29 @@ static PyObject *verify(PyObject *self, PyObject *args) {
     Buf V = {0}, q = {0}, w = {0}, mu = {0}, dir = {0}, lim = {0};
     PyObject *result = NULL;
     double *work = NULL;
-    if (get_doubles(oq, &q, -1, "q") < 0) {
+    if (force_set(oV, oq, ow, omu, &V, &q, &w, &mu) < 0) {
         goto done;
     }
     const Py_ssize_t dof = COUNT(q), n = dof / 3;
-    if (dof % 3 != 0 || n == 0) {
-        PyErr_SetString(PyExc_ValueError, "q must hold 3 values a contact, for one or more");
-        goto done;
-    }
-    if (get_doubles(oV, &V, (6 + dof) * dof, "V") < 0 || get_doubles(ow, &w, 6, "wrench") < 0 ||
-        get_doubles(omu, &mu, n, "mus") < 0) {
-        goto done;
-    }
     Py_ssize_t facets = 0;
-    if (kind == 2) {
-        if (get_doubles(odir, &dir, -1, "directions") < 0) {
-            goto done;
-        }
-        facets = COUNT(dir) / 2;
-        if (facets < 3 || COUNT(dir) != 2 * facets) {
-            PyErr_SetString(PyExc_ValueError, "directions must be (k, 2) with k >= 3");
-            goto done;
-        }
-    } else if (kind != 0 && kind != 1) {
-        PyErr_Format(PyExc_ValueError, "unknown friction kind %d", kind);
+    if (friction_form(kind, odir, &dir, &facets) < 0) {
         goto done;
     }
     const int limited = olim != Py_None;
     if (limited && get_doubles(olim, &lim, n, "limits") < 0) {
         goto done;
     }
-    work = PyMem_Malloc(sizeof(double) * (size_t)(6 + dof + n));
+    work = PyMem_Malloc(sizeof(double) * (size_t)(dof + n));
     if (work == NULL) {
         PyErr_NoMemory();
         goto done;
     }
     const double *Vd = DATA(V), *qd = DATA(q), *wd = DATA(w), *mud = DATA(mu);
-    double *v = work, *mags = work + 6 + dof;
-    /* the residual rows in compensated arithmetic (Ogita, Rump and Oishi's Dot2, the
-     * wrench's term included): a residual is a difference that cancels */
+    double *z = work, *mags = work + dof;
     double r[6];
-    for (Py_ssize_t i = 0; i < 6; i++) {
-        const double *row = Vd + i * dof;
-        double sum = -wd[i], carry = 0.0;
-        for (Py_ssize_t j = 0; j < dof; j++) {
-            const double p = row[j] * qd[j], perr = fma(row[j], qd[j], -p);
-            const double t = sum + p, bb = t - sum;
-            carry += ((sum - (t - bb)) + (p - bb)) + perr;
-            sum = t;
-        }
-        r[i] = sum + carry;
-    }
-    for (Py_ssize_t i = 6; i < 6 + dof; i++) {
-        const double *row = Vd + i * dof;
-        double dot = 0.0;
-        for (Py_ssize_t j = 0; j < dof; j++) {
-            dot += row[j] * qd[j];
-        }
-        v[i] = dot;
-    }
+    residual_and_components(Vd, qd, wd, dof, r, z);
     const double force_res = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
     const double moment_res = sqrt(r[3] * r[3] + r[4] * r[4] + r[5] * r[5]);
-    const double *z = v + 6;
     double max_force = 0.0, ratio = -1.0, min_normal = INFINITY, fric = 0.0, limit = 0.0;
     int loaded = 0;
     for (Py_ssize_t i = 0; i < n; i++) {
@@ -527,39 +554,24 @@ static PyObject *margin(PyObject *self, PyObject *args) {
     Buf V = {0}, q = {0}, w = {0}, G = {0}, mu = {0}, dir = {0};
     PyObject *result = NULL;
     double *work = NULL;
-    if (get_doubles(oq, &q, -1, "q") < 0) {
+    if (force_set(oV, oq, ow, omu, &V, &q, &w, &mu) < 0) {
         goto done;
     }
     const Py_ssize_t dof = COUNT(q), n = dof / 3;
-    if (dof % 3 != 0 || n == 0) {
-        PyErr_SetString(PyExc_ValueError, "q must hold 3 values a contact, for one or more");
-        goto done;
-    }
-    if (get_doubles(oV, &V, (6 + dof) * dof, "V") < 0 || get_doubles(ow, &w, 6, "wrench") < 0 ||
-        get_doubles(oG, &G, dof * 6, "Gpinv") < 0 || get_doubles(omu, &mu, n, "mus") < 0) {
+    if (get_doubles(oG, &G, dof * 6, "Gpinv") < 0) {
         goto done;
     }
     Py_ssize_t facets = 0;
-    if (kind == 2) {
-        if (get_doubles(odir, &dir, -1, "directions") < 0) {
-            goto done;
-        }
-        facets = COUNT(dir) / 2;
-        if (facets < 3 || COUNT(dir) != 2 * facets) {
-            PyErr_SetString(PyExc_ValueError, "directions must be (k, 2) with k >= 3");
-            goto done;
-        }
-    } else if (kind != 0 && kind != 1) {
-        PyErr_Format(PyExc_ValueError, "unknown friction kind %d", kind);
+    if (friction_form(kind, odir, &dir, &facets) < 0) {
         goto done;
     }
-    work = PyMem_Malloc(sizeof(double) * (size_t)(dof + 6 + dof));
+    work = PyMem_Malloc(sizeof(double) * (size_t)(2 * dof));
     if (work == NULL) {
         PyErr_NoMemory();
         goto done;
     }
     const double *Vd = DATA(V), *qd = DATA(q), *wd = DATA(w), *Gd = DATA(G), *mud = DATA(mu);
-    double *balanced = work, *v = work + dof;
+    double *balanced = work, *v = work + dof;  /* v: the balanced set's components */
     double r[6];
     for (int i = 0; i < 6; i++) {
         const double *row = Vd + i * dof;
@@ -577,27 +589,8 @@ static PyObject *margin(PyObject *self, PyObject *args) {
         }
         balanced[j] = qd[j] + dot;
     }
-    /* the residual rows in compensated arithmetic (as verify: a residual cancels) */
     double res[6];
-    for (Py_ssize_t i = 0; i < 6; i++) {
-        const double *row = Vd + i * dof;
-        double sum = -wd[i], carry = 0.0;
-        for (Py_ssize_t j = 0; j < dof; j++) {
-            const double p = row[j] * balanced[j], perr = fma(row[j], balanced[j], -p);
-            const double t = sum + p, bb = t - sum;
-            carry += ((sum - (t - bb)) + (p - bb)) + perr;
-            sum = t;
-        }
-        res[i] = sum + carry;
-    }
-    for (Py_ssize_t i = 6; i < 6 + dof; i++) {
-        const double *row = Vd + i * dof;
-        double dot = 0.0;
-        for (Py_ssize_t j = 0; j < dof; j++) {
-            dot += row[j] * balanced[j];
-        }
-        v[i - 6] = dot;
-    }
+    residual_and_components(Vd, balanced, wd, dof, res, v);
     double worst = INFINITY;
     for (Py_ssize_t i = 0; i < n; i++) {
         const double zx = v[3 * i], zy = v[3 * i + 1], zn = v[3 * i + 2];
@@ -655,7 +648,7 @@ static PyMethodDef methods[] = {
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "forcedist._kernel",
     "forcedist's per-solve checks and parameters in compiled code (see _kernel.c).", -1,
-    methods,
+    methods, NULL, NULL, NULL, NULL,
 };
 
 PyMODINIT_FUNC PyInit__kernel(void) { return PyModule_Create(&module); }

@@ -43,6 +43,7 @@ from numpy.typing import NDArray
 
 from forcedist.errors import OptionError
 from forcedist.formulations.base import BatchResult, Result, register
+from forcedist.formulations.batched import BatchAnswer
 from forcedist.formulations.convex import Scaling
 from forcedist.formulations.max_margin import MARGINAL_TOL, MarginFormulation, MarginVerdict
 from forcedist.formulations.parametrised import PROFILE_OPTION, TIE_BREAK_OPTION, Ask, Built
@@ -137,12 +138,12 @@ class Feasibility(MarginFormulation):
         """A batch of polyhedral stances goes through :meth:`solve_batched`."""
         return count >= 2 and friction.linear
 
-    def solve_batched(self, built: Built, batch: StanceBatch,
-                      values: dict[int, NDArray[np.float64]], out: BatchResult,
-                      opts: dict[str, Any], problem_class: str, solver: str | None
-                      ) -> NDArray[np.bool_]:
+    def batch_decide(self, built: Built, batch: StanceBatch,
+                     values: dict[int, NDArray[np.float64]], out: BatchResult,
+                     opts: dict[str, Any], problem_class: str, first: BatchAnswer, route: str,
+                     start: float) -> NDArray[np.bool_]:
         """The verdicts of a batch: the margin problem of every stance on the route's kept
-        session, the stability proofs over the whole batch at once.
+        session (:meth:`solve_batched`), the stability proofs over the whole batch at once.
 
         A stance is decided here as :meth:`run` decides it alone, with the same
         proofs: ``stable`` (status ``optimal``) when its forces, balanced exactly,
@@ -153,12 +154,6 @@ class Feasibility(MarginFormulation):
         at a time).  The others (uncertified answers, marginal stances, collinear
         contacts, force closure) are left to the one-by-one path.
         """
-        start = time.perf_counter()
-        count = len(batch)
-        solved = self.batch_main(built, batch, values, opts, problem_class, solver)
-        if solved is None:
-            return np.zeros(count, dtype=bool)
-        first, route = solved
         done = first.done
         F = batch.load_scale
         x0 = np.where(done[:, None], first.x, 0.0)

@@ -355,11 +355,21 @@ class ConvexFormulation(Formulation):
         one-by-one loop of :meth:`solve_batch`.
         """
         start = time.perf_counter()
-        count = len(batch)
         solved = self.batch_main(built, batch, values, opts, problem_class, solver)
         if solved is None:
-            return np.zeros(count, dtype=bool)
-        first, route = solved
+            return np.zeros(len(batch), dtype=bool)
+        return self.batch_decide(built, batch, values, out, opts, problem_class, *solved,
+                                 start)
+
+    def batch_decide(self, built: Built, batch: StanceBatch,
+                     values: dict[int, NDArray[np.float64]], out: BatchResult,
+                     opts: dict[str, Any], problem_class: str, first: BatchAnswer, route: str,
+                     start: float) -> NDArray[np.bool_]:
+        """What :meth:`solve_batched` makes of the batch's answers ``first`` (on ``route``,
+        solving since ``start``): the certified ones, their tie-breaks, written into ``out``.
+        A formulation with a verdict of its own decides here instead
+        (:meth:`forcedist.formulations.feasibility.Feasibility.batch_decide`)."""
+        count = len(batch)
         x, done = first.x, first.done.copy()
         tie_route = None
         if opts.get("tie_break") and done.any():

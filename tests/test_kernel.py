@@ -243,3 +243,37 @@ def test_margin_checks_its_arguments() -> None:
         KERNEL.margin(V, q, w, G, mus, 5, 1.0, none)
     with pytest.raises(ValueError, match="directions"):
         KERNEL.margin(V, q, w, G, mus, 2, 1.0, np.zeros((1, 2)))
+
+
+@settings(derandomize=True, deadline=None, max_examples=60)
+@given(seed=st.integers(0, 2**32 - 1), zero=st.integers(0, 4), nonneg=st.integers(0, 10),
+       soc=st.lists(st.integers(1, 4), max_size=5), n=st.integers(1, 12),
+       quadratic=st.booleans())
+def test_the_batch_certificate_matches_one_by_one(seed: int, zero: int, nonneg: int,
+                                                  soc: list[int], n: int,
+                                                  quadratic: bool) -> None:
+    """certify_batch (second-order cones included) against certify_optimal on each row:
+    the verdict alike, the dual violation and both objectives to 1e-12."""
+    from forcedist.solvers.native.batch import BatchData, certify_batch
+
+    rng = np.random.default_rng(seed)
+    rows = [_data(rng, zero, nonneg, tuple(soc), n, quadratic) for _ in range(5)]
+    pairs = []
+    for data in rows:
+        x, y = rng.normal(0, 1.0, n), rng.normal(0, 1.0, data.m)
+        y[zero:] = np.abs(y[zero:])
+        pairs.append((x, y))
+    batch = BatchData(np.stack([d.dense for d in rows]), np.stack([d.b for d in rows]),
+                      np.stack([d.c for d in rows]), np.array([d.offset for d in rows]),
+                      None if not quadratic else np.stack([d.dense_P for d in rows]),
+                      rows[0].dims)
+    cert = certify_batch(batch, np.stack([p[0] for p in pairs]), np.stack([p[1] for p in pairs]),
+                         1e3)
+    for i, (data, (x, y)) in enumerate(zip(rows, pairs, strict=True)):
+        one = certify_optimal(data, x, y, 1e3)
+        assert bool(cert.certified[i]) == one.certified
+        assert cert.dual[i] == pytest.approx(one.dual, rel=1e-12, abs=1e-14)
+        assert cert.primal_objective[i] == pytest.approx(one.primal_objective, rel=1e-12,
+                                                         abs=1e-12)
+        assert cert.dual_objective[i] == pytest.approx(one.dual_objective, rel=1e-12,
+                                                       abs=1e-12)

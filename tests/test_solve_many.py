@@ -240,7 +240,7 @@ def _verdict_stances(count: int, seed: int) -> list[forcedist.Stance]:
     return out
 
 
-@pytest.mark.parametrize("friction", ["pyramid", "polyhedral-8"])
+@pytest.mark.parametrize("friction", ["pyramid", "polyhedral-8", "cone"])
 @pytest.mark.parametrize("options", [{"tie_break": False}, {}, {"margin": True}])
 def test_batched_verdicts_equal_solve(friction: str, options: dict[str, bool]) -> None:
     """solve_many(feasibility) decides a batch's stances as solve decides each alone

@@ -87,14 +87,14 @@ def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]]
     route
         A native route taking ``problem_class``.
 
-    Returns ``None`` when the program has no native form, its cone is not linear
-    or the route is not native, installed and capable.
+    Returns ``None`` when the program has no native form or the route is not
+    native, installed and capable.
     """
     info = get_route(route)
     if not info.native or problem_class not in info.classes or not info.installed:
         return None
     entry = program.compiled
-    if entry is None or not entry.native.dims.linear:
+    if entry is None:
         return None
     native = entry.native
     vectors = parameter_vectors(program, values, count)

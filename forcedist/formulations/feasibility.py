@@ -135,8 +135,8 @@ class Feasibility(MarginFormulation):
         return result
 
     def batchable(self, friction: FrictionModel, count: int) -> bool:
-        """A batch of polyhedral stances goes through :meth:`solve_batched`."""
-        return count >= 2 and friction.linear
+        """A batch of two stances or more goes through :meth:`solve_batched`."""
+        return count >= 2
 
     def batch_decide(self, built: Built, batch: StanceBatch,
                      values: dict[int, NDArray[np.float64]], out: BatchResult,

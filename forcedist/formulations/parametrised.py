@@ -339,9 +339,9 @@ class ConvexFormulation(Formulation):
 
     def batchable(self, friction: FrictionModel, count: int) -> bool:
         """True when a batch can go through :meth:`solve_batched`: the base's one solve
-        (and tie-break) per stance, no parameters of the formulation's own, an LP or QP."""
+        (and tie-break) per stance, no parameters of the formulation's own."""
         own = type(self)
-        return (count >= 2 and friction.linear and own.run is ConvexFormulation.run
+        return (count >= 2 and own.run is ConvexFormulation.run
                 and own.set_parameters is ConvexFormulation.set_parameters)
 
     def solve_batched(self, built: Built, batch: StanceBatch,

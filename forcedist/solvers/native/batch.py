@@ -21,12 +21,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from forcedist.solvers.native.certify import cones_of
 from forcedist.solvers.native.compiler import ConicData, Dims, NativeProblem
 
 
 @dataclass
 class BatchData:
-    """N instances of one linear conic structure, dense.
+    """N instances of one conic structure, dense.
 
     Attributes
     ----------
@@ -35,7 +36,7 @@ class BatchData:
     P
         (N, n, n) or ``None`` for a linear objective.
     dims
-        The cone (zero and non-negative rows only).
+        The cone.
     """
 
     A: NDArray[np.float64]
@@ -51,8 +52,6 @@ class BatchData:
 
 def batch_data(native: NativeProblem, vectors: NDArray[np.float64]) -> BatchData:
     """The dense data of N parameter vectors (N, width), one sparse product per block."""
-    if not native.dims.linear:
-        raise ValueError("batched data and certificates take LPs and QPs only")
     A_values, b, c, offset, P_values = native.data_batch(vectors.T)
     count = vectors.shape[0]
     m, n = native.m, native.n
@@ -164,6 +163,19 @@ class BatchCertificate:
     dual_objective: NDArray[np.float64]
 
 
+def _soc_violations(blocks: list[NDArray[np.intp]], v: NDArray[np.float64]
+                    ) -> NDArray[np.float64]:
+    """(N,) the largest ||u|| - t over the second-order blocks of each row of v (N, m),
+    0 when every block is inside; ``blocks`` the (k, q) row indices of each cone size."""
+    worst = np.zeros(v.shape[0])
+    for rows in blocks:
+        part = v[:, rows]  # (N, k, q)
+        excess = np.sqrt(np.einsum("bkq,bkq->bk", part[:, :, 1:], part[:, :, 1:]))
+        excess -= part[:, :, 0]
+        np.maximum(worst, excess.max(axis=1), out=worst)
+    return worst
+
+
 def certify_batch(batch: BatchData, x: NDArray[Any], y: NDArray[Any],
                   tol: float) -> BatchCertificate:
     """Forcedist's certificate (:func:`forcedist.solvers.native.certify.certify_optimal`),
@@ -172,19 +184,25 @@ def certify_batch(batch: BatchData, x: NDArray[Any], y: NDArray[Any],
     finite = np.isfinite(x).all(axis=1) & np.isfinite(y).all(axis=1)
     x0, y0 = np.where(finite[:, None], x, 0.0), np.where(finite[:, None], y, 0.0)
     s = batch.b - np.einsum("bmn,bn->bm", batch.A, x0)
-    b_norm = 1.0 + np.abs(batch.b).max(axis=1)
-    c_norm = 1.0 + np.abs(batch.c).max(axis=1)
-    y_norm = 1.0 + np.abs(y0).max(axis=1)
+    b_norm = 1.0 + np.abs(batch.b).max(axis=1, initial=0.0)
+    c_norm = 1.0 + np.abs(batch.c).max(axis=1, initial=0.0)
+    y_norm = 1.0 + np.abs(y0).max(axis=1, initial=0.0)
+    k = z + batch.dims.nonneg
     primal = np.maximum(np.abs(s[:, :z]).max(axis=1, initial=0.0),
-                        (-s[:, z:]).max(axis=1, initial=0.0)) / b_norm
+                        (-s[:, z:k]).max(axis=1, initial=0.0))
+    y_cone = (-y0[:, z:k]).max(axis=1, initial=0.0)
+    if batch.dims.soc:  # each second-order block (t, u): how far ||u|| exceeds t
+        cones = cones_of(batch.dims)
+        primal = np.maximum(primal, _soc_violations(cones.soc, s))
+        y_cone = np.maximum(y_cone, _soc_violations(cones.soc, y0))
+    primal /= b_norm
     residual = batch.c + np.einsum("bmn,bm->bn", batch.A, y0)
     quad = np.zeros(len(batch))
     if batch.P is not None:
         Px = np.einsum("bij,bj->bi", batch.P, x0)
         residual += Px
         quad = np.einsum("bi,bi->b", x0, Px)
-    dual = np.maximum(np.abs(residual).max(axis=1) / c_norm,
-                      (-y0[:, z:]).max(axis=1, initial=0.0) / y_norm)
+    dual = np.maximum(np.abs(residual).max(axis=1, initial=0.0) / c_norm, y_cone / y_norm)
     primal_objective = 0.5 * quad + np.einsum("bi,bi->b", batch.c, x0)
     dual_objective = -0.5 * quad - np.einsum("bi,bi->b", batch.b, y0)
     gap = np.abs(primal_objective - dual_objective) / (1.0 + np.abs(primal_objective))

@@ -1,4 +1,4 @@
-"""Many instances of one compiled LP or QP, and working sets.
+"""Many instances of one compiled problem (LP, QP, SOCP), and working sets (LP, QP).
 
 - :func:`batch_data`: the dense conic data of N instances of one structure at
   once (:meth:`NativeProblem.data_batch`), and :func:`certify_batch`,

@@ -119,12 +119,7 @@ def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]]
         cert, x_i, y_i = rescue(native.data(vectors[i]), x[i].copy(), y[i].copy(), None, tol)
         if cert is not None and cert.certified:
             x[i], y[i], done[i], by[i] = x_i, y_i, True, cert.by
-            assert cert.dual is not None and cert.primal_objective is not None
-            assert cert.dual_objective is not None
-            certificate.certified[i] = True
-            certificate.dual[i] = cert.dual
-            certificate.primal_objective[i] = cert.primal_objective
-            certificate.dual_objective[i] = cert.dual_objective
+            certificate.take(i, cert)
     x[~done] = np.nan
     # the certificate's primal objective: 1/2 x'Px + c'x + offset, in the problem's sense
     value = certificate.primal_objective

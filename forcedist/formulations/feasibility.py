@@ -47,7 +47,7 @@ from forcedist.formulations.batched import BatchAnswer
 from forcedist.formulations.convex import Scaling
 from forcedist.formulations.max_margin import MARGINAL_TOL, MarginFormulation, MarginVerdict
 from forcedist.formulations.parametrised import PROFILE_OPTION, TIE_BREAK_OPTION, Ask, Built
-from forcedist.formulations.program import Run
+from forcedist.formulations.program import Run, dual_bound_error
 from forcedist.model.certificates import balanced_margins_batch, check_farkas
 from forcedist.model.friction import FrictionModel
 from forcedist.model.stance import Stance
@@ -163,8 +163,8 @@ class Feasibility(MarginFormulation):
         cert = first.certificate
         # Run.dual_bound and Run.dual_bound_error of each answer, in newtons
         upper = (cert.dual_objective if built.minimise else -cert.dual_objective) * F
-        c_norm = np.abs(first.data.c).max(axis=1, initial=0.0)
-        error = cert.dual * (1.0 + c_norm) * 2.0 * (1.0 + np.abs(x0).sum(axis=1)) * F
+        error = dual_bound_error(cert.dual, np.abs(first.data.c).max(axis=1, initial=0.0),
+                                 np.abs(x0).sum(axis=1)) * F
         margin_N = first.objective * F
         tol = MARGINAL_TOL * F
         decidable &= hard <= tol  # the balanced forces keep the limits: the margin is a proof

@@ -124,16 +124,12 @@ def margin_verdict(stance: Stance, friction: FrictionModel, run: Run,
     if forces is not None:
         proof = primal_proof(stance, friction, forces)
         lower = proof.margin_N if proof.hard_violation_N <= tol else None
-    # the dual bound (the tightest once its error is added, where there are two); the
-    # error itself only when a verdict needs it (a stable stance's proof is primal)
-    sources = [(source, bound * scale.force) for source in (run, reference)
-               if source is not None and (bound := source.dual_bound) is not None]
-    upper: float | None = sources[0][1] if len(sources) == 1 else None
-    error: float | None = None
-    for source, bound in sources if len(sources) > 1 else ():
-        err = source.dual_bound_error * scale.force
-        if upper is None or error is None or bound + err < upper + error:
-            upper, error = bound, err
+    # the dual bound: with two, the tightest once its error is added; the error itself
+    # only where a verdict needs it (a stable stance's proof is primal)
+    sources = [s for s in (run, reference) if s is not None and s.dual_bound is not None]
+    best = (min(sources, key=lambda s: (s.dual_bound or 0.0) + s.dual_bound_error)
+            if len(sources) > 1 else sources[0] if sources else None)
+    upper = None if best is None or best.dual_bound is None else best.dual_bound * scale.force
     optimum = run.objective if run.status == "optimal" else (
         reference.objective if reference is not None and reference.status == "optimal"
         else run.objective)
@@ -142,9 +138,8 @@ def margin_verdict(stance: Stance, friction: FrictionModel, run: Run,
         margin_N = lower  # a route without a certificate: its forces' own margin
     if lower is not None and lower > tol:
         return MarginVerdict("stable", margin_N, lower, upper, proof="primal")
-    if upper is not None and error is None:
-        error = sources[0][0].dual_bound_error * scale.force
-    if upper is not None and error is not None and upper + error < -tol:
+    if (upper is not None and best is not None
+            and upper + best.dual_bound_error * scale.force < -tol):
         return MarginVerdict("unstable", margin_N, lower, upper, proof="dual")
     return MarginVerdict("marginal", margin_N, lower, upper)
 

@@ -148,8 +148,8 @@ class Run:
         cert = self.certificate
         if cert is None or cert.dual is None or self._x is None or self._data is None:
             return math.inf
-        c_norm = float(np.abs(self._data.c).max(initial=0.0))
-        return float(cert.dual) * (1.0 + c_norm) * 2.0 * (1.0 + float(np.abs(self._x).sum()))
+        return float(dual_bound_error(cert.dual, np.abs(self._data.c).max(initial=0.0),
+                                      np.abs(self._x).sum()))
 
     @property
     def dual_bound(self) -> float | None:
@@ -159,6 +159,14 @@ class Run:
         if not self.native or cert is None or cert.dual_objective is None or self._program is None:
             return None
         return cert.dual_objective if self._program.minimise else -cert.dual_objective
+
+
+def dual_bound_error(dual: Any, c_norm: Any, x_l1: Any) -> Any:
+    """How far a dual bound can be from a true bound (solver units), from the
+    certificate's relative dual violation, max |c| and ||x||_1 (floats, or arrays of a
+    batch): |r|_inf ||x*||_1 with |r|_inf <= dual (1 + |c|) and ||x*||_1 bounded by twice
+    the answer's ||x||_1 plus one (:attr:`Run.dual_bound_error`)."""
+    return dual * (1.0 + c_norm) * 2.0 * (1.0 + x_l1)
 
 
 _SETTINGS: dict[tuple[str, str], tuple[str, dict[str, Any], float]] = {}

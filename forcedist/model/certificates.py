@@ -110,8 +110,6 @@ class PrimalProof:
 #: Up to this many contacts :func:`primal_proof` takes the margins on Python floats (where
 #: the compiled kernel is not built).
 SCALAR_CONTACTS = 16
-#: The kernel's directions argument for the cone (it has none).
-_NO_DIRECTIONS = np.zeros((0, 2))
 #: Up to this many contacts :func:`primal_proof` runs in the compiled kernel
 #: (:mod:`forcedist.kernel`; stances without normal-force limits or linear constraints).
 KERNEL_CONTACTS = 32
@@ -147,16 +145,13 @@ def primal_proof(stance: Stance, friction: FrictionModel,
     """
     from forcedist.model.metrics import relative_residuals
 
-    compiled = kernel.compiled
-    if (compiled is not None and stance.n <= KERNEL_CONTACTS and not stance.has_limits
-            and stance.linear_constraints is None and isinstance(friction, Polyhedral | Cone)):
-        kind, mu_scale, directions = ((1, 1.0, _NO_DIRECTIONS) if isinstance(friction, Cone)
-                                      else (2, friction.scale, friction.directions))
+    compiled, form = kernel.compiled, friction.kernel_form
+    if (compiled is not None and form is not None and stance.n <= KERNEL_CONTACTS
+            and not stance.has_limits and stance.linear_constraints is None):
         try:  # the same proof in compiled code (forcedist.kernel)
             margin, force_abs, moment_abs = compiled.margin(
                 stance.verification_matrix, np.asarray(forces, dtype=float).reshape(-1),
-                stance.centroid_wrench, stance.grasp_pinv, stance.mus, kind, mu_scale,
-                directions)
+                stance.centroid_wrench, stance.grasp_pinv, stance.mus, *form)
         except (TypeError, ValueError, BufferError):  # an array the kernel cannot read
             pass
         else:
@@ -189,6 +184,8 @@ def balanced_margins_batch(batch: StanceBatch, friction: FrictionModel,
     violation is :func:`hard_violation`'s: the balanced normal forces beyond their
     limits (0 without limits; a batch has no linear constraints).
     """
+    from forcedist.model.stance import PSD3_CONDITION
+
     count, n = len(batch), batch.n
     q = forces.reshape(count, 3 * n)
     R = batch.moment_rows
@@ -201,7 +198,7 @@ def balanced_margins_batch(batch: StanceBatch, friction: FrictionModel,
     A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
     det = a * A + b * B + c * C
     trace = a + d + f
-    ok = (trace > 0) & (det > 1e-9 * trace * trace * trace)
+    ok = (trace > 0) & (det > PSD3_CONDITION * trace * trace * trace)
     D, E, Fm = a * f - c * c, b * c - a * e, a * d - b * b
     inverse = np.stack([A, B, C, B, D, E, C, E, Fm], axis=1).reshape(count, 3, 3)
     inverse /= np.where(ok, det, 1.0)[:, None, None]

@@ -75,6 +75,12 @@ class _cached_property(Generic[_T]):
 _COINCIDENT_MARGIN = 1.5
 
 
+#: A symmetric positive semi-definite 3 x 3 matrix M counts as well conditioned for its
+#: closed-form inverse when det M > this times (trace M)^3 (:func:`_pinv_psd3`, and
+#: :func:`forcedist.model.certificates.balanced_margins_batch` over a batch).
+PSD3_CONDITION = 1e-9
+
+
 def _pinv_psd3(M: NDArray[np.float64]) -> NDArray[np.float64]:
     """The (pseudo-)inverse of a symmetric positive semi-definite 3 x 3 matrix: its
     adjugate over its determinant when well conditioned, numpy's pinv otherwise."""
@@ -82,7 +88,7 @@ def _pinv_psd3(M: NDArray[np.float64]) -> NDArray[np.float64]:
     A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
     det = a * A + b * B + c * C
     trace = a + d + f
-    if trace > 0 and det > 1e-9 * trace * trace * trace:
+    if trace > 0 and det > PSD3_CONDITION * trace * trace * trace:
         D, E, F = a * f - c * c, b * c - a * e, a * d - b * b
         return np.array([[A, B, C], [B, D, E], [C, E, F]]) / det
     return np.asarray(np.linalg.pinv(M, hermitian=True), dtype=float)

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from forcedist.solvers.native.certify import cones_of
+from forcedist.solvers.native.certify import Certificate, cones_of
 from forcedist.solvers.native.compiler import ConicData, Dims, NativeProblem
 
 
@@ -161,6 +161,15 @@ class BatchCertificate:
     dual: NDArray[np.float64]
     primal_objective: NDArray[np.float64]
     dual_objective: NDArray[np.float64]
+
+    def take(self, i: int, cert: Certificate) -> None:
+        """Instance i certified one by one (a rescued answer): its checks in place."""
+        assert cert.dual is not None and cert.primal_objective is not None
+        assert cert.dual_objective is not None
+        self.certified[i] = cert.certified
+        self.dual[i] = cert.dual
+        self.primal_objective[i] = cert.primal_objective
+        self.dual_objective[i] = cert.dual_objective
 
 
 def _soc_violations(blocks: list[NDArray[np.intp]], v: NDArray[np.float64]

@@ -85,3 +85,40 @@ def test_full_knife_edge_set(friction: str) -> None:
     for route in _routes(friction):
         for knife in knives:
             _check(knife, route)
+
+
+def _check_batch(knives: tuple[Knife, ...], friction: str) -> int:
+    """solve_many's verdicts of knife-edge stances (its batched proofs): never wrong,
+    definite at 1e-3 and 1e-5, as :func:`_check` asks of one solve; how many the batch
+    decided itself."""
+    many = forcedist.solve_many([k.stance for k in knives], "feasibility", friction=friction)
+    batched = 0
+    for i, knife in enumerate(knives):
+        sol = many[i]
+        verdict = sol.extras.get("verdict")
+        if knife.stable:
+            assert sol.status != "infeasible" and verdict != "unstable", knife.label
+        else:
+            assert sol.status != "optimal" and verdict != "stable", knife.label
+        if sol.status == "optimal":
+            assert verdict == "stable" and sol.verified
+        if knife.delta >= 1e-5:
+            assert verdict == ("stable" if knife.stable else "unstable"), knife.label
+        batched += "certified with its batch" in str(sol.extras.get("certified_by"))
+    return batched
+
+
+@pytest.mark.parametrize("friction", ["pyramid", "cone"])
+def test_batched_verdicts_on_knife_edges(friction: str) -> None:
+    """The small set through solve_many: most of it decided by the batch's own proofs."""
+    knives = knife_edges(friction, SMALL)
+    assert _check_batch(knives, friction) >= 0.8 * len(knives)
+
+
+@pytest.mark.knife
+@pytest.mark.parametrize("friction", ["pyramid", "cone"])
+def test_full_knife_edge_set_batched(friction: str) -> None:
+    """The full set through solve_many (measured: 600 and 539 of 600 decided by the batch,
+    pyramid and cone, none wrong)."""
+    knives = knife_edges(friction, FULL, first_seed=1000)
+    assert _check_batch(knives, friction) >= 0.8 * len(knives)

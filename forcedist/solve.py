@@ -152,9 +152,7 @@ def solve_many(
         keyed: dict[tuple[int, bool, tuple[int, ...]], list[int]] = {}
         for i, stance in enumerate(stances):
             plain = stance.linear_constraints is None
-            limited = (tuple(np.flatnonzero(np.isfinite(stance.max_normal_forces)).tolist())
-                       if stance.has_limits else ())
-            keyed.setdefault((stance.n, plain, limited), []).append(i)
+            keyed.setdefault((stance.n, plain, stance.limited), []).append(i)
         groups = []
         for (_, plain, _), rows in keyed.items():
             members = [stances[i] for i in rows]

@@ -91,10 +91,8 @@ class Structure:
                 f"friction model {friction.name!r} is neither polyhedral nor the cone; "
                 "the optimisation formulations take pyramid, polyhedral-K[-outer] or cone"
             )
-        limited = (tuple(int(i) for i in np.flatnonzero(np.isfinite(stance.max_normal_forces)))
-                   if stance.has_limits else ())
         lc = stance.linear_constraints
-        return cls(stance.n, friction, limited, 0 if lc is None else int(lc.A.shape[0]))
+        return cls(stance.n, friction, stance.limited, 0 if lc is None else int(lc.A.shape[0]))
 
     @property
     def key(self) -> tuple[object, ...]:

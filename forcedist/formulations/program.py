@@ -300,6 +300,19 @@ class Program:
         run.solve_time_s = time.perf_counter() - start
         return run
 
+    def hot(self, route: str, problem_class: str, profile: str = "default"
+            ) -> HotRoute | None:
+        """``route``'s happy path on this program, its checks passed once
+        (:class:`HotRoute`); ``None`` when the route is not a native one that can take
+        the program (the general :meth:`solve` then answers, or raises, as before)."""
+        info = get_route(route)
+        if not info.native or problem_class not in info.classes or not info.installed:
+            return None
+        if self._tried and self._compiled is None:  # no native form (not compiled here:
+            return None                             # its values may not be set yet)
+        key, options, tol = route_settings(route, profile, {})
+        return HotRoute(self, route, key, options, tol)
+
     def _native_outcome(self, entry: Compiled, route: str, data: ConicData, profile: str,
                         settings: dict[str, Any]) -> NativeOutcome:
         key, options, tol = route_settings(route, profile, settings)
@@ -353,4 +366,44 @@ class Program:
                 return new
         run.status = "error"
         run.message = f"{said}; no reliable route could confirm it"
+        return run
+
+
+@dataclass(eq=False)
+class HotRoute:
+    """A program's native route with its choices made once: :meth:`Program.solve`'s
+    happy path, for a structure solved again and again.
+
+    :meth:`solve` runs what :meth:`Program.solve` runs on a native route (the data of
+    the current values, the kept session, forcedist's certificate) without choosing
+    the route, checking it or reading its settings again.  It answers only a
+    certified ``optimal``; anything else (an uncertified answer, which the general
+    path would rescue, an infeasible claim to confirm, a back-end's exception) is
+    ``None``, and the caller solves through :meth:`Program.solve`, which decides as
+    it always does.
+    """
+
+    program: Program
+    route: str
+    key: str
+    options: dict[str, Any]
+    tol: float
+
+    def solve(self) -> Run | None:
+        """The certified optimum for the program's current values, or ``None``."""
+        program = self.program
+        entry = program._compiled
+        if entry is None:
+            return None
+        start = time.perf_counter()
+        data = program.native_data()
+        try:
+            outcome = solve_data(entry.session(self.key, data, self.options), data, self.tol,
+                                 polish=False)
+        except Exception:  # the general path reports it, with the route's name
+            return None
+        if outcome.status != "optimal":
+            return None
+        run = program._run_of(self.route, outcome, data)
+        run.solve_time_s = time.perf_counter() - start
         return run

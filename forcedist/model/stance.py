@@ -450,6 +450,13 @@ class Stance:
         """True when some contact has a ``max_normal_force``."""
         return bool(np.isfinite(self.max_normal_forces).any())
 
+    @_cached_property
+    def limited(self) -> tuple[int, ...]:
+        """Indices of the contacts that have a ``max_normal_force``, in order."""
+        if not self.has_limits:
+            return ()
+        return tuple(np.flatnonzero(np.isfinite(self.max_normal_forces)).tolist())
+
     @property
     def names(self) -> list[str]:
         """Contact names in order."""

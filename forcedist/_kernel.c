@@ -1,7 +1,7 @@
 /*
  * forcedist._kernel: the per-solve checks and parameters in compiled code.
  *
- * Four computations run on every solve, and on a few contacts numpy's per-call
+ * Five computations run on every solve, and on a few contacts numpy's per-call
  * cost (about a microsecond a call) is most of their time:
  *
  *   certify(A, b, c, P, x, y, zero, nonneg, soc)
@@ -18,11 +18,14 @@
  *       polyhedral problem (forcedist.formulations.convex.StanceProblem);
  *   margin(V, q, wrench, Gpinv, mus, kind, scale, directions)
  *       the stability proof of a force set: balanced exactly, its smallest
- *       friction margin (forcedist.model.certificates.primal_proof).
+ *       friction margin (forcedist.model.certificates.primal_proof);
+ *   gather(sources, plan, coef, targets)
+ *       a compiled problem's parameter-to-data map, from the parameters' arrays
+ *       into the back-end's data (forcedist.solvers.native.compiler).
  *
- * Both compute what their numpy versions compute, in the same order of
+ * Each computes what its numpy version computes, in the same order of
  * operations where it matters (the results agree to rounding; the tests hold
- * them to it), and both are pure functions of their arguments.  Arrays come
+ * them to it), and all are pure functions of their arguments.  Arrays come
  * through the buffer protocol: C-contiguous float64 (the callers' arrays are),
  * anything else is a TypeError.  Nothing here imports numpy or keeps state.
  */
@@ -637,7 +640,126 @@ done:
     return result;
 }
 
+PyDoc_STRVAR(gather_doc,
+"gather(sources, sizes, plan, coef, targets) -> None\n\n"
+"A compiled problem's parameter-to-data map applied from the parameters' own arrays\n"
+"(forcedist.solvers.native.compiler.NativeProblem.data_of): for every row k of plan\n"
+"(K, 4) int64, targets[plan[k, 2]][plan[k, 3]] = coef[k] * sources[plan[k, 0]][plan[k, 1]].\n"
+"sources and targets are tuples of float64 arrays (targets writable), sources[i] of\n"
+"sizes[i] (int64) values; a wrong size or an index out of range is a ValueError, before\n"
+"anything is written.");
+
+#define MAX_ARRAYS 32
+
+/* A buffer of 64-bit integers (numpy's int64 is "l" or "q"). */
+static int is_int64(const Py_buffer *b) {
+    const char *f = b->format;
+    return f != NULL && b->itemsize == 8 &&
+           (strcmp(f, "q") == 0 || strcmp(f, "l") == 0 || strcmp(f, "<q") == 0 ||
+            strcmp(f, "<l") == 0 || strcmp(f, "=q") == 0 || strcmp(f, "=l") == 0);
+}
+
+static PyObject *gather(PyObject *self, PyObject *args) {
+    PyObject *osources, *osizes, *oplan, *ocoef, *otargets;
+    if (!PyArg_ParseTuple(args, "O!OOOO!", &PyTuple_Type, &osources, &osizes, &oplan, &ocoef,
+                          &PyTuple_Type, &otargets)) {
+        return NULL;
+    }
+    const Py_ssize_t ns = PyTuple_GET_SIZE(osources), nt = PyTuple_GET_SIZE(otargets);
+    if (ns > MAX_ARRAYS || nt > MAX_ARRAYS) {
+        PyErr_Format(PyExc_ValueError, "at most %d sources and targets", MAX_ARRAYS);
+        return NULL;
+    }
+    Buf src[MAX_ARRAYS], dst[MAX_ARRAYS], coef = {0};
+    Py_buffer plan, sizes;
+    int plan_held = 0, sizes_held = 0;
+    Py_ssize_t got_s = 0, got_t = 0;
+    PyObject *result = NULL;
+    for (; got_s < ns; got_s++) {
+        if (get_doubles(PyTuple_GET_ITEM(osources, got_s), &src[got_s], -1, "a source") < 0) {
+            goto done;
+        }
+    }
+    for (; got_t < nt; got_t++) {
+        Buf *t = &dst[got_t];
+        t->held = 0;
+        if (PyObject_GetBuffer(PyTuple_GET_ITEM(otargets, got_t), &t->view,
+                               PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+            goto done;
+        }
+        t->held = 1;
+        if (t->view.format == NULL || strcmp(t->view.format, "d") != 0) {
+            PyErr_SetString(PyExc_TypeError, "a target must hold float64 values");
+            goto done;
+        }
+    }
+    if (get_doubles(ocoef, &coef, -1, "coef") < 0) {
+        goto done;
+    }
+    if (PyObject_GetBuffer(osizes, &sizes, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        goto done;
+    }
+    sizes_held = 1;
+    if (!is_int64(&sizes) || sizes.len != ns * 8) {
+        PyErr_SetString(PyExc_TypeError, "sizes must be int64, one per source");
+        goto done;
+    }
+    for (Py_ssize_t i = 0; i < ns; i++) {
+        if (COUNT(src[i]) != ((const long long *)sizes.buf)[i]) {
+            PyErr_Format(PyExc_ValueError, "source %zd has %zd values, expected %lld", i,
+                         COUNT(src[i]), ((const long long *)sizes.buf)[i]);
+            goto done;
+        }
+    }
+    if (PyObject_GetBuffer(oplan, &plan, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        goto done;
+    }
+    plan_held = 1;
+    if (!is_int64(&plan)) {
+        PyErr_SetString(PyExc_TypeError, "plan must hold int64 values");
+        goto done;
+    }
+    const Py_ssize_t K = COUNT(coef);
+    if (plan.len != 4 * K * 8) {
+        PyErr_SetString(PyExc_ValueError, "plan must be (K, 4) for K coefficients");
+        goto done;
+    }
+    const long long *P = (const long long *)plan.buf;
+    for (Py_ssize_t k = 0; k < K; k++) {
+        const long long *row = P + 4 * k;
+        if (row[0] < 0 || row[0] >= ns || row[2] < 0 || row[2] >= nt || row[1] < 0 ||
+            row[1] >= COUNT(src[row[0]]) || row[3] < 0 || row[3] >= COUNT(dst[row[2]])) {
+            PyErr_Format(PyExc_ValueError, "plan row %zd is out of range", k);
+            goto done;
+        }
+    }
+    const double *c = DATA(coef);
+    for (Py_ssize_t k = 0; k < K; k++) {
+        const long long *row = P + 4 * k;
+        ((double *)dst[row[2]].view.buf)[row[3]] = c[k] * DATA(src[row[0]])[row[1]];
+    }
+    Py_INCREF(Py_None);
+    result = Py_None;
+
+done:
+    if (plan_held) {
+        PyBuffer_Release(&plan);
+    }
+    if (sizes_held) {
+        PyBuffer_Release(&sizes);
+    }
+    release(&coef);
+    for (Py_ssize_t i = 0; i < got_s; i++) {
+        release(&src[i]);
+    }
+    for (Py_ssize_t i = 0; i < got_t; i++) {
+        release(&dst[i]);
+    }
+    return result;
+}
+
 static PyMethodDef methods[] = {
+    {"gather", gather, METH_VARARGS, gather_doc},
     {"certify", certify, METH_VARARGS, certify_doc},
     {"verify", verify, METH_VARARGS, verify_doc},
     {"friction_rows", friction_rows, METH_VARARGS, friction_rows_doc},

@@ -239,6 +239,9 @@ class Program:
         entry = self.compiled
         assert entry is not None
         values = self.values
+        found = entry.native.data_of(values)
+        if found is not None:
+            return found
         for pid, view in self._views:
             view[...] = values[pid]
         return entry.native.data(entry.vector)

@@ -244,3 +244,73 @@ def test_daqp_takes_proximal_iterations_on_a_semidefinite_qp() -> None:
     assert program.compiled is not None
     session = DaqpSession(program.native_data(), {})
     assert not session.semidefinite and "eps_prox" not in session.settings
+
+
+@pytest.mark.parametrize(("method", "friction", "options", "limits"), [
+    ("min-max-force", "pyramid", {"norm": "inf"}, False),
+    ("min-norm-friction", "pyramid", {}, True),      # a QP: P's values and its dense copy
+    ("min-max-force", "cone", {}, False),            # second-order cones
+    ("min-sum-force", "polyhedral-8", {}, True),
+])
+def test_gather_from_the_values_equals_the_map_of_their_vector(
+        method: str, friction: str, options: dict[str, object], limits: bool) -> None:
+    """data_of (the compiled gather, straight from the parameters' arrays) writes the data
+    that data() writes from the parameter vector: bitwise, entry by entry, on three stances
+    solved one after the other (so no entry is left over from the stance before)."""
+    import forcedist.kernel as kernel
+
+    if kernel.compiled is None:
+        pytest.fail("the compiled kernel is not built (pip install -e . builds it)")
+    for seed in range(3):
+        stance = ring(6, seed)
+        if limits:
+            stance = Stance.from_dict({**stance.to_dict(), "contacts": [
+                {**c, "max_normal_force": 12_000.0} if i % 2 else c
+                for i, c in enumerate(stance.to_dict()["contacts"])]})
+        built, problem = _problem(method, friction, stance, **options)
+        entry = compiled_for(problem)
+        assert entry is not None
+        native = entry.native
+        gathered = native.data_of(built.sp.values)
+        assert gathered is not None
+        got = [np.array(gathered.A.data), np.array(gathered.b), np.array(gathered.c),
+               gathered.offset, None if gathered.dense is None else np.array(gathered.dense),
+               None if gathered.P is None else np.array(gathered.P.data),
+               None if gathered.dense_P is None else np.array(gathered.dense_P)]
+        vector = native.parameter_vector()
+        mapped = native.data(vector)
+        want = [mapped.A.data, mapped.b, mapped.c, mapped.offset, mapped.dense,
+                None if mapped.P is None else mapped.P.data, mapped.dense_P]
+        for a, b in zip(got, want, strict=True):
+            if b is None:
+                assert a is None
+            else:
+                np.testing.assert_array_equal(a, b)
+    # a value the gather cannot read (not a float64 array of its size): the vector path
+    values = dict(built.sp.values)
+    values[built.sp.w.id] = 1.0
+    assert native.data_of(values) is None
+
+
+def test_gather_refuses_a_bad_plan() -> None:
+    import forcedist.kernel as kernel
+
+    compiled = kernel.compiled
+    if compiled is None:
+        pytest.fail("the compiled kernel is not built (pip install -e . builds it)")
+    src, out = np.arange(3.0), np.zeros(2)
+    sizes = np.array([3], dtype=np.int64)
+    plan = np.array([[0, 2, 0, 1]], dtype=np.int64)
+    compiled.gather((src,), sizes, plan, np.array([2.0]), (out,))
+    assert out.tolist() == [0.0, 4.0]
+    for bad in ([[0, 3, 0, 0]], [[1, 0, 0, 0]], [[0, 0, 0, 2]], [[0, 0, 1, 0]], [[-1, 0, 0, 0]]):
+        with pytest.raises(ValueError, match="out of range"):
+            compiled.gather((src,), sizes, np.array(bad, dtype=np.int64), np.array([1.0]),
+                            (out,))
+    assert out.tolist() == [0.0, 4.0]  # nothing written
+    with pytest.raises(ValueError, match="expected 4"):
+        compiled.gather((src,), np.array([4], dtype=np.int64), plan, np.array([1.0]), (out,))
+    with pytest.raises(TypeError):
+        compiled.gather((src,), sizes, plan.astype(np.int32), np.array([1.0]), (out,))
+    with pytest.raises(ValueError, match="plan must be"):
+        compiled.gather((src,), sizes, plan, np.array([1.0, 2.0]), (out,))

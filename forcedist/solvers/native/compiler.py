@@ -41,6 +41,8 @@ from cvxpy.reductions.dcp2cone.cone_matrix_stuffing import ParamConeProg
 from cvxpy.reductions.solution import Solution as CvxpySolution
 from numpy.typing import NDArray
 
+import forcedist.kernel as kernel
+
 log = logging.getLogger(__name__)
 
 __all__ = ["ConicData", "Dims", "NativeProblem", "NotNative", "compile_problem", "dense_positions"]
@@ -80,6 +82,8 @@ class Dims:
 #: Problems with at most this many entries in A also keep A dense (products on small
 #: matrices cost less dense than through scipy.sparse's dispatch).
 DENSE_ENTRIES = 20_000
+#: The constant column's source in :meth:`NativeProblem.data_of`'s gather.
+_ONE = np.ones(1)
 
 
 @dataclass
@@ -246,6 +250,10 @@ class NativeProblem:
     _A_map: TensorMap
     _q_map: TensorMap
     data_view: ConicData
+    _plan_made: bool = False
+    _plan: tuple[list[int], NDArray[np.int64], NDArray[np.int64], NDArray[np.float64],
+                 tuple[NDArray[np.float64], ...]] | None = None
+    _offset: NDArray[np.float64]
 
     def __init__(self, problem: cp.Problem) -> None:
         if not problem.is_dpp():
@@ -431,13 +439,89 @@ class NativeProblem:
         self._b[self._b_rows] = flat[self._A_nnz:]
         cd = self._q_map.apply(vec)
         view = self.data_view
-        view.c = cd[:-1]
+        view.c[...] = cd[:-1]  # in place, as A and b (and data_of's gather)
         view.offset = float(cd[-1])
         if self._P is not None and self._P_map is not None:
             self._P.data[:] = self._P_map.apply(vec)
             if self._P_dense is not None and self.P_positions is not None:
                 self._P_dense.ravel()[self.P_positions] = self._P.data
         return view
+
+    def data_of(self, values: dict[int, Any]) -> ConicData | None:
+        """:meth:`data` of the vector of ``values`` (parameter id -> value), straight from
+        the values' arrays in one compiled gather (:mod:`forcedist.kernel`); ``None`` where
+        that cannot be (no kernel, a map that is not a gather, a value that is not a
+        float64 array of its parameter's size): the caller then fills the vector."""
+        compiled = kernel.compiled
+        plan = self._gather_plan() if compiled is not None else None
+        if plan is None or compiled is None:
+            return None
+        ids, sizes, rows, coef, targets = plan
+        try:
+            compiled.gather(tuple([values[pid] for pid in ids]) + (_ONE,), sizes, rows, coef,
+                            targets)
+        except (TypeError, ValueError, BufferError, KeyError):
+            return None
+        view = self.data_view
+        view.offset = float(self._offset[0])
+        return view
+
+    def _gather_plan(self) -> tuple[list[int], NDArray[np.int64], NDArray[np.int64],
+                                    NDArray[np.float64], tuple[NDArray[np.float64], ...]] | None:
+        """:meth:`data_of`'s plan (made at the first call): every data entry's source, a
+        parameter's C-ordered value or the constant, its coefficient and its target."""
+        if self._plan_made:
+            return self._plan
+        self._plan_made = True
+        maps = [self._A_map, self._q_map] + ([self._P_map] if self._P_map is not None else [])
+        if not all(m.gather for m in maps):
+            return None
+        ids = [param.id for param, _, _ in self.columns]
+        constant = len(ids)
+        # vector column -> (source, C-ordered index): cvxpy stacks a parameter column-major
+        source = np.full(self.width, constant, dtype=np.int64)
+        index = np.zeros(self.width, dtype=np.int64)
+        for k, (param, col, size) in enumerate(self.columns):
+            f = np.arange(size)
+            source[col: col + size] = k
+            if len(param.shape) == 2:
+                r, c = param.shape
+                index[col: col + size] = (f % r) * c + f // r
+            else:
+                index[col: col + size] = f
+        if self.constant_column is not None:
+            source[self.constant_column], index[self.constant_column] = constant, 0
+        self._offset = np.zeros(1)
+        view = self.data_view
+        targets: list[NDArray[np.float64]] = [self._A.data, self._b, view.c, self._offset]
+        if self._dense is not None:
+            targets.append(self._dense)
+        if self._P is not None:
+            targets.append(self._P.data)
+            if self._P_dense is not None:
+                targets.append(self._P_dense)
+        parts: list[tuple[TensorMap, float, int, NDArray[np.int64], NDArray[np.int64]]] = []
+        nnz, m_b = self._A_nnz, len(self._b_rows)
+        A, q = self._A_map, self._q_map
+        parts.append((A, -1.0, 0, np.arange(nnz), np.arange(nnz)))
+        parts.append((A, 1.0, 1, np.arange(nnz, nnz + m_b), self._b_rows))
+        parts.append((q, 1.0, 2, np.arange(self.n), np.arange(self.n)))
+        parts.append((q, 1.0, 3, np.array([self.n]), np.array([0])))
+        if self._dense is not None:
+            parts.append((A, -1.0, 4, np.arange(nnz), self.A_positions))
+        if self._P is not None and self._P_map is not None:
+            at = 5 if self._dense is not None else 4
+            count = len(self._P.data)
+            parts.append((self._P_map, 1.0, at, np.arange(count), np.arange(count)))
+            if self._P_dense is not None and self.P_positions is not None:
+                parts.append((self._P_map, 1.0, at + 1, np.arange(count), self.P_positions))
+        rows = np.concatenate([np.column_stack([source[m.col[k]], index[m.col[k]],
+                                                np.full(len(k), t, dtype=np.int64), dst])
+                               for m, _, t, k, dst in parts]).astype(np.int64)
+        coef = np.concatenate([sign * m.coef[k] for m, sign, _, k, _ in parts])
+        sizes = np.asarray([size for _, _, size in self.columns] + [1], dtype=np.int64)
+        self._plan = (ids, sizes, np.ascontiguousarray(rows), coef, tuple(targets))
+        return self._plan
 
     def data_batch(self, vecs: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
         """Conic data of many parameter vectors (width, N) at once: (A values, b, c, offset, P).

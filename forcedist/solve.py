@@ -9,6 +9,7 @@ reports what it breaks.
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -403,7 +404,7 @@ def finalize(
         if not np.isfinite(forces).all():
             status, forces, objective = "error", None, None
             message = "the method returned non-finite forces"
-    if objective is not None and not np.isfinite(objective):
+    if objective is not None and not math.isfinite(float(objective)):
         objective = None
     verified = False
     violations: dict[str, float] = {}

@@ -209,7 +209,14 @@ class ConvexFormulation(Formulation):
 
     def objective_scale(self, scale: Scaling) -> float:
         """Factor from the solver-unit objective to :attr:`objective_unit`."""
-        return {"N": scale.force, "N^2": scale.force**2, "1": 1.0}[self.objective_unit]
+        unit = self.objective_unit
+        if unit == "N":
+            return scale.force
+        if unit == "N^2":
+            return scale.force**2
+        if unit == "1":
+            return 1.0
+        raise KeyError(unit)
 
     # ----- options and classes ------------------------------------------------
     def resolve(self, friction: FrictionModel, options: dict[str, Any]) -> dict[str, Any]:

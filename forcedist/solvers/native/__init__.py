@@ -21,7 +21,6 @@ Formulations can skip even that (:mod:`forcedist.formulations.parametrised`).
 from __future__ import annotations
 
 import logging
-import math
 import weakref
 from dataclasses import dataclass, field
 from typing import Any
@@ -145,15 +144,17 @@ def solve_data(session: Session, data: ConicData, tol: float = CERTIFICATE_TOL,
     claim = answer.status
     if claim in ("optimal", "inaccurate"):
         x, y = answer.x, answer.y
-        if x is None or not math.isfinite(float(np.add.reduce(x))):  # NaN or inf in x
+        cert = None
+        if x is not None and y is not None:
+            cert = certify_optimal(data, x, y, tol)
+            if cert.certified:  # (a certified pair is finite: certify_optimal checks)
+                return NativeOutcome("optimal", answer, cert, True)
+            if cert.primal is None:  # a non-finite or diverged pair: none to certify with
+                cert = None
+        if x is None or not np.isfinite(x).all():  # NaN or inf in x
             return NativeOutcome("error", answer, None, False,
                                  f"the back-end said {answer.raw_status} but returned no "
                                  "finite solution")
-        cert = None
-        if y is not None:
-            cert = certify_optimal(data, x, y, tol)
-            if cert.primal is None:  # a non-finite or diverged dual: none to certify with
-                cert = None
         if (cert is None or not cert.certified) and polish:
             cert, answer.x, answer.y = rescue(data, x, y, cert, tol)
         if cert is not None and cert.certified:

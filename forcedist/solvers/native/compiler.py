@@ -202,8 +202,13 @@ class _Selection:
     index: NDArray[np.int64]
     sign: NDArray[np.float64]
     shape: tuple[int, ...]
+    #: (start, stop) when the selection is vector[start:stop] itself (consecutive
+    #: entries, every sign +1, a flat shape), else ``None``
+    span: tuple[int, int] | None = None
 
     def take(self, vector: NDArray[np.float64]) -> NDArray[np.float64]:
+        if self.span is not None:
+            return vector[self.span[0]: self.span[1]].copy()
         out = self.sign * vector[self.index]
         return out.reshape(self.shape, order="F")
 
@@ -217,7 +222,12 @@ def _probe_selection(values: Any, probe: NDArray[np.float64], shape: tuple[int, 
     if (np.any(np.abs(np.abs(flat) - (index + 1)) > 1e-9) or np.any(index < 0)
             or np.any(index >= len(probe))):
         raise NotNative("an inversion step is not a signed selection")
-    return _Selection(index, np.sign(flat), shape)
+    sign = np.sign(flat)
+    span = None
+    if (len(shape) == 1 and len(index) == shape[0] and (sign > 0).all()
+            and (index == np.arange(index[0], index[0] + len(index))).all()):
+        span = (int(index[0]), int(index[0]) + len(index))
+    return _Selection(index, sign, shape, span)
 
 
 class NativeProblem:

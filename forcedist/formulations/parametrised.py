@@ -45,7 +45,7 @@ from forcedist.errors import OptionError, SolverError, StanceError
 from forcedist.formulations.base import BatchResult, Formulation, Result
 from forcedist.formulations.batched import BatchAnswer, solve_program_batch
 from forcedist.formulations.convex import Scaling, StanceProblem, Structure
-from forcedist.formulations.program import HotRoute, Program, Run
+from forcedist.formulations.program import Program, Run
 from forcedist.model.frames import to_foot_components
 from forcedist.model.friction import FrictionModel
 from forcedist.model.stance import Stance
@@ -174,9 +174,8 @@ class ConvexFormulation(Formulation):
         #: (friction, options) -> (resolved options, problem class): a solve's options
         #: are checked once, not at every stance
         self._resolved: dict[tuple[object, ...], tuple[dict[str, Any], str]] = {}
-        #: hot key (:func:`hot_key`) -> the structure's single solve with its choices made
-        #: (:class:`Hot`), or ``None`` where the general path must answer every time
-        self._hot: OrderedDict[tuple[object, ...], Hot | None] = OrderedDict()
+        #: :func:`hot_key` -> what :meth:`solve_with` resolved and built for it (:class:`Hot`)
+        self._hot: OrderedDict[tuple[object, ...], Hot] = OrderedDict()
 
     def resolved(self, friction: FrictionModel, options: dict[str, Any]
                  ) -> tuple[dict[str, Any], str]:
@@ -262,7 +261,8 @@ class ConvexFormulation(Formulation):
         compiled forms: the answers that follow do not depend on the solves before
         (a study cell's rows are the same in any process), and no problem is built or
         compiled again (about 0.1 s each)."""
-        for built in self._cache.values():
+        for built in {id(b): b for b in [*self._cache.values(),
+                                          *(h.built for h in self._hot.values())]}.values():
             for program in built.programs.values():
                 program.cold()
 
@@ -286,72 +286,30 @@ class ConvexFormulation(Formulation):
                    settings: dict[str, Any] | None = None) -> Result:
         """Solve ``stance``: set the parameters of the (cached) problem and run it.
 
-        A structure solved before with the same options and route takes its
-        :class:`Hot` path, which gives the answer this path gives when that answer
-        is a certified optimum (and falls back to this path otherwise).
+        A stance of a structure solved before with the same options and route skips
+        the options' resolution and the cache's lookup (:class:`Hot`); the rest is
+        the same path.
         """
         key = hot_key(stance, friction, solver, options) if cache and not settings else None
-        if key is not None:
-            hot = self._hot.get(key)
-            if hot is not None:
-                found = self.run_hot(hot, stance)
-                if found is not None:
-                    return found
-        opts, problem_class = self.resolved(friction, options)
+        hot = self._hot.get(key) if key is not None else None
+        if hot is not None:
+            built, ask, problem_class, opts = hot.built, hot.ask, hot.problem_class, hot.opts
+            cached = True
+        else:
+            opts, problem_class = self.resolved(friction, options)
+            built, cached = self.built_for(stance, friction, opts, cache)
+            ask = Ask(solver, stance.n)
         scale = Scaling.of(stance)
-        built, cached = self.built_for(stance, friction, opts, cache)
         built.sp.set_stance(stance, scale)
         self.set_parameters(built, stance, scale, opts)
-        ask = Ask(solver, stance.n)
         result = self.run(built, stance, scale, ask, problem_class, opts, settings or {})
         result.build_time_s = 0.0 if cached else built.build_time_s
         result.extras.setdefault("scale", scale.to_dict())
         result.extras["cached"] = cached
-        if key is not None and key not in self._hot:
-            self._hot[key] = self.make_hot(built, ask, problem_class, opts)
+        if key is not None and hot is None:
+            self._hot[key] = Hot(built, ask, problem_class, opts)
             while len(self._hot) > CACHE_SIZE:
                 self._hot.popitem(last=False)
-        return result
-
-    def make_hot(self, built: Built, ask: Ask, problem_class: str, opts: dict[str, Any]
-                 ) -> Hot | None:
-        """The :class:`Hot` path of a structure, its options and route, or ``None`` when
-        the general path must answer every time: a formulation with its own
-        :meth:`run` (verdicts, bisections), a route that is not native."""
-        if type(self).run is not ConvexFormulation.run or not self.single_solve:
-            return None
-        profile = opts.get("profile", "default")
-        main = built.program().hot(ask.route(problem_class), problem_class, profile)
-        if main is None:
-            return None
-        tie = None
-        if opts.get("tie_break"):
-            second_class = "QP" if problem_class in ("LP", "QP") else "SOCP"
-            tie = self.tie_program(built).hot(Ask(None, ask.contacts).route(second_class),
-                                              second_class, profile)
-            if tie is None:
-                return None
-        return Hot(built, ask, problem_class, opts, main, tie)
-
-    def run_hot(self, hot: Hot, stance: Stance) -> Result | None:
-        """:meth:`solve_with`'s answer through a :class:`Hot` path: the same steps, with
-        the choices made; ``None`` unless the main solve is a certified optimum."""
-        built, opts = hot.built, hot.opts
-        scale = Scaling.of(stance)
-        built.sp.set_stance(stance, scale)
-        self.set_parameters(built, stance, scale, opts)
-        run = hot.main.solve()
-        if run is None:
-            return None
-        result = self.result_from(built, scale, run)
-        if result.status != "optimal":
-            return None
-        if hot.tie is not None and run.objective is not None:
-            self.break_tie(built, scale, result, run.objective, hot.ask, hot.problem_class,
-                           opts, {}, hot.tie)
-        extras = result.extras
-        extras["scale"] = scale.to_dict()
-        extras["cached"] = True
         return result
 
     def solve_batch(self, batch: StanceBatch, friction: FrictionModel, solver: str | None,
@@ -549,7 +507,9 @@ class ConvexFormulation(Formulation):
         profile = opts.get("profile", "default")
         route = ask.route(problem_class)
         try:
-            run = program.solve(route, problem_class, profile, settings)
+            hot = None if settings else program.hot(route, problem_class, profile)
+            run = (hot.solve() if hot is not None
+                   else program.solve(route, problem_class, profile, settings))
         except SolverError:
             if ask.solver is not None:
                 raise
@@ -649,7 +609,7 @@ class ConvexFormulation(Formulation):
 
     def break_tie(self, built: Built, scale: Scaling, result: Result, optimum: float,
                   ask: Ask, problem_class: str, opts: dict[str, Any],
-                  settings: dict[str, Any], hot: HotRoute | None = None) -> Run:
+                  settings: dict[str, Any]) -> Run:
         """Among the optima, the minimum-norm force set: a second, lexicographic solve.
 
         The first objective is kept within ``TIE_BREAK_TOL * (1 + |opt|)`` of its
@@ -657,15 +617,12 @@ class ConvexFormulation(Formulation):
         route of its class (a QP under polyhedral friction, an SOCP under the cone),
         whatever route the first solve took, so the forces do not depend on it.
         ``extras["tie_break"]`` says what happened; its time is kept apart from the
-        method's ``solve_time_s``.  ``hot``, the tie-break's default route with its
-        choices made (:class:`Hot`), answers first where it can.
+        method's ``solve_time_s``.
         """
         program = self.tie_program(built)
         built.sp.assign(built.extra["objective_bound"], np.array(tie_bound(built, optimum)))
-        run = hot.solve() if hot is not None else None
-        if run is None:
-            second_class = "QP" if problem_class in ("LP", "QP") else "SOCP"
-            run = self._solve(program, Ask(None, ask.contacts), second_class, opts, settings)
+        second_class = "QP" if problem_class in ("LP", "QP") else "SOCP"
+        run = self._solve(program, Ask(None, ask.contacts), second_class, opts, settings)
         info: dict[str, Any] = {"status": run.status, "solver": run.solver,
                                 "solve_time_s": run.solve_time_s}
         if run.status == "optimal":
@@ -697,22 +654,13 @@ class ConvexFormulation(Formulation):
 
 @dataclass(eq=False)
 class Hot:
-    """A structure's single solve with its choices made (:meth:`ConvexFormulation.solve_with`).
-
-    Kept per :func:`hot_key` after the general path has answered once: the built
-    problem, the resolved options and class, and the main program's and the
-    tie-break's routes with their checks passed (:class:`HotRoute`).  It repeats the
-    general path's steps (the stance's parameters, the solve, the certificate, the
-    forces, the tie-break) for a certified optimum; any other outcome takes the
-    general path, which decides it.
-    """
+    """What :meth:`ConvexFormulation.solve_with` resolved and built for a :func:`hot_key`:
+    the built problem, the route asked, the problem class and the resolved options."""
 
     built: Built
     ask: Ask
     problem_class: str
     opts: dict[str, Any]
-    main: HotRoute
-    tie: HotRoute | None
 
 
 def hot_key(stance: Stance, friction: FrictionModel, solver: str | None,

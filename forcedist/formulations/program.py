@@ -206,6 +206,7 @@ class Program:
         self._compiled: Compiled | None = None
         self._tried = False
         self._views: list[tuple[int, NDArray[np.float64]]] = []
+        self._hot: dict[tuple[str, str, str], HotRoute | None] = {}
 
     def cold(self) -> None:
         """Forget the warm-start state (native sessions, cvxpy's solver cache), keep the
@@ -283,6 +284,15 @@ class Program:
         if not info.installed:
             raise SolverNotInstalledError(route, f"not installed; install it with "
                                                  f"`{info.install}`")
+        return self._native_run(route, problem_class, info.reliable, profile, settings,
+                                route_settings(route, profile, settings))
+
+    def _native_run(self, route: str, problem_class: str, reliable: frozenset[str],
+                    profile: str, settings: dict[str, Any],
+                    chosen: tuple[str, dict[str, Any], float]) -> Run:
+        """A native route's solve after its checks: ``chosen`` is its back-end key, options
+        and certificate tolerance (:func:`route_settings`), ``reliable`` the classes it is
+        reliable for (an unproved claim of another class is confirmed)."""
         start = time.perf_counter()
         entry = self.compiled
         if entry is None:  # the route's own fallback to cvxpy (forcedist.solvers.native.route)
@@ -295,30 +305,36 @@ class Program:
                 run._objective = None if value is None else float(np.asarray(value))
             return run
         data = self.native_data()
-        outcome = self._native_outcome(entry, route, data, profile, settings)
+        outcome = self._native_outcome(entry, route, data, profile, settings, chosen)
         run = self._run_of(route, outcome, data)
         if (outcome.status in ("infeasible", "unbounded") and not outcome.certified
-                and problem_class not in info.reliable):
+                and problem_class not in reliable):
             run = self._confirm(entry, run, outcome, data, problem_class, profile, settings)
         run.solve_time_s = time.perf_counter() - start
         return run
 
     def hot(self, route: str, problem_class: str, profile: str = "default"
             ) -> HotRoute | None:
-        """``route``'s happy path on this program, its checks passed once
-        (:class:`HotRoute`); ``None`` when the route is not a native one that can take
-        the program (the general :meth:`solve` then answers, or raises, as before)."""
+        """``route`` on this program with its checks passed and its settings read once
+        (:class:`HotRoute`, kept per route, class and profile); ``None`` when the route
+        is not a native one that can take the class here (:meth:`solve` then answers, or
+        raises, as it does)."""
+        key = (route, problem_class, profile)
+        if key in self._hot:
+            return self._hot[key]
         info = get_route(route)
-        if not info.native or problem_class not in info.classes or not info.installed:
-            return None
-        if self._tried and self._compiled is None:  # no native form (not compiled here:
-            return None                             # its values may not be set yet)
-        key, options, tol = route_settings(route, profile, {})
-        return HotRoute(self, route, key, options, tol)
+        found = None
+        if info.native and problem_class in info.classes and info.installed:
+            found = HotRoute(self, route, problem_class, info.reliable, profile,
+                             route_settings(route, profile, {}))
+        self._hot[key] = found
+        return found
 
     def _native_outcome(self, entry: Compiled, route: str, data: ConicData, profile: str,
-                        settings: dict[str, Any]) -> NativeOutcome:
-        key, options, tol = route_settings(route, profile, settings)
+                        settings: dict[str, Any],
+                        chosen: tuple[str, dict[str, Any], float] | None = None
+                        ) -> NativeOutcome:
+        key, options, tol = chosen or route_settings(route, profile, settings)
         try:
             session = entry.session(key, data, options)
             return solve_data(session, data, tol)
@@ -374,39 +390,21 @@ class Program:
 
 @dataclass(eq=False)
 class HotRoute:
-    """A program's native route with its choices made once: :meth:`Program.solve`'s
-    happy path, for a structure solved again and again.
-
-    :meth:`solve` runs what :meth:`Program.solve` runs on a native route (the data of
-    the current values, the kept session, forcedist's certificate) without choosing
-    the route, checking it or reading its settings again.  It answers only a
-    certified ``optimal``; anything else (an uncertified answer, which the general
-    path would rescue, an infeasible claim to confirm, a back-end's exception) is
-    ``None``, and the caller solves through :meth:`Program.solve`, which decides as
-    it always does.
+    """A program's native route with its checks passed and its settings read once
+    (:meth:`Program.hot`): :meth:`solve` is :meth:`Program.solve` on that route, for a
+    program solved again and again (the same data, session, certificate, rescue and
+    confirmation; only the route's capability, installation and settings are not looked
+    up again).
     """
 
     program: Program
     route: str
-    key: str
-    options: dict[str, Any]
-    tol: float
+    problem_class: str
+    reliable: frozenset[str]
+    profile: str
+    chosen: tuple[str, dict[str, Any], float]
 
-    def solve(self) -> Run | None:
-        """The certified optimum for the program's current values, or ``None``."""
-        program = self.program
-        entry = program._compiled
-        if entry is None:
-            return None
-        start = time.perf_counter()
-        data = program.native_data()
-        try:
-            outcome = solve_data(entry.session(self.key, data, self.options), data, self.tol,
-                                 polish=False)
-        except Exception:  # the general path reports it, with the route's name
-            return None
-        if outcome.status != "optimal":
-            return None
-        run = program._run_of(self.route, outcome, data)
-        run.solve_time_s = time.perf_counter() - start
-        return run
+    def solve(self) -> Run:
+        """:meth:`Program.solve` for the program's current values on this route."""
+        return self.program._native_run(self.route, self.problem_class, self.reliable,
+                                        self.profile, {}, self.chosen)

@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 import forcedist.kernel as kernel
 from forcedist.model.friction import Cone, FrictionModel, Polyhedral
+from forcedist.model.metrics import relative_residuals
 
 if TYPE_CHECKING:
     from forcedist.model.stance import Stance
@@ -143,8 +144,6 @@ def primal_proof(stance: Stance, friction: FrictionModel,
     One product with the stance's verification matrix gives the balanced set's
     residual wrench and its foot-frame components.
     """
-    from forcedist.model.metrics import relative_residuals
-
     compiled, form = kernel.compiled, friction.kernel_form
     if (compiled is not None and form is not None and stance.n <= KERNEL_CONTACTS
             and not stance.has_limits and stance.linear_constraints is None):

@@ -29,6 +29,7 @@ from forcedist.model.friction import get_friction
 from forcedist.solvers import get_route, solve_cvxpy
 from forcedist.solvers.native import compiled_for
 from forcedist.solvers.native.certify import certify_optimal
+from forcedist.solvers.native.compiler import ConicData
 
 #: native route -> the cvxpy route of the same back-end
 PAIRS = {"native:clarabel": "clarabel", "native:daqp": "daqp", "native:highs": "highs",
@@ -253,11 +254,19 @@ def test_daqp_takes_proximal_iterations_on_a_semidefinite_qp() -> None:
     ("min-sum-force", "polyhedral-8", {}, True),
 ])
 def test_gather_from_the_values_equals_the_map_of_their_vector(
-        method: str, friction: str, options: dict[str, object], limits: bool) -> None:
-    """data_of (the compiled gather, straight from the parameters' arrays) writes the data
-    that data() writes from the parameter vector: bitwise, entry by entry, on three stances
-    solved one after the other (so no entry is left over from the stance before)."""
+        method: str, friction: str, options: dict[str, object], limits: bool,
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """data_of (the compiled gather, straight from the parameters' arrays) and data() of the
+    parameter vector (the compiled gather from the vector) write the data that numpy's map
+    of the vector writes: bitwise, entry by entry, on three stances solved one after the
+    other (so no entry is left over from the stance before)."""
     import forcedist.kernel as kernel
+
+    def snapshot(d: ConicData) -> list[object]:
+        return [np.array(d.A.data), np.array(d.b), np.array(d.c), d.offset,
+                None if d.dense is None else np.array(d.dense),
+                None if d.P is None else np.array(d.P.data),
+                None if d.dense_P is None else np.array(d.dense_P)]
 
     if kernel.compiled is None:
         pytest.fail("the compiled kernel is not built (pip install -e . builds it)")
@@ -273,19 +282,18 @@ def test_gather_from_the_values_equals_the_map_of_their_vector(
         native = entry.native
         gathered = native.data_of(built.sp.values)
         assert gathered is not None
-        got = [np.array(gathered.A.data), np.array(gathered.b), np.array(gathered.c),
-               gathered.offset, None if gathered.dense is None else np.array(gathered.dense),
-               None if gathered.P is None else np.array(gathered.P.data),
-               None if gathered.dense_P is None else np.array(gathered.dense_P)]
+        got = snapshot(gathered)
         vector = native.parameter_vector()
-        mapped = native.data(vector)
-        want = [mapped.A.data, mapped.b, mapped.c, mapped.offset, mapped.dense,
-                None if mapped.P is None else mapped.P.data, mapped.dense_P]
-        for a, b in zip(got, want, strict=True):
-            if b is None:
-                assert a is None
-            else:
-                np.testing.assert_array_equal(a, b)
+        from_vector = snapshot(native.data(vector))
+        with monkeypatch.context() as patch:
+            patch.setattr(kernel, "compiled", None)
+            want = snapshot(native.data(vector))
+        for found in (got, from_vector):
+            for a, b in zip(found, want, strict=True):
+                if b is None:
+                    assert a is None
+                else:
+                    np.testing.assert_array_equal(a, b)
     # a value the gather cannot read (not a float64 array of its size): the vector path
     values = dict(built.sp.values)
     values[built.sp.w.id] = 1.0

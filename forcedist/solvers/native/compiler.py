@@ -264,6 +264,8 @@ class NativeProblem:
     _plan: tuple[list[int], NDArray[np.int64], NDArray[np.int64], NDArray[np.float64],
                  tuple[NDArray[np.float64], ...]] | None = None
     _offset: NDArray[np.float64]
+    _vector_rows: NDArray[np.int64]
+    _width_sizes: NDArray[np.int64]
 
     def __init__(self, problem: cp.Problem) -> None:
         if not problem.is_dpp():
@@ -441,7 +443,20 @@ class NativeProblem:
         return block.reshape(shape) if shape else block
 
     def data(self, vec: NDArray[np.float64]) -> ConicData:
-        """The conic data for a parameter vector (written into kept arrays; one map each)."""
+        """The conic data for a parameter vector (written into kept arrays; one map each,
+        or one compiled gather from the vector where the kernel is built)."""
+        compiled = kernel.compiled
+        plan = self._gather_plan() if compiled is not None else None
+        if plan is not None and compiled is not None:
+            try:
+                compiled.gather((vec,), self._width_sizes, self._vector_rows, plan[3],
+                                plan[4])
+            except (TypeError, ValueError, BufferError):  # not a float64 vector of width
+                pass
+            else:
+                view = self.data_view
+                view.offset = float(self._offset[0])
+                return view
         flat = self._A_map.apply(vec)
         np.negative(flat[: self._A_nnz], out=self._A.data)
         if self._dense is not None:
@@ -528,6 +543,12 @@ class NativeProblem:
         rows = np.concatenate([np.column_stack([source[m.col[k]], index[m.col[k]],
                                                 np.full(len(k), t, dtype=np.int64), dst])
                                for m, _, t, k, dst in parts]).astype(np.int64)
+        # the same plan from the parameter vector itself (data(vec)): one source, its columns
+        self._vector_rows = np.ascontiguousarray(np.column_stack([
+            np.zeros(len(rows), dtype=np.int64),
+            np.concatenate([m.col[k] for m, _, _, k, _ in parts]).astype(np.int64),
+            rows[:, 2], rows[:, 3]]))
+        self._width_sizes = np.array([self.width], dtype=np.int64)
         coef = np.concatenate([sign * m.coef[k] for m, sign, _, k, _ in parts])
         sizes = np.asarray([size for _, _, size in self.columns] + [1], dtype=np.int64)
         self._plan = (ids, sizes, np.ascontiguousarray(rows), coef, tuple(targets))

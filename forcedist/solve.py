@@ -86,6 +86,10 @@ def solve(
                          f"(got solver={solver!r}; leave it out)")
     model = get_friction(friction)
     formulation.check_options(options)
+    tol = tolerances or DEFAULT_TOLERANCES
+    fast = formulation.fast_solve(stance, model, solver, options, tol)
+    if fast is not None:  # a certified, verified answer by the short path
+        return fast
     try:
         result = formulation.solve(stance, model, solver, **options)
     except InputError:
@@ -93,7 +97,7 @@ def solve(
     except SolverError as exn:
         log.info("%s: %s", method, exn)  # the answer says it: status error, its message
         result = Result("error", solver=getattr(exn, "solver", solver), message=str(exn))
-    return finalize(stance, formulation, model, result, tolerances or DEFAULT_TOLERANCES)
+    return finalize(stance, formulation, model, result, tol)
 
 
 def solve_many(

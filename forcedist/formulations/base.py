@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from forcedist.errors import OptionError, UnknownMethodError
 from forcedist.model.friction import FrictionModel
+from forcedist.model.solution import Solution, Tolerances
 from forcedist.model.stance import Stance
 from forcedist.model.stance_batch import StanceBatch
 
@@ -111,6 +112,12 @@ class Formulation(ABC):
         self, stance: Stance, friction: FrictionModel, solver: str | None, **options: Any
     ) -> Result:
         """Compute contact forces for ``stance`` (unverified; :func:`forcedist.solve` checks)."""
+
+    def fast_solve(self, stance: Stance, friction: FrictionModel, solver: str | None,
+                   options: dict[str, Any], tolerances: Tolerances) -> Solution | None:
+        """:func:`forcedist.solve`'s verified answer by a short path, or ``None`` (the
+        default): :func:`forcedist.solve` then takes the general one (:meth:`solve`)."""
+        return None
 
     def solve_batch(self, batch: StanceBatch, friction: FrictionModel, solver: str | None,
                     **options: Any) -> BatchResult | None:

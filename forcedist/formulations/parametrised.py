@@ -45,9 +45,10 @@ from forcedist.errors import OptionError, SolverError, StanceError
 from forcedist.formulations.base import BatchResult, Formulation, Result
 from forcedist.formulations.batched import BatchAnswer, solve_program_batch
 from forcedist.formulations.convex import Scaling, StanceProblem, Structure
-from forcedist.formulations.program import Program, Run
+from forcedist.formulations.program import HotRoute, Program, Run
 from forcedist.model.frames import to_foot_components
 from forcedist.model.friction import FrictionModel
+from forcedist.model.solution import Solution, Tolerances, verify
 from forcedist.model.stance import Stance
 from forcedist.model.stance_batch import StanceBatch
 from forcedist.solvers import default_solver, reliable_solver
@@ -307,10 +308,86 @@ class ConvexFormulation(Formulation):
         result.extras.setdefault("scale", scale.to_dict())
         result.extras["cached"] = cached
         if key is not None and hot is None:
-            self._hot[key] = Hot(built, ask, problem_class, opts)
+            self._hot[key] = self.make_hot(built, ask, problem_class, opts)
             while len(self._hot) > CACHE_SIZE:
                 self._hot.popitem(last=False)
         return result
+
+    def make_hot(self, built: Built, ask: Ask, problem_class: str, opts: dict[str, Any]
+                 ) -> Hot:
+        """The :class:`Hot` memo of a structure, with its short path's routes where the
+        formulation takes one (its answer is one solve, plus the tie-break, through the
+        base's :meth:`run`)."""
+        hot = Hot(built, ask, problem_class, opts)
+        if type(self).run is not ConvexFormulation.run or not self.single_solve:
+            return hot
+        profile = opts.get("profile", "default")
+        hot.main = built.program().hot(ask.route(problem_class), problem_class, profile)
+        if opts.get("tie_break"):
+            second = "QP" if problem_class in ("LP", "QP") else "SOCP"
+            hot.tie = self.tie_program(built).hot(Ask(None, ask.contacts).route(second),
+                                                  second, profile)
+            if hot.tie is None:
+                hot.main = None
+        return hot
+
+    def fast_solve(self, stance: Stance, friction: FrictionModel, solver: str | None,
+                   options: dict[str, Any], tolerances: Tolerances) -> Solution | None:
+        """:func:`forcedist.solve`'s answer by the short path, or ``None``.
+
+        A structure solved before (its :class:`Hot` memo), on a native route, by a
+        formulation whose answer is the base's one solve plus the tie-break: the
+        stance's parameters, the back-end's answer and forcedist's certificate of it
+        (:meth:`HotRoute.certified`), the tie-break's the same way, the forces and
+        forcedist's verification of them (:func:`forcedist.model.solution.verify`).
+        When all of it holds (both answers certified optimal, the forces verified), the
+        answer is the one the general path gives, which the tests hold it to, field by
+        field: the same operations on the same arrays, without the records the general
+        path keeps for its other outcomes.  Anything else is ``None``, and the general
+        path solves the stance and decides (a rescue, a confirmation, another route).
+        """
+        key = hot_key(stance, friction, solver, options)
+        hot = self._hot.get(key) if key is not None else None
+        if hot is None or hot.main is None:
+            return None
+        built, opts = hot.built, hot.opts
+        scale = Scaling.of(stance)
+        built.sp.set_stance(stance, scale)
+        self.set_parameters(built, stance, scale, opts)
+        found = hot.main.certified()
+        if found is None:
+            return None
+        x, cert, elapsed = found
+        main = hot.main
+        value = cert.primal_objective
+        assert value is not None
+        optimum = value if built.minimise else -value
+        extras: dict[str, Any] = {"kkt": cert.to_dict(),
+                                  "certified_by": f"{main.route} ({cert.by})"}
+        program = main.program
+        tie = hot.tie
+        if tie is not None:
+            built.sp.assign(built.extra["objective_bound"], np.array(tie_bound(built, optimum)))
+            second = tie.certified()
+            if second is None:
+                return None
+            x, program = second[0], tie.program
+            extras["tie_break"] = {"status": "optimal", "solver": tie.route,
+                                   "solve_time_s": second[2]}
+        entry = program._compiled
+        assert entry is not None
+        forces = np.asarray(entry.native.variable_value(built.sp.q, x), dtype=float).reshape(
+            stance.n, 3) * scale.force
+        objective = optimum * self.objective_scale(scale)
+        if not math.isfinite(objective):
+            return None
+        verified, violations, metrics = verify(stance, forces, friction, tolerances)
+        if not verified:
+            return None
+        extras["scale"] = scale.to_dict()
+        extras["cached"] = True
+        return Solution(self.name, friction.name, main.route, "optimal", forces, objective,
+                        metrics, True, violations, elapsed, 0.0, extras, None)
 
     def solve_batch(self, batch: StanceBatch, friction: FrictionModel, solver: str | None,
                     **options: Any) -> BatchResult | None:
@@ -655,12 +732,16 @@ class ConvexFormulation(Formulation):
 @dataclass(eq=False)
 class Hot:
     """What :meth:`ConvexFormulation.solve_with` resolved and built for a :func:`hot_key`:
-    the built problem, the route asked, the problem class and the resolved options."""
+    the built problem, the route asked, the problem class and the resolved options; and,
+    for :meth:`ConvexFormulation.fast_solve`, the main program's and the tie-break's
+    routes (``main`` ``None`` where the formulation or its route takes no short path)."""
 
     built: Built
     ask: Ask
     problem_class: str
     opts: dict[str, Any]
+    main: HotRoute | None = None
+    tie: HotRoute | None = None
 
 
 def hot_key(stance: Stance, friction: FrictionModel, solver: str | None,

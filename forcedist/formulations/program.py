@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 from forcedist.errors import CapabilityError, SolverError, SolverNotInstalledError
 from forcedist.solvers import get_route, solve_cvxpy
 from forcedist.solvers.native import Compiled, NativeOutcome, compiled_for, solve_data
+from forcedist.solvers.native.certify import Certificate, certify_optimal
 from forcedist.solvers.native.compiler import ConicData
 from forcedist.solvers.native.session import Answer
 from forcedist.solvers.profiles import settings_for
@@ -408,3 +409,28 @@ class HotRoute:
         """:meth:`Program.solve` for the program's current values on this route."""
         return self.program._native_run(self.route, self.problem_class, self.reliable,
                                         self.profile, {}, self.chosen)
+
+    def certified(self) -> tuple[NDArray[np.float64], Certificate, float] | None:
+        """The first step of :meth:`solve` alone: the back-end's answer for the current
+        values and forcedist's certificate of it, as (x, certificate, seconds) when the
+        pair is certified optimal; ``None`` for anything else (an uncertified pair, a
+        claim of infeasibility, an error, a program not compiled yet), which only
+        :meth:`solve` decides (rescue, confirmation, the back-end's error)."""
+        program = self.program
+        entry = program._compiled
+        if entry is None:
+            return None
+        start = time.perf_counter()
+        data = program.native_data()
+        key, options, tol = self.chosen
+        try:
+            answer = entry.session(key, data, options).solve(data)
+        except Exception:  # solve() reports it, with the route's name
+            return None
+        x, y = answer.x, answer.y
+        if answer.status not in ("optimal", "inaccurate") or x is None or y is None:
+            return None
+        cert = certify_optimal(data, x, y, tol)
+        if not cert.certified or cert.primal_objective is None:
+            return None
+        return x, cert, time.perf_counter() - start

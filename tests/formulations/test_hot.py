@@ -10,6 +10,8 @@ cleared first (a new build, a new compile, a new session).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -148,3 +150,45 @@ def test_cold_start_reaches_memoised_problems() -> None:
     assert entry is not None and entry.sessions
     formulation.cold_start()
     assert not entry.sessions
+
+
+@pytest.mark.parametrize(("method", "friction", "options"), CASES[:5])
+def test_the_short_path_answers_a_memoised_structure(
+        method: str, friction: str, options: dict[str, object],
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The one-solve formulations' second stance of a structure is answered by
+    fast_solve, without the general path (which would raise here), with the general
+    path's answer for it; a formulation with its own run (the verdict) takes none."""
+    first, second = hexapod(3), hexapod(4)
+    want = _fresh(second, method, friction, options)
+    forcedist.solve(first, method, friction=friction, **options)
+    formulation = get_formulation(method)
+
+    def general(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the general path ran")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(formulation, "solve", general)
+        got = forcedist.solve(second, method, friction=friction, **options)
+    _same(got, want)
+    assert got.ok
+
+
+def test_an_uncertified_short_path_gives_way(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Where the short path's answer is not certified, the general path answers (here it
+    rescues the back-end's answer, or another route does): the same answer as a fresh
+    solve whose first answer fails the same way."""
+    from forcedist.formulations import program
+
+    forcedist.solve(hexapod(3), "min-max-force", norm="inf", tie_break=False)
+    real = program.certify_optimal
+
+    def loose(data, x, y, tol, by="duals"):  # a certificate that never holds
+        return dataclasses.replace(real(data, x, y, tol, by), certified=False)
+
+    with monkeypatch.context() as patch:
+        patch.setattr(program, "certify_optimal", loose)
+        got = forcedist.solve(hexapod(4), "min-max-force", norm="inf", tie_break=False)
+    assert got.ok  # the general path's own certificate
+    _same(got, _fresh(hexapod(4), "min-max-force", "pyramid",
+                      {"norm": "inf", "tie_break": False}))

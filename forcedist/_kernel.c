@@ -1,7 +1,7 @@
 /*
  * forcedist._kernel: the per-solve checks and parameters in compiled code.
  *
- * Five computations run on every solve, and on a few contacts numpy's per-call
+ * Six computations run on every solve, and on a few contacts numpy's per-call
  * cost (about a microsecond a call) is most of their time:
  *
  *   certify(A, b, c, P, x, y, zero, nonneg, soc)
@@ -19,7 +19,11 @@
  *   margin(V, q, wrench, Gpinv, mus, kind, scale, directions)
  *       the stability proof of a force set: balanced exactly, its smallest
  *       friction margin (forcedist.model.certificates.primal_proof);
- *   gather(sources, plan, coef, targets)
+ *   stance_values(G, w, a, b, moment_rows, length, wrench, force, ...)
+ *       a stance's shared parameters in the problem's units (G, w, and the
+ *       friction rows or the cone's coefficients), the same as
+ *       StanceProblem.set_stance's numpy;
+ *   gather(sources, sizes, plan, coef, targets)
  *       a compiled problem's parameter-to-data map, from the parameters' arrays
  *       into the back-end's data (forcedist.solvers.native.compiler).
  *
@@ -475,6 +479,23 @@ done:
 }
 
 
+/* The rows of friction_rows into o (n k, 3); with `scaled`, m_i = scale * mus_i. */
+static void write_rows(double *o, const double *u, Py_ssize_t k, const double *R,
+                       const double *nn, const double *m, Py_ssize_t n, double scale,
+                       int scaled) {
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double *x = R + 9 * i, *y = R + 9 * i + 3, *normal = nn + 3 * i;
+        const double mi = scaled ? scale * m[i] : m[i], root = sqrt(1.0 + mi * mi);
+        for (Py_ssize_t j = 0; j < k; j++) {
+            const double u0 = u[2 * j], u1 = u[2 * j + 1];
+            for (int a = 0; a < 3; a++) {
+                const double t = u0 * x[a] + u1 * y[a];
+                *o++ = (t - mi * normal[a]) / root;
+            }
+        }
+    }
+}
+
 PyDoc_STRVAR(friction_rows_doc,
 "friction_rows(out, directions, axes, normals, mus)\n\n"
 "The unit friction rows of equation (10) in world axes, written into out (n k, 3):\n"
@@ -511,19 +532,7 @@ static PyObject *friction_rows(PyObject *self, PyObject *args) {
         PyErr_Format(PyExc_ValueError, "out must be float64 with %zd values", 3 * n * k);
         goto done;
     }
-    double *o = (double *)out.buf;
-    const double *u = DATA(dir), *R = DATA(axes), *nn = DATA(normals), *m = DATA(mu);
-    for (Py_ssize_t i = 0; i < n; i++) {
-        const double *x = R + 9 * i, *y = R + 9 * i + 3, *normal = nn + 3 * i;
-        const double mi = m[i], root = sqrt(1.0 + mi * mi);
-        for (Py_ssize_t j = 0; j < k; j++) {
-            const double u0 = u[2 * j], u1 = u[2 * j + 1];
-            for (int a = 0; a < 3; a++) {
-                const double t = u0 * x[a] + u1 * y[a];
-                *o++ = (t - mi * normal[a]) / root;
-            }
-        }
-    }
+    write_rows((double *)out.buf, DATA(dir), k, DATA(axes), DATA(normals), DATA(mu), n, 1.0, 0);
     Py_INCREF(Py_None);
     result = Py_None;
 
@@ -758,7 +767,134 @@ done:
     return result;
 }
 
+PyDoc_STRVAR(stance_values_doc,
+"stance_values(G, w, a, b, moment_rows, length, wrench, force, directions, axes, normals,\n"
+"              mus, scale) -> None\n\n"
+"A stance's shared parameter values in the problem's units\n"
+"(forcedist.formulations.convex.StanceProblem.set_stance), written into new arrays:\n"
+"G (3, 3n) = moment_rows / length; w (6,) = the wrench's force over force and its moment\n"
+"over force * length; with directions (k, 2), a (n k, 3) = friction_rows of m_i = scale\n"
+"mus_i (b None); without (None: the cone), a (n, 3) = mus_i n_i and b (n,) =\n"
+"sqrt(1 + mus_i^2).  The same operations as the numpy path, in the same order.");
+
+static int get_out(PyObject *obj, Py_buffer *view, Py_ssize_t count, const char *name) {
+    if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+        return -1;
+    }
+    if (view->format == NULL || strcmp(view->format, "d") != 0 ||
+        view->len != count * (Py_ssize_t)sizeof(double)) {
+        PyErr_Format(PyExc_ValueError, "%s must be float64 with %zd values", name, count);
+        PyBuffer_Release(view);
+        return -1;
+    }
+    return 0;
+}
+
+static PyObject *stance_values(PyObject *self, PyObject *args) {
+    PyObject *oG, *ow, *oa, *ob, *omr, *owr, *odir, *oaxes, *onorm, *omu;
+    double length, force, scale;
+    if (!PyArg_ParseTuple(args, "OOOOOdOdOOOOd", &oG, &ow, &oa, &ob, &omr, &length, &owr,
+                          &force, &odir, &oaxes, &onorm, &omu, &scale)) {
+        return NULL;
+    }
+    Buf mr = {0}, wr = {0}, dir = {0}, axes = {0}, normals = {0}, mu = {0};
+    Py_buffer G, w, a, b;
+    int held = 0;  /* how many of G, w, a, b are held */
+    PyObject *result = NULL;
+    const int cone = odir == Py_None;
+    if (get_doubles(omu, &mu, -1, "mus") < 0) {
+        goto done;
+    }
+    const Py_ssize_t n = COUNT(mu);
+    Py_ssize_t k = 0;
+    if (!cone) {
+        if (get_doubles(odir, &dir, -1, "directions") < 0) {
+            goto done;
+        }
+        k = COUNT(dir) / 2;
+        if (COUNT(dir) != 2 * k) {
+            PyErr_SetString(PyExc_ValueError, "directions must be (k, 2)");
+            goto done;
+        }
+    } else if (ob == Py_None) {
+        PyErr_SetString(PyExc_ValueError, "the cone's values need b");
+        goto done;
+    }
+    if (get_doubles(omr, &mr, 9 * n, "moment_rows") < 0 ||
+        get_doubles(owr, &wr, 6, "wrench") < 0 || get_doubles(oaxes, &axes, 9 * n, "axes") < 0 ||
+        get_doubles(onorm, &normals, 3 * n, "normals") < 0) {
+        goto done;
+    }
+    if (get_out(oG, &G, 9 * n, "G") < 0) {
+        goto done;
+    }
+    held = 1;
+    if (get_out(ow, &w, 6, "w") < 0) {
+        goto done;
+    }
+    held = 2;
+    if (get_out(oa, &a, cone ? 3 * n : 3 * n * k, "a") < 0) {
+        goto done;
+    }
+    held = 3;
+    if (cone) {
+        if (get_out(ob, &b, n, "b") < 0) {
+            goto done;
+        }
+        held = 4;
+    }
+    double *g = (double *)G.buf;
+    const double *m = DATA(mr);
+    for (Py_ssize_t i = 0; i < 9 * n; i++) {
+        g[i] = m[i] / length;
+    }
+    const double *v = DATA(wr), fl = force * length;
+    double *wo = (double *)w.buf;
+    wo[0] = v[0] / force;
+    wo[1] = v[1] / force;
+    wo[2] = v[2] / force;
+    wo[3] = v[3] / fl;
+    wo[4] = v[4] / fl;
+    wo[5] = v[5] / fl;
+    const double *mus = DATA(mu), *nn = DATA(normals);
+    if (cone) {
+        double *ao = (double *)a.buf, *bo = (double *)b.buf;
+        for (Py_ssize_t i = 0; i < n; i++) {
+            for (int c = 0; c < 3; c++) {
+                ao[3 * i + c] = mus[i] * nn[3 * i + c];
+            }
+            bo[i] = sqrt(1.0 + mus[i] * mus[i]);
+        }
+    } else {
+        write_rows((double *)a.buf, DATA(dir), k, DATA(axes), nn, mus, n, scale, 1);
+    }
+    Py_INCREF(Py_None);
+    result = Py_None;
+
+done:
+    if (held >= 1) {
+        PyBuffer_Release(&G);
+    }
+    if (held >= 2) {
+        PyBuffer_Release(&w);
+    }
+    if (held >= 3) {
+        PyBuffer_Release(&a);
+    }
+    if (held >= 4) {
+        PyBuffer_Release(&b);
+    }
+    release(&mr);
+    release(&wr);
+    release(&dir);
+    release(&axes);
+    release(&normals);
+    release(&mu);
+    return result;
+}
+
 static PyMethodDef methods[] = {
+    {"stance_values", stance_values, METH_VARARGS, stance_values_doc},
     {"gather", gather, METH_VARARGS, gather_doc},
     {"certify", certify, METH_VARARGS, certify_doc},
     {"verify", verify, METH_VARARGS, verify_doc},

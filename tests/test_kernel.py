@@ -190,6 +190,63 @@ def test_friction_rows_match_numpy(stance: forcedist.Stance, friction: str) -> N
 
 
 @pytest.mark.skipif(KERNEL is None, reason="forcedist._kernel is not built")
+@settings(derandomize=True, deadline=None, max_examples=60)
+@given(stance=stances(2, 12), friction=st.sampled_from(
+    ["pyramid", "cone", "polyhedral-3", "polyhedral-8", "polyhedral-6-outer"]),
+    limited=st.booleans())
+def test_stance_values_match_numpy(stance: forcedist.Stance, friction: str,
+                                   limited: bool) -> None:
+    """set_stance's parameter values (G, w, the friction rows or the cone's coefficients,
+    the limits) by the kernel's stance_values against numpy's: G, w and the cone's
+    bitwise, the rows to 1e-15 (BLAS's matmul aside), the same keys."""
+    from forcedist.formulations.convex import Scaling, StanceProblem, Structure
+
+    if limited:
+        stance = forcedist.Stance.from_dict({**stance.to_dict(), "contacts": [
+            {**c, "max_normal_force": 2.0 * stance.load_scale} if i == 0 else c
+            for i, c in enumerate(stance.to_dict()["contacts"])]})
+    model = forcedist.get_friction(friction)
+    problem = StanceProblem(Structure.of(stance, model))
+    scale = Scaling.of(stance)
+    problem.set_stance(stance, scale)
+    got = dict(problem.values)
+    saved = kernel.compiled
+    kernel.compiled = None
+    try:
+        problem.set_stance(stance, scale)
+    finally:
+        kernel.compiled = saved
+    want = problem.values
+    assert got.keys() == want.keys()
+    rows = problem.rows.id if problem.rows is not None else None
+    for key, value in want.items():
+        if key == rows:
+            np.testing.assert_allclose(got[key], value, rtol=0, atol=1e-15)
+        else:
+            np.testing.assert_array_equal(got[key], value)
+
+
+@pytest.mark.skipif(KERNEL is None, reason="forcedist._kernel is not built")
+def test_stance_values_check_their_arguments() -> None:
+    assert KERNEL is not None
+    n = 2
+    G, w, a = np.zeros((3, 3 * n)), np.zeros(6), np.zeros((4 * n, 3))
+    args = (np.zeros((3, 3 * n)), 1.0, np.zeros(6), 1.0, np.zeros((4, 2)),
+            np.zeros((n, 3, 3)), np.zeros((n, 3)), np.ones(n), 1.0)
+    KERNEL.stance_values(G, w, a, None, *args)
+    with pytest.raises(ValueError, match="a must be float64 with 24 values"):
+        KERNEL.stance_values(G, w, np.zeros((3, 3)), None, *args)
+    with pytest.raises(ValueError, match="G must be float64 with 18 values"):
+        KERNEL.stance_values(np.zeros(3), w, a, None, *args)
+    cone = (*args[:4], None, *args[5:])
+    with pytest.raises(ValueError, match="need b"):
+        KERNEL.stance_values(G, w, np.zeros((n, 3)), None, *cone)
+    KERNEL.stance_values(G, w, np.zeros((n, 3)), np.zeros(n), *cone)
+    with pytest.raises(ValueError, match="axes has 9 values"):
+        KERNEL.stance_values(G, w, a, None, *args[:5], np.zeros((1, 3, 3)), *args[6:])
+
+
+@pytest.mark.skipif(KERNEL is None, reason="forcedist._kernel is not built")
 def test_friction_rows_check_their_arguments() -> None:
     assert KERNEL is not None
     u, axes, normals, mus = np.zeros((4, 2)), np.zeros((2, 3, 3)), np.zeros((2, 3)), np.ones(2)

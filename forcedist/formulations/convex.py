@@ -220,6 +220,8 @@ class StanceProblem:
             raise OptionError(f"problem built for {s.n} contacts, stance has {stance.n}")
         F, L = scale.force, scale.length
         values = self.values
+        if kernel.compiled is not None and self._kernel_values(stance, F, L):
+            return
         # moment rows of G about the centroid (equation (3)), lengths over L
         values[self.G.id] = stance.moment_rows / L
         # the same divisions as on arrays, on six Python floats (cheaper than four ufuncs)
@@ -237,6 +239,11 @@ class StanceProblem:
             assert self.mu_normal is not None and self.cone_root is not None
             values[self.mu_normal.id] = mus[:, None] * stance.normals
             values[self.cone_root.id] = np.sqrt(1.0 + mus * mus)
+        self._set_limits(stance, F)
+
+    def _set_limits(self, stance: Stance, F: float) -> None:
+        """The normal-force limits' and linear constraints' values (:meth:`set_stance`)."""
+        s, values = self.structure, self.values
         if self.limit_values is not None and self.limit_normals is not None:
             values[self.limit_normals.id] = stance.normals[list(s.limited)]
             values[self.limit_values.id] = stance.max_normal_forces[list(s.limited)] / F
@@ -246,6 +253,40 @@ class StanceProblem:
             A, norms = _unit_rows(np.asarray(lc.A))
             values[self.A.id] = A
             values[self.b.id] = np.asarray(lc.b) / (norms * F)
+
+    def _kernel_values(self, stance: Stance, F: float, L: float) -> bool:
+        """:meth:`set_stance`'s values by the compiled kernel (:mod:`forcedist.kernel`; the
+        same operations in the same order, into new arrays); False where it cannot (an
+        array it cannot read), and nothing is set."""
+        compiled = kernel.compiled
+        assert compiled is not None
+        s = self.structure
+        n = s.n
+        G, w = np.empty((3, 3 * n)), np.empty(6)
+        polyhedral = self.rows is not None
+        a = np.empty((self.k * n, 3) if polyhedral else (n, 3))
+        b = None if polyhedral else np.empty(n)
+        friction = s.friction
+        R_T = stance.axes
+        try:
+            compiled.stance_values(G, w, a, b, stance.moment_rows, L, stance.centroid_wrench, F,
+                                   self.directions if polyhedral else None, R_T,
+                                   stance.normals, stance.mus,
+                                   friction.scale if isinstance(friction, Polyhedral) else 1.0)
+        except (TypeError, ValueError, BufferError):
+            return False
+        values = self.values
+        values[self.G.id], values[self.w.id] = G, w
+        self.R_T = R_T
+        values[self.frames.id] = R_T.reshape(3 * n, 3)
+        if polyhedral:
+            assert self.rows is not None
+            values[self.rows.id] = a
+        else:
+            assert self.mu_normal is not None and self.cone_root is not None and b is not None
+            values[self.mu_normal.id], values[self.cone_root.id] = a, b
+        self._set_limits(stance, F)
+        return True
 
     def _friction_rows(self, R_T: NDArray[np.float64], normals: NDArray[np.float64],
                        mu: NDArray[np.float64]) -> NDArray[np.float64]:

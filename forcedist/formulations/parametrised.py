@@ -374,10 +374,7 @@ class ConvexFormulation(Formulation):
             x, program = second[0], tie.program
             extras["tie_break"] = {"status": "optimal", "solver": tie.route,
                                    "solve_time_s": second[2]}
-        entry = program._compiled
-        assert entry is not None
-        forces = np.asarray(entry.native.variable_value(built.sp.q, x), dtype=float).reshape(
-            stance.n, 3) * scale.force
+        forces = program.value_of(built.sp.q, x).reshape(stance.n, 3) * scale.force
         objective = optimum * self.objective_scale(scale)
         if not math.isfinite(objective):
             return None

@@ -236,6 +236,12 @@ class Program:
                                for param, _, _ in native.columns]
         return self._compiled
 
+    def value_of(self, var: cp.Variable, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """A variable's value in a canonical answer x of this (compiled) program."""
+        entry = self._compiled
+        assert entry is not None
+        return entry.native.variables[var.id].take(x)
+
     def native_data(self) -> ConicData:
         """The conic data of the current values (the program must be native)."""
         entry = self.compiled

@@ -111,7 +111,7 @@ class Polyhedral(FrictionModel):
         if self.facets < 3:
             raise ValueError("a polyhedral friction cone needs at least 3 facets")
 
-    @property
+    @cached_property
     def name(self) -> str:  # type: ignore[override]
         if self.facets == 4 and not self.outer:
             return "pyramid"

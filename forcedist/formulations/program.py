@@ -236,11 +236,17 @@ class Program:
                                for param, _, _ in native.columns]
         return self._compiled
 
-    def value_of(self, var: cp.Variable, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        """A variable's value in a canonical answer x of this (compiled) program."""
+    def forces_of(self, var: cp.Variable, x: NDArray[np.float64], unit: float
+                  ) -> NDArray[np.float64]:
+        """A variable's value in a canonical answer x of this (compiled) program, times
+        ``unit`` (the forces in newtons: the same products as
+        :meth:`~forcedist.formulations.convex.StanceProblem.forces_of`)."""
         entry = self._compiled
         assert entry is not None
-        return entry.native.variables[var.id].take(x)
+        select = entry.native.variables[var.id]
+        if select.span is not None:
+            return x[select.span[0]: select.span[1]] * unit
+        return select.take(x) * unit
 
     def native_data(self) -> ConicData:
         """The conic data of the current values (the program must be native)."""

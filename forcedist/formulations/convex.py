@@ -356,8 +356,8 @@ class StanceProblem:
 
     def forces_of(self, run: Any, scale: Scaling) -> NDArray[np.float64] | None:
         """The forces (n, 3) of a solve's answer in newtons, world frame, or ``None``."""
-        q = run.value(self.q)
-        return None if q is None else np.asarray(q, dtype=float).reshape(self.n, 3) * scale.force
+        q = run.scaled_value(self.q, scale.force)
+        return None if q is None else q.reshape(self.n, 3)
 
     def limit_multipliers(self, run: Any) -> dict[str, list[float]]:
         """Dual values of the normal limits and linear constraints in a solve (unit rows)."""

@@ -374,7 +374,7 @@ class ConvexFormulation(Formulation):
             x, program = second[0], tie.program
             extras["tie_break"] = {"status": "optimal", "solver": tie.route,
                                    "solve_time_s": second[2]}
-        forces = program.forces_of(built.sp.q, x, scale.force).reshape(stance.n, 3)
+        forces = program.scaled_value(built.sp.q, x, scale.force).reshape(stance.n, 3)
         objective = optimum * self.objective_scale(scale)
         if not math.isfinite(objective):
             return None

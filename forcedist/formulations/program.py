@@ -119,6 +119,15 @@ class Run:
         value = var.value
         return None if value is None else np.asarray(value, dtype=float)
 
+    def scaled_value(self, var: cp.Variable, unit: float) -> NDArray[np.float64] | None:
+        """:meth:`value` times ``unit`` (the forces in newtons; ``None`` without an answer)."""
+        if not self.has_answer:
+            return None
+        if self._x is not None and self._program is not None:
+            return self._program.scaled_value(var, self._x, unit)
+        value = self.value(var)
+        return None if value is None else np.asarray(value, dtype=float) * unit
+
     def dual(self, con: cp.Constraint) -> NDArray[np.float64] | None:
         """A constraint's dual value in this answer (flat; ``None`` without one)."""
         if not self.has_answer:
@@ -207,7 +216,7 @@ class Program:
         self._compiled: Compiled | None = None
         self._tried = False
         self._views: list[tuple[int, NDArray[np.float64]]] = []
-        self._hot: dict[tuple[str, str, str], HotRoute | None] = {}
+        self._hot: dict[tuple[str, str, str], tuple[Route, HotRoute | None]] = {}
 
     def cold(self) -> None:
         """Forget the warm-start state (native sessions, cvxpy's solver cache), keep the
@@ -236,11 +245,10 @@ class Program:
                                for param, _, _ in native.columns]
         return self._compiled
 
-    def forces_of(self, var: cp.Variable, x: NDArray[np.float64], unit: float
-                  ) -> NDArray[np.float64]:
+    def scaled_value(self, var: cp.Variable, x: NDArray[np.float64], unit: float
+                     ) -> NDArray[np.float64]:
         """A variable's value in a canonical answer x of this (compiled) program, times
-        ``unit`` (the forces in newtons: the same products as
-        :meth:`~forcedist.formulations.convex.StanceProblem.forces_of`)."""
+        ``unit`` (one product where the variable is a span of x)."""
         entry = self._compiled
         assert entry is not None
         select = entry.native.variables[var.id]
@@ -333,14 +341,15 @@ class Program:
         is not a native one that can take the class here (:meth:`solve` then answers, or
         raises, as it does)."""
         key = (route, problem_class, profile)
-        if key in self._hot:
-            return self._hot[key]
         info = get_route(route)
+        kept = self._hot.get(key)
+        if kept is not None and kept[0] is info:  # (a route registered again is new)
+            return kept[1]
         found = None
         if info.native and problem_class in info.classes and info.installed:
             found = HotRoute(self, route, problem_class, info.reliable, profile,
                              route_settings(route, profile, {}))
-        self._hot[key] = found
+        self._hot[key] = (info, found)
         return found
 
     def _native_outcome(self, entry: Compiled, route: str, data: ConicData, profile: str,

@@ -114,6 +114,30 @@ def test_a_batch_of_one_shape_solves_on_the_default_route_as_alone() -> None:
         np.testing.assert_allclose(many.forces[i], one.forces, atol=1e-9 * stance.load)
 
 
+@pytest.mark.parametrize(("method", "options"), [
+    ("min-max-force", {"norm": "inf"}),          # an LP and its tie-break QP (dense P)
+    ("feasibility", {"tie_break": False}),
+])
+def test_batches_one_after_another_keep_no_stale_data(method: str,
+                                                      options: dict[str, object]) -> None:
+    """A compiled problem keeps its dense batch arrays for the next batch
+    (forcedist.solvers.native.batch): batches of 7, 3 and 9 stances of one structure, one
+    after the other (smaller, then larger than the kept arrays), answer as solve does."""
+    stances = [hexapod(seed=40 + s) for s in range(19)]
+    start = 0
+    for size in (7, 3, 9):
+        part = stances[start:start + size]
+        start += size
+        many = forcedist.solve_many(part, method, **options)
+        for i, stance in enumerate(part):
+            one = forcedist.solve(stance, method, **options)
+            assert many.status[i] == one.status
+            # the batch's own certificate held, on the kept arrays (no rescue)
+            assert "(duals, certified with its batch)" in many.extras[i]["certified_by"]
+            if one.forces is not None:
+                np.testing.assert_allclose(many.forces[i], one.forces, atol=1e-9 * stance.load)
+
+
 def _random_stances(count: int, seed: int) -> list[forcedist.Stance]:
     """Random stances of 3 to 6 contacts in one list: tilted normals (one along y now and
     then, the foot frame's special case), a friction coefficient per contact, loads with

@@ -50,16 +50,42 @@ class BatchData:
         return int(self.A.shape[0])
 
 
+#: Largest dense batch array (bytes) a compiled problem keeps for its next batch.  A
+#: batch's dense A and P are the batch path's largest arrays (60 six-contact stances: 0.9
+#: and 0.3 MB), above glibc's threshold for mapping fresh pages from the system: made
+#: anew at every batch they cost their page faults every time (a batch's dense data took
+#: 775-831 us in the flow of solve_many with the tie-break, against 89-106 us alone, and
+#: 181 us with malloc told to keep its memory; measured 2026-12-19).
+BATCH_KEEP_BYTES = 1 << 24
+
+
+def _kept(native: NativeProblem, name: str, rows: int, width: int) -> NDArray[np.float64]:
+    """A zeroed-once (rows, width) array for ``native``'s batch data, kept between batches
+    where it is small enough (:data:`BATCH_KEEP_BYTES`).  Only a structure's fixed
+    nonzero positions are ever written, so the other entries stay zero."""
+    buf = native.batch_buffers.get(name)
+    if buf is not None and buf.shape[0] >= rows and buf.shape[1] == width:
+        return buf[:rows]
+    buf = np.zeros((rows, width))
+    if buf.nbytes <= BATCH_KEEP_BYTES:
+        native.batch_buffers[name] = buf
+    return buf
+
+
 def batch_data(native: NativeProblem, vectors: NDArray[np.float64]) -> BatchData:
-    """The dense data of N parameter vectors (N, width), one sparse product per block."""
+    """The dense data of N parameter vectors (N, width), one sparse product per block.
+
+    A and P are views of arrays the compiled problem keeps (:func:`_kept`): the next
+    batch of the same problem writes over them.
+    """
     A_values, b, c, offset, P_values = native.data_batch(vectors.T)
     count = vectors.shape[0]
     m, n = native.m, native.n
-    A = np.zeros((count, m * n))
+    A = _kept(native, "A", count, m * n)
     A[:, native.A_positions] = A_values.T
     P: NDArray[np.float64] | None = None
     if native.P_positions is not None:
-        dense_P = np.zeros((count, n * n))
+        dense_P = _kept(native, "P", count, n * n)
         dense_P[:, native.P_positions] = P_values.T
         P = dense_P.reshape(count, n, n)
     dims: Dims = native.dims

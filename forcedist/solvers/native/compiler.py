@@ -284,6 +284,8 @@ class NativeProblem:
         if dims.exp or dims.psd or dims.p3d or getattr(dims, "pnd", None):
             raise NotNative("cones other than zero, non-negative and second-order")
         self.dims = Dims(int(dims.zero), int(dims.nonneg), tuple(int(q) for q in dims.soc))
+        #: Dense batch arrays kept between batches (forcedist.solvers.native.batch)
+        self.batch_buffers: dict[str, NDArray[np.float64]] = {}
         self.minimize: bool = isinstance(problem.objective, cp.Minimize)
         self._setup_tensors(pp)
         self._setup_parameters(pp)

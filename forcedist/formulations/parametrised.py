@@ -319,7 +319,7 @@ class ConvexFormulation(Formulation):
         formulation takes one (its answer is one solve, plus the tie-break, through the
         base's :meth:`run`)."""
         hot = Hot(built, ask, problem_class, opts)
-        if type(self).run is not ConvexFormulation.run or not self.single_solve:
+        if not self.takes_short_path():
             return hot
         profile = opts.get("profile", "default")
         hot.main = built.program().hot(ask.route(problem_class), problem_class, profile)
@@ -330,6 +330,12 @@ class ConvexFormulation(Formulation):
             if hot.tie is None:
                 hot.main = None
         return hot
+
+    def takes_short_path(self) -> bool:
+        """True when :meth:`fast_solve` can answer this formulation: its answer is the
+        base's one solve plus the tie-break (a formulation with its own :meth:`run`
+        overrides both)."""
+        return type(self).run is ConvexFormulation.run and self.single_solve
 
     def fast_solve(self, stance: Stance, friction: FrictionModel, solver: str | None,
                    options: dict[str, Any], tolerances: Tolerances) -> Solution | None:
@@ -346,6 +352,20 @@ class ConvexFormulation(Formulation):
         path keeps for its other outcomes.  Anything else is ``None``, and the general
         path solves the stance and decides (a rescue, a confirmation, another route).
         """
+        begun = self.fast_start(stance, friction, solver, options)
+        if begun is None:
+            return None
+        hot, scale, run = begun
+        assert run.objective is not None
+        objective = run.objective * self.objective_scale(scale)
+        return self.fast_finish(hot, stance, friction, scale, run, self.fast_extras(run),
+                                objective, tolerances)
+
+    def fast_start(self, stance: Stance, friction: FrictionModel, solver: str | None,
+                   options: dict[str, Any]) -> tuple[Hot, Scaling, Run] | None:
+        """:meth:`fast_solve`'s first steps: the memo, the stance's parameters, the main
+        program's certified answer (``None`` where there is no short path or no such
+        answer)."""
         key = hot_key(stance, friction, solver, options)
         hot = self._hot.get(key) if key is not None else None
         if hot is None or hot.main is None:
@@ -354,28 +374,36 @@ class ConvexFormulation(Formulation):
         scale = Scaling.of(stance)
         built.sp.set_stance(stance, scale)
         self.set_parameters(built, stance, scale, opts)
-        found = hot.main.certified()
-        if found is None:
-            return None
-        x, cert, elapsed = found
-        main = hot.main
-        value = cert.primal_objective
-        assert value is not None
-        optimum = value if built.minimise else -value
-        extras: dict[str, Any] = {"kkt": cert.to_dict(),
-                                  "certified_by": f"{main.route} ({cert.by})"}
-        program = main.program
+        run = hot.main.certified()
+        return None if run is None else (hot, scale, run)
+
+    @staticmethod
+    def fast_extras(run: Run) -> dict[str, Any]:
+        """The records :meth:`result_from` keeps of a certified native answer."""
+        cert = run.certificate
+        return {"kkt": cert.to_dict(), "certified_by": f"{run.solver} ({cert.by})"}
+
+    def fast_finish(self, hot: Hot, stance: Stance, friction: FrictionModel, scale: Scaling,
+                    run: Run, extras: dict[str, Any], objective: float,
+                    tolerances: Tolerances) -> Solution | None:
+        """:meth:`fast_solve`'s last steps for an ``optimal`` answer: the tie-break where
+        the options ask for it (its certified answer, or ``None``), the forces, their
+        verification and the :class:`Solution` (``None`` unless verified)."""
+        built = hot.built
+        x, program = run._x, hot.main.program if hot.main is not None else None
+        assert x is not None and program is not None and run.objective is not None
         tie = hot.tie
         if tie is not None:
-            built.sp.assign(built.extra["objective_bound"], np.array(tie_bound(built, optimum)))
+            built.sp.assign(built.extra["objective_bound"],
+                            np.array(tie_bound(built, run.objective)))
             second = tie.certified()
             if second is None:
                 return None
-            x, program = second[0], tie.program
+            x, program = second._x, tie.program
+            assert x is not None
             extras["tie_break"] = {"status": "optimal", "solver": tie.route,
-                                   "solve_time_s": second[2]}
+                                   "solve_time_s": second.solve_time_s}
         forces = program.scaled_value(built.sp.q, x, scale.force).reshape(stance.n, 3)
-        objective = optimum * self.objective_scale(scale)
         if not math.isfinite(objective):
             return None
         verified, violations, metrics = verify(stance, forces, friction, tolerances)
@@ -383,8 +411,8 @@ class ConvexFormulation(Formulation):
             return None
         extras["scale"] = scale.to_dict()
         extras["cached"] = True
-        return Solution(self.name, friction.name, main.route, "optimal", forces, objective,
-                        metrics, True, violations, elapsed, 0.0, extras, None)
+        return Solution(self.name, friction.name, run.solver, "optimal", forces, objective,
+                        metrics, True, violations, run.solve_time_s, 0.0, extras, None)
 
     def solve_batch(self, batch: StanceBatch, friction: FrictionModel, solver: str | None,
                     **options: Any) -> BatchResult | None:

@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from forcedist.errors import CapabilityError, SolverError, SolverNotInstalledError
 from forcedist.solvers import get_route, solve_cvxpy
 from forcedist.solvers.native import Compiled, NativeOutcome, compiled_for, solve_data
-from forcedist.solvers.native.certify import Certificate, certify_optimal
+from forcedist.solvers.native.certify import certify_optimal
 from forcedist.solvers.native.compiler import ConicData
 from forcedist.solvers.native.session import Answer
 from forcedist.solvers.profiles import settings_for
@@ -431,12 +431,13 @@ class HotRoute:
         return self.program._native_run(self.route, self.problem_class, self.reliable,
                                         self.profile, {}, self.chosen)
 
-    def certified(self) -> tuple[NDArray[np.float64], Certificate, float] | None:
+    def certified(self) -> Run | None:
         """The first step of :meth:`solve` alone: the back-end's answer for the current
-        values and forcedist's certificate of it, as (x, certificate, seconds) when the
-        pair is certified optimal; ``None`` for anything else (an uncertified pair, a
-        claim of infeasibility, an error, a program not compiled yet), which only
-        :meth:`solve` decides (rescue, confirmation, the back-end's error)."""
+        values and forcedist's certificate of it, as the :class:`Run` that :meth:`solve`
+        would return when the pair is certified optimal; ``None`` for anything else (an
+        uncertified pair, a claim of infeasibility, an error, a program not compiled
+        yet), which only :meth:`solve` decides (rescue, confirmation, the back-end's
+        error)."""
         program = self.program
         entry = program._compiled
         if entry is None:
@@ -452,6 +453,9 @@ class HotRoute:
         if answer.status not in ("optimal", "inaccurate") or x is None or y is None:
             return None
         cert = certify_optimal(data, x, y, tol)
-        if not cert.certified or cert.primal_objective is None:
+        value = cert.primal_objective
+        if not cert.certified or value is None:
             return None
-        return x, cert, time.perf_counter() - start
+        return Run("optimal", self.route, time.perf_counter() - start, None, cert, True,
+                   backend_time_s=answer.time_s, _program=program, _x=x, _y=y, _data=data,
+                   _objective=value if entry.native.minimize else -value)

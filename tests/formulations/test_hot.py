@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from stances import hexapod, stances
+from stances import WEIGHT, hexapod, stances
 
 import forcedist
 from forcedist import Stance, get_formulation
@@ -152,7 +152,16 @@ def test_cold_start_reaches_memoised_problems() -> None:
     assert not entry.sessions
 
 
-@pytest.mark.parametrize(("method", "friction", "options"), CASES[:5])
+def _pushed(seed: int, push: float) -> Stance:
+    """hexapod(seed) pushed sideways by ``push`` times the weight (1.0: unstable)."""
+    stance = hexapod(seed)
+    wrench = np.asarray(stance.wrench, dtype=float).copy()
+    wrench[0] = push * WEIGHT
+    return stance.with_wrench(wrench)
+
+
+@pytest.mark.parametrize(("method", "friction", "options"), [
+    *CASES[:7], ("feasibility", "pyramid", {"tie_break": False})])
 def test_the_short_path_answers_a_memoised_structure(
         method: str, friction: str, options: dict[str, object],
         monkeypatch: pytest.MonkeyPatch) -> None:
@@ -172,6 +181,32 @@ def test_the_short_path_answers_a_memoised_structure(
         got = forcedist.solve(second, method, friction=friction, **options)
     _same(got, want)
     assert got.ok
+
+
+@pytest.mark.parametrize("options", [{}, {"tie_break": False}])
+def test_the_short_path_decides_unstable_stances(options: dict[str, object],
+                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    """An unstable stance's verdict by the short path (infeasible, the certified dual
+    bound its proof), without the general path, equal to a fresh solve's; with
+    margin=True (the Farkas ray) the general path answers, equal too."""
+    unstable = _pushed(4, 1.0)
+    want = _fresh(unstable, "feasibility", "pyramid", options)
+    assert want.status == "infeasible" and want.extras["verdict_proof"] == "dual"
+    forcedist.solve(_pushed(3, 0.2), "feasibility", **options)  # a stable one first
+    formulation = get_formulation("feasibility")
+
+    def general(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the general path ran")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(formulation, "solve", general)
+        got = forcedist.solve(unstable, "feasibility", **options)
+    _same(got, want)
+    ray = {**options, "margin": True}
+    forcedist.solve(_pushed(3, 0.2), "feasibility", **ray)
+    with_ray = forcedist.solve(unstable, "feasibility", **ray)
+    assert with_ray.status == "infeasible" and "certificate" in with_ray.extras
+    _same(with_ray, _fresh(unstable, "feasibility", "pyramid", ray))
 
 
 def test_an_uncertified_short_path_gives_way(monkeypatch: pytest.MonkeyPatch) -> None:

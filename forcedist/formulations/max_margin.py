@@ -45,6 +45,7 @@ from forcedist.formulations.parametrised import (
 from forcedist.formulations.program import Run
 from forcedist.model.certificates import friction_margins, primal_proof
 from forcedist.model.friction import FrictionModel
+from forcedist.model.solution import Solution, Tolerances
 from forcedist.model.stance import Stance
 from forcedist.solvers import reliable_solver
 
@@ -207,6 +208,38 @@ class MaxMargin(MarginFormulation):
         if result.status == "optimal" and result.objective is not None:
             result.extras["margin_N"] = result.objective  # the certified value
         return result
+
+    def takes_short_path(self) -> bool:
+        return True
+
+    def fast_solve(self, stance: Stance, friction: FrictionModel, solver: str | None,
+                   options: dict[str, Any], tolerances: Tolerances) -> Solution | None:
+        """Method (d) by the short path (:meth:`ConvexFormulation.fast_solve`): a stance the
+        certified margin answer proves stable or unstable, decided and recorded as
+        :meth:`run` does; the others take the general path."""
+        begun = self.fast_start(stance, friction, solver, options)
+        if begun is None:
+            return None
+        hot, scale, run = begun
+        built = hot.built
+        verdict = margin_verdict(stance, built.sp.structure.friction, run,
+                                 built.sp.forces_of(run, scale), scale)
+        if verdict.verdict == "marginal" or verdict.force_closure:
+            return None
+        extras = self.fast_extras(run)
+        extras.update(verdict.to_extras())
+        if verdict.verdict == "unstable":
+            extras["scale"] = scale.to_dict()
+            extras["cached"] = True
+            message = (f"unstable: the margin is {verdict.margin_N:.6g} N"
+                       if verdict.margin_N is not None else "unstable")
+            return Solution(self.name, friction.name, run.solver, "infeasible", None, None,
+                            {}, False, {}, run.solve_time_s, 0.0, extras, message)
+        assert run.objective is not None
+        objective = run.objective * self.objective_scale(scale)
+        extras["margin_N"] = objective  # the certified value
+        return self.fast_finish(hot, stance, friction, scale, run, extras, objective,
+                                tolerances)
 
     def evaluate(self, stance: Stance, friction: FrictionModel, forces: NDArray[np.float64],
                  **options: Any) -> float:

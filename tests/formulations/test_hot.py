@@ -161,7 +161,8 @@ def _pushed(seed: int, push: float) -> Stance:
 
 
 @pytest.mark.parametrize(("method", "friction", "options"), [
-    *CASES[:7], ("feasibility", "pyramid", {"tie_break": False})])
+    *CASES[:8], ("feasibility", "pyramid", {"tie_break": False}),
+    ("max-margin", "cone", {"tie_break": False})])
 def test_the_short_path_answers_a_memoised_structure(
         method: str, friction: str, options: dict[str, object],
         monkeypatch: pytest.MonkeyPatch) -> None:
@@ -181,6 +182,26 @@ def test_the_short_path_answers_a_memoised_structure(
         got = forcedist.solve(second, method, friction=friction, **options)
     _same(got, want)
     assert got.ok
+
+
+@pytest.mark.parametrize("method", ["max-margin", "feasibility"])
+def test_the_margin_methods_short_path_decides_unstable_stances(
+        method: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """method (d) and (e) on an unstable stance after a stable one: the short path's
+    answer (infeasible, with the verdict's records) equals a fresh solve's."""
+    unstable = _pushed(4, 1.0)
+    want = _fresh(unstable, method, "pyramid", {})
+    assert want.status == "infeasible"
+    forcedist.solve(_pushed(3, 0.2), method)
+    formulation = get_formulation(method)
+
+    def general(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the general path ran")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(formulation, "solve", general)
+        got = forcedist.solve(unstable, method)
+    _same(got, want)
 
 
 @pytest.mark.parametrize("options", [{}, {"tie_break": False}])

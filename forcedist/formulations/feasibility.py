@@ -51,7 +51,13 @@ from forcedist.formulations.max_margin import (
     MarginVerdict,
     margin_verdict,
 )
-from forcedist.formulations.parametrised import PROFILE_OPTION, TIE_BREAK_OPTION, Ask, Built
+from forcedist.formulations.parametrised import (
+    PROFILE_OPTION,
+    TIE_BREAK_OPTION,
+    Ask,
+    Built,
+    Hot,
+)
 from forcedist.formulations.program import Run, dual_bound_error
 from forcedist.model.certificates import balanced_margins_batch, check_farkas
 from forcedist.model.friction import FrictionModel
@@ -143,17 +149,17 @@ class Feasibility(MarginFormulation):
     def takes_short_path(self) -> bool:
         return True
 
-    def fast_solve(self, stance: Stance, friction: FrictionModel, solver: str | None,
-                   options: dict[str, Any], tolerances: Tolerances) -> Solution | None:
-        """The verdict by the short path (:meth:`ConvexFormulation.fast_solve`): a stance
+    def short_path(self, hot: Hot, stance: Stance, friction: FrictionModel,
+                   tolerances: Tolerances) -> Solution | None:
+        """The verdict by the short path (:meth:`ConvexFormulation.short_path`): a stance
         that the certified answer of its margin problem proves stable or unstable, decided
         and recorded as :meth:`run` decides and records it; the others (marginal stances,
         force closure, the Farkas ray of ``margin=True``, an uncertified answer) take the
         general path."""
-        begun = self.fast_start(stance, friction, solver, options)
+        begun = self.fast_start(hot, stance)
         if begun is None:
             return None
-        hot, scale, run = begun
+        scale, run = begun
         built = hot.built
         verdict = margin_verdict(stance, built.sp.structure.friction, run,
                                  built.sp.forces_of(run, scale), scale)

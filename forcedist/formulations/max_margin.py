@@ -41,6 +41,7 @@ from forcedist.formulations.parametrised import (
     Ask,
     Built,
     ConvexFormulation,
+    Hot,
 )
 from forcedist.formulations.program import Run
 from forcedist.model.certificates import friction_margins, primal_proof
@@ -212,15 +213,15 @@ class MaxMargin(MarginFormulation):
     def takes_short_path(self) -> bool:
         return True
 
-    def fast_solve(self, stance: Stance, friction: FrictionModel, solver: str | None,
-                   options: dict[str, Any], tolerances: Tolerances) -> Solution | None:
-        """Method (d) by the short path (:meth:`ConvexFormulation.fast_solve`): a stance the
+    def short_path(self, hot: Hot, stance: Stance, friction: FrictionModel,
+                   tolerances: Tolerances) -> Solution | None:
+        """Method (d) by the short path (:meth:`ConvexFormulation.short_path`): a stance the
         certified margin answer proves stable or unstable, decided and recorded as
         :meth:`run` does; the others take the general path."""
-        begun = self.fast_start(stance, friction, solver, options)
+        begun = self.fast_start(hot, stance)
         if begun is None:
             return None
-        hot, scale, run = begun
+        scale, run = begun
         built = hot.built
         verdict = margin_verdict(stance, built.sp.structure.friction, run,
                                  built.sp.forces_of(run, scale), scale)

@@ -64,6 +64,13 @@ CROSS_CERTIFICATE_TOL = 1e-6
 CROSS_FLOOR = 1e-2
 #: Built problems kept per formulation (least recently used dropped first).
 CACHE_SIZE = 64
+#: The short path (:meth:`ConvexFormulation.fast_solve`) stops on a structure once it
+#: has given way more than this plus a third of the times it answered: each give-way
+#: costs the general path's solve again (a main solve and a tie-break QP, about 100 us
+#: on six contacts), each answer saves about 30 us.  On the study ``paper-native`` it
+#: gave way 28 times in 4,767 (2026-12-19); ``interaction-lp``'s tie-break QP, which
+#: DAQP does not always solve to the certificate, gives way on some stances every time.
+SHORT_PATH_MISSES = 8
 
 PROFILE_OPTION = {"profile": "solver settings profile: default (default) or high_accuracy"}
 TIE_BREAK_OPTION = {
@@ -334,17 +341,34 @@ class ConvexFormulation(Formulation):
     def takes_short_path(self) -> bool:
         """True when :meth:`fast_solve` can answer this formulation: its answer is the
         base's one solve plus the tie-break (a formulation with its own :meth:`run`
-        overrides both)."""
+        overrides this and :meth:`short_path`)."""
         return type(self).run is ConvexFormulation.run and self.single_solve
 
     def fast_solve(self, stance: Stance, friction: FrictionModel, solver: str | None,
                    options: dict[str, Any], tolerances: Tolerances) -> Solution | None:
-        """:func:`forcedist.solve`'s answer by the short path, or ``None``.
+        """:func:`forcedist.solve`'s answer by the short path (:meth:`short_path`), or
+        ``None``: on a structure solved before (its :class:`Hot` memo), on a native
+        route, while the short path answers often enough there to pay
+        (:data:`SHORT_PATH_MISSES`; its answer, when it gives one, is the general
+        path's, so whether it runs changes no answer)."""
+        key = hot_key(stance, friction, solver, options)
+        hot = self._hot.get(key) if key is not None else None
+        if hot is None or hot.main is None or hot.misses > SHORT_PATH_MISSES + hot.hits // 3:
+            return None
+        found = self.short_path(hot, stance, friction, tolerances)
+        if found is None:
+            hot.misses += 1
+        else:
+            hot.hits += 1
+        return found
 
-        A structure solved before (its :class:`Hot` memo), on a native route, by a
-        formulation whose answer is the base's one solve plus the tie-break: the
-        stance's parameters, the back-end's answer and forcedist's certificate of it
-        (:meth:`HotRoute.certified`), the tie-break's the same way, the forces and
+    def short_path(self, hot: Hot, stance: Stance, friction: FrictionModel,
+                   tolerances: Tolerances) -> Solution | None:
+        """The answer of a formulation whose answer is the base's one solve plus the
+        tie-break, or ``None``.
+
+        The stance's parameters, the back-end's answer and forcedist's certificate of
+        it (:meth:`HotRoute.certified`), the tie-break's the same way, the forces and
         forcedist's verification of them (:func:`forcedist.model.solution.verify`).
         When all of it holds (both answers certified optimal, the forces verified), the
         answer is the one the general path gives, which the tests hold it to, field by
@@ -352,30 +376,25 @@ class ConvexFormulation(Formulation):
         path keeps for its other outcomes.  Anything else is ``None``, and the general
         path solves the stance and decides (a rescue, a confirmation, another route).
         """
-        begun = self.fast_start(stance, friction, solver, options)
+        begun = self.fast_start(hot, stance)
         if begun is None:
             return None
-        hot, scale, run = begun
+        scale, run = begun
         assert run.objective is not None
         objective = run.objective * self.objective_scale(scale)
         return self.fast_finish(hot, stance, friction, scale, run, self.fast_extras(run),
                                 objective, tolerances)
 
-    def fast_start(self, stance: Stance, friction: FrictionModel, solver: str | None,
-                   options: dict[str, Any]) -> tuple[Hot, Scaling, Run] | None:
-        """:meth:`fast_solve`'s first steps: the memo, the stance's parameters, the main
-        program's certified answer (``None`` where there is no short path or no such
-        answer)."""
-        key = hot_key(stance, friction, solver, options)
-        hot = self._hot.get(key) if key is not None else None
-        if hot is None or hot.main is None:
-            return None
+    def fast_start(self, hot: Hot, stance: Stance) -> tuple[Scaling, Run] | None:
+        """:meth:`short_path`'s first steps: the stance's parameters, the main program's
+        certified answer (``None`` without one)."""
+        assert hot.main is not None
         built, opts = hot.built, hot.opts
         scale = Scaling.of(stance)
         built.sp.set_stance(stance, scale)
         self.set_parameters(built, stance, scale, opts)
         run = hot.main.certified()
-        return None if run is None else (hot, scale, run)
+        return None if run is None else (scale, run)
 
     @staticmethod
     def fast_extras(run: Run) -> dict[str, Any]:
@@ -386,7 +405,7 @@ class ConvexFormulation(Formulation):
     def fast_finish(self, hot: Hot, stance: Stance, friction: FrictionModel, scale: Scaling,
                     run: Run, extras: dict[str, Any], objective: float,
                     tolerances: Tolerances) -> Solution | None:
-        """:meth:`fast_solve`'s last steps for an ``optimal`` answer: the tie-break where
+        """:meth:`short_path`'s last steps for an ``optimal`` answer: the tie-break where
         the options ask for it (its certified answer, or ``None``), the forces, their
         verification and the :class:`Solution` (``None`` unless verified)."""
         built = hot.built
@@ -767,6 +786,9 @@ class Hot:
     opts: dict[str, Any]
     main: HotRoute | None = None
     tie: HotRoute | None = None
+    #: the short path's answers and its give-ways on this memo
+    hits: int = 0
+    misses: int = 0
 
 
 def hot_key(stance: Stance, friction: FrictionModel, solver: str | None,

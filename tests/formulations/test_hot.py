@@ -34,6 +34,7 @@ CASES = [
     ("feasibility", "cone", {"tie_break": False}),
     ("max-margin", "pyramid", {}),
     ("min-friction-angle", "pyramid", {}),
+    ("interaction-lp", "pyramid", {}),  # parameters of its own (set_parameters)
 ]
 
 
@@ -161,7 +162,8 @@ def _pushed(seed: int, push: float) -> Stance:
 
 
 @pytest.mark.parametrize(("method", "friction", "options"), [
-    *CASES[:8], ("feasibility", "pyramid", {"tie_break": False}),
+    *CASES[:8], ("interaction-lp", "pyramid", {"tie_break": False}),
+    ("feasibility", "pyramid", {"tie_break": False}),
     ("max-margin", "cone", {"tie_break": False})])
 def test_the_short_path_answers_a_memoised_structure(
         method: str, friction: str, options: dict[str, object],
@@ -248,3 +250,36 @@ def test_an_uncertified_short_path_gives_way(monkeypatch: pytest.MonkeyPatch) ->
     assert got.ok  # the general path's own certificate
     _same(got, _fresh(hexapod(4), "min-max-force", "pyramid",
                       {"norm": "inf", "tie_break": False}))
+
+
+def test_the_short_path_stops_where_it_keeps_giving_way(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Where the short path gives way every time (here its tie-break's answer is never
+    certified), after SHORT_PATH_MISSES + 1 give-ways it is no longer tried, and the
+    answers stay the general path's."""
+    from forcedist.formulations import parametrised, program
+    from forcedist.formulations.parametrised import SHORT_PATH_MISSES
+
+    formulation = get_formulation("min-max-force")
+    assert isinstance(formulation, ConvexFormulation)
+    formulation.clear_cache()
+    forcedist.solve(hexapod(3), "min-max-force")
+    tried = []
+    short, certified = parametrised.ConvexFormulation.short_path, program.HotRoute.certified
+
+    def counted(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+        tried.append(1)
+        return short(self, *args, **kwargs)
+
+    def no_tie(self):  # type: ignore[no-untyped-def]
+        return None if self.problem_class == "QP" else certified(self)
+
+    with monkeypatch.context() as patch:
+        patch.setattr(parametrised.ConvexFormulation, "short_path", counted)
+        patch.setattr(program.HotRoute, "certified", no_tie)
+        for seed in range(4, 4 + SHORT_PATH_MISSES + 4):
+            got = forcedist.solve(hexapod(seed), "min-max-force")
+            assert got.ok
+    assert len(tried) == SHORT_PATH_MISSES + 1
+    (hot,) = formulation._hot.values()
+    assert (hot.hits, hot.misses) == (0, SHORT_PATH_MISSES + 1)
+    _same(got, _fresh(hexapod(4 + SHORT_PATH_MISSES + 3), "min-max-force", "pyramid", {}))

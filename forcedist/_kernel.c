@@ -686,6 +686,7 @@ static PyObject *gather(PyObject *self, PyObject *args) {
     PyObject *result = NULL;
     for (; got_s < ns; got_s++) {
         if (get_doubles(PyTuple_GET_ITEM(osources, got_s), &src[got_s], -1, "a source") < 0) {
+            release(&src[got_s]);  /* held when only its format was wrong */
             goto done;
         }
     }
@@ -699,6 +700,7 @@ static PyObject *gather(PyObject *self, PyObject *args) {
         t->held = 1;
         if (t->view.format == NULL || strcmp(t->view.format, "d") != 0) {
             PyErr_SetString(PyExc_TypeError, "a target must hold float64 values");
+            release(t);
             goto done;
         }
     }

@@ -322,3 +322,13 @@ def test_gather_refuses_a_bad_plan() -> None:
         compiled.gather((src,), sizes, plan.astype(np.int32), np.array([1.0]), (out,))
     with pytest.raises(ValueError, match="plan must be"):
         compiled.gather((src,), sizes, plan, np.array([1.0, 2.0]), (out,))
+    # an array of the wrong type is refused and not kept (its buffer released)
+    import sys
+
+    single = np.arange(3, dtype=np.float32)
+    for sources, targets in (((src, single), (out,)), ((src,), (out, single))):
+        counts = np.array([3, 3], dtype=np.int64)[: len(sources)]
+        before = sys.getrefcount(single)
+        with pytest.raises(TypeError, match="float64"):
+            compiled.gather(sources, counts, plan, np.array([1.0]), targets)
+        assert sys.getrefcount(single) == before

@@ -45,12 +45,7 @@ from forcedist.errors import OptionError
 from forcedist.formulations.base import BatchResult, Result, register
 from forcedist.formulations.batched import BatchAnswer
 from forcedist.formulations.convex import Scaling
-from forcedist.formulations.max_margin import (
-    MARGINAL_TOL,
-    MarginFormulation,
-    MarginVerdict,
-    margin_verdict,
-)
+from forcedist.formulations.max_margin import MARGINAL_TOL, MarginFormulation, MarginVerdict
 from forcedist.formulations.parametrised import (
     PROFILE_OPTION,
     TIE_BREAK_OPTION,
@@ -146,36 +141,23 @@ class Feasibility(MarginFormulation):
             result.objective = 0.0  # Phase I: any feasible force set; no objective
         return result
 
-    def takes_short_path(self) -> bool:
-        return True
-
     def short_path(self, hot: Hot, stance: Stance, friction: FrictionModel,
                    tolerances: Tolerances) -> Solution | None:
-        """The verdict by the short path (:meth:`ConvexFormulation.short_path`): a stance
+        """The verdict by the short path (:meth:`MarginFormulation.fast_verdict`): a stance
         that the certified answer of its margin problem proves stable or unstable, decided
         and recorded as :meth:`run` decides and records it; the others (marginal stances,
         force closure, the Farkas ray of ``margin=True``, an uncertified answer) take the
         general path."""
-        begun = self.fast_start(hot, stance)
-        if begun is None:
+        found = self.fast_verdict(hot, stance)
+        if found is None:
             return None
-        scale, run = begun
-        built = hot.built
-        verdict = margin_verdict(stance, built.sp.structure.friction, run,
-                                 built.sp.forces_of(run, scale), scale)
-        if verdict.verdict == "marginal" or verdict.force_closure:
-            return None
-        extras = self.fast_extras(run)
-        extras.update(verdict.to_extras())
+        scale, run, verdict, extras = found
         extras["margin"] = None if verdict.margin_N is None else verdict.margin_N / scale.force
         if verdict.verdict == "stable":
             return self.fast_finish(hot, stance, friction, scale, run, extras, 0.0, tolerances)
         if hot.opts["margin"]:
             return None  # the Farkas ray: the general path
-        extras["scale"] = scale.to_dict()
-        extras["cached"] = True
-        return Solution(self.name, friction.name, run.solver, "infeasible", None, None, {},
-                        False, {}, run.solve_time_s, 0.0, extras, None)
+        return self.fast_unstable(friction, scale, run, extras, None)
 
     def batchable(self, friction: FrictionModel, count: int) -> bool:
         """A batch of two stances or more goes through :meth:`solve_batched`."""

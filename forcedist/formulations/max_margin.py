@@ -154,6 +154,36 @@ class MarginFormulation(ConvexFormulation):
     def declare(self, sp: StanceProblem, opts: dict[str, Any]) -> Built:
         return declare_margin(sp)
 
+    def takes_short_path(self) -> bool:
+        return True
+
+    def fast_verdict(self, hot: Hot, stance: Stance
+                     ) -> tuple[Scaling, Run, MarginVerdict, dict[str, Any]] | None:
+        """The short path's verdict (:meth:`ConvexFormulation.short_path`): the certified
+        margin answer, its verdict by :func:`margin_verdict` and the records
+        :meth:`solve_margin` keeps of it; ``None`` without a certified answer or for a
+        stance it leaves undecided (marginal, force closure): the general path's."""
+        begun = self.fast_start(hot, stance)
+        if begun is None:
+            return None
+        scale, run = begun
+        built = hot.built
+        verdict = margin_verdict(stance, built.sp.structure.friction, run,
+                                 built.sp.forces_of(run, scale), scale)
+        if verdict.verdict == "marginal" or verdict.force_closure:
+            return None
+        extras = self.fast_extras(run)
+        extras.update(verdict.to_extras())
+        return scale, run, verdict, extras
+
+    def fast_unstable(self, friction: FrictionModel, scale: Scaling, run: Run,
+                      extras: dict[str, Any], message: str | None) -> Solution:
+        """An unstable stance's answer on the short path: ``infeasible``, no forces."""
+        extras["scale"] = scale.to_dict()
+        extras["cached"] = True
+        return Solution(self.name, friction.name, run.solver, "infeasible", None, None, {},
+                        False, {}, run.solve_time_s, 0.0, extras, message)
+
     def solve_margin(self, built: Built, stance: Stance, scale: Scaling, ask: Ask,
                      problem_class: str, opts: dict[str, Any], settings: dict[str, Any]
                      ) -> tuple[Run, Result, MarginVerdict]:
@@ -210,32 +240,19 @@ class MaxMargin(MarginFormulation):
             result.extras["margin_N"] = result.objective  # the certified value
         return result
 
-    def takes_short_path(self) -> bool:
-        return True
-
     def short_path(self, hot: Hot, stance: Stance, friction: FrictionModel,
                    tolerances: Tolerances) -> Solution | None:
-        """Method (d) by the short path (:meth:`ConvexFormulation.short_path`): a stance the
-        certified margin answer proves stable or unstable, decided and recorded as
+        """Method (d) by the short path (:meth:`MarginFormulation.fast_verdict`): a stance
+        the certified margin answer proves stable or unstable, decided and recorded as
         :meth:`run` does; the others take the general path."""
-        begun = self.fast_start(hot, stance)
-        if begun is None:
+        found = self.fast_verdict(hot, stance)
+        if found is None:
             return None
-        scale, run = begun
-        built = hot.built
-        verdict = margin_verdict(stance, built.sp.structure.friction, run,
-                                 built.sp.forces_of(run, scale), scale)
-        if verdict.verdict == "marginal" or verdict.force_closure:
-            return None
-        extras = self.fast_extras(run)
-        extras.update(verdict.to_extras())
+        scale, run, verdict, extras = found
         if verdict.verdict == "unstable":
-            extras["scale"] = scale.to_dict()
-            extras["cached"] = True
             message = (f"unstable: the margin is {verdict.margin_N:.6g} N"
                        if verdict.margin_N is not None else "unstable")
-            return Solution(self.name, friction.name, run.solver, "infeasible", None, None,
-                            {}, False, {}, run.solve_time_s, 0.0, extras, message)
+            return self.fast_unstable(friction, scale, run, extras, message)
         assert run.objective is not None
         objective = run.objective * self.objective_scale(scale)
         extras["margin_N"] = objective  # the certified value

@@ -46,18 +46,22 @@ def _fresh(stance: Stance, method: str, friction: str, options: dict[str, object
     return forcedist.solve(stance, method, friction=friction, **options)
 
 
-#: Relative agreement of a kept Clarabel session's answers with a fresh one's: its
-#: in-place data updates are scaled by the equilibration of the session's first data
-#: (Clarabel's own update path), so an interior-point answer moves within its
-#: tolerance with the solves before it (measured up to 1.3e-8 of the load; DAQP's
-#: answers are bitwise the same, each solve starts cold).
-KEPT_SESSION_RTOL = 1e-6
+#: Agreement (of the largest force) of a kept Clarabel session's answers with a fresh
+#: one's: its in-place data updates are scaled by the equilibration of the session's
+#: first data (Clarabel's own update path), so an interior-point answer moves within its
+#: tolerance with the solves before it (1.3e-8 of the load on the hexapods below; 3e-6 of
+#: the largest force on a random four-contact cone stance that hypothesis found, which the
+#: memo test now compares after cold_start, bitwise). DAQP's answers are bitwise the same,
+#: each solve starts cold.
+KEPT_SESSION_RTOL = 1e-5
 
 
-def _same(a: forcedist.Solution, b: forcedist.Solution) -> None:
+def _same(a: forcedist.Solution, b: forcedist.Solution, exact: bool = False) -> None:
+    """a is b, field by field: bitwise where ``exact`` or on DAQP alone, else (a kept
+    Clarabel session's history) the forces within KEPT_SESSION_RTOL."""
     assert (a.status, a.solver, a.verified) == (b.status, b.solver, b.verified)
     tie = a.extras.get("tie_break", {}).get("solver")
-    exact = a.solver in (None, "native:daqp") and tie in (None, "native:daqp")
+    exact = exact or (a.solver in (None, "native:daqp") and tie in (None, "native:daqp"))
     if exact:
         assert a.message == b.message
     if a.forces is None:
@@ -85,15 +89,21 @@ def _same(a: forcedist.Solution, b: forcedist.Solution) -> None:
 def test_a_memoised_solve_equals_a_fresh_one(method: str, friction: str,
                                              options: dict[str, object], stance: Stance,
                                              order: int) -> None:
-    """Solve the stance after ``order`` others of its structure (and itself): bitwise
-    the answer of a solve that starts from nothing."""
+    """Solve the stance after ``order`` others of its structure (and itself), with the
+    memo kept and the back-ends' sessions forgotten (cold_start: a kept Clarabel session
+    scales new data by its first data's equilibration): bitwise the answer of a solve that
+    starts from nothing, on every route."""
     fresh = _fresh(stance, method, friction, options)
     for seed in range(order):
         forcedist.solve(hexapod(seed, n=stance.n), method, friction=friction, **options)
     forcedist.solve(stance, method, friction=friction, **options)
+    formulation = get_formulation(method)
+    assert isinstance(formulation, ConvexFormulation)
+    formulation.cold_start()
+    assert formulation._hot  # the memo is kept
     again = forcedist.solve(stance, method, friction=friction, **options)
     assert again.extras.get("cached") is True
-    _same(again, fresh)
+    _same(again, fresh, exact=True)
 
 
 def test_the_key_tells_structures_and_options_apart() -> None:

@@ -172,7 +172,7 @@ class MarginFormulation(ConvexFormulation):
                                  built.sp.forces_of(run, scale), scale)
         if verdict.verdict == "marginal" or verdict.force_closure:
             return None
-        extras = self.fast_extras(run)
+        extras = self.certificate_extras(run)
         extras.update(verdict.to_extras())
         return scale, run, verdict, extras
 

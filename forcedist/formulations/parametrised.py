@@ -382,7 +382,7 @@ class ConvexFormulation(Formulation):
         scale, run = begun
         assert run.objective is not None
         objective = run.objective * self.objective_scale(scale)
-        return self.fast_finish(hot, stance, friction, scale, run, self.fast_extras(run),
+        return self.fast_finish(hot, stance, friction, scale, run, self.certificate_extras(run),
                                 objective, tolerances)
 
     def fast_start(self, hot: Hot, stance: Stance) -> tuple[Scaling, Run] | None:
@@ -397,10 +397,14 @@ class ConvexFormulation(Formulation):
         return None if run is None else (scale, run)
 
     @staticmethod
-    def fast_extras(run: Run) -> dict[str, Any]:
-        """The records :meth:`result_from` keeps of a certified native answer."""
+    def certificate_extras(run: Run) -> dict[str, Any]:
+        """The records of a native answer's certificate (``extras``): the checks, and for
+        an ``optimal`` answer what certified it."""
         cert = run.certificate
-        return {"kkt": cert.to_dict(), "certified_by": f"{run.solver} ({cert.by})"}
+        extras: dict[str, Any] = {"kkt": cert.to_dict()}
+        if run.status == "optimal":
+            extras["certified_by"] = f"{run.solver} ({cert.by})"
+        return extras
 
     def fast_finish(self, hot: Hot, stance: Stance, friction: FrictionModel, scale: Scaling,
                     run: Run, extras: dict[str, Any], objective: float,
@@ -665,9 +669,7 @@ class ConvexFormulation(Formulation):
         if run.asked:
             result.extras["asked"] = run.asked
         if run.certificate is not None and run.status in ("optimal", "inaccurate"):
-            result.extras["kkt"] = run.certificate.to_dict()
-            if run.status == "optimal":
-                result.extras["certified_by"] = f"{run.solver} ({run.certificate.by})"
+            result.extras.update(self.certificate_extras(run))
         if run.has_answer:
             result.forces = built.sp.forces_of(run, scale)
             value = run.objective

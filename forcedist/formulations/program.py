@@ -33,7 +33,6 @@ from numpy.typing import NDArray
 from forcedist.errors import CapabilityError, SolverError, SolverNotInstalledError
 from forcedist.solvers import get_route, solve_cvxpy
 from forcedist.solvers.native import Compiled, NativeOutcome, compiled_for, solve_data
-from forcedist.solvers.native.certify import certify_optimal
 from forcedist.solvers.native.compiler import ConicData
 from forcedist.solvers.native.session import Answer
 from forcedist.solvers.profiles import settings_for
@@ -445,17 +444,12 @@ class HotRoute:
         start = time.perf_counter()
         data = program.native_data()
         key, options, tol = self.chosen
-        try:
-            answer = entry.session(key, data, options).solve(data)
+        try:  # solve_data's certificate without its rescue (solve() rescues)
+            outcome = solve_data(entry.session(key, data, options), data, tol, polish=False)
         except Exception:  # solve() reports it, with the route's name
             return None
-        x, y = answer.x, answer.y
-        if answer.status not in ("optimal", "inaccurate") or x is None or y is None:
+        if outcome.status != "optimal":
             return None
-        cert = certify_optimal(data, x, y, tol)
-        value = cert.primal_objective
-        if not cert.certified or value is None:
-            return None
-        return Run("optimal", self.route, time.perf_counter() - start, None, cert, True,
-                   backend_time_s=answer.time_s, _program=program, _x=x, _y=y, _data=data,
-                   _objective=value if entry.native.minimize else -value)
+        run = program._run_of(self.route, outcome, data)
+        run.solve_time_s = time.perf_counter() - start
+        return run

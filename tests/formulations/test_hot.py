@@ -249,13 +249,14 @@ def test_an_uncertified_short_path_gives_way(monkeypatch: pytest.MonkeyPatch) ->
     from forcedist.formulations import program
 
     forcedist.solve(hexapod(3), "min-max-force", norm="inf", tie_break=False)
-    real = program.certify_optimal
+    real = program.solve_data
 
-    def loose(data, x, y, tol, by="duals"):  # a certificate that never holds
-        return dataclasses.replace(real(data, x, y, tol, by), certified=False)
+    def loose(session, data, tol, polish=True):  # the short path's certificate never holds
+        outcome = real(session, data, tol, polish)
+        return outcome if polish else dataclasses.replace(outcome, status="inaccurate")
 
     with monkeypatch.context() as patch:
-        patch.setattr(program, "certify_optimal", loose)
+        patch.setattr(program, "solve_data", loose)
         got = forcedist.solve(hexapod(4), "min-max-force", norm="inf", tie_break=False)
     assert got.ok  # the general path's own certificate
     _same(got, _fresh(hexapod(4), "min-max-force", "pyramid",

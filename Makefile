@@ -13,7 +13,7 @@ install: $(STAMP)
 
 # Installs into .venv only (pip inside the venv, forcedist editable with its dev extra);
 # redone when pyproject.toml, setup.py or the compiled kernel's source changes.
-$(STAMP): pyproject.toml setup.py forcedist/_kernel.c
+$(STAMP): pyproject.toml setup.py forcedist/_kernel.c forcedist/_lp.c forcedist/_lp.h
 	@echo "==> install: $(VENV) (python -m venv, then pip install -e '.[dev,peers]' into it)"
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip

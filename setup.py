@@ -6,5 +6,6 @@ same checks in numpy (``forcedist.kernel``).
 
 from setuptools import Extension, setup
 
-setup(ext_modules=[Extension("forcedist._kernel", ["forcedist/_kernel.c"],
-                             extra_compile_args=["-O2", "-std=c11"], optional=True)])
+setup(ext_modules=[Extension("forcedist._kernel", ["forcedist/_kernel.c", "forcedist/_lp.c"],
+                             depends=["forcedist/_lp.h"],
+                             extra_compile_args=["-O3", "-std=c11"], optional=True)])

@@ -38,6 +38,8 @@
 #include <math.h>
 #include <string.h>
 
+#include "_lp.h"
+
 /* Entries past this mean a diverged back-end (certify.HUGE). */
 #define HUGE_ENTRY 1e100
 
@@ -895,7 +897,113 @@ done:
     return result;
 }
 
+PyDoc_STRVAR(lp_solve_doc,
+"lp_solve(A, b, c, m, n, zero, x, y, status, iterations, max_iterations) -> None\n\n"
+"forcedist's own LP solver (_lp.c) on N instances of min c'x s.t. A[:zero] x = b[:zero],\n"
+"A[zero:] x <= b[zero:]: A (N, m, n) dense, b (N, m), c (N, n); writes x (N, n), y (N, m)\n"
+"and the int64 status (N,) (0 optimal, 1 infeasible with y a Farkas ray, 2 unbounded with\n"
+"x a ray, 3 iteration limit, 4 numerical trouble) and iterations (N,).  max_iterations 0:\n"
+"20 (m + n + 1) + 100.  The GIL is released while it solves.");
+
+static PyObject *lp_solve(PyObject *self, PyObject *args) {
+    PyObject *oA, *ob, *oc, *ox, *oy, *ostatus, *oiter;
+    Py_ssize_t m, n, zero;
+    int max_iterations;
+    if (!PyArg_ParseTuple(args, "OOOnnnOOOOi", &oA, &ob, &oc, &m, &n, &zero, &ox, &oy,
+                          &ostatus, &oiter, &max_iterations)) {
+        return NULL;
+    }
+    if (m < 0 || n < 0 || zero < 0 || zero > m || m > (1 << 20) || n > (1 << 20)) {
+        PyErr_SetString(PyExc_ValueError, "need 0 <= zero <= m and sizes below 2**20");
+        return NULL;
+    }
+    Buf A = {0}, b = {0}, c = {0};
+    Py_buffer x, y, status, iters;
+    int hx = 0, hy = 0, hs = 0, hi = 0;
+    PyObject *result = NULL;
+    double *work = NULL;
+    int *iwork = NULL;
+    if (get_doubles(ob, &b, -1, "b") < 0 || get_doubles(oc, &c, -1, "c") < 0) {
+        goto done;
+    }
+    const Py_ssize_t N = m > 0 ? COUNT(b) / m : (n > 0 ? COUNT(c) / n : 0);
+    if (COUNT(b) != N * m || COUNT(c) != N * n) {
+        PyErr_SetString(PyExc_ValueError, "b must be (N, m) and c (N, n)");
+        goto done;
+    }
+    if (get_doubles(oA, &A, N * m * n, "A") < 0) {
+        goto done;
+    }
+    if (get_out(ox, &x, N * n, "x") < 0) {
+        goto done;
+    }
+    hx = 1;
+    if (get_out(oy, &y, N * m, "y") < 0) {
+        goto done;
+    }
+    hy = 1;
+    if (PyObject_GetBuffer(ostatus, &status, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
+                           PyBUF_WRITABLE) < 0) {
+        goto done;
+    }
+    hs = 1;
+    if (PyObject_GetBuffer(oiter, &iters, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
+                           PyBUF_WRITABLE) < 0) {
+        goto done;
+    }
+    hi = 1;
+    if (!is_int64(&status) || status.len != N * 8 || !is_int64(&iters) || iters.len != N * 8) {
+        PyErr_SetString(PyExc_TypeError, "status and iterations must be int64 (N,)");
+        goto done;
+    }
+    size_t nd, ni;
+    lp_workspace((int)m, (int)n, &nd, &ni);
+    work = PyMem_RawMalloc(nd * sizeof(double) + 8);
+    iwork = PyMem_RawMalloc(ni * sizeof(int) + 8);
+    if (work == NULL || iwork == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    {
+        const double *pA = DATA(A), *pb = DATA(b), *pc = DATA(c);
+        double *px = x.buf, *py = y.buf;
+        long long *ps = status.buf, *pi = iters.buf;
+        Py_BEGIN_ALLOW_THREADS
+        for (Py_ssize_t k = 0; k < N; k++) {
+            int it = 0;
+            ps[k] = lp_solve_dense(pA + k * m * n, pb + k * m, pc + k * n, (int)m, (int)n,
+                                   (int)zero, px + k * n, py + k * m, max_iterations, &it,
+                                   work, iwork);
+            pi[k] = it;
+        }
+        Py_END_ALLOW_THREADS
+    }
+    Py_INCREF(Py_None);
+    result = Py_None;
+
+done:
+    PyMem_RawFree(work);
+    PyMem_RawFree(iwork);
+    if (hi) {
+        PyBuffer_Release(&iters);
+    }
+    if (hs) {
+        PyBuffer_Release(&status);
+    }
+    if (hy) {
+        PyBuffer_Release(&y);
+    }
+    if (hx) {
+        PyBuffer_Release(&x);
+    }
+    release(&A);
+    release(&b);
+    release(&c);
+    return result;
+}
+
 static PyMethodDef methods[] = {
+    {"lp_solve", lp_solve, METH_VARARGS, lp_solve_doc},
     {"stance_values", stance_values, METH_VARARGS, stance_values_doc},
     {"gather", gather, METH_VARARGS, gather_doc},
     {"certify", certify, METH_VARARGS, certify_doc},

@@ -1,0 +1,681 @@
+/*
+ * forcedist's own LP solver: a dense primal active-set (simplex) method on the
+ * inequality form, for the small LPs of force distribution.
+ *
+ *     minimise c'x  s.t.  A_E x = b_E,  A_I x <= b_I        (x free, n variables)
+ *
+ * The iterate is a vertex: a working set W of n + 1 rows, kept with the
+ * explicit inverse of their matrix (updated by one rank-one product per
+ * pivot, refactorised every REFACTOR_EVERY pivots).  The extra variable t is
+ * an elastic one, the same for every inequality row (A_I x - t <= b_I, and
+ * -t <= 0, the "t row"), so that a first vertex is at hand:
+ *
+ * - Start: the equality rows that are independent (complete pivoting on A_E),
+ *   and "pseudo rows" (a coordinate held at its value) for the others, so W
+ *   is square and regular; x solves it, t is the largest violation.
+ * - Phase I minimises t.  It ends when the t row enters W (t = 0: feasible), or
+ *   at an optimum with t > 0: the multipliers are then a Farkas ray of the
+ *   problem (A'y = 0, y_I >= 0, b'y = -t < 0).
+ * - Phase II minimises c'x with t held at 0 (the t row stays in W).  Its
+ *   optimum's multipliers y (c + A'y = 0, y_I >= 0) are the LP's dual; no
+ *   blocking row is an unbounded ray.
+ *
+ * Each pivot: the multipliers (lambda = -W^-T g), the row to leave (a pseudo
+ * row with any nonzero multiplier first, then the most negative inequality
+ * multiplier; Bland's smallest index after BLAND_AFTER degenerate pivots in a
+ * row, so it cannot cycle), the edge (a column of W^-1), the ratio test over
+ * the inequality rows (Harris's two passes with a 1e-11 relaxation: the
+ * largest pivot among the nearly blocking rows), the rank-one update.  A's
+ * rows are kept compressed (force distribution's rows have three or four
+ * nonzeros).  The answer's x and multipliers get one step of iterative
+ * refinement on W.
+ *
+ * Nothing here is trusted downstream: forcedist certifies the pair (primal,
+ * dual, gap) or the ray as it does any back-end's.
+ */
+#include "_lp.h"
+
+#include <math.h>
+#include <string.h>
+
+#define BLAND_AFTER 40
+#define REFACTOR_EVERY 64
+#define PHASE_ONE_DONE 10
+
+typedef struct {
+    int m, n, me, nv;
+    const double *b, *c;
+    const int *rowptr, *col;
+    const double *val;
+    double *Winv, *M, *x, *lam, *u, *v, *d, *g, *rhs, *slack, *alpha, *rownorm;
+    int *ws, *pos;
+    double ftol, dtol, htol;
+} lp_t;
+
+void lp_workspace(int m, int n, size_t *doubles, size_t *ints) {
+    const size_t nv = (size_t)n + 1, mm = (size_t)m, nn = (size_t)n;
+    *doubles = 2 * nv * nv + 8 * nv + 3 * (mm + 1) + mm * nn + mm * nn;
+    *ints = nv + 2 * (mm + 1) + mm * nn + nn + mm + 1;
+}
+
+/* Codes of W's rows: q < m a row of A, q == m the t row, q > m the pseudo row of
+ * coordinate q - m - 1 (x_0..x_{n-1}, then t). */
+
+static double row_dot(const lp_t *p, int q, const double *vec) {
+    if (q < p->m) {
+        double s = 0.0;
+        for (int k = p->rowptr[q]; k < p->rowptr[q + 1]; k++) {
+            s += p->val[k] * vec[p->col[k]];
+        }
+        if (q >= p->me) {
+            s -= vec[p->n];
+        }
+        return s;
+    }
+    if (q == p->m) {
+        return -vec[p->n];
+    }
+    return vec[q - p->m - 1];
+}
+
+static void fill_row(const lp_t *p, int q, double *out) {
+    memset(out, 0, (size_t)p->nv * sizeof(double));
+    if (q < p->m) {
+        for (int k = p->rowptr[q]; k < p->rowptr[q + 1]; k++) {
+            out[p->col[k]] = p->val[k];
+        }
+        if (q >= p->me) {
+            out[p->n] = -1.0;
+        }
+    } else if (q == p->m) {
+        out[p->n] = -1.0;
+    } else {
+        out[q - p->m - 1] = 1.0;
+    }
+}
+
+/* out = w_q' Winv */
+static void row_winv(const lp_t *p, int q, double *out) {
+    const int nv = p->nv, n = p->n;
+    const double *W = p->Winv;
+    if (q < p->m) {
+        if (q >= p->me) {
+            const double *wt = W + (size_t)n * nv;
+            for (int j = 0; j < nv; j++) {
+                out[j] = -wt[j];
+            }
+        } else {
+            memset(out, 0, (size_t)nv * sizeof(double));
+        }
+        for (int k = p->rowptr[q]; k < p->rowptr[q + 1]; k++) {
+            const double a = p->val[k];
+            const double *wr = W + (size_t)p->col[k] * nv;
+            for (int j = 0; j < nv; j++) {
+                out[j] += a * wr[j];
+            }
+        }
+    } else if (q == p->m) {
+        const double *wt = W + (size_t)n * nv;
+        for (int j = 0; j < nv; j++) {
+            out[j] = -wt[j];
+        }
+    } else {
+        memcpy(out, W + (size_t)(q - p->m - 1) * nv, (size_t)nv * sizeof(double));
+    }
+}
+
+static double rhs_of(const lp_t *p, int q) {
+    if (q < p->m) {
+        return p->b[q];
+    }
+    if (q == p->m) {
+        return 0.0;
+    }
+    return p->x[q - p->m - 1];
+}
+
+/* Winv = W^-1 by Gauss-Jordan with partial pivoting; -1 when W is singular. */
+static int refactor(lp_t *p) {
+    const int nv = p->nv;
+    double *M = p->M, *W = p->Winv;
+    for (int r = 0; r < nv; r++) {
+        fill_row(p, p->ws[r], M + (size_t)r * nv);
+    }
+    memset(W, 0, (size_t)nv * nv * sizeof(double));
+    for (int r = 0; r < nv; r++) {
+        W[(size_t)r * nv + r] = 1.0;
+    }
+    for (int j = 0; j < nv; j++) {
+        int piv = j;
+        double best = fabs(M[(size_t)j * nv + j]);
+        for (int i = j + 1; i < nv; i++) {
+            const double a = fabs(M[(size_t)i * nv + j]);
+            if (a > best) {
+                best = a;
+                piv = i;
+            }
+        }
+        if (!(best > 1e-13)) {
+            return -1;
+        }
+        if (piv != j) {
+            double *a = M + (size_t)piv * nv, *bb = M + (size_t)j * nv;
+            for (int k = j; k < nv; k++) {
+                const double t = a[k];
+                a[k] = bb[k];
+                bb[k] = t;
+            }
+            a = W + (size_t)piv * nv;
+            bb = W + (size_t)j * nv;
+            for (int k = 0; k < nv; k++) {
+                const double t = a[k];
+                a[k] = bb[k];
+                bb[k] = t;
+            }
+        }
+        double *mj = M + (size_t)j * nv, *wj = W + (size_t)j * nv;
+        const double inv = 1.0 / mj[j];
+        for (int k = j; k < nv; k++) {
+            mj[k] *= inv;
+        }
+        for (int k = 0; k < nv; k++) {
+            wj[k] *= inv;
+        }
+        for (int i = 0; i < nv; i++) {
+            if (i == j) {
+                continue;
+            }
+            double *mi = M + (size_t)i * nv;
+            const double f = mi[j];
+            if (f == 0.0) {
+                continue;
+            }
+            for (int k = j; k < nv; k++) {
+                mi[k] -= f * mj[k];
+            }
+            double *wi = W + (size_t)i * nv;
+            for (int k = 0; k < nv; k++) {
+                wi[k] -= f * wj[k];
+            }
+        }
+    }
+    return 0;
+}
+
+/* x = W^-1 rhs with one step of refinement, then the slacks. */
+static void recompute(lp_t *p) {
+    const int nv = p->nv;
+    const double *W = p->Winv;
+    double *x = p->x, *r = p->rhs, *u = p->u;
+    for (int k = 0; k < nv; k++) {
+        r[k] = rhs_of(p, p->ws[k]);
+    }
+    for (int i = 0; i < nv; i++) {
+        const double *wi = W + (size_t)i * nv;
+        double s = 0.0;
+        for (int k = 0; k < nv; k++) {
+            s += wi[k] * r[k];
+        }
+        u[i] = s;
+    }
+    memcpy(x, u, (size_t)nv * sizeof(double));
+    for (int k = 0; k < nv; k++) {
+        r[k] -= row_dot(p, p->ws[k], x);
+    }
+    for (int i = 0; i < nv; i++) {
+        const double *wi = W + (size_t)i * nv;
+        double s = 0.0;
+        for (int k = 0; k < nv; k++) {
+            s += wi[k] * r[k];
+        }
+        x[i] += s;
+    }
+    for (int q = p->me; q < p->m; q++) {
+        p->slack[q] = p->b[q] - row_dot(p, q, x);
+    }
+    p->slack[p->m] = x[p->n];
+}
+
+/* lam = -W^-T g (refined when `refine`). */
+static void multipliers(lp_t *p, int refine) {
+    const int nv = p->nv;
+    const double *W = p->Winv, *g = p->g;
+    double *lam = p->lam;
+    memset(lam, 0, (size_t)nv * sizeof(double));
+    for (int i = 0; i < nv; i++) {
+        const double gi = g[i];
+        if (gi != 0.0) {
+            const double *wi = W + (size_t)i * nv;
+            for (int k = 0; k < nv; k++) {
+                lam[k] -= gi * wi[k];
+            }
+        }
+    }
+    if (!refine) {
+        return;
+    }
+    /* residual g + W' lam, then lam -= W^-T residual */
+    double *res = p->u, *row = p->v;
+    memcpy(res, g, (size_t)nv * sizeof(double));
+    for (int k = 0; k < nv; k++) {
+        if (lam[k] == 0.0) {
+            continue;
+        }
+        fill_row(p, p->ws[k], row);
+        for (int j = 0; j < nv; j++) {
+            res[j] += lam[k] * row[j];
+        }
+    }
+    for (int i = 0; i < nv; i++) {
+        const double ri = res[i];
+        if (ri != 0.0) {
+            const double *wi = W + (size_t)i * nv;
+            for (int k = 0; k < nv; k++) {
+                lam[k] -= ri * wi[k];
+            }
+        }
+    }
+}
+
+/* Replace W's row r by row q (w_q' d != 0 along the edge taken). */
+static void replace(lp_t *p, int r, int q) {
+    const int nv = p->nv;
+    double *W = p->Winv, *u = p->u, *v = p->v;
+    row_winv(p, q, v);
+    const double piv = v[r];
+    for (int i = 0; i < nv; i++) {
+        u[i] = W[(size_t)i * nv + r];
+    }
+    v[r] -= 1.0;
+    for (int i = 0; i < nv; i++) {
+        const double f = u[i] / piv;
+        if (f != 0.0) {
+            double *wi = W + (size_t)i * nv;
+            for (int j = 0; j < nv; j++) {
+                wi[j] -= f * v[j];
+            }
+        }
+    }
+    const int old = p->ws[r];
+    if (old <= p->m) {
+        p->pos[old] = -1;
+    }
+    p->ws[r] = q;
+    if (q <= p->m) {
+        p->pos[q] = r;
+    }
+}
+
+static int run_phase(lp_t *p, int phase, int *iterations, int max_iterations) {
+    const int nv = p->nv, n = p->n, m = p->m, me = p->me;
+    double *x = p->x, *lam = p->lam, *d = p->d, *slack = p->slack, *alpha = p->alpha;
+    int degenerate = 0, since = 0;
+    for (;;) {
+        if (*iterations >= max_iterations) {
+            return LP_ITERATION_LIMIT;
+        }
+        multipliers(p, 0);
+        const int bland = degenerate > BLAND_AFTER;
+        /* pricing: a pseudo row with a nonzero multiplier, else the most negative */
+        int r = -1, r_pseudo = 0;
+        double best = 0.0;
+        for (int k = 0; k < nv; k++) {
+            const int q = p->ws[k];
+            if (q < me || q == m) {
+                continue;
+            }
+            const int pseudo = q > m;
+            const double score = pseudo ? fabs(lam[k]) : -lam[k];
+            if (!(score > p->dtol)) {
+                continue;
+            }
+            if (bland) {
+                if (r < 0 || q < p->ws[r]) {
+                    r = k;
+                }
+            } else if ((pseudo && !r_pseudo) || (pseudo == r_pseudo && score > best)) {
+                r = k;
+                r_pseudo = pseudo;
+                best = score;
+            }
+        }
+        if (r < 0) {
+            return LP_OPTIMAL;
+        }
+        /* the edge: off row r, into its feasible side */
+        const double sign = (p->ws[r] > m && lam[r] > 0.0) ? 1.0 : -1.0;
+        double dn = 0.0;
+        for (int i = 0; i < nv; i++) {
+            d[i] = sign * p->Winv[(size_t)i * nv + r];
+            if (fabs(d[i]) > dn) {
+                dn = fabs(d[i]);
+            }
+        }
+        /* ratio test, pass 1: the relaxed step bound */
+        const double ptol = 1e-11 * dn;
+        double theta = INFINITY;
+        for (int q = me; q < m; q++) {
+            const double a = row_dot(p, q, d);
+            alpha[q] = a;
+            if (p->pos[q] < 0 && a > ptol * p->rownorm[q]) {
+                const double s = slack[q] > 0.0 ? slack[q] : 0.0;
+                const double th = (s + (bland ? 0.0 : p->htol)) / a;
+                if (th < theta) {
+                    theta = th;
+                }
+            }
+        }
+        const int t_free = phase == 1 && p->pos[m] < 0;
+        alpha[m] = -d[n];
+        if (t_free && alpha[m] > ptol) {
+            const double s = x[n] > 0.0 ? x[n] : 0.0;
+            const double th = (s + (bland ? 0.0 : p->htol)) / alpha[m];
+            if (th < theta) {
+                theta = th;
+            }
+        }
+        if (theta == INFINITY) {
+            return phase == 2 ? LP_UNBOUNDED : LP_NUMERICAL;
+        }
+        /* pass 2: among the rows blocking within theta, the largest pivot (Bland: the
+         * smallest index); the t row first in phase I */
+        int q_in = -1;
+        double a_in = 0.0;
+        if (t_free && alpha[m] > ptol) {
+            const double s = x[n] > 0.0 ? x[n] : 0.0;
+            if (s / alpha[m] <= theta) {
+                q_in = m;
+                a_in = alpha[m];
+            }
+        }
+        if (q_in < 0) {
+            for (int q = me; q < m; q++) {
+                const double a = alpha[q];
+                if (p->pos[q] >= 0 || !(a > ptol * p->rownorm[q])) {
+                    continue;
+                }
+                const double s = slack[q] > 0.0 ? slack[q] : 0.0;
+                if (s / a <= theta) {
+                    if (bland ? q_in < 0 : a > a_in) {
+                        q_in = q;
+                        a_in = a;
+                    }
+                }
+            }
+        }
+        if (q_in < 0) {
+            return LP_NUMERICAL;
+        }
+        const double s_in = q_in == m ? x[n] : slack[q_in];
+        const double step = s_in > 0.0 ? s_in / a_in : 0.0;
+        for (int i = 0; i < nv; i++) {
+            x[i] += step * d[i];
+        }
+        for (int q = me; q < m; q++) {
+            slack[q] -= step * alpha[q];
+        }
+        if (q_in < m) {
+            slack[q_in] = 0.0;
+        }
+        degenerate = step > 0.0 ? 0 : degenerate + 1;
+        replace(p, r, q_in);
+        ++*iterations;
+        if (q_in == m) {
+            x[n] = 0.0;
+            recompute(p);
+            return PHASE_ONE_DONE;
+        }
+        if (++since >= REFACTOR_EVERY) {
+            since = 0;
+            if (refactor(p) < 0) {
+                return LP_NUMERICAL;
+            }
+            recompute(p);
+        }
+    }
+}
+
+/* The answer's multipliers into y (m): the rows of A in W; inequality rows >= 0. */
+static void write_multipliers(const lp_t *p, double *y) {
+    memset(y, 0, (size_t)p->m * sizeof(double));
+    for (int k = 0; k < p->nv; k++) {
+        const int q = p->ws[k];
+        if (q < p->m) {
+            const double l = p->lam[k];
+            y[q] = (q >= p->me && l < 0.0) ? 0.0 : l;
+        }
+    }
+}
+
+int lp_solve_dense(const double *A, const double *b, const double *c, int m, int n, int me,
+                   double *x_out, double *y_out, int max_iterations, int *iterations,
+                   double *work, int *iwork) {
+    lp_t p;
+    const int nv = n + 1;
+    const size_t vv = (size_t)nv * nv;
+    p.m = m;
+    p.n = n;
+    p.me = me;
+    p.nv = nv;
+    p.b = b;
+    p.c = c;
+    p.Winv = work;
+    p.M = p.Winv + vv;
+    p.x = p.M + vv;
+    p.lam = p.x + nv;
+    p.u = p.lam + nv;
+    p.v = p.u + nv;
+    p.d = p.v + nv;
+    p.g = p.d + nv;
+    p.rhs = p.g + nv;
+    double *spare = p.rhs + nv;
+    spare += nv;
+    p.slack = spare;
+    p.alpha = p.slack + m + 1;
+    p.rownorm = p.alpha + m + 1;
+    double *val = p.rownorm + m + 1;
+    double *E = val + (size_t)m * n;
+    p.ws = iwork;
+    p.pos = p.ws + nv;
+    int *rowptr = p.pos + m + 1;
+    int *col = rowptr + m + 1;
+    int *used = col + (size_t)m * n;
+    int *done = used + n;
+    *iterations = 0;
+    if (max_iterations <= 0) {
+        max_iterations = 20 * (m + nv) + 100;
+    }
+
+    /* A in compressed rows; the tolerances */
+    double bmax = 0.0, cmax = 0.0;
+    int nnz = 0;
+    for (int q = 0; q < m; q++) {
+        rowptr[q] = nnz;
+        double rn = q >= me ? 1.0 : 0.0;
+        for (int j = 0; j < n; j++) {
+            const double a = A[(size_t)q * n + j];
+            if (!isfinite(a)) {
+                return LP_NUMERICAL;
+            }
+            if (a != 0.0) {
+                val[nnz] = a;
+                col[nnz] = j;
+                nnz++;
+                if (fabs(a) > rn) {
+                    rn = fabs(a);
+                }
+            }
+        }
+        p.rownorm[q] = rn;
+        if (!isfinite(b[q])) {
+            return LP_NUMERICAL;
+        }
+        if (fabs(b[q]) > bmax) {
+            bmax = fabs(b[q]);
+        }
+    }
+    rowptr[m] = nnz;
+    for (int j = 0; j < n; j++) {
+        if (!isfinite(c[j])) {
+            return LP_NUMERICAL;
+        }
+        if (fabs(c[j]) > cmax) {
+            cmax = fabs(c[j]);
+        }
+    }
+    p.rowptr = rowptr;
+    p.col = col;
+    p.val = val;
+    p.ftol = 1e-9 * (1.0 + bmax);
+    p.htol = 1e-11 * (1.0 + bmax);
+    p.dtol = 1e-9 * (1.0 + cmax);
+
+    /* the first working set: independent equality rows (complete pivoting), pseudo rows */
+    memcpy(E, A, (size_t)me * n * sizeof(double));
+    memset(used, 0, (size_t)n * sizeof(int));
+    memset(done, 0, (size_t)(me > 0 ? me : 1) * sizeof(int));
+    double emax = 0.0;
+    for (size_t k = 0; k < (size_t)me * n; k++) {
+        if (fabs(E[k]) > emax) {
+            emax = fabs(E[k]);
+        }
+    }
+    int nws = 0;
+    for (int step = 0; step < me; step++) {
+        int bi = -1, bj = -1;
+        double best = 0.0;
+        for (int i = 0; i < me; i++) {
+            if (done[i]) {
+                continue;
+            }
+            for (int j = 0; j < n; j++) {
+                const double a = fabs(E[(size_t)i * n + j]);
+                if (!used[j] && a > best) {
+                    best = a;
+                    bi = i;
+                    bj = j;
+                }
+            }
+        }
+        if (bi < 0 || !(best > 1e-10 * emax)) {
+            break;
+        }
+        done[bi] = 1;
+        used[bj] = 1;
+        p.ws[nws++] = bi;
+        const double *ei = E + (size_t)bi * n;
+        for (int i = 0; i < me; i++) {
+            if (done[i]) {
+                continue;
+            }
+            double *ek = E + (size_t)i * n;
+            const double f = ek[bj] / ei[bj];
+            if (f != 0.0) {
+                for (int j = 0; j < n; j++) {
+                    ek[j] -= f * ei[j];
+                }
+            }
+        }
+    }
+    for (int j = 0; j < n; j++) {
+        if (!used[j]) {
+            p.ws[nws++] = m + 1 + j;
+        }
+    }
+    p.ws[nws++] = m + 1 + n;
+    for (int q = 0; q <= m; q++) {
+        p.pos[q] = -1;
+    }
+    for (int k = 0; k < nv; k++) {
+        if (p.ws[k] <= m) {
+            p.pos[p.ws[k]] = k;
+        }
+    }
+    memset(p.x, 0, (size_t)nv * sizeof(double));
+    if (refactor(&p) < 0) {
+        return LP_NUMERICAL;
+    }
+    recompute(&p);
+    for (int i = 0; i < me; i++) {  /* dependent equality rows must hold */
+        if (!done[i] && fabs(row_dot(&p, i, p.x) - b[i]) > p.ftol) {
+            memset(y_out, 0, (size_t)m * sizeof(double));  /* no ray */
+            return LP_INFEASIBLE;
+        }
+    }
+    double worst = 0.0;
+    for (int q = me; q < m; q++) {
+        if (-p.slack[q] > worst) {
+            worst = -p.slack[q];
+        }
+    }
+    int status;
+    if (worst > p.ftol) {
+        p.x[n] = worst;  /* the pseudo row of t holds it there */
+        for (int q = me; q < m; q++) {
+            p.slack[q] += worst;
+        }
+        p.slack[m] = worst;
+        memset(p.g, 0, (size_t)nv * sizeof(double));
+        p.g[n] = 1.0;
+        status = run_phase(&p, 1, iterations, max_iterations);
+        if (status == LP_OPTIMAL) {
+            if (p.x[n] > p.ftol) {  /* t > 0 at its minimum: the multipliers are a ray */
+                multipliers(&p, 1);
+                write_multipliers(&p, y_out);
+                return LP_INFEASIBLE;
+            }
+            /* t = 0 without its row in W: swap the t row in for the row that carries it */
+            row_winv(&p, m, p.v);
+            int r = -1;
+            double best = 0.0;
+            for (int k = 0; k < nv; k++) {
+                if (p.ws[k] >= me && fabs(p.v[k]) > best) {
+                    best = fabs(p.v[k]);
+                    r = k;
+                }
+            }
+            if (r < 0) {
+                return LP_NUMERICAL;
+            }
+            replace(&p, r, m);
+            p.x[n] = 0.0;
+            recompute(&p);
+        } else if (status != PHASE_ONE_DONE) {
+            return status;
+        }
+    } else {
+        /* feasible from the start: the t row takes the place of t's pseudo row */
+        const int r = nv - 1;
+        for (int i = 0; i < nv; i++) {
+            p.Winv[(size_t)i * nv + r] = -p.Winv[(size_t)i * nv + r];
+        }
+        p.ws[r] = m;
+        p.pos[m] = r;
+        p.x[n] = 0.0;
+        p.slack[m] = 0.0;
+    }
+    memcpy(p.g, c, (size_t)n * sizeof(double));
+    p.g[n] = 0.0;
+    status = run_phase(&p, 2, iterations, max_iterations);
+    if (status == LP_UNBOUNDED) {
+        double dn = 0.0;
+        for (int j = 0; j < n; j++) {
+            if (fabs(p.d[j]) > dn) {
+                dn = fabs(p.d[j]);
+            }
+        }
+        for (int j = 0; j < n; j++) {
+            x_out[j] = dn > 0.0 ? p.d[j] / dn : 0.0;
+        }
+        memset(y_out, 0, (size_t)m * sizeof(double));
+        return LP_UNBOUNDED;
+    }
+    if (status != LP_OPTIMAL) {
+        return status;
+    }
+    recompute(&p);
+    multipliers(&p, 1);
+    memcpy(x_out, p.x, (size_t)n * sizeof(double));
+    write_multipliers(&p, y_out);
+    return LP_OPTIMAL;
+}

@@ -1,0 +1,28 @@
+/* forcedist's own dense LP solver (see _lp.c). */
+#ifndef FORCEDIST_LP_H
+#define FORCEDIST_LP_H
+
+#include <stddef.h>
+
+enum {
+    LP_OPTIMAL = 0,
+    LP_INFEASIBLE = 1,
+    LP_UNBOUNDED = 2,
+    LP_ITERATION_LIMIT = 3,
+    LP_NUMERICAL = 4,
+};
+
+/* Workspace sizes (doubles, ints) of one solve of an (m, n) problem. */
+void lp_workspace(int m, int n, size_t *doubles, size_t *ints);
+
+/* Solve min c'x s.t. A[:me] x = b[:me], A[me:] x <= b[me:] (A dense, row-major (m, n)).
+ * On LP_OPTIMAL x (n) is the vertex and y (m) the multipliers (c + A'y = 0, y >= 0 on the
+ * inequality rows); on LP_INFEASIBLE y is a Farkas ray (A'y = 0, y >= 0 on the inequality
+ * rows, b'y < 0); on LP_UNBOUNDED x is a ray (A[:me] x = 0, A[me:] x <= 0, c'x < 0).
+ * `work` and `iwork` hold at least lp_workspace's counts.  Returns the status; *iterations
+ * gets the pivots made. */
+int lp_solve_dense(const double *A, const double *b, const double *c, int m, int n, int me,
+                   double *x, double *y, int max_iterations, int *iterations, double *work,
+                   int *iwork);
+
+#endif

@@ -100,6 +100,11 @@ BUILTIN_ROUTES: tuple[Route, ...] = (
     _native("piqp", LP_QP, "piqp", "piqp"),
     _native("proxqp", LP_QP, "proxsuite", "proxsuite"),
     _native("quadprog", QP_ONLY, "quadprog", "quadprog", refuses=(_QUADPROG_LP, _SOCP_NO)),
+    # forcedist's own LP solver (forcedist/_lp.c), in the compiled kernel.
+    Route("native:simplex", LP_ONLY, native_backend("simplex"), "native:simplex",
+          modules=("forcedist._kernel",), package="forcedist",
+          install="reinstall forcedist where a C compiler is found (make install)",
+          refuses=(_QP_NO, ("SOCP", "an LP solver: no cones")), native=True),
 )
 
 for _route in BUILTIN_ROUTES:

@@ -97,6 +97,8 @@ FAMILIES: dict[str, Family] = {
                           {"polishing": True, "eps_abs": 1e-9, "eps_rel": 1e-9,
                            "max_iter": 100_000}, "time_limit"),
     "native:quadprog": Family(),
+    # Exact vertices: no tolerance to tighten.
+    "native:simplex": Family(),
     "scipy:highs": Family({}, {"primal_feasibility_tolerance": 1e-10,
                                "dual_feasibility_tolerance": 1e-10,
                                "ipm_optimality_tolerance": 1e-10}, "time_limit"),

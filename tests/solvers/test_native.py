@@ -34,7 +34,7 @@ from forcedist.solvers.native.compiler import ConicData
 #: native route -> the cvxpy route of the same back-end
 PAIRS = {"native:clarabel": "clarabel", "native:daqp": "daqp", "native:highs": "highs",
          "native:piqp": "piqp", "native:proxqp": "proxqp", "native:osqp": "osqp",
-         "native:quadprog": "qpsolvers:quadprog"}
+         "native:quadprog": "qpsolvers:quadprog", "native:simplex": "highs"}
 SIZES = (3, 6, 16, 64)
 #: Relative agreement (to 1 + |value|) of objectives, primals and duals, per problem class.
 TOL = {"LP": 1e-6, "QP": 1e-6, "SOCP": 1e-6}

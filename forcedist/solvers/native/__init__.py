@@ -53,6 +53,7 @@ from forcedist.solvers.native.piqp_ import PiqpSession
 from forcedist.solvers.native.proxqp_ import ProxqpSession
 from forcedist.solvers.native.quadprog_ import QuadprogSession
 from forcedist.solvers.native.session import Answer, Session
+from forcedist.solvers.native.simplex_ import SimplexSession
 
 log = logging.getLogger(__name__)
 
@@ -81,6 +82,7 @@ SESSIONS: dict[str, type[Session]] = {
     "piqp": PiqpSession,
     "proxqp": ProxqpSession,
     "quadprog": QuadprogSession,
+    "simplex": SimplexSession,
 }
 
 

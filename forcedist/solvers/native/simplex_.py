@@ -1,0 +1,90 @@
+"""``native:simplex``: forcedist's own dense LP solver (``forcedist/_lp.c``), LPs only.
+
+A primal active-set (simplex) method on the inequality form min c'x s.t.
+A_E x = b_E, A_I x <= b_I, written for the small dense LPs of force
+distribution: one C call per instance, no Python between the pivots, no
+allocation beyond the kept arrays.  Its answers are vertices, so its
+multipliers are exact (c + A'y = 0 with y >= 0 on the inequality rows: the
+conic convention itself); an ``infeasible`` comes with a Farkas ray (the
+multipliers of its elastic phase I) and an ``unbounded`` with an improving
+ray, and forcedist certifies either as it does any back-end's.  The one
+exception: equality rows that are dependent and inconsistent give no ray (the
+solver layer has a reliable route confirm that ``infeasible``).
+
+The route needs the compiled kernel (``forcedist._kernel``, built when
+forcedist is installed with a C compiler); without it the route is not
+installed and the defaults fall back to the third-party back-ends.
+
+Option: ``max_iterations`` (pivots; 0 or absent: 20 (m + n + 1) + 100).
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+
+from forcedist.solvers.native.compiler import ConicData
+from forcedist.solvers.native.session import Answer, LinearForm, Session
+
+#: The kernel's status codes (``_lp.h``) -> the normalised status and the raw word.
+STATUS = {0: ("optimal", "optimal"), 1: ("infeasible", "infeasible"),
+          2: ("unbounded", "unbounded"), 3: ("error", "iteration limit"),
+          4: ("error", "numerical trouble")}
+
+
+class SimplexSession(Session):
+    """forcedist's own simplex on the dense form of a linear structure."""
+
+    classes: ClassVar[frozenset[str]] = frozenset({"LP"})
+    module = "forcedist._kernel"
+
+    def __init__(self, data: ConicData, options: dict[str, Any]) -> None:
+        from forcedist import _kernel
+
+        super().__init__(data, options)
+        if data.P is not None:
+            raise ValueError("forcedist's simplex solves LPs only (no quadratic objective)")
+        self.lp_solve = _kernel.lp_solve
+        self.form = form = LinearForm(data)
+        self.m, self.n = form.zero + form.nonneg, form.n
+        self.A = np.zeros((self.m, self.n))
+        self.x = np.zeros(self.n)
+        self.y = np.zeros(self.m)
+        self.status = np.zeros(1, dtype=np.int64)
+        self.iterations = np.zeros(1, dtype=np.int64)
+        self.configure(options)
+
+    def configure(self, options: dict[str, Any]) -> None:
+        super().configure(options)
+        unknown = set(options) - {"max_iterations"}
+        if unknown:
+            raise ValueError(f"native:simplex takes the option max_iterations, not "
+                             f"{', '.join(sorted(unknown))}")
+        self.max_iterations = int(options.get("max_iterations", 0))
+
+    def solve(self, data: ConicData) -> Answer:
+        form = self.form
+        A = data.dense if data.dense is not None else self.A
+        if data.dense is None:
+            A.ravel()[form.c_index] = data.A.data
+        start = self.timed()
+        self.lp_solve(A, data.b, data.c, self.m, self.n, form.zero, self.x, self.y,
+                      self.status, self.iterations, self.max_iterations)
+        elapsed = self.timed() - start
+        code = int(self.status[0])
+        status, raw = STATUS.get(code, ("error", f"status {code}"))
+        iterations = int(self.iterations[0])
+        if status == "optimal":
+            return Answer(status, raw, self.x.copy(), self.y.copy(), iterations=iterations,
+                          time_s=elapsed)
+        if status == "infeasible":
+            ray = self.y.copy() if self.y.any() else None
+            return Answer(status, raw, ray=ray, iterations=iterations, time_s=elapsed)
+        if status == "unbounded":
+            return Answer(status, raw, ray=self.x.copy(), iterations=iterations,
+                          time_s=elapsed)
+        return Answer(status, raw, iterations=iterations, time_s=elapsed,
+                      message=f"forcedist's simplex stopped after {iterations} pivots"
+                      if code == 3 else "forcedist's simplex met a singular working set "
+                                        "or non-finite data")

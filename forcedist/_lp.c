@@ -25,9 +25,10 @@
  * multiplier; Bland's smallest index after BLAND_AFTER degenerate pivots in a
  * row, so it cannot cycle), the edge (a column of W^-1), the ratio test over
  * the inequality rows (Harris's two passes with a 1e-11 relaxation: the
- * largest pivot among the nearly blocking rows), the rank-one update.  A's
- * rows are kept compressed (force distribution's rows have three or four
- * nonzeros).  The answer's x and multipliers get one step of iterative
+ * largest pivot among the nearly blocking rows, none below 1e-9 of the edge's
+ * largest entry; a row is never left violated by more than the relaxation), the
+ * rank-one update.  A's rows are kept compressed (force distribution's rows have
+ * three or four nonzeros).  The answer's x and multipliers get one step of iterative
  * refinement on W.
  *
  * Nothing here is trusted downstream: forcedist certifies the pair (primal,
@@ -50,6 +51,10 @@ typedef struct {
     double *Winv, *M, *x, *lam, *u, *v, *d, *g, *rhs, *slack, *alpha, *rownorm;
     int *ws, *pos;
     double ftol, dtol, htol;
+    const double *A;  /* dense (m, n), for the equality rows of a first working set */
+    double *E;
+    int *used, *done;
+    int refactor_every;
 } lp_t;
 
 void lp_workspace(int m, int n, size_t *doubles, size_t *ints) {
@@ -352,14 +357,16 @@ static int run_phase(lp_t *p, int phase, int *iterations, int max_iterations) {
             }
         }
         /* ratio test, pass 1: the relaxed step bound */
-        const double ptol = 1e-11 * dn;
+        const double ptol = 1e-9 * dn;
         double theta = INFINITY;
         for (int q = me; q < m; q++) {
             const double a = row_dot(p, q, d);
             alpha[q] = a;
             if (p->pos[q] < 0 && a > ptol * p->rownorm[q]) {
-                const double s = slack[q] > 0.0 ? slack[q] : 0.0;
-                const double th = (s + (bland ? 0.0 : p->htol)) / a;
+                /* the relaxation counts from the row's own slack, so that a row the
+                 * relaxation left violated is never violated by more than htol */
+                const double s = slack[q] + (bland ? 0.0 : p->htol);
+                const double th = s > 0.0 ? s / a : 0.0;
                 if (th < theta) {
                     theta = th;
                 }
@@ -368,8 +375,8 @@ static int run_phase(lp_t *p, int phase, int *iterations, int max_iterations) {
         const int t_free = phase == 1 && p->pos[m] < 0;
         alpha[m] = -d[n];
         if (t_free && alpha[m] > ptol) {
-            const double s = x[n] > 0.0 ? x[n] : 0.0;
-            const double th = (s + (bland ? 0.0 : p->htol)) / alpha[m];
+            const double s = x[n] + (bland ? 0.0 : p->htol);
+            const double th = s > 0.0 ? s / alpha[m] : 0.0;
             if (th < theta) {
                 theta = th;
             }
@@ -425,7 +432,7 @@ static int run_phase(lp_t *p, int phase, int *iterations, int max_iterations) {
             recompute(p);
             return PHASE_ONE_DONE;
         }
-        if (++since >= REFACTOR_EVERY) {
+        if (++since >= p->refactor_every) {
             since = 0;
             if (refactor(p) < 0) {
                 return LP_NUMERICAL;
@@ -433,6 +440,17 @@ static int run_phase(lp_t *p, int phase, int *iterations, int max_iterations) {
             recompute(p);
         }
     }
+}
+
+/* The largest violation of an inequality row by x (after recompute). */
+static double violation(const lp_t *p) {
+    double worst = 0.0;
+    for (int q = p->me; q < p->m; q++) {
+        if (-p->slack[q] > worst) {
+            worst = -p->slack[q];
+        }
+    }
+    return worst;
 }
 
 /* The answer's multipliers into y (m): the rows of A in W; inequality rows >= 0. */
@@ -445,6 +463,171 @@ static void write_multipliers(const lp_t *p, double *y) {
             y[q] = (q >= p->me && l < 0.0) ? 0.0 : l;
         }
     }
+}
+
+/* One attempt from a first working set (equality rows and pseudo rows holding x at
+ * 0, or at its current value when `keep_x`): phase I when needed, then phase II.  On
+ * LP_OPTIMAL p->x and p->lam hold the vertex and its multipliers. */
+static int attempt(lp_t *p, int keep_x, double *x_out, double *y_out, int *iterations,
+                   int max_iterations) {
+    const int n = p->n, m = p->m, me = p->me, nv = p->nv;
+    /* the first working set: independent equality rows (complete pivoting), pseudo rows */
+    memcpy(p->E, p->A, (size_t)me * n * sizeof(double));
+    memset(p->used, 0, (size_t)n * sizeof(int));
+    memset(p->done, 0, (size_t)(me > 0 ? me : 1) * sizeof(int));
+    double emax = 0.0;
+    for (size_t k = 0; k < (size_t)me * n; k++) {
+        if (fabs(p->E[k]) > emax) {
+            emax = fabs(p->E[k]);
+        }
+    }
+    int nws = 0;
+    for (int step = 0; step < me; step++) {
+        int bi = -1, bj = -1;
+        double best = 0.0;
+        for (int i = 0; i < me; i++) {
+            if (p->done[i]) {
+                continue;
+            }
+            for (int j = 0; j < n; j++) {
+                const double a = fabs(p->E[(size_t)i * n + j]);
+                if (!p->used[j] && a > best) {
+                    best = a;
+                    bi = i;
+                    bj = j;
+                }
+            }
+        }
+        if (bi < 0 || !(best > 1e-10 * emax)) {
+            break;
+        }
+        p->done[bi] = 1;
+        p->used[bj] = 1;
+        p->ws[nws++] = bi;
+        const double *ei = p->E + (size_t)bi * n;
+        for (int i = 0; i < me; i++) {
+            if (p->done[i]) {
+                continue;
+            }
+            double *ek = p->E + (size_t)i * n;
+            const double f = ek[bj] / ei[bj];
+            if (f != 0.0) {
+                for (int j = 0; j < n; j++) {
+                    ek[j] -= f * ei[j];
+                }
+            }
+        }
+    }
+    for (int j = 0; j < n; j++) {
+        if (!p->used[j]) {
+            p->ws[nws++] = m + 1 + j;
+        }
+    }
+    p->ws[nws++] = m + 1 + n;
+    for (int q = 0; q <= m; q++) {
+        p->pos[q] = -1;
+    }
+    for (int k = 0; k < nv; k++) {
+        if (p->ws[k] <= m) {
+            p->pos[p->ws[k]] = k;
+        }
+    }
+    if (!keep_x) {
+        memset(p->x, 0, (size_t)nv * sizeof(double));
+    }
+    if (refactor(p) < 0) {
+        return LP_NUMERICAL;
+    }
+    recompute(p);
+    for (int i = 0; i < me; i++) {  /* dependent equality rows must hold */
+        if (!p->done[i] && fabs(row_dot(p, i, p->x) - p->b[i]) > p->ftol) {
+            memset(y_out, 0, (size_t)m * sizeof(double));  /* no ray */
+            return LP_INFEASIBLE;
+        }
+    }
+    double worst = 0.0;
+    for (int q = me; q < m; q++) {
+        if (-p->slack[q] > worst) {
+            worst = -p->slack[q];
+        }
+    }
+    int status;
+    if (worst > p->ftol) {
+        p->x[n] = worst;  /* the pseudo row of t holds it there */
+        for (int q = me; q < m; q++) {
+            p->slack[q] += worst;
+        }
+        p->slack[m] = worst;
+        memset(p->g, 0, (size_t)nv * sizeof(double));
+        p->g[n] = 1.0;
+        status = run_phase(p, 1, iterations, max_iterations);
+        if (status == LP_OPTIMAL) {
+            if (p->x[n] > p->ftol) {  /* t > 0 at its minimum: the multipliers are a ray */
+                multipliers(p, 1);
+                write_multipliers(p, y_out);
+                return LP_INFEASIBLE;
+            }
+            /* t = 0 without its row in W: swap the t row in for the row that carries it */
+            row_winv(p, m, p->v);
+            int r = -1;
+            double best = 0.0;
+            for (int k = 0; k < nv; k++) {
+                if (p->ws[k] >= me && fabs(p->v[k]) > best) {
+                    best = fabs(p->v[k]);
+                    r = k;
+                }
+            }
+            if (r < 0) {
+                return LP_NUMERICAL;
+            }
+            replace(p, r, m);
+            p->x[n] = 0.0;
+            recompute(p);
+        } else if (status != PHASE_ONE_DONE) {
+            return status;
+        }
+    } else {
+        /* feasible from the start: the t row takes the place of t's pseudo row */
+        const int r = nv - 1;
+        for (int i = 0; i < nv; i++) {
+            p->Winv[(size_t)i * nv + r] = -p->Winv[(size_t)i * nv + r];
+        }
+        p->ws[r] = m;
+        p->pos[m] = r;
+        p->x[n] = 0.0;
+        p->slack[m] = 0.0;
+    }
+    memcpy(p->g, p->c, (size_t)n * sizeof(double));
+    p->g[n] = 0.0;
+    status = run_phase(p, 2, iterations, max_iterations);
+    if (status == LP_UNBOUNDED) {
+        double dn = 0.0;
+        for (int j = 0; j < n; j++) {
+            if (fabs(p->d[j]) > dn) {
+                dn = fabs(p->d[j]);
+            }
+        }
+        for (int j = 0; j < n; j++) {
+            x_out[j] = dn > 0.0 ? p->d[j] / dn : 0.0;
+        }
+        memset(y_out, 0, (size_t)m * sizeof(double));
+        return LP_UNBOUNDED;
+    }
+    if (status != LP_OPTIMAL) {
+        return status;
+    }
+    recompute(p);
+    if (violation(p) > p->ftol) {
+        /* the updated inverse drifted (an ill-conditioned working set): a fresh one */
+        if (refactor(p) < 0) {
+            return LP_NUMERICAL;
+        }
+        recompute(p);
+        if (violation(p) > p->ftol) {
+            return LP_NUMERICAL;
+        }
+    }
+    return LP_OPTIMAL;
 }
 
 int lp_solve_dense(const double *A, const double *b, const double *c, int m, int n, int me,
@@ -530,150 +713,21 @@ int lp_solve_dense(const double *A, const double *b, const double *c, int m, int
     p.htol = 1e-11 * (1.0 + bmax);
     p.dtol = 1e-9 * (1.0 + cmax);
 
-    /* the first working set: independent equality rows (complete pivoting), pseudo rows */
-    memcpy(E, A, (size_t)me * n * sizeof(double));
-    memset(used, 0, (size_t)n * sizeof(int));
-    memset(done, 0, (size_t)(me > 0 ? me : 1) * sizeof(int));
-    double emax = 0.0;
-    for (size_t k = 0; k < (size_t)me * n; k++) {
-        if (fabs(E[k]) > emax) {
-            emax = fabs(E[k]);
-        }
-    }
-    int nws = 0;
-    for (int step = 0; step < me; step++) {
-        int bi = -1, bj = -1;
-        double best = 0.0;
-        for (int i = 0; i < me; i++) {
-            if (done[i]) {
-                continue;
-            }
-            for (int j = 0; j < n; j++) {
-                const double a = fabs(E[(size_t)i * n + j]);
-                if (!used[j] && a > best) {
-                    best = a;
-                    bi = i;
-                    bj = j;
-                }
-            }
-        }
-        if (bi < 0 || !(best > 1e-10 * emax)) {
-            break;
-        }
-        done[bi] = 1;
-        used[bj] = 1;
-        p.ws[nws++] = bi;
-        const double *ei = E + (size_t)bi * n;
-        for (int i = 0; i < me; i++) {
-            if (done[i]) {
-                continue;
-            }
-            double *ek = E + (size_t)i * n;
-            const double f = ek[bj] / ei[bj];
-            if (f != 0.0) {
-                for (int j = 0; j < n; j++) {
-                    ek[j] -= f * ei[j];
-                }
-            }
-        }
-    }
-    for (int j = 0; j < n; j++) {
-        if (!used[j]) {
-            p.ws[nws++] = m + 1 + j;
-        }
-    }
-    p.ws[nws++] = m + 1 + n;
-    for (int q = 0; q <= m; q++) {
-        p.pos[q] = -1;
-    }
-    for (int k = 0; k < nv; k++) {
-        if (p.ws[k] <= m) {
-            p.pos[p.ws[k]] = k;
-        }
-    }
-    memset(p.x, 0, (size_t)nv * sizeof(double));
-    if (refactor(&p) < 0) {
-        return LP_NUMERICAL;
-    }
-    recompute(&p);
-    for (int i = 0; i < me; i++) {  /* dependent equality rows must hold */
-        if (!done[i] && fabs(row_dot(&p, i, p.x) - b[i]) > p.ftol) {
-            memset(y_out, 0, (size_t)m * sizeof(double));  /* no ray */
-            return LP_INFEASIBLE;
-        }
-    }
-    double worst = 0.0;
-    for (int q = me; q < m; q++) {
-        if (-p.slack[q] > worst) {
-            worst = -p.slack[q];
-        }
-    }
-    int status;
-    if (worst > p.ftol) {
-        p.x[n] = worst;  /* the pseudo row of t holds it there */
-        for (int q = me; q < m; q++) {
-            p.slack[q] += worst;
-        }
-        p.slack[m] = worst;
-        memset(p.g, 0, (size_t)nv * sizeof(double));
-        p.g[n] = 1.0;
-        status = run_phase(&p, 1, iterations, max_iterations);
-        if (status == LP_OPTIMAL) {
-            if (p.x[n] > p.ftol) {  /* t > 0 at its minimum: the multipliers are a ray */
-                multipliers(&p, 1);
-                write_multipliers(&p, y_out);
-                return LP_INFEASIBLE;
-            }
-            /* t = 0 without its row in W: swap the t row in for the row that carries it */
-            row_winv(&p, m, p.v);
-            int r = -1;
-            double best = 0.0;
-            for (int k = 0; k < nv; k++) {
-                if (p.ws[k] >= me && fabs(p.v[k]) > best) {
-                    best = fabs(p.v[k]);
-                    r = k;
-                }
-            }
-            if (r < 0) {
-                return LP_NUMERICAL;
-            }
-            replace(&p, r, m);
-            p.x[n] = 0.0;
-            recompute(&p);
-        } else if (status != PHASE_ONE_DONE) {
-            return status;
-        }
-    } else {
-        /* feasible from the start: the t row takes the place of t's pseudo row */
-        const int r = nv - 1;
-        for (int i = 0; i < nv; i++) {
-            p.Winv[(size_t)i * nv + r] = -p.Winv[(size_t)i * nv + r];
-        }
-        p.ws[r] = m;
-        p.pos[m] = r;
-        p.x[n] = 0.0;
-        p.slack[m] = 0.0;
-    }
-    memcpy(p.g, c, (size_t)n * sizeof(double));
-    p.g[n] = 0.0;
-    status = run_phase(&p, 2, iterations, max_iterations);
-    if (status == LP_UNBOUNDED) {
-        double dn = 0.0;
-        for (int j = 0; j < n; j++) {
-            if (fabs(p.d[j]) > dn) {
-                dn = fabs(p.d[j]);
-            }
-        }
-        for (int j = 0; j < n; j++) {
-            x_out[j] = dn > 0.0 ? p.d[j] / dn : 0.0;
-        }
-        memset(y_out, 0, (size_t)m * sizeof(double));
-        return LP_UNBOUNDED;
+    p.A = A;
+    p.E = E;
+    p.used = used;
+    p.done = done;
+    p.refactor_every = REFACTOR_EVERY;
+    int status = attempt(&p, 0, x_out, y_out, iterations, max_iterations);
+    if (status == LP_NUMERICAL) {
+        /* an ill-conditioned working set spoilt the updated inverse: once more from
+         * the point reached, refactorising eight times as often */
+        p.refactor_every = REFACTOR_EVERY / 8;
+        status = attempt(&p, 1, x_out, y_out, iterations, max_iterations);
     }
     if (status != LP_OPTIMAL) {
         return status;
     }
-    recompute(&p);
     multipliers(&p, 1);
     memcpy(x_out, p.x, (size_t)n * sizeof(double));
     write_multipliers(&p, y_out);

@@ -23,8 +23,11 @@ forces that exceed it by more than 1e-5 make the answer ``inaccurate``); an
 infeasible step sets the lower end.  The next bound is the secant root of s*(r)
 (it grows with r) between the last infeasible and feasible steps, with the
 Illinois correction, kept inside the middle 90 % of the bracket; about 11 solves
-close it to ``tol`` (default 1e-7, relative: hi - lo <= tol hi), where plain
-bisection would take 22.  The objective is the upper end: the largest ratio of
+close it to ``tol`` (default 1e-7, relative: hi - lo <= tol hi; an upper end below
+1e-6 is a zero ratio and stops the search), where plain bisection would take 22.  An
+unproved negative slack (its optimum is exactly 0 over a range of bounds when every
+best distribution unloads a contact) is judged by the step's forces.  The objective
+is the upper end: the largest ratio of
 the returned forces.
 
 The bracket is certified: its upper end by the returned forces themselves
@@ -67,8 +70,13 @@ CAP_TOL = 1e-5
 #: relative, or ``tol`` when wider: closer to the optimum the cone's slack (-1e-8) is
 #: not told from zero by the dual bound's error.
 CERTIFY_TOL = 1e-5
-#: A ratio this small is zero (no tangential force needed): the bracket stops there.
-ZERO_RATIO = 1e-12
+#: A ratio this small is zero (no tangential force needed): the search stops once its
+#: upper end is below it.  A ratio is not told more finely than this: the solvers'
+#: 1e-9 of the load on a contact carrying 1e-3 of it is 1e-6 on its ratio; and a
+#: bound r weighs the normal force by r in its rows (two opposite rows of one
+#: contact make a wedge as thin as r, and a working set with both is as
+#: ill-conditioned as 1/r).
+ZERO_RATIO = 1e-6
 #: Solves of one bracket at most (the secant closes a 1e-7 bracket in 10-16).
 MAX_SOLVES = 60
 
@@ -108,7 +116,7 @@ class MinFrictionAngle(ConvexFormulation):
     objective_unit = "1"
     single_solve = False
     options = {"tol": "relative width of the certified bracket on the ratio, "
-                      f"(hi - lo) <= tol hi (default {DEFAULT_TOL:g})",
+                      f"(hi - lo) <= tol hi; ratios below 1e-6 are zero (default {DEFAULT_TOL:g})",
                **PROFILE_OPTION}
 
     def resolve(self, friction: FrictionModel, options: dict[str, Any]) -> dict[str, Any]:
@@ -121,7 +129,10 @@ class MinFrictionAngle(ConvexFormulation):
 
     def declare(self, sp: StanceProblem, opts: dict[str, Any]) -> Built:
         slack = cp.Variable(name="slack")
-        cons = [sp.equilibrium, *sp.limits, slack <= 1]
+        # unilateral contacts stated outright: the ratio rows weigh the normal force by
+        # the bound r, so near r = 0 they alone let a solver's tolerance pull
+        normal = cp.hstack([sp.frames[3 * i + 2, :] @ sp.force(i) for i in range(sp.n)])
+        cons = [sp.equilibrium, *sp.limits, slack <= 1, normal >= 0]
         if sp.linear:
             k = sp.k
             ratio = cp.Parameter((k * sp.n, 3), name="P")
@@ -157,12 +168,22 @@ class MinFrictionAngle(ConvexFormulation):
         slack = run.objective
         if run.status != "optimal" or slack is None:
             return Step(r, run, None, None, None)
-        if slack < 0.0:
+        if slack < 0.0 and negative_slack(run):
             return Step(r, run, False, slack, None)
         forces = built.sp.forces_of(run, scale)
+        friction = built.sp.structure.friction
+        if slack < 0.0:
+            # a negative slack its dual bound cannot prove: the slack's optimum is 0 on
+            # a whole interval of bounds when every best distribution unloads a contact
+            # (its rows cap the uniform slack at 0), and a solver's vertex there has
+            # either sign.  The forces decide: within the bound and pulling nowhere,
+            # they are the upper end's certificate.
+            if forces is not None and self.within(stance, friction, forces, r):
+                return Step(r, run, True, slack, forces, self.evaluate(stance, friction,
+                                                                       forces))
+            return Step(r, run, False, slack, None)
         if forces is None:
             return Step(r, run, None, slack, None)
-        friction = built.sp.structure.friction
         value = self.evaluate(stance, friction, forces)
         if value > r * (1.0 + CAP_TOL) + ZERO_RATIO:
             # the route's forces break the very bound they were solved for: its
@@ -171,6 +192,16 @@ class MinFrictionAngle(ConvexFormulation):
                            f"{value:.9g}: not within {CAP_TOL:g} of the bound")
             return Step(r, run, None, slack, None)
         return Step(r, run, True, slack, forces, value)
+
+    def within(self, stance: Stance, friction: FrictionModel, forces: NDArray[np.float64],
+               r: float) -> bool:
+        """Whether ``forces`` pull nowhere (normal components above -1e-6 of the load)
+        and keep the largest ratio of the loaded contacts within the bound ``r`` (to
+        the tolerance a step's forces are allowed)."""
+        normal = np.einsum("ij,ij->i", stance.normals, forces)
+        if normal.min() < -LOADED_FRACTION * stance.load_scale:
+            return False
+        return self.evaluate(stance, friction, forces) <= r * (1.0 + CAP_TOL) + ZERO_RATIO
 
     def run(self, built: Built, stance: Stance, scale: Scaling, ask: Ask,
             problem_class: str, opts: dict[str, Any], settings: dict[str, Any]) -> Result:
@@ -223,7 +254,9 @@ class MinFrictionAngle(ConvexFormulation):
                 message = (f"the bracket [{lo:.9g}, {top:.9g}] did not close to {tol:g} "
                            f"(relative) in {MAX_SOLVES} solves")
                 break
-        certified = hi - proved <= max(tol, CERTIFY_TOL) * hi or hi <= ZERO_RATIO
+        # a search stopped at a zero ratio: its forces may exceed the bound they were
+        # solved for by ZERO_RATIO, so the objective is within twice that of zero
+        certified = hi - proved <= max(tol, CERTIFY_TOL) * hi or hi <= 2.0 * ZERO_RATIO
         if not certified and status == "optimal":
             # the last infeasible bounds were too close to the optimum for their dual
             # bounds to prove a negative slack: one proof a little further below

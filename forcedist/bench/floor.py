@@ -157,6 +157,18 @@ def _quadprog(items: Sequence[Instance]) -> Callable[[int], Any]:
     return lambda i: quadprog.solve_qp(*prepared[i])
 
 
+def _simplex(items: Sequence[Instance]) -> Callable[[int], Any]:
+    from forcedist import _kernel
+
+    prepared = []
+    for it in items:
+        m, n = it.A.shape
+        prepared.append((np.ascontiguousarray(it.dense), np.ascontiguousarray(it.b),
+                         np.ascontiguousarray(it.c), m, n, it.zero, np.zeros(n), np.zeros(m),
+                         np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), 0))
+    return lambda i: _kernel.lp_solve(*prepared[i])
+
+
 #: back-end -> (classes it takes, builder of its direct call)
 DIRECT: dict[str, tuple[frozenset[str], Callable[[Sequence[Instance]], Callable[[int], Any]]]] = {
     "daqp": (frozenset({"LP", "QP"}), _daqp),
@@ -164,6 +176,7 @@ DIRECT: dict[str, tuple[frozenset[str], Callable[[Sequence[Instance]], Callable[
     "clarabel": (frozenset({"LP", "QP", "SOCP"}), _clarabel),
     "piqp": (frozenset({"LP", "QP"}), _piqp),
     "quadprog": (frozenset({"QP"}), _quadprog),
+    "simplex": (frozenset({"LP"}), _simplex),  # forcedist's own (forcedist/_lp.c)
 }
 
 
@@ -174,7 +187,7 @@ def direct_calls(items: Sequence[Instance], problem_class: str
 
     out = {}
     for name, (classes, build) in DIRECT.items():
-        module = "highspy" if name == "highs" else name
+        module = {"highs": "highspy", "simplex": "forcedist._kernel"}.get(name, name)
         if problem_class in classes and importlib.util.find_spec(module) is not None:
             out[name] = build(items)
     return out

@@ -77,6 +77,10 @@ CERTIFY_TOL = 1e-5
 #: contact make a wedge as thin as r, and a working set with both is as
 #: ill-conditioned as 1/r).
 ZERO_RATIO = 1e-6
+#: How far (relative) the forces of a step with an unproved negative slack may exceed
+#: its bound and still prove it feasible: rounding only (a vertex's ratio is exact to
+#: about 1e-15; an interior point's forces just below the optimum exceed it by 1e-8).
+ROUNDING = 1e-9
 #: Solves of one bracket at most (the secant closes a 1e-7 bracket in 10-16).
 MAX_SOLVES = 60
 
@@ -196,12 +200,12 @@ class MinFrictionAngle(ConvexFormulation):
     def within(self, stance: Stance, friction: FrictionModel, forces: NDArray[np.float64],
                r: float) -> bool:
         """Whether ``forces`` pull nowhere (normal components above -1e-6 of the load)
-        and keep the largest ratio of the loaded contacts within the bound ``r`` (to
-        the tolerance a step's forces are allowed)."""
+        and keep the largest ratio of the loaded contacts within the bound ``r`` up to
+        rounding (:data:`ROUNDING`): a certificate that ``r`` is feasible."""
         normal = np.einsum("ij,ij->i", stance.normals, forces)
         if normal.min() < -LOADED_FRACTION * stance.load_scale:
             return False
-        return self.evaluate(stance, friction, forces) <= r * (1.0 + CAP_TOL) + ZERO_RATIO
+        return self.evaluate(stance, friction, forces) <= r * (1.0 + ROUNDING)
 
     def run(self, built: Built, stance: Stance, scale: Scaling, ask: Ask,
             problem_class: str, opts: dict[str, Any], settings: dict[str, Any]) -> Result:

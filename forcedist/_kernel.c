@@ -898,19 +898,25 @@ done:
 }
 
 PyDoc_STRVAR(lp_solve_doc,
-"lp_solve(A, b, c, m, n, zero, x, y, status, iterations, max_iterations) -> None\n\n"
+"lp_solve(A, b, c, m, n, zero, x, y, status, iterations, max_iterations, basis=None)\n\n"
 "forcedist's own LP solver (_lp.c) on N instances of min c'x s.t. A[:zero] x = b[:zero],\n"
 "A[zero:] x <= b[zero:]: A (N, m, n) dense, b (N, m), c (N, n); writes x (N, n), y (N, m)\n"
 "and the int64 status (N,) (0 optimal, 1 infeasible with y a Farkas ray, 2 unbounded with\n"
 "x a ray, 3 iteration limit, 4 numerical trouble) and iterations (N,).  max_iterations 0:\n"
-"20 (m + n + 1) + 100.  The GIL is released while it solves.");
+"20 (m + n + 1) + 100.  basis: None, or an int64 (n + 2,) state kept between calls: [:n+1]\n"
+"a working set, [n+1] the count of warm starts missed in a row.  On entry, when\n"
+"basis[0] >= 0, the first instance starts from that working set (an earlier optimum's,\n"
+"taken when regular and feasible), and each instance from the one before it; after two\n"
+"misses in a row only every 16th instance tries (a failed try costs a factorisation).\n"
+"On exit the last optimum's working set (basis[0] = -1 when the last instance was not\n"
+"optimal).  The GIL is released while it solves.");
 
 static PyObject *lp_solve(PyObject *self, PyObject *args) {
-    PyObject *oA, *ob, *oc, *ox, *oy, *ostatus, *oiter;
+    PyObject *oA, *ob, *oc, *ox, *oy, *ostatus, *oiter, *obasis = Py_None;
     Py_ssize_t m, n, zero;
     int max_iterations;
-    if (!PyArg_ParseTuple(args, "OOOnnnOOOOi", &oA, &ob, &oc, &m, &n, &zero, &ox, &oy,
-                          &ostatus, &oiter, &max_iterations)) {
+    if (!PyArg_ParseTuple(args, "OOOnnnOOOOi|O", &oA, &ob, &oc, &m, &n, &zero, &ox, &oy,
+                          &ostatus, &oiter, &max_iterations, &obasis)) {
         return NULL;
     }
     if (m < 0 || n < 0 || zero < 0 || zero > m || m > (1 << 20) || n > (1 << 20)) {
@@ -918,8 +924,9 @@ static PyObject *lp_solve(PyObject *self, PyObject *args) {
         return NULL;
     }
     Buf A = {0}, b = {0}, c = {0};
-    Py_buffer x, y, status, iters;
-    int hx = 0, hy = 0, hs = 0, hi = 0;
+    Py_buffer x, y, status, iters, basis;
+    int hx = 0, hy = 0, hs = 0, hi = 0, hb = 0;
+    int *ibasis = NULL;
     PyObject *result = NULL;
     double *work = NULL;
     int *iwork = NULL;
@@ -956,6 +963,29 @@ static PyObject *lp_solve(PyObject *self, PyObject *args) {
         PyErr_SetString(PyExc_TypeError, "status and iterations must be int64 (N,)");
         goto done;
     }
+    if (obasis != Py_None) {
+        if (PyObject_GetBuffer(obasis, &basis, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
+                               PyBUF_WRITABLE) < 0) {
+            goto done;
+        }
+        hb = 1;
+        if (!is_int64(&basis) || basis.len != (n + 2) * 8) {
+            PyErr_SetString(PyExc_TypeError, "basis must be int64 (n + 2,)");
+            goto done;
+        }
+        ibasis = PyMem_RawMalloc((size_t)(n + 1) * sizeof(int));
+        if (ibasis == NULL) {
+            PyErr_NoMemory();
+            goto done;
+        }
+        const long long *pb0 = basis.buf;
+        for (Py_ssize_t k = 0; k <= n; k++) {  /* out of range: no start */
+            ibasis[k] = (pb0[k] >= 0 && pb0[k] <= m) ? (int)pb0[k] : -1;
+        }
+        if (pb0[0] < 0) {
+            ibasis[0] = -1;
+        }
+    }
     size_t nd, ni;
     lp_workspace((int)m, (int)n, &nd, &ni);
     work = PyMem_RawMalloc(nd * sizeof(double) + 8);
@@ -968,15 +998,37 @@ static PyObject *lp_solve(PyObject *self, PyObject *args) {
         const double *pA = DATA(A), *pb = DATA(b), *pc = DATA(c);
         double *px = x.buf, *py = y.buf;
         long long *ps = status.buf, *pi = iters.buf;
+        long long misses = ibasis != NULL ? ((long long *)basis.buf)[n + 1] : 0;
+        if (misses < 0) {
+            misses = 0;
+        }
         Py_BEGIN_ALLOW_THREADS
         for (Py_ssize_t k = 0; k < N; k++) {
-            int it = 0;
+            int it = 0, warmed = 0;
+            int *start = NULL;
+            if (ibasis != NULL) {
+                start = ibasis;
+                if (ibasis[0] >= 0 && misses >= 2 && misses % 16 != 0) {
+                    ibasis[0] = -1;  /* skip this try: the working set is rewritten below */
+                }
+            }
+            const int had = start != NULL && start[0] >= 0;
             ps[k] = lp_solve_dense(pA + k * m * n, pb + k * m, pc + k * n, (int)m, (int)n,
                                    (int)zero, px + k * n, py + k * m, max_iterations, &it,
-                                   work, iwork);
+                                   work, iwork, start, &warmed);
             pi[k] = it;
+            if (ibasis != NULL) {
+                misses = warmed ? 0 : misses + (had || misses > 0);
+            }
         }
         Py_END_ALLOW_THREADS
+        if (ibasis != NULL) {
+            long long *pb0 = basis.buf;
+            for (Py_ssize_t k = 0; k <= n; k++) {
+                pb0[k] = ibasis[0] < 0 ? -1 : ibasis[k];
+            }
+            pb0[n + 1] = misses;
+        }
     }
     Py_INCREF(Py_None);
     result = Py_None;
@@ -984,6 +1036,10 @@ static PyObject *lp_solve(PyObject *self, PyObject *args) {
 done:
     PyMem_RawFree(work);
     PyMem_RawFree(iwork);
+    PyMem_RawFree(ibasis);
+    if (hb) {
+        PyBuffer_Release(&basis);
+    }
     if (hi) {
         PyBuffer_Release(&iters);
     }

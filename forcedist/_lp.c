@@ -465,6 +465,41 @@ static void write_multipliers(const lp_t *p, double *y) {
     }
 }
 
+static int finish(lp_t *p, double *x_out, double *y_out, int *iterations,
+                  int max_iterations);
+
+/* A working set kept from an earlier optimum (`basis`, n + 1 row codes) as the start:
+ * 1 when it is regular, holds every equality row and leaves no inequality row violated
+ * (phase II can start from it), else 0. */
+static int warm(lp_t *p, const int *basis) {
+    const int nv = p->nv, m = p->m, me = p->me;
+    for (int q = 0; q <= m; q++) {
+        p->pos[q] = -1;
+    }
+    for (int k = 0; k < nv; k++) {
+        const int q = basis[k];
+        if (q < 0 || q > m || p->pos[q] >= 0) {  /* pseudo rows are not kept */
+            return 0;
+        }
+        p->ws[k] = q;
+        p->pos[q] = k;
+    }
+    if (p->pos[m] < 0) {
+        return 0;
+    }
+    memset(p->x, 0, (size_t)nv * sizeof(double));
+    if (refactor(p) < 0) {
+        return 0;
+    }
+    recompute(p);
+    for (int i = 0; i < me; i++) {
+        if (fabs(row_dot(p, i, p->x) - p->b[i]) > p->ftol) {
+            return 0;
+        }
+    }
+    return violation(p) <= p->ftol;
+}
+
 /* One attempt from a first working set (equality rows and pseudo rows holding x at
  * 0, or at its current value when `keep_x`): phase I when needed, then phase II.  On
  * LP_OPTIMAL p->x and p->lam hold the vertex and its multipliers. */
@@ -597,9 +632,17 @@ static int attempt(lp_t *p, int keep_x, double *x_out, double *y_out, int *itera
         p->x[n] = 0.0;
         p->slack[m] = 0.0;
     }
+    return finish(p, x_out, y_out, iterations, max_iterations);
+}
+
+/* Phase II from a feasible working set (the t row in it, t = 0), and the check of its
+ * optimum on fresh slacks. */
+static int finish(lp_t *p, double *x_out, double *y_out, int *iterations,
+                  int max_iterations) {
+    const int n = p->n, m = p->m;
     memcpy(p->g, p->c, (size_t)n * sizeof(double));
     p->g[n] = 0.0;
-    status = run_phase(p, 2, iterations, max_iterations);
+    const int status = run_phase(p, 2, iterations, max_iterations);
     if (status == LP_UNBOUNDED) {
         double dn = 0.0;
         for (int j = 0; j < n; j++) {
@@ -632,7 +675,7 @@ static int attempt(lp_t *p, int keep_x, double *x_out, double *y_out, int *itera
 
 int lp_solve_dense(const double *A, const double *b, const double *c, int m, int n, int me,
                    double *x_out, double *y_out, int max_iterations, int *iterations,
-                   double *work, int *iwork) {
+                   double *work, int *iwork, int *basis, int *warmed) {
     lp_t p;
     const int nv = n + 1;
     const size_t vv = (size_t)nv * nv;
@@ -718,7 +761,16 @@ int lp_solve_dense(const double *A, const double *b, const double *c, int m, int
     p.used = used;
     p.done = done;
     p.refactor_every = REFACTOR_EVERY;
-    int status = attempt(&p, 0, x_out, y_out, iterations, max_iterations);
+    int status = LP_NUMERICAL;
+    const int from_basis = basis != NULL && basis[0] >= 0 && warm(&p, basis);
+    if (warmed != NULL) {
+        *warmed = from_basis;
+    }
+    if (from_basis) {
+        status = finish(&p, x_out, y_out, iterations, max_iterations);
+    } else {
+        status = attempt(&p, 0, x_out, y_out, iterations, max_iterations);
+    }
     if (status == LP_NUMERICAL) {
         /* an ill-conditioned working set spoilt the updated inverse: once more from
          * the point reached, refactorising eight times as often */
@@ -726,10 +778,16 @@ int lp_solve_dense(const double *A, const double *b, const double *c, int m, int
         status = attempt(&p, 1, x_out, y_out, iterations, max_iterations);
     }
     if (status != LP_OPTIMAL) {
+        if (basis != NULL) {
+            basis[0] = -1;
+        }
         return status;
     }
     multipliers(&p, 1);
     memcpy(x_out, p.x, (size_t)n * sizeof(double));
     write_multipliers(&p, y_out);
+    if (basis != NULL) {
+        memcpy(basis, p.ws, (size_t)nv * sizeof(int));
+    }
     return LP_OPTIMAL;
 }

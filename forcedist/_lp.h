@@ -20,9 +20,13 @@ void lp_workspace(int m, int n, size_t *doubles, size_t *ints);
  * inequality rows); on LP_INFEASIBLE y is a Farkas ray (A'y = 0, y >= 0 on the inequality
  * rows, b'y < 0); on LP_UNBOUNDED x is a ray (A[:me] x = 0, A[me:] x <= 0, c'x < 0).
  * `work` and `iwork` hold at least lp_workspace's counts.  Returns the status; *iterations
- * gets the pivots made. */
+ * gets the pivots made.  `basis` (n + 1 ints, or NULL): on entry, when basis[0] >= 0, the
+ * working set of an earlier optimum of the same structure to start from (used when it
+ * is regular and feasible here, else the cold start); on exit the optimum's working set,
+ * or basis[0] = -1 when the status is not LP_OPTIMAL.  *warmed (when not NULL) says
+ * whether the solve started from `basis`. */
 int lp_solve_dense(const double *A, const double *b, const double *c, int m, int n, int me,
                    double *x, double *y, int max_iterations, int *iterations, double *work,
-                   int *iwork);
+                   int *iwork, int *basis, int *warmed);
 
 #endif

@@ -532,12 +532,12 @@ def _run_bench(args: argparse.Namespace) -> int:
         _out("growth, LP (c), us per solve (d: the back-end called directly):")
         for line in growth.format_rows(grown):
             _out("  " + line)
-        cross = growth.crossover(grown)
-        _out(f"native:daqp is the fastest native route up to {cross} contacts, "
-             f"{growth.fastest_beyond(grown)} at {max(r.contacts for r in grown)} "
-             "(the LP default switches between: forcedist.solvers.routes.DEFAULTS)")
+        fastest = growth.fastest_by_size(grown)
+        _out("fastest native route by contacts: "
+             + ", ".join(f"{n} {route}" for n, route in fastest.items())
+             + " (the LP default follows it: forcedist.solvers.routes.DEFAULTS)")
         extra["growth"] = [vars(g) for g in grown]
-        extra["crossover"] = cross
+        extra["fastest"] = fastest
     results = bsolve.targets(rows, certificate, closed)
     if "growth" in extra:
         results += growth.targets(grown)

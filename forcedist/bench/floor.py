@@ -158,7 +158,7 @@ def _quadprog(items: Sequence[Instance]) -> Callable[[int], Any]:
 
 
 def _simplex(items: Sequence[Instance]) -> Callable[[int], Any]:
-    from forcedist import _kernel
+    import forcedist._kernel as _kernel
 
     prepared = []
     for it in items:

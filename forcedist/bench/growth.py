@@ -1,11 +1,10 @@
-"""Growth with the contact count, and the crossover of the default LP route.
+"""Growth with the contact count, and the crossovers of the default LP route.
 
 LP (c) (``min-max-force``, pyramid, norm inf, no tie-break) on ring stances of
 4, 8, 16, 32 and 64 contacts: :func:`forcedist.solve` on the default route and
-on each native route, beside each back-end called directly.  The LP default
-switches from DAQP (an active-set method, fastest on small problems) to the
-fastest native route beyond (:data:`forcedist.solvers.routes.DEFAULTS` records
-the measured crossover).
+on each native route, beside each back-end called directly.  The fastest native
+route at each size is what the LP default follows
+(:data:`forcedist.solvers.routes.DEFAULTS` records the measured crossovers).
 
 The native route that is the default at a size is not timed a second time: the
 routes share their kept sessions, and HiGHS's keeps its basis, so a second solve
@@ -26,7 +25,7 @@ from forcedist.bench.stances import perturbed, ring
 from forcedist.bench.timing import interleave
 
 SIZES = (4, 8, 16, 32, 64)
-NATIVE = ("native:daqp", "native:highs", "native:clarabel")
+NATIVE = ("native:simplex", "native:daqp", "native:highs", "native:clarabel")
 
 
 @dataclass
@@ -72,19 +71,9 @@ def _route(route: str | None, opts: dict[str, Any]) -> Callable[[Any], Any]:
     return lambda s: forcedist.solve(s, "min-max-force", solver=route, **opts)
 
 
-def crossover(rows: Sequence[GrowthRow]) -> int | None:
-    """The largest size at which native:daqp is still the fastest native route."""
-    faster = [r.contacts for r in rows
-              if r.native_us["native:daqp"] <= min(r.native_us.values())]
-    return max(faster) if faster else None
-
-
-def fastest_beyond(rows: Sequence[GrowthRow]) -> str | None:
-    """The fastest native route at the largest size measured."""
-    if not rows:
-        return None
-    last = max(rows, key=lambda r: r.contacts)
-    return min(last.native_us, key=last.native_us.__getitem__)
+def fastest_by_size(rows: Sequence[GrowthRow]) -> dict[int, str]:
+    """The fastest native route (forcedist.solve) at each size measured."""
+    return {r.contacts: min(r.native_us, key=r.native_us.__getitem__) for r in rows}
 
 
 def format_rows(rows: Sequence[GrowthRow]) -> list[str]:

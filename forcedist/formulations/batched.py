@@ -5,7 +5,8 @@ The engine is :mod:`forcedist.solvers.native.batch`.
 :func:`solve_program_batch` solves one program (a formulation's main problem,
 or its tie-break) for every stance of a batch: the stances' parameter vectors
 at once, then each stance's data from its vector and the default route's kept
-session on it, one stance after another, and forcedist's certificate over the
+session on it, one stance after another (a back-end with a batch call, forcedist's
+own simplex, takes the whole dense batch in one call), and forcedist's certificate over the
 whole batch at once (:func:`forcedist.solvers.native.batch.certify_batch`).
 An answer that fails the certificate is certified another way where it can be,
 as it would be alone (:func:`forcedist.solvers.native.rescue`: the polished dual,
@@ -105,10 +106,17 @@ def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]]
     claimed = np.zeros(count, dtype=bool)
     try:
         session = entry.session(key, native.data(vectors[0]), options)
-        for i in range(count):
-            answer = session.solve(native.data(vectors[i]))
-            if answer.status == "optimal" and answer.x is not None and answer.y is not None:
-                x[i], y[i], claimed[i] = answer.x, answer.y, True
+        whole = (session.solve_batch(data.A, data.b, data.c) if data.P is None
+                 and data.dims.linear else None)
+        if whole is not None:  # the back-end's own batch call (forcedist's simplex)
+            claimed, x, y = whole
+            x = np.where(claimed[:, None], x, np.nan)
+        else:
+            for i in range(count):
+                answer = session.solve(native.data(vectors[i]))
+                if (answer.status == "optimal" and answer.x is not None
+                        and answer.y is not None):
+                    x[i], y[i], claimed[i] = answer.x, answer.y, True
     except Exception:  # a back-end's own error: the one-by-one path reports it
         claimed[:] = False
     with np.errstate(all="ignore"):

@@ -37,7 +37,7 @@ negative optimum.  Close to the optimum that slack is too small to prove
 (about 1e-8 under the cone), so the certified bracket ``extras["bracket"]``
 may be wider than the search's: it must be within 1e-5 (relative) of the
 objective, else one more solve on the reliable native route at
-r = hi (1 - 1e-5) must prove it.  ``extras["bracket_certified"]`` says so;
+r = hi (1 - 1e-5), at its high-accuracy profile, must prove it.  ``extras["bracket_certified"]`` says so;
 an uncertified bracket makes the answer ``inaccurate``.
 """
 
@@ -266,8 +266,10 @@ class MinFrictionAngle(ConvexFormulation):
             # bounds to prove a negative slack: one proof a little further below
             r = hi * (1.0 - CERTIFY_TOL)
             self.set_ratio(built, stance, r)
+            # at the reliable route's tightest profile: its dual residual decides whether
+            # a slack of -1e-8 is told from zero
             check = built.program().solve(reliable_solver(problem_class), problem_class,
-                                          opts.get("profile", "default"), settings)
+                                          "high_accuracy", settings)
             total += check.solve_time_s
             solves += 1
             certified = check.status == "optimal" and negative_slack(check)

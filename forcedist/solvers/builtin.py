@@ -103,7 +103,8 @@ BUILTIN_ROUTES: tuple[Route, ...] = (
     # forcedist's own LP solver (forcedist/_lp.c), in the compiled kernel.
     Route("native:simplex", LP_ONLY, native_backend("simplex"), "native:simplex",
           modules=("forcedist._kernel",), package="forcedist",
-          install="reinstall forcedist where a C compiler is found (make install)",
+          install="pip install --force-reinstall forcedist (where a C compiler is found: "
+                  "it builds forcedist._kernel)",
           refuses=(_QP_NO, ("SOCP", "an LP solver: no cones")), native=True),
 )
 

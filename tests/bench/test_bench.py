@@ -65,7 +65,9 @@ def test_growth_rows() -> None:
     rows = growth.run(sizes=(4, 8), count=3, rounds=1)
     assert [r.contacts for r in rows] == [4, 8]
     assert set(rows[0].native_us) == set(growth.NATIVE)
-    assert growth.crossover(rows) in (None, 4, 8)
+    fastest = growth.fastest_by_size(rows)
+    assert list(fastest) == [4, 8]
+    assert all(fastest[r.contacts] == min(r.native_us, key=r.native_us.get) for r in rows)
     assert len(growth.format_rows(rows)) == 3
 
 

@@ -26,7 +26,9 @@ TOL_OPTION = "certificate_tol"
 #: The cvxpy route of the same back-end, for a problem that has no native form (a
 #: variable with bounds, which cvxpy's inversion clips, or a non-DPP problem).
 EQUIVALENT = {"clarabel": "clarabel", "daqp": "daqp", "highs": "highs", "osqp": "osqp",
-              "piqp": "piqp", "proxqp": "proxqp", "quadprog": "qpsolvers:quadprog"}
+              "piqp": "piqp", "proxqp": "proxqp", "quadprog": "qpsolvers:quadprog",
+              # forcedist's own simplex has no cvxpy interface: the reliable LP route's
+              "simplex": "highs"}
 
 _CVXPY_STATUS = {"optimal": cps.OPTIMAL, "inaccurate": cps.OPTIMAL_INACCURATE,
                  "infeasible": cps.INFEASIBLE, "unbounded": cps.UNBOUNDED,

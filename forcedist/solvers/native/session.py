@@ -90,6 +90,19 @@ class Session(ABC):
     def solve(self, data: ConicData) -> Answer:
         """Solve one instance (written into the back-end's kept data)."""
 
+    def solve_batch(self, A: NDArray[np.float64], b: NDArray[np.float64],
+                    c: NDArray[np.float64]
+                    ) -> tuple[NDArray[np.bool_], NDArray[np.float64],
+                               NDArray[np.float64]] | None:
+        """Solve N dense instances of the structure in one call, where the back-end can.
+
+        ``A`` (N, m, n), ``b`` (N, m), ``c`` (N, n), C-ordered, linear objective.
+        Returns which the back-end calls optimal and their x (N, n) and y (N, m) (the
+        conic convention), or ``None``: the back-end has no batch call (the caller
+        solves one instance after another).
+        """
+        return None
+
     @staticmethod
     def timed() -> float:
         return time.perf_counter()

@@ -15,6 +15,13 @@ The route needs the compiled kernel (``forcedist._kernel``, built when
 forcedist is installed with a C compiler); without it the route is not
 installed and the defaults fall back to the third-party back-ends.
 
+Each solve starts from the working set of the session's last optimum when that
+set is regular and feasible for the new data (then phase II alone, often no pivot):
+consecutive instants of a walk sampled every 2 ms took 19-24 us a stance warm
+against 90-102 cold (5 feet, measured 2026-12-22); independent stances rarely
+share one, and after two misses in a row only every 16th solve tries (a failed
+try costs one factorisation).
+
 Option: ``max_iterations`` (pivots; 0 or absent: 20 (m + n + 1) + 100).
 """
 
@@ -23,6 +30,7 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from forcedist.solvers.native.compiler import ConicData
 from forcedist.solvers.native.session import Answer, LinearForm, Session
@@ -40,7 +48,7 @@ class SimplexSession(Session):
     module = "forcedist._kernel"
 
     def __init__(self, data: ConicData, options: dict[str, Any]) -> None:
-        from forcedist import _kernel
+        import forcedist._kernel as _kernel
 
         super().__init__(data, options)
         if data.P is not None:
@@ -53,6 +61,10 @@ class SimplexSession(Session):
         self.y = np.zeros(self.m)
         self.status = np.zeros(1, dtype=np.int64)
         self.iterations = np.zeros(1, dtype=np.int64)
+        #: The last optimum's working set and the warm starts missed in a row (the
+        #: kernel's ``basis``): each solve starts from the one before.
+        self.basis = np.full(self.n + 2, -1, dtype=np.int64)
+        self.basis[-1] = 0
         self.configure(options)
 
     def configure(self, options: dict[str, Any]) -> None:
@@ -63,6 +75,18 @@ class SimplexSession(Session):
                              f"{', '.join(sorted(unknown))}")
         self.max_iterations = int(options.get("max_iterations", 0))
 
+    def solve_batch(self, A: NDArray[np.float64], b: NDArray[np.float64],
+                    c: NDArray[np.float64]
+                    ) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
+        """Every instance in one kernel call (the GIL released for all of them)."""
+        count = A.shape[0]
+        x, y = np.zeros((count, self.n)), np.zeros((count, self.m))
+        status = np.zeros(count, dtype=np.int64)
+        iterations = np.zeros(count, dtype=np.int64)
+        self.lp_solve(A, b, c, self.m, self.n, self.form.zero, x, y, status, iterations,
+                      self.max_iterations, self.basis)
+        return status == 0, x, y
+
     def solve(self, data: ConicData) -> Answer:
         form = self.form
         A = data.dense if data.dense is not None else self.A
@@ -70,7 +94,7 @@ class SimplexSession(Session):
             A.ravel()[form.c_index] = data.A.data
         start = self.timed()
         self.lp_solve(A, data.b, data.c, self.m, self.n, form.zero, self.x, self.y,
-                      self.status, self.iterations, self.max_iterations)
+                      self.status, self.iterations, self.max_iterations, self.basis)
         elapsed = self.timed() - start
         code = int(self.status[0])
         status, raw = STATUS.get(code, ("error", f"status {code}"))

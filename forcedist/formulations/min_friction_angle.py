@@ -37,8 +37,9 @@ negative optimum.  Close to the optimum that slack is too small to prove
 (about 1e-8 under the cone), so the certified bracket ``extras["bracket"]``
 may be wider than the search's: it must be within 1e-5 (relative) of the
 objective, else one more solve on the reliable native route at
-r = hi (1 - 1e-5), at its high-accuracy profile, must prove it.  ``extras["bracket_certified"]`` says so;
-an uncertified bracket makes the answer ``inaccurate``.
+r = hi (1 - 1e-5), at its high-accuracy profile, must prove it.
+``extras["bracket_certified"]`` says so; an uncertified bracket makes the answer
+``inaccurate``.
 """
 
 from __future__ import annotations

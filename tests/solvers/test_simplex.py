@@ -194,7 +194,7 @@ def test_warm_start_from_the_last_working_set() -> None:
     basis[-1] = 0
     status, x0, _, cold = solve(A, b, c, me, basis)
     assert status == OPTIMAL and cold > 0 and basis[0] >= 0
-    status, x1, y1, again = solve(A, b, c, me, basis)
+    status, x1, _, again = solve(A, b, c, me, basis)
     assert status == OPTIMAL and again == 0
     np.testing.assert_allclose(x1, x0, atol=1e-12)
     rng = np.random.default_rng(0)
@@ -203,7 +203,7 @@ def test_warm_start_from_the_last_working_set() -> None:
     ref = reference(A, b2, c, me)
     assert status == OPTIMAL and c @ x2 == pytest.approx(ref.fun, abs=1e-9)
     assert_optimal(A, b2, c, me, x2, y2)
-    assert basis[-1] == 0  # that start was taken
+    assert basis[-1] == 0 and warm < cold  # that start was taken (b2 only widens the rows)
 
 
 def test_a_basis_that_does_not_fit_falls_back_to_a_cold_start() -> None:
@@ -211,7 +211,7 @@ def test_a_basis_that_does_not_fit_falls_back_to_a_cold_start() -> None:
     n = A.shape[1]
     for junk in ([0] * (n + 1), list(range(n + 1)), [10**6] * (n + 1)):
         basis = np.array([*junk, 0], dtype=np.int64)
-        status, x, y, _ = solve(A, b, c, me, basis)
+        status, x, _, _ = solve(A, b, c, me, basis)
         assert status == OPTIMAL
         assert c @ x == pytest.approx(reference(A, b, c, me).fun, abs=1e-9)
 

@@ -53,14 +53,14 @@ typedef struct {
     double ftol, dtol, htol;
     const double *A;  /* dense (m, n), for the equality rows of a first working set */
     double *E;
-    int *used, *done;
+    int *used, *done, *bcol;
     int refactor_every;
 } lp_t;
 
 void lp_workspace(int m, int n, size_t *doubles, size_t *ints) {
     const size_t nv = (size_t)n + 1, mm = (size_t)m, nn = (size_t)n;
     *doubles = 2 * nv * nv + 8 * nv + 3 * (mm + 1) + mm * nn + mm * nn;
-    *ints = nv + 2 * (mm + 1) + mm * nn + nn + mm + 1;
+    *ints = nv + 2 * (mm + 1) + mm * nn + nn + mm + 1 + nn;
 }
 
 /* Codes of W's rows: q < m a row of A, q == m the t row, q > m the pseudo row of
@@ -139,13 +139,9 @@ static double rhs_of(const lp_t *p, int q) {
     return p->x[q - p->m - 1];
 }
 
-/* Winv = W^-1 by Gauss-Jordan with partial pivoting; -1 when W is singular. */
-static int refactor(lp_t *p) {
-    const int nv = p->nv;
-    double *M = p->M, *W = p->Winv;
-    for (int r = 0; r < nv; r++) {
-        fill_row(p, p->ws[r], M + (size_t)r * nv);
-    }
+/* W = M^-1 ((nv, nv), row-major; M is overwritten) by Gauss-Jordan with partial
+ * pivoting; -1 when M is singular. */
+static int gj_invert(double *M, double *W, int nv) {
     memset(W, 0, (size_t)nv * nv * sizeof(double));
     for (int r = 0; r < nv; r++) {
         W[(size_t)r * nv + r] = 1.0;
@@ -202,6 +198,55 @@ static int refactor(lp_t *p) {
             for (int k = 0; k < nv; k++) {
                 wi[k] -= f * wj[k];
             }
+        }
+    }
+    return 0;
+}
+
+/* Winv = W^-1 of the working set; -1 when W is singular. */
+static int refactor(lp_t *p) {
+    const int nv = p->nv;
+    for (int r = 0; r < nv; r++) {
+        fill_row(p, p->ws[r], p->M + (size_t)r * nv);
+    }
+    return gj_invert(p->M, p->Winv, nv);
+}
+
+/* Winv of a first working set: its first nb rows equality rows, the pivot column of the
+ * r-th in bcol[r], the others pseudo rows (x_j held, t's last).  With B the pivot
+ * columns, W^-1 is E_B^-1 on the equality rows' columns, -E_B^-1 E_j on pseudo row j's,
+ * and the unit on the pseudo rows' own coordinates: one (nb, nb) inverse instead of
+ * the (n + 1, n + 1) one.  -1 when E_B is singular. */
+static int initial_inverse(lp_t *p, int nb, const int *bcol) {
+    const int nv = p->nv, n = p->n;
+    double *EB = p->M, *EBinv = p->E, *W = p->Winv;
+    for (int r = 0; r < nb; r++) {
+        const double *row = p->A + (size_t)p->ws[r] * n;
+        for (int c = 0; c < nb; c++) {
+            EB[(size_t)r * nb + c] = row[bcol[c]];
+        }
+    }
+    if (gj_invert(EB, EBinv, nb) < 0) {
+        return -1;
+    }
+    memset(W, 0, (size_t)nv * nv * sizeof(double));
+    for (int k = nb; k < nv; k++) {
+        const int j = p->ws[k] - p->m - 1;  /* pseudo row of coordinate j (n: t) */
+        W[(size_t)j * nv + k] = 1.0;
+        if (j == n) {
+            continue;  /* t is in no equality row */
+        }
+        for (int i = 0; i < nb; i++) {
+            double s = 0.0;
+            for (int r = 0; r < nb; r++) {
+                s += EBinv[(size_t)i * nb + r] * p->A[(size_t)p->ws[r] * n + j];
+            }
+            W[(size_t)bcol[i] * nv + k] = -s;
+        }
+    }
+    for (int i = 0; i < nb; i++) {
+        for (int r = 0; r < nb; r++) {
+            W[(size_t)bcol[i] * nv + r] = EBinv[(size_t)i * nb + r];
         }
     }
     return 0;
@@ -538,6 +583,7 @@ static int attempt(lp_t *p, int keep_x, double *x_out, double *y_out, int *itera
         }
         p->done[bi] = 1;
         p->used[bj] = 1;
+        p->bcol[nws] = bj;
         p->ws[nws++] = bi;
         const double *ei = p->E + (size_t)bi * n;
         for (int i = 0; i < me; i++) {
@@ -553,6 +599,7 @@ static int attempt(lp_t *p, int keep_x, double *x_out, double *y_out, int *itera
             }
         }
     }
+    const int nb = nws;
     for (int j = 0; j < n; j++) {
         if (!p->used[j]) {
             p->ws[nws++] = m + 1 + j;
@@ -570,7 +617,7 @@ static int attempt(lp_t *p, int keep_x, double *x_out, double *y_out, int *itera
     if (!keep_x) {
         memset(p->x, 0, (size_t)nv * sizeof(double));
     }
-    if (refactor(p) < 0) {
+    if (initial_inverse(p, nb, p->bcol) < 0 && refactor(p) < 0) {
         return LP_NUMERICAL;
     }
     recompute(p);
@@ -707,6 +754,7 @@ int lp_solve_dense(const double *A, const double *b, const double *c, int m, int
     int *col = rowptr + m + 1;
     int *used = col + (size_t)m * n;
     int *done = used + n;
+    int *bcol = done + m + 1;
     *iterations = 0;
     if (max_iterations <= 0) {
         max_iterations = 20 * (m + nv) + 100;
@@ -760,6 +808,7 @@ int lp_solve_dense(const double *A, const double *b, const double *c, int m, int
     p.E = E;
     p.used = used;
     p.done = done;
+    p.bcol = bcol;
     p.refactor_every = REFACTOR_EVERY;
     int status = LP_NUMERICAL;
     const int from_basis = basis != NULL && basis[0] >= 0 && warm(&p, basis);

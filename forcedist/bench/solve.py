@@ -7,7 +7,10 @@ copies of the stance, in interleaved rounds (:mod:`forcedist.bench.timing`):
   certification included;
 - ``cvxpy``: the same through cvxpy's interface to the same back-end;
 - the *floor*: each back-end called directly on prebuilt matrices
-  (:mod:`forcedist.bench.floor`); the fastest is the floor;
+  (:mod:`forcedist.bench.floor`); the fastest is the floor.  forcedist's own
+  simplex is one of them; where it is the floor, the fastest third-party
+  back-end is timed with ``native`` too and the LP targets are also given
+  against it (marked ``third-party``);
 - ``many``: :func:`forcedist.solve_many` on all the copies, per stance;
 - ``hpp``: hpp-centroidal-dynamics' ``setNewContacts`` plus
   ``computeEquilibriumRobustness`` on the same (gravity-only) stances, for the
@@ -98,6 +101,10 @@ def base_stance(name: str) -> Stance:
     return {"asv-six": asv_six, "quadruped": quadruped}[name]()
 
 
+#: forcedist's own back-ends among the direct calls (:data:`forcedist.bench.floor.DIRECT`).
+OWN = frozenset({"simplex"})
+
+
 @dataclass
 class Row:
     """One case's medians (microseconds) and ratios."""
@@ -119,6 +126,18 @@ class Row:
     direct_us: dict[str, float] = field(default_factory=dict)
     statuses: dict[str, int] = field(default_factory=dict)
     stances: int = 0
+    #: The fastest third-party back-end's direct call, timed in the same rounds as
+    #: native, where the floor is forcedist's own simplex (``None`` otherwise).
+    third_us: float | None = None
+    third_backend: str | None = None
+
+    @property
+    def third_ratio(self) -> float | None:
+        return None if not self.third_us else self.native_us / self.third_us
+
+    @property
+    def many_third_ratio(self) -> float | None:
+        return None if not self.third_us else self.many_us / self.third_us
 
     @property
     def native_ratio(self) -> float:
@@ -160,6 +179,10 @@ def bench_case(case: Case, count: int, rounds: int, use_hpp: bool = True) -> Row
     pair: dict[str, Callable[[Any], Any]] = {"native": native, "floor": calls[floor_backend]}
     if backend in calls and backend != floor_backend:
         pair["same"] = calls[backend]
+    third = min((k for k in direct_us if k not in OWN), key=direct_us.__getitem__,
+                default=None)
+    if floor_backend in OWN and third is not None:
+        pair["third"] = calls[third]
     medians = interleave(pair, stances, rounds=rounds)
     floor_us = 1e6 * medians["floor"]
     same_us = (1e6 * medians["same"] if "same" in medians
@@ -186,7 +209,9 @@ def bench_case(case: Case, count: int, rounds: int, use_hpp: bool = True) -> Row
         statuses[status] = statuses.get(status, 0) + 1
     return Row(case.label, case.stance, base.n, case.method, case.friction, problem_class,
                route, 1e6 * medians["native"], cvxpy_us, floor_us, floor_backend, same_us,
-               1e6 * many, hpp_us, direct_us, statuses, count)
+               1e6 * many, hpp_us, direct_us, statuses, count,
+               1e6 * medians["third"] if "third" in medians else None,
+               third if "third" in medians else None)
 
 
 def _indexed(call: Callable[[int], Any], index: dict[int, int]) -> Callable[[Any], Any]:
@@ -326,16 +351,25 @@ def targets(rows: Sequence[Row], certificate: dict[str, float] | None,
         out.append({"target": name, "value": value, "bound": bound,
                     "met": value is not None and value <= bound, "note": note})
 
+    def third_party(name: str, r: Row, value: float | None, bound: float) -> None:
+        if value is not None:  # the same target against the fastest other back-end
+            add(f"{name} (third-party: {r.third_backend})", value, bound,
+                f"{r.third_backend} {r.third_us:.0f} us, timed with native")
+
     if "LP (c)" in by:
         r = by["LP (c)"]
         add("LP (c) solve / fastest direct call", r.native_ratio, 1.5,
             f"{r.native_us:.0f} us against {r.floor_backend} {r.floor_us:.0f} us")
+        third_party("LP (c) solve / fastest direct call", r, r.third_ratio, 1.5)
         add("solve_many LP (c) per stance / fastest direct call", r.many_ratio, 0.5,
             f"{r.many_us:.0f} us per stance")
+        third_party("solve_many LP (c) per stance / fastest direct call", r,
+                    r.many_third_ratio, 0.5)
     if "LP (c) + tie-break" in by:
         r = by["LP (c) + tie-break"]
         add("LP (c) with tie-break / fastest direct call", r.native_ratio, 2.5,
-            f"{r.native_us:.0f} us")
+            f"{r.native_us:.0f} us against {r.floor_backend} {r.floor_us:.0f} us")
+        third_party("LP (c) with tie-break / fastest direct call", r, r.third_ratio, 2.5)
     for r in rows:
         if r.hpp_us:
             add(f"{r.label}: forcedist / hpp", r.native_us / r.hpp_us, 1.0,
@@ -382,6 +416,7 @@ def run(count: int = 100, rounds: int = 3, cases: Sequence[Case] = CASES,
 
 def to_json(rows: Sequence[Row], extra: dict[str, Any]) -> str:
     payload = {"rows": [{**asdict(r), "native_ratio": r.native_ratio,
-                         "many_ratio": r.many_ratio, "same_ratio": r.same_ratio} for r in rows],
+                         "many_ratio": r.many_ratio, "same_ratio": r.same_ratio,
+                         "third_ratio": r.third_ratio} for r in rows],
                **extra}
     return json.dumps(payload, indent=2, default=float)

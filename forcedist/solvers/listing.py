@@ -8,6 +8,7 @@ from typing import Any
 
 from forcedist.solvers.routes import (
     DEFAULTS,
+    FALLBACK,
     PROBLEM_CLASSES,
     RELIABLE,
     get_route,
@@ -21,12 +22,16 @@ def default_for(name: str) -> list[str]:
     for cls in PROBLEM_CLASSES:
         lower: float = 0
         for bound, route in DEFAULTS[cls]:
-            if route == name:
+            stands_in = FALLBACK.get(route) == name
+            if route == name or stands_in:
                 if math.isinf(bound):
-                    out.append(f"{cls} (beyond {lower:g} contacts)" if lower else cls)
+                    where = f"beyond {lower:g} contacts" if lower else ""
                 else:
-                    out.append(f"{cls} ({lower + 1:g}-{bound:g} contacts)" if lower else
-                               f"{cls} (up to {bound:g} contacts)")
+                    where = (f"{lower + 1:g}-{bound:g} contacts" if lower else
+                             f"up to {bound:g} contacts")
+                if stands_in:
+                    where = (f"{where}, " if where else "") + f"where {route} is not installed"
+                out.append(f"{cls} ({where})" if where else cls)
             lower = bound
         if RELIABLE[cls] == name and not math.isinf(lower):
             out.append(f"{cls} (beyond {lower:g} contacts)" if lower else cls)

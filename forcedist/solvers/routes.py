@@ -158,25 +158,34 @@ def _cvxpy_installed() -> frozenset[str]:
 _ROUTES: dict[str, Route] = {}
 
 #: The default route per problem class, by contact count: (largest count, route), in
-#: order (``inf``: every count beyond the one before); beyond the last bound the reliable
-#: route of :data:`RELIABLE` (see :func:`default_solver`).  The crossovers, measured by
-#: ``forcedist bench`` (growth; medians of forcedist.solve in us, ring stances, 2 cores,
-#: 2026-12-15):
+#: order (``inf``: every count beyond the one before; a route not installed gives way to
+#: its :data:`FALLBACK`, else to the next entry); beyond the last the reliable route of
+#: :data:`RELIABLE` (see :func:`default_solver`).  The
+#: crossovers, measured by ``forcedist bench`` (growth; medians of forcedist.solve in us,
+#: ring stances, 2 cores, on a loaded machine where DAQP's direct call on the six-contact
+#: LP took 178 us, 2026-12-22):
 #:
-#: - LP (c): DAQP 289 / 344 / 579 / 758-937 / 1397 / 3839-3872 / 23998-24496 at 4 / 8 /
-#:   12 / 16 / 20 / 32 / 64 contacts, Clarabel 295 / 430 / 692 / 781-922 / 1079 /
-#:   1593-1943 / 3201-3440, HiGHS 475 / 595 / 923 / 991-1134 / 1644 / 2521-2544 /
-#:   5935-6238 (ranges: three runs): DAQP up to 16 contacts (a toss-up with Clarabel
-#:   there), Clarabel beyond.  HiGHS had the default beyond 16 on figures in which its
-#:   kept basis re-solved the stance just solved (``forcedist.bench.growth``);
+#: - LP (c): forcedist's own simplex 183 / 348 / 993 / 1023-1552 / 2136 / 4399 / 4053 /
+#:   5278-7701 / 45345 at 4 / 8 / 12 / 16 / 20 / 24 / 28 / 32 / 64 contacts, DAQP 404 /
+#:   594 / 1540 / 1566-2363 / 2517 / 5680 / 4868 / 6617-11023 / 52748, Clarabel 533 / 904
+#:   / 2303 / 1690-2505 / 2581 / 4215 / 3046 / 3425-5033 / 8096, HiGHS 720 / 1115 / 2495 /
+#:   1964-2717 / 2769 / 4738 / 4135 / 4561-6958 / 14142 (ranges: two runs): the simplex
+#:   up to 20 contacts, Clarabel beyond; DAQP in its place where the kernel is not built.
+#:   (2026-12-15, before the simplex: DAQP up to 16, a toss-up with Clarabel there.)
+#:   HiGHS had the default beyond 16 on figures in which its kept basis re-solved the
+#:   stance just solved (``forcedist.bench.growth``);
 #: - QP (min-norm-friction): DAQP 239 / 221 / 296 / 366 / 595 at 4 / 8 / 16 / 32 / 64,
-#:   Clarabel 242 / 284 / 484 / 686 / 1147: DAQP at every size forcedist takes (64);
+#:   Clarabel 242 / 284 / 484 / 686 / 1147: DAQP at every size forcedist takes (64;
+#:   2026-12-15);
 #: - SOCP: Clarabel, the one native route that takes cones.
 DEFAULTS: dict[str, tuple[tuple[float, str], ...]] = {
-    "LP": ((16, "native:daqp"), (math.inf, "native:clarabel")),
+    "LP": ((20, "native:simplex"), (math.inf, "native:clarabel")),
     "QP": ((64, "native:daqp"),),
     "SOCP": (),
 }
+
+#: A default's stand-in where it is not installed (forcedist's simplex needs the kernel).
+FALLBACK = {"native:simplex": "native:daqp"}
 
 #: The reliable route per class: the default beyond the crossovers, the route that
 #: answers when a default's answer cannot be certified, and the first confirmer.
@@ -242,7 +251,8 @@ def default_solver(problem_class: str, contacts: int | None = None) -> str:
     """The default route for a class and a contact count (:data:`DEFAULTS`).
 
     Without a contact count, the reliable route (:data:`RELIABLE`).  A default
-    whose back-end is not installed gives way to the next one.
+    whose back-end is not installed gives way to its :data:`FALLBACK`, else to the
+    next one.
     """
     if problem_class not in RELIABLE:
         raise InputError(
@@ -250,9 +260,12 @@ def default_solver(problem_class: str, contacts: int | None = None) -> str:
         )
     if contacts is not None:
         for bound, name in DEFAULTS[problem_class]:
-            route = _ROUTES.get(name)
-            if contacts <= bound and route is not None and route.installed:
-                return name
+            if contacts > bound:
+                continue
+            for candidate in (name, FALLBACK.get(name)):
+                route = _ROUTES.get(candidate) if candidate else None
+                if route is not None and route.installed:
+                    return route.name
     return RELIABLE[problem_class]
 
 

@@ -20,7 +20,8 @@ def test_table_lists_every_route(capsys: pytest.CaptureFixture[str]) -> None:
     assert sorted(body) == route_names()
     assert "LP QP SOCP" in body["clarabel"] and "default" not in body["clarabel"]
     assert "default for" in body["native:clarabel"] and "SOCP" in body["native:clarabel"]
-    assert "default for LP (up to" in body["native:daqp"]
+    assert "default for LP (up to" in body["native:simplex"]
+    assert "where native:simplex is not installed" in body["native:daqp"]
     quadprog = body["qpsolvers:quadprog"].split()
     assert quadprog[1:4] == ["QP", "yes", importlib.metadata.version("quadprog")]
     assert f"qpsolvers {importlib.metadata.version('qpsolvers')}" in body["qpsolvers:daqp"]

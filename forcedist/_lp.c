@@ -286,21 +286,27 @@ static void recompute(lp_t *p) {
     p->slack[p->m] = x[p->n];
 }
 
-/* lam = -W^-T g (refined when `refine`). */
-static void multipliers(lp_t *p, int refine) {
+/* lam -= Winv' v (v's zero entries skipped: g is often a unit vector). */
+static void sub_winv_t(const lp_t *p, const double *v, double *lam) {
     const int nv = p->nv;
-    const double *W = p->Winv, *g = p->g;
-    double *lam = p->lam;
-    memset(lam, 0, (size_t)nv * sizeof(double));
     for (int i = 0; i < nv; i++) {
-        const double gi = g[i];
-        if (gi != 0.0) {
-            const double *wi = W + (size_t)i * nv;
+        const double vi = v[i];
+        if (vi != 0.0) {
+            const double *wi = p->Winv + (size_t)i * nv;
             for (int k = 0; k < nv; k++) {
-                lam[k] -= gi * wi[k];
+                lam[k] -= vi * wi[k];
             }
         }
     }
+}
+
+/* lam = -W^-T g (refined when `refine`). */
+static void multipliers(lp_t *p, int refine) {
+    const int nv = p->nv;
+    const double *g = p->g;
+    double *lam = p->lam;
+    memset(lam, 0, (size_t)nv * sizeof(double));
+    sub_winv_t(p, g, lam);
     if (!refine) {
         return;
     }
@@ -316,15 +322,7 @@ static void multipliers(lp_t *p, int refine) {
             res[j] += lam[k] * row[j];
         }
     }
-    for (int i = 0; i < nv; i++) {
-        const double ri = res[i];
-        if (ri != 0.0) {
-            const double *wi = W + (size_t)i * nv;
-            for (int k = 0; k < nv; k++) {
-                lam[k] -= ri * wi[k];
-            }
-        }
-    }
+    sub_winv_t(p, res, lam);
 }
 
 /* Replace W's row r by row q (w_q' d != 0 along the edge taken). */

@@ -46,10 +46,12 @@ from forcedist.solvers import Outcome, default_solver, get_route, solve_cvxpy
 #: The routes used when ``solver`` is not given: the one place to change.  Per problem
 #: class, (largest contact count, route) pairs tried in order; the first installed one
 #: whose bound the stance meets is used (else the solver layer's default).  Measured on
-#: regions (docs/regions.md): native DAQP is the fastest for LPs up to 16 contacts,
-#: native Clarabel beyond 16 and for SOCPs.
+#: regions (docs/regions.md): native DAQP was the fastest for LPs up to 16 contacts,
+#: native Clarabel beyond 16 and for SOCPs; forcedist's own simplex is faster than DAQP
+#: (CPU ms, medians of three, 2026-12-22: asv-six 6.9 against 8.2, quadruped 4.5 against
+#: 4.7, asv-walk-four 9.4 against 11.1, the same areas), DAQP where it is not built.
 ROUTES: dict[str, tuple[tuple[float, str], ...]] = {
-    "LP": ((16, "native:daqp"), (math.inf, "native:clarabel")),
+    "LP": ((16, "native:simplex"), (16, "native:daqp"), (math.inf, "native:clarabel")),
     "SOCP": ((math.inf, "native:clarabel"),),
 }
 #: Half-width of the box the CoM is kept in (solver units: stance sizes from the centroid).

@@ -215,7 +215,7 @@ def test_counts_times_routes_and_columns() -> None:
     assert first.build_time_s > 0 and again.build_time_s == 0.0
     assert again.solver == "native:clarabel" and again.solves >= 4
     assert again.time_s >= again.solve_time_s
-    assert forcedist.support_region(square()).solver == route_for("LP", 4) == "native:daqp"
+    assert forcedist.support_region(square()).solver == route_for("LP", 4) == "native:simplex"
     assert route_for("LP", 17) == "native:clarabel" == route_for("SOCP", 64)
     for route in ("highs", "clarabel", "native:highs", "scipy:highs"):  # cvxpy and native routes
         other = forcedist.support_region(square(), solver=route)

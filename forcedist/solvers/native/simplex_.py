@@ -20,7 +20,9 @@ set is regular and feasible for the new data (then phase II alone, often no pivo
 consecutive instants of a walk sampled every 2 ms took 19-24 us a stance warm
 against 90-102 cold (5 feet, measured 2026-12-22); independent stances rarely
 share one, and after two misses in a row only every 16th solve tries (a failed
-try costs one factorisation).
+try costs one factorisation).  The data of the session's last optimum again gets that
+optimum's answer, bitwise (a warm start would reach the same vertex through other
+arithmetic).
 
 Option: ``max_iterations`` (pivots; 0 or absent: 20 (m + n + 1) + 100).
 """
@@ -65,6 +67,9 @@ class SimplexSession(Session):
         #: kernel's ``basis``): each solve starts from the one before.
         self.basis = np.full(self.n + 2, -1, dtype=np.int64)
         self.basis[-1] = 0
+        #: The last optimum's data (A, b, c as bytes) and answer (x, y).
+        self.last: tuple[bytes, bytes, bytes, NDArray[np.float64], NDArray[np.float64]] | None
+        self.last = None
         self.configure(options)
 
     def configure(self, options: dict[str, Any]) -> None:
@@ -80,6 +85,7 @@ class SimplexSession(Session):
                     ) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
         """Every instance in one kernel call (the GIL released for all of them)."""
         count = A.shape[0]
+        self.last = None
         x, y = np.zeros((count, self.n)), np.zeros((count, self.m))
         status = np.zeros(count, dtype=np.int64)
         iterations = np.zeros(count, dtype=np.int64)
@@ -92,6 +98,13 @@ class SimplexSession(Session):
         A = data.dense if data.dense is not None else self.A
         if data.dense is None:
             A.ravel()[form.c_index] = data.A.data
+        b, c = data.b.tobytes(), data.c.tobytes()
+        last = self.last
+        if last is not None and last[1] == b and last[2] == c and last[0] == A.tobytes():
+            # the data of the last optimum again: its answer (a warm start would reach the
+            # same vertex through other arithmetic, its last bits not the same)
+            return Answer("optimal", "optimal", last[3].copy(), last[4].copy(), iterations=0,
+                          time_s=0.0)
         start = self.timed()
         self.lp_solve(A, data.b, data.c, self.m, self.n, form.zero, self.x, self.y,
                       self.status, self.iterations, self.max_iterations, self.basis)
@@ -99,8 +112,11 @@ class SimplexSession(Session):
         code = int(self.status[0])
         status, raw = STATUS.get(code, ("error", f"status {code}"))
         iterations = int(self.iterations[0])
+        self.last = None
         if status == "optimal":
-            return Answer(status, raw, self.x.copy(), self.y.copy(), iterations=iterations,
+            x, y = self.x.copy(), self.y.copy()
+            self.last = (A.tobytes(), b, c, x, y)
+            return Answer(status, raw, x.copy(), y.copy(), iterations=iterations,
                           time_s=elapsed)
         if status == "infeasible":
             ray = self.y.copy() if self.y.any() else None

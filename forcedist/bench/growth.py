@@ -7,13 +7,19 @@ route at each size is what the LP default follows
 (:data:`forcedist.solvers.routes.DEFAULTS` records the measured crossovers).
 
 The native route that is the default at a size is not timed a second time: the
-routes share their kept sessions, and HiGHS's keeps its basis, so a second solve
-of the stance just solved costs nothing (0.9 against 5.2 ms at 64 contacts,
-measured): the default's own time stands for it.
+routes share their kept sessions, and HiGHS's keeps its basis (forcedist's
+simplex its last answer), so a second solve of the stance just solved costs
+nothing (0.9 against 5.2 ms at 64 contacts, measured): the default's own time
+stands for it.  Each other native route is timed in a pair with the default, the
+back-ends' direct calls among themselves: one loop over all of them cooled the
+caches of forcedist's Python between two solves (the default, forcedist's
+simplex, 197 us a solve at 4 contacts in that loop, 139-148 in a pair with any
+one of them and 144 alone; measured 2026-12-22).
 """
 
 from __future__ import annotations
 
+import statistics
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -52,18 +58,22 @@ def run(sizes: Sequence[int] = SIZES, count: int = 30, rounds: int = 2) -> list[
         items = instances(stances, "min-max-force", "pyramid", **opts)
         direct = direct_calls(items, "LP")
         index = {id(s): i for i, s in enumerate(stances)}
-        variants: dict[str, Callable[[Any], Any]] = {"default": _route(None, opts)}
+        own = _route(None, opts)
+        native_us: dict[str, float] = {}
+        default_runs = []
         for route in NATIVE:
             if route != default:  # the default's own time stands for it (module docstring)
-                variants[route] = _route(route, opts)
-        for name, call in direct.items():
-            variants[f"direct:{name}"] = _indexed(call, index)
-        medians = interleave(variants, stances, rounds=rounds, warmup=2)
-        rows.append(GrowthRow(n, default, 1e6 * medians["default"],
-                              {r: 1e6 * medians[r if r != default else "default"]
-                               for r in NATIVE},
-                              {k.split(":", 1)[1]: 1e6 * v for k, v in medians.items()
-                               if k.startswith("direct:")}))
+                pair = interleave({"default": own, route: _route(route, opts)}, stances,
+                                  rounds=rounds, warmup=2)
+                native_us[route] = 1e6 * pair[route]
+                default_runs.append(1e6 * pair["default"])
+        default_us = statistics.median(default_runs) if default_runs else 1e6 * interleave(
+            {"default": own}, stances, rounds=rounds, warmup=2)["default"]
+        native_us[default] = default_us
+        directs = interleave({name: _indexed(call, index) for name, call in direct.items()},
+                             stances, rounds=rounds, warmup=2)
+        rows.append(GrowthRow(n, default, default_us, {r: native_us[r] for r in NATIVE},
+                              {k: 1e6 * v for k, v in directs.items()}))
     return rows
 
 

@@ -161,16 +161,19 @@ _ROUTES: dict[str, Route] = {}
 #: order (``inf``: every count beyond the one before; a route not installed gives way to
 #: its :data:`FALLBACK`, else to the next entry); beyond the last the reliable route of
 #: :data:`RELIABLE` (see :func:`default_solver`).  The
-#: crossovers, measured by ``forcedist bench`` (growth; medians of forcedist.solve in us,
-#: ring stances, 2 cores, on a loaded machine where DAQP's direct call on the six-contact
-#: LP took 178 us, 2026-12-22):
+#: crossovers, measured by ``forcedist bench`` (growth: each native route in a pair with
+#: the default; medians of forcedist.solve in us, ring stances, 2 cores, on a machine
+#: where DAQP's direct call on the six-contact LP took 114-118 us, 2026-12-22):
 #:
-#: - LP (c): forcedist's own simplex 183 / 348 / 993 / 1023-1552 / 2136 / 4399 / 4053 /
-#:   5278-7701 / 45345 at 4 / 8 / 12 / 16 / 20 / 24 / 28 / 32 / 64 contacts, DAQP 404 /
-#:   594 / 1540 / 1566-2363 / 2517 / 5680 / 4868 / 6617-11023 / 52748, Clarabel 533 / 904
-#:   / 2303 / 1690-2505 / 2581 / 4215 / 3046 / 3425-5033 / 8096, HiGHS 720 / 1115 / 2495 /
-#:   1964-2717 / 2769 / 4738 / 4135 / 4561-6958 / 14142 (ranges: two runs): the simplex
-#:   up to 20 contacts, Clarabel beyond; DAQP in its place where the kernel is not built.
+#: - LP (c): forcedist's own simplex 154-162 / 295-299 / 526 / 852-914 / 1632 / 2577 /
+#:   3339 / 4747-5320 / 34840-37033 at 4 / 8 / 12 / 16 / 20 / 24 / 28 / 32 / 64 contacts,
+#:   DAQP 158-164 / 291-300 / 595 / 1020-1112 / 1775 / 3547 / 3990 / 6091-7585 /
+#:   39329-41589, Clarabel 402-418 / 668-694 / 1203 / 1291-1364 / 2242 / 2177 / 2468 /
+#:   2860-3131 / 5906-5964, HiGHS 467-489 / 725-756 / 1199 / 1399-1566 / 1933 / 2813 /
+#:   3529 / 3942-4536 / 10760-11244 (ranges: three runs at 4, 8, 16, 32, 64, one between):
+#:   the simplex up to 20 contacts (a toss-up with DAQP at 4 and 8, where its direct call
+#:   is 30-40 % faster than DAQP's), Clarabel beyond; DAQP in its place where the kernel
+#:   is not built.
 #:   (2026-12-15, before the simplex: DAQP up to 16, a toss-up with Clarabel there.)
 #:   HiGHS had the default beyond 16 on figures in which its kept basis re-solved the
 #:   stance just solved (``forcedist.bench.growth``);

@@ -28,9 +28,13 @@ typecheck: install
 	@echo "==> types: mypy forcedist (about a minute from a cold cache)"
 	$(BIN)/mypy forcedist
 
+# The suite on PYTEST_WORKERS processes (pytest-xdist): 6 min 48 s on two against 10 min
+# in one, 1,900 tests, on the 2-core development machine (2026-12-22).
+PYTEST_WORKERS ?= 2
+
 pytest: install
-	@echo "==> tests: pytest -rs (the whole suite; skips are listed at the end)"
-	$(BIN)/python -m pytest -rs
+	@echo "==> tests: pytest -rs -n $(PYTEST_WORKERS) (the whole suite; skips are listed at the end)"
+	$(BIN)/python -m pytest -rs -n $(PYTEST_WORKERS)
 
 test: install chromium pypoman lint typecheck pytest
 	@echo "==> make test: lint, types and tests passed"

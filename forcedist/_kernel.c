@@ -982,9 +982,6 @@ static PyObject *lp_solve(PyObject *self, PyObject *args) {
         for (Py_ssize_t k = 0; k <= n; k++) {  /* out of range: no start */
             ibasis[k] = (pb0[k] >= 0 && pb0[k] <= m) ? (int)pb0[k] : -1;
         }
-        if (pb0[0] < 0) {
-            ibasis[0] = -1;
-        }
     }
     size_t nd, ni;
     lp_workspace((int)m, (int)n, &nd, &ni);

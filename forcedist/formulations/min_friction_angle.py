@@ -183,9 +183,10 @@ class MinFrictionAngle(ConvexFormulation):
             # (its rows cap the uniform slack at 0), and a solver's vertex there has
             # either sign.  The forces decide: within the bound and pulling nowhere,
             # they are the upper end's certificate.
-            if forces is not None and self.within(stance, friction, forces, r):
-                return Step(r, run, True, slack, forces, self.evaluate(stance, friction,
-                                                                       forces))
+            if forces is not None and not self.pulls(stance, forces):
+                value = self.evaluate(stance, friction, forces)
+                if value <= r * (1.0 + ROUNDING):
+                    return Step(r, run, True, slack, forces, value)
             return Step(r, run, False, slack, None)
         if forces is None:
             return Step(r, run, None, slack, None)
@@ -198,15 +199,12 @@ class MinFrictionAngle(ConvexFormulation):
             return Step(r, run, None, slack, None)
         return Step(r, run, True, slack, forces, value)
 
-    def within(self, stance: Stance, friction: FrictionModel, forces: NDArray[np.float64],
-               r: float) -> bool:
-        """Whether ``forces`` pull nowhere (normal components above -1e-6 of the load)
-        and keep the largest ratio of the loaded contacts within the bound ``r`` up to
-        rounding (:data:`ROUNDING`): a certificate that ``r`` is feasible."""
+    @staticmethod
+    def pulls(stance: Stance, forces: NDArray[np.float64]) -> bool:
+        """Whether a contact of ``forces`` pulls (a normal component below -1e-6 of the
+        load): such forces prove no bound feasible."""
         normal = np.einsum("ij,ij->i", stance.normals, forces)
-        if normal.min() < -LOADED_FRACTION * stance.load_scale:
-            return False
-        return self.evaluate(stance, friction, forces) <= r * (1.0 + ROUNDING)
+        return bool(normal.min() < -LOADED_FRACTION * stance.load_scale)
 
     def run(self, built: Built, stance: Stance, scale: Scaling, ask: Ask,
             problem_class: str, opts: dict[str, Any], settings: dict[str, Any]) -> Result:

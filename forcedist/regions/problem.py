@@ -41,17 +41,19 @@ from forcedist.formulations.program import set_value
 from forcedist.model.grasp import skew
 from forcedist.model.stance import Stance
 from forcedist.regions.plane import Load, Plane
-from forcedist.solvers import Outcome, default_solver, get_route, solve_cvxpy
+from forcedist.solvers import Outcome, default_solver, installed_or_fallback, solve_cvxpy
 
 #: The routes used when ``solver`` is not given: the one place to change.  Per problem
-#: class, (largest contact count, route) pairs tried in order; the first installed one
-#: whose bound the stance meets is used (else the solver layer's default).  Measured on
-#: regions (docs/regions.md): native DAQP was the fastest for LPs up to 16 contacts,
-#: native Clarabel beyond 16 and for SOCPs; forcedist's own simplex is faster than DAQP
-#: (CPU ms, medians of three, 2026-12-22: asv-six 6.9 against 8.2, quadruped 4.5 against
-#: 4.7, asv-walk-four 9.4 against 11.1, the same areas), DAQP where it is not built.
+#: class, (largest contact count, route) pairs tried in order; the first whose bound the
+#: stance meets and that is installed, or whose stand-in is
+#: (:data:`forcedist.solvers.routes.FALLBACK`), is used (else the solver layer's
+#: default).  Measured on regions (docs/regions.md): native DAQP was the fastest for LPs
+#: up to 16 contacts, native Clarabel beyond 16 and for SOCPs; forcedist's own simplex is
+#: faster than DAQP (CPU ms, medians of three, 2026-12-22: asv-six 6.9 against 8.2,
+#: quadruped 4.5 against 4.7, asv-walk-four 9.4 against 11.1, the same areas), DAQP its
+#: stand-in where it is not built.
 ROUTES: dict[str, tuple[tuple[float, str], ...]] = {
-    "LP": ((16, "native:simplex"), (16, "native:daqp"), (math.inf, "native:clarabel")),
+    "LP": ((16, "native:simplex"), (math.inf, "native:clarabel")),
     "SOCP": ((math.inf, "native:clarabel"),),
 }
 #: Half-width of the box the CoM is kept in (solver units: stance sizes from the centroid).
@@ -171,8 +173,9 @@ class Oracle:
 def route_for(problem_class: str, contacts: int) -> str:
     """The default route of a region's problem (:data:`ROUTES`)."""
     for bound, name in ROUTES[problem_class]:
-        if contacts <= bound and get_route(name).installed:
-            return name
+        found = installed_or_fallback(name) if contacts <= bound else None
+        if found is not None:
+            return found
     return default_solver(problem_class, contacts)
 
 

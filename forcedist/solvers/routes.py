@@ -263,13 +263,20 @@ def default_solver(problem_class: str, contacts: int | None = None) -> str:
         )
     if contacts is not None:
         for bound, name in DEFAULTS[problem_class]:
-            if contacts > bound:
-                continue
-            for candidate in (name, FALLBACK.get(name)):
-                route = _ROUTES.get(candidate) if candidate else None
-                if route is not None and route.installed:
-                    return route.name
+            found = installed_or_fallback(name) if contacts <= bound else None
+            if found is not None:
+                return found
     return RELIABLE[problem_class]
+
+
+def installed_or_fallback(name: str) -> str | None:
+    """Route ``name`` where it is installed, else its :data:`FALLBACK` where that is,
+    else ``None``: how a table of default routes gives way."""
+    for candidate in (name, FALLBACK.get(name)):
+        route = _ROUTES.get(candidate) if candidate else None
+        if route is not None and route.installed:
+            return route.name
+    return None
 
 
 def reliable_solver(problem_class: str) -> str:

@@ -80,9 +80,7 @@ class DaqpSession(Session):
 
     def solve(self, data: ConicData) -> Answer:
         form = self.form
-        A = data.dense if data.dense is not None else self.A
-        if data.dense is None:
-            A.ravel()[form.c_index] = data.A.data
+        A = form.dense_of(data, self.A)
         self.blower[: form.zero] = data.b[: form.zero]
         H = self.H
         if H is not None:

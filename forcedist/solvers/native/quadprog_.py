@@ -38,7 +38,7 @@ class QuadprogSession(Session):
         import quadprog
 
         form = self.form
-        self.A.ravel()[form.c_index] = data.A.data
+        form.dense(data.A.data, self.A)
         self.dense_P.write(data, self.G)
         C = (self.A * self.sign[:, None]).T
         rhs = data.b * self.sign

@@ -144,6 +144,11 @@ class LinearForm:
         out.ravel(order="K")[self.c_index if order == "C" else self.f_index] = values
         return out
 
+    def dense_of(self, data: ConicData, out: NDArray[np.float64]) -> NDArray[np.float64]:
+        """A of ``data`` as a C-ordered dense (m, n) matrix: the compiled problem's kept
+        dense copy where it has one, else written into ``out``."""
+        return data.dense if data.dense is not None else self.dense(data.A.data, out)
+
     def blocks(self, values: NDArray[np.float64], eq_out: NDArray[np.float64],
                in_out: NDArray[np.float64]) -> None:
         """Write the nonzeros into F-ordered A_eq and A_in blocks."""

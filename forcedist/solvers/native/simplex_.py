@@ -2,8 +2,8 @@
 
 A primal active-set (simplex) method on the inequality form min c'x s.t.
 A_E x = b_E, A_I x <= b_I, written for the small dense LPs of force
-distribution: one C call per instance, no Python between the pivots, no
-allocation beyond the kept arrays.  Its answers are vertices, so its
+distribution: one C call per instance (or per batch), no Python between the
+pivots.  Its answers are vertices, so its
 multipliers are exact (c + A'y = 0 with y >= 0 on the inequality rows: the
 conic convention itself); an ``infeasible`` comes with a Farkas ray (the
 multipliers of its elastic phase I) and an ``unbounded`` with an improving
@@ -95,9 +95,7 @@ class SimplexSession(Session):
 
     def solve(self, data: ConicData) -> Answer:
         form = self.form
-        A = data.dense if data.dense is not None else self.A
-        if data.dense is None:
-            A.ravel()[form.c_index] = data.A.data
+        A = form.dense_of(data, self.A)
         b, c = data.b.tobytes(), data.c.tobytes()
         last = self.last
         if last is not None and last[1] == b and last[2] == c and last[0] == A.tobytes():

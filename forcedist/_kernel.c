@@ -29,9 +29,11 @@
  *
  * Each computes what its numpy version computes, in the same order of
  * operations where it matters (the results agree to rounding; the tests hold
- * them to it), and all are pure functions of their arguments.  Arrays come
+ * them to it), and all are pure functions of their arguments (a Gather keeps only the
+ * plan it checked when it was made).  Arrays come
  * through the buffer protocol: C-contiguous float64 (the callers' arrays are),
- * anything else is a TypeError.  Nothing here imports numpy or keeps state.
+ * anything else is a TypeError.  Nothing here imports numpy or keeps state of its own
+ * (lp_solve's warm start and memo live in the caller's arrays).
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -128,6 +130,84 @@ static double nan_max(double a, double b) {
     return a > b ? a : b;
 }
 
+/* The certificate (certify's) of (x, y) into out: primal, dual, gap, pobj, dobj; -1 (out
+ * untouched) when x or y has an entry not finite or past HUGE_ENTRY.  work holds m + 2n
+ * doubles; P is NULL for a linear objective. */
+static int certify_core(const double *Ad, const double *bd, const double *cd, const double *Pd,
+                        const double *xd, const double *yd, Py_ssize_t m, Py_ssize_t n,
+                        Py_ssize_t zero, Py_ssize_t nonneg, const Py_ssize_t *sizes,
+                        Py_ssize_t cones, double *work, double *out) {
+    const int quadratic = Pd != NULL;
+    const double x_norm = inf_norm(xd, n), y_norm = inf_norm(yd, m);
+    if (!(x_norm < HUGE_ENTRY && y_norm < HUGE_ENTRY)) {
+        return -1;
+    }
+    double *s = work, *residual = work + m, *Px = work + m + n;
+    /* s = b - A x; residual = A'y + c + P x */
+    for (Py_ssize_t j = 0; j < n; j++) {
+        residual[j] = 0.0;
+    }
+    for (Py_ssize_t i = 0; i < m; i++) {
+        const double *row = Ad + i * n;
+        double dot = 0.0, yi = yd[i];
+        for (Py_ssize_t j = 0; j < n; j++) {
+            dot += row[j] * xd[j];
+            residual[j] += row[j] * yi;
+        }
+        s[i] = bd[i] - dot;
+    }
+    double quad = 0.0;
+    for (Py_ssize_t j = 0; j < n; j++) {
+        residual[j] += cd[j];
+    }
+    if (quadratic) {
+        for (Py_ssize_t i = 0; i < n; i++) {
+            const double *row = Pd + i * n;
+            double dot = 0.0;
+            for (Py_ssize_t j = 0; j < n; j++) {
+                dot += row[j] * xd[j];
+            }
+            Px[i] = dot;
+            residual[i] += dot;
+            quad += xd[i] * dot;
+        }
+    }
+    const double b_norm = inf_norm(bd, m), c_norm = inf_norm(cd, n);
+    const double zero_v = inf_norm(s, zero), r_norm = inf_norm(residual, n);
+    double nonneg_v = 0.0, y_cone = 0.0;
+    for (Py_ssize_t i = zero; i < zero + nonneg; i++) {
+        if (-s[i] > nonneg_v || s[i] != s[i]) {
+            nonneg_v = nan_max(nonneg_v, -s[i]);
+        }
+        if (-yd[i] > y_cone || yd[i] != yd[i]) {
+            y_cone = nan_max(y_cone, -yd[i]);
+        }
+    }
+    double worst = nan_max(zero_v, nonneg_v);
+    if (cones) {
+        worst = nan_max(worst, soc_violation(s, zero + nonneg, sizes, cones));
+        y_cone = nan_max(y_cone, soc_violation(yd, zero + nonneg, sizes, cones));
+    }
+    const double primal = worst / (1.0 + b_norm);
+    const double dual = nan_max(r_norm / (1.0 + c_norm), y_cone / (1.0 + y_norm));
+    double linear = 0.0, by = 0.0;
+    for (Py_ssize_t j = 0; j < n; j++) {
+        linear += cd[j] * xd[j];
+    }
+    for (Py_ssize_t i = 0; i < m; i++) {
+        by += bd[i] * yd[i];
+    }
+    const double pobj = 0.5 * quad + linear;
+    const double dobj = -0.5 * quad - by;
+    const double gap = fabs(pobj - dobj) / (1.0 + fabs(pobj));
+    out[0] = primal;
+    out[1] = dual;
+    out[2] = gap;
+    out[3] = pobj;
+    out[4] = dobj;
+    return 0;
+}
+
 PyDoc_STRVAR(certify_doc,
 "certify(A, b, c, P, x, y, zero, nonneg, soc) -> None or (primal, dual, gap, pobj, dobj)\n\n"
 "The optimality certificate of (x, y) for min 1/2 x'Px + c'x s.t. A x + s = b, s in K,\n"
@@ -193,79 +273,19 @@ static PyObject *certify(PyObject *self, PyObject *args) {
         goto done;
     }
 
-    const double *Ad = DATA(A), *bd = DATA(b), *cd = DATA(c), *xd = DATA(x), *yd = DATA(y);
-    const double *Pd = quadratic ? DATA(P) : NULL;
-    const double x_norm = inf_norm(xd, n), y_norm = inf_norm(yd, m);
-    if (!(x_norm < HUGE_ENTRY && y_norm < HUGE_ENTRY)) {
-        Py_INCREF(Py_None);
-        result = Py_None;
-        goto done;
-    }
     work = PyMem_Malloc(sizeof(double) * (size_t)(m + 2 * n + 1));
     if (work == NULL) {
         PyErr_NoMemory();
         goto done;
     }
-    double *s = work, *residual = work + m, *Px = work + m + n;
-
-    /* s = b - A x; residual = A'y + c + P x */
-    for (Py_ssize_t j = 0; j < n; j++) {
-        residual[j] = 0.0;
+    double out[5];
+    if (certify_core(DATA(A), DATA(b), DATA(c), quadratic ? DATA(P) : NULL, DATA(x), DATA(y),
+                     m, n, zero, nonneg, sizes, cones, work, out) < 0) {
+        Py_INCREF(Py_None);
+        result = Py_None;
+        goto done;
     }
-    for (Py_ssize_t i = 0; i < m; i++) {
-        const double *row = Ad + i * n;
-        double dot = 0.0, yi = yd[i];
-        for (Py_ssize_t j = 0; j < n; j++) {
-            dot += row[j] * xd[j];
-            residual[j] += row[j] * yi;
-        }
-        s[i] = bd[i] - dot;
-    }
-    double quad = 0.0;
-    for (Py_ssize_t j = 0; j < n; j++) {
-        residual[j] += cd[j];
-    }
-    if (quadratic) {
-        for (Py_ssize_t i = 0; i < n; i++) {
-            const double *row = Pd + i * n;
-            double dot = 0.0;
-            for (Py_ssize_t j = 0; j < n; j++) {
-                dot += row[j] * xd[j];
-            }
-            Px[i] = dot;
-            residual[i] += dot;
-            quad += xd[i] * dot;
-        }
-    }
-    const double b_norm = inf_norm(bd, m), c_norm = inf_norm(cd, n);
-    const double zero_v = inf_norm(s, zero), r_norm = inf_norm(residual, n);
-    double nonneg_v = 0.0, y_cone = 0.0;
-    for (Py_ssize_t i = zero; i < zero + nonneg; i++) {
-        if (-s[i] > nonneg_v || s[i] != s[i]) {
-            nonneg_v = nan_max(nonneg_v, -s[i]);
-        }
-        if (-yd[i] > y_cone || yd[i] != yd[i]) {
-            y_cone = nan_max(y_cone, -yd[i]);
-        }
-    }
-    double worst = nan_max(zero_v, nonneg_v);
-    if (cones) {
-        worst = nan_max(worst, soc_violation(s, zero + nonneg, sizes, cones));
-        y_cone = nan_max(y_cone, soc_violation(yd, zero + nonneg, sizes, cones));
-    }
-    const double primal = worst / (1.0 + b_norm);
-    const double dual = nan_max(r_norm / (1.0 + c_norm), y_cone / (1.0 + y_norm));
-    double linear = 0.0, by = 0.0;
-    for (Py_ssize_t j = 0; j < n; j++) {
-        linear += cd[j] * xd[j];
-    }
-    for (Py_ssize_t i = 0; i < m; i++) {
-        by += bd[i] * yd[i];
-    }
-    const double pobj = 0.5 * quad + linear;
-    const double dobj = -0.5 * quad - by;
-    const double gap = fabs(pobj - dobj) / (1.0 + fabs(pobj));
-    result = Py_BuildValue("(ddddd)", primal, dual, gap, pobj, dobj);
+    result = Py_BuildValue("(ddddd)", out[0], out[1], out[2], out[3], out[4]);
 
 done:
     if (sizes != sizes_small) {
@@ -670,6 +690,57 @@ static int is_int64(const Py_buffer *b) {
             strcmp(f, "<l") == 0 || strcmp(f, "=q") == 0 || strcmp(f, "=l") == 0);
 }
 
+/* The sources' and targets' buffers of a gather: float64, C-contiguous, targets
+ * writable.  Returns the count held (all on success; the caller releases them). */
+static int gather_buffers(PyObject *osources, PyObject *otargets, Buf *src, Buf *dst,
+                          Py_ssize_t *got_s, Py_ssize_t *got_t) {
+    const Py_ssize_t ns = PyTuple_GET_SIZE(osources), nt = PyTuple_GET_SIZE(otargets);
+    for (*got_s = 0; *got_s < ns; (*got_s)++) {
+        if (get_doubles(PyTuple_GET_ITEM(osources, *got_s), &src[*got_s], -1, "a source") < 0) {
+            release(&src[*got_s]);  /* held when only its format was wrong */
+            return -1;
+        }
+    }
+    for (*got_t = 0; *got_t < nt; (*got_t)++) {
+        Buf *t = &dst[*got_t];
+        t->held = 0;
+        if (PyObject_GetBuffer(PyTuple_GET_ITEM(otargets, *got_t), &t->view,
+                               PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+            return -1;
+        }
+        t->held = 1;
+        if (t->view.format == NULL || strcmp(t->view.format, "d") != 0) {
+            PyErr_SetString(PyExc_TypeError, "a target must hold float64 values");
+            release(t);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* A plan's rows against the sources' and targets' counts: -1 (a ValueError set) when a
+ * row is out of range. */
+static int check_plan(const long long *P, Py_ssize_t K, Py_ssize_t ns, const long long *src_n,
+                      Py_ssize_t nt, const long long *dst_n) {
+    for (Py_ssize_t k = 0; k < K; k++) {
+        const long long *row = P + 4 * k;
+        if (row[0] < 0 || row[0] >= ns || row[2] < 0 || row[2] >= nt || row[1] < 0 ||
+            row[1] >= src_n[row[0]] || row[3] < 0 || row[3] >= dst_n[row[2]]) {
+            PyErr_Format(PyExc_ValueError, "plan row %zd is out of range", k);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+static void scatter(const long long *P, const double *c, Py_ssize_t K, const Buf *src,
+                    Buf *dst) {
+    for (Py_ssize_t k = 0; k < K; k++) {
+        const long long *row = P + 4 * k;
+        ((double *)dst[row[2]].view.buf)[row[3]] = c[k] * DATA(src[row[0]])[row[1]];
+    }
+}
+
 static PyObject *gather(PyObject *self, PyObject *args) {
     PyObject *osources, *osizes, *oplan, *ocoef, *otargets;
     if (!PyArg_ParseTuple(args, "O!OOOO!", &PyTuple_Type, &osources, &osizes, &oplan, &ocoef,
@@ -686,25 +757,9 @@ static PyObject *gather(PyObject *self, PyObject *args) {
     int plan_held = 0, sizes_held = 0;
     Py_ssize_t got_s = 0, got_t = 0;
     PyObject *result = NULL;
-    for (; got_s < ns; got_s++) {
-        if (get_doubles(PyTuple_GET_ITEM(osources, got_s), &src[got_s], -1, "a source") < 0) {
-            release(&src[got_s]);  /* held when only its format was wrong */
-            goto done;
-        }
-    }
-    for (; got_t < nt; got_t++) {
-        Buf *t = &dst[got_t];
-        t->held = 0;
-        if (PyObject_GetBuffer(PyTuple_GET_ITEM(otargets, got_t), &t->view,
-                               PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
-            goto done;
-        }
-        t->held = 1;
-        if (t->view.format == NULL || strcmp(t->view.format, "d") != 0) {
-            PyErr_SetString(PyExc_TypeError, "a target must hold float64 values");
-            release(t);
-            goto done;
-        }
+    long long dst_n[MAX_ARRAYS];
+    if (gather_buffers(osources, otargets, src, dst, &got_s, &got_t) < 0) {
+        goto done;
     }
     if (get_doubles(ocoef, &coef, -1, "coef") < 0) {
         goto done;
@@ -737,20 +792,13 @@ static PyObject *gather(PyObject *self, PyObject *args) {
         PyErr_SetString(PyExc_ValueError, "plan must be (K, 4) for K coefficients");
         goto done;
     }
-    const long long *P = (const long long *)plan.buf;
-    for (Py_ssize_t k = 0; k < K; k++) {
-        const long long *row = P + 4 * k;
-        if (row[0] < 0 || row[0] >= ns || row[2] < 0 || row[2] >= nt || row[1] < 0 ||
-            row[1] >= COUNT(src[row[0]]) || row[3] < 0 || row[3] >= COUNT(dst[row[2]])) {
-            PyErr_Format(PyExc_ValueError, "plan row %zd is out of range", k);
-            goto done;
-        }
+    for (Py_ssize_t j = 0; j < nt; j++) {
+        dst_n[j] = COUNT(dst[j]);
     }
-    const double *c = DATA(coef);
-    for (Py_ssize_t k = 0; k < K; k++) {
-        const long long *row = P + 4 * k;
-        ((double *)dst[row[2]].view.buf)[row[3]] = c[k] * DATA(src[row[0]])[row[1]];
+    if (check_plan(plan.buf, K, ns, sizes.buf, nt, dst_n) < 0) {
+        goto done;
     }
+    scatter(plan.buf, DATA(coef), K, src, dst);
     Py_INCREF(Py_None);
     result = Py_None;
 
@@ -770,6 +818,170 @@ done:
     }
     return result;
 }
+
+/* ----- Gather: a plan checked once ------------------------------------------------ */
+
+typedef struct {
+    PyObject_HEAD
+    Py_ssize_t ns, nt, K;
+    long long src_n[MAX_ARRAYS], dst_n[MAX_ARRAYS];
+    long long *plan;
+    double *coef;
+} GatherObject;
+
+static void Gather_dealloc(GatherObject *self) {
+    PyMem_Free(self->plan);
+    PyMem_Free(self->coef);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+/* n int64 counts from a sequence of ints into out (at most MAX_ARRAYS). */
+static Py_ssize_t counts_of(PyObject *seq, long long *out, const char *name) {
+    PyObject *fast = PySequence_Fast(seq, name);
+    if (fast == NULL) {
+        return -1;
+    }
+    const Py_ssize_t n = PySequence_Fast_GET_SIZE(fast);
+    if (n > MAX_ARRAYS) {
+        PyErr_Format(PyExc_ValueError, "at most %d sources and targets", MAX_ARRAYS);
+        Py_DECREF(fast);
+        return -1;
+    }
+    for (Py_ssize_t i = 0; i < n; i++) {
+        out[i] = PyLong_AsLongLong(PySequence_Fast_GET_ITEM(fast, i));
+        if (out[i] == -1 && PyErr_Occurred()) {
+            Py_DECREF(fast);
+            return -1;
+        }
+        if (out[i] < 0) {
+            PyErr_Format(PyExc_ValueError, "%s must be counts >= 0", name);
+            Py_DECREF(fast);
+            return -1;
+        }
+    }
+    Py_DECREF(fast);
+    return n;
+}
+
+static PyObject *Gather_new(PyTypeObject *type, PyObject *args, PyObject *kwds) {
+    PyObject *osizes, *oplan, *ocoef, *otargets;
+    static char *kwlist[] = {"sizes", "plan", "coef", "target_sizes", NULL};
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "OOOO", kwlist, &osizes, &oplan, &ocoef,
+                                     &otargets)) {
+        return NULL;
+    }
+    GatherObject *self = (GatherObject *)type->tp_alloc(type, 0);
+    if (self == NULL) {
+        return NULL;
+    }
+    Buf coef = {0};
+    Py_buffer plan;
+    int plan_held = 0;
+    if ((self->ns = counts_of(osizes, self->src_n, "sizes")) < 0 ||
+        (self->nt = counts_of(otargets, self->dst_n, "target_sizes")) < 0) {
+        goto fail;
+    }
+    if (get_doubles(ocoef, &coef, -1, "coef") < 0) {
+        goto fail;
+    }
+    if (PyObject_GetBuffer(oplan, &plan, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        goto fail;
+    }
+    plan_held = 1;
+    self->K = COUNT(coef);
+    if (!is_int64(&plan) || plan.len != 4 * self->K * 8) {
+        PyErr_SetString(PyExc_ValueError, "plan must be int64 (K, 4) for K coefficients");
+        goto fail;
+    }
+    if (check_plan(plan.buf, self->K, self->ns, self->src_n, self->nt, self->dst_n) < 0) {
+        goto fail;
+    }
+    self->plan = PyMem_Malloc((size_t)(4 * self->K + 1) * sizeof(long long));
+    self->coef = PyMem_Malloc((size_t)(self->K + 1) * sizeof(double));
+    if (self->plan == NULL || self->coef == NULL) {
+        PyErr_NoMemory();
+        goto fail;
+    }
+    memcpy(self->plan, plan.buf, (size_t)(4 * self->K) * sizeof(long long));
+    memcpy(self->coef, DATA(coef), (size_t)self->K * sizeof(double));
+    PyBuffer_Release(&plan);
+    release(&coef);
+    return (PyObject *)self;
+
+fail:
+    if (plan_held) {
+        PyBuffer_Release(&plan);
+    }
+    release(&coef);
+    Py_DECREF(self);
+    return NULL;
+}
+
+static PyObject *Gather_call(GatherObject *self, PyObject *args, PyObject *kwds) {
+    PyObject *osources, *otargets;
+    if (kwds != NULL && PyDict_GET_SIZE(kwds) > 0) {
+        PyErr_SetString(PyExc_TypeError, "a Gather takes (sources, targets)");
+        return NULL;
+    }
+    if (!PyArg_ParseTuple(args, "O!O!", &PyTuple_Type, &osources, &PyTuple_Type, &otargets)) {
+        return NULL;
+    }
+    if (PyTuple_GET_SIZE(osources) != self->ns || PyTuple_GET_SIZE(otargets) != self->nt) {
+        PyErr_Format(PyExc_ValueError, "this gather takes %zd sources and %zd targets",
+                     self->ns, self->nt);
+        return NULL;
+    }
+    Buf src[MAX_ARRAYS], dst[MAX_ARRAYS];
+    Py_ssize_t got_s = 0, got_t = 0;
+    PyObject *result = NULL;
+    if (gather_buffers(osources, otargets, src, dst, &got_s, &got_t) < 0) {
+        goto done;
+    }
+    for (Py_ssize_t i = 0; i < self->ns; i++) {
+        if (COUNT(src[i]) != self->src_n[i]) {
+            PyErr_Format(PyExc_ValueError, "source %zd has %zd values, expected %lld", i,
+                         COUNT(src[i]), self->src_n[i]);
+            goto done;
+        }
+    }
+    for (Py_ssize_t j = 0; j < self->nt; j++) {
+        if (COUNT(dst[j]) != self->dst_n[j]) {
+            PyErr_Format(PyExc_ValueError, "target %zd has %zd values, expected %lld", j,
+                         COUNT(dst[j]), self->dst_n[j]);
+            goto done;
+        }
+    }
+    scatter(self->plan, self->coef, self->K, src, dst);
+    Py_INCREF(Py_None);
+    result = Py_None;
+
+done:
+    for (Py_ssize_t i = 0; i < got_s; i++) {
+        release(&src[i]);
+    }
+    for (Py_ssize_t i = 0; i < got_t; i++) {
+        release(&dst[i]);
+    }
+    return result;
+}
+
+PyDoc_STRVAR(Gather_doc,
+"Gather(sizes, plan, coef, target_sizes)\n\n"
+"gather's plan checked once: sizes (the sources' counts) and target_sizes (the targets')\n"
+"are sequences of ints, plan (K, 4) int64 and coef (K,) float64 are copied.  Called as\n"
+"g(sources, targets) it does what gather(sources, sizes, plan, coef, targets) does, each\n"
+"call checking only the arrays' counts against the sizes given here.");
+
+static PyTypeObject GatherType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "forcedist._kernel.Gather",
+    .tp_basicsize = sizeof(GatherObject),
+    .tp_dealloc = (destructor)Gather_dealloc,
+    .tp_call = (ternaryfunc)Gather_call,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = Gather_doc,
+    .tp_new = Gather_new,
+};
 
 PyDoc_STRVAR(stance_values_doc,
 "stance_values(G, w, a, b, moment_rows, length, wrench, force, directions, axes, normals,\n"
@@ -897,6 +1109,45 @@ done:
     return result;
 }
 
+/* One instance of lp_solve, with its warm start (ibasis, *misses; NULL: none) and memo
+ * (rec; NULL: none): the loop body of lp_solve and of an LPLane's call. */
+static long long solve_instance(const double *A, const double *b, const double *c, int m,
+                                int n, int zero, double *x, double *y, int max_iterations,
+                                long long *iterations, double *work, int *iwork, int *ibasis,
+                                long long *misses, double *rec) {
+    const size_t mn = (size_t)m * (size_t)n, bytes_A = mn * sizeof(double);
+    if (rec != NULL && rec[0] == 1.0 && memcmp(rec + 1, A, bytes_A) == 0 &&
+        memcmp(rec + 1 + mn, b, (size_t)m * sizeof(double)) == 0 &&
+        memcmp(rec + 1 + mn + m, c, (size_t)n * sizeof(double)) == 0) {
+        memcpy(x, rec + 1 + mn + m + n, (size_t)n * sizeof(double));
+        memcpy(y, rec + 1 + mn + m + 2 * n, (size_t)m * sizeof(double));
+        *iterations = 0;
+        return 0;
+    }
+    int it = 0, warmed = 0;
+    if (ibasis != NULL && ibasis[0] >= 0 && *misses >= 2 && *misses % 16 != 0) {
+        ibasis[0] = -1;  /* skip this try: the working set is rewritten below */
+    }
+    const int had = ibasis != NULL && ibasis[0] >= 0;
+    const long long status = lp_solve_dense(A, b, c, m, n, zero, x, y, max_iterations, &it,
+                                            work, iwork, ibasis, &warmed);
+    *iterations = it;
+    if (ibasis != NULL) {
+        *misses = warmed ? 0 : *misses + (had || *misses > 0);
+    }
+    if (rec != NULL) {
+        rec[0] = status == 0 ? 1.0 : 0.0;
+        if (status == 0) {
+            memcpy(rec + 1, A, bytes_A);
+            memcpy(rec + 1 + mn, b, (size_t)m * sizeof(double));
+            memcpy(rec + 1 + mn + m, c, (size_t)n * sizeof(double));
+            memcpy(rec + 1 + mn + m + n, x, (size_t)n * sizeof(double));
+            memcpy(rec + 1 + mn + m + 2 * n, y, (size_t)m * sizeof(double));
+        }
+    }
+    return status;
+}
+
 PyDoc_STRVAR(lp_solve_doc,
 "lp_solve(A, b, c, m, n, zero, x, y, status, iterations, max_iterations, basis=None)\n\n"
 "forcedist's own LP solver (_lp.c) on N instances of min c'x s.t. A[:zero] x = b[:zero],\n"
@@ -909,14 +1160,18 @@ PyDoc_STRVAR(lp_solve_doc,
 "taken when regular and feasible), and each instance from the one before it; after two\n"
 "misses in a row only every 16th instance tries (a failed try costs a factorisation).\n"
 "On exit the last optimum's working set (basis[0] = -1 when the last instance was not\n"
-"optimal).  The GIL is released while it solves.");
+"optimal).  memo: None, or a float64 (1 + m n + m + n + n + m,) record kept between calls:\n"
+"[0] 1 when it holds an optimum, then that instance's A, b, c, x and y; an instance whose\n"
+"A, b and c equal the record's bitwise gets its x and y (status 0, 0 iterations: a warm\n"
+"start would reach the same vertex through other rounding), and each optimum is recorded.\n"
+"The GIL is released while it solves.");
 
 static PyObject *lp_solve(PyObject *self, PyObject *args) {
-    PyObject *oA, *ob, *oc, *ox, *oy, *ostatus, *oiter, *obasis = Py_None;
+    PyObject *oA, *ob, *oc, *ox, *oy, *ostatus, *oiter, *obasis = Py_None, *omemo = Py_None;
     Py_ssize_t m, n, zero;
     int max_iterations;
-    if (!PyArg_ParseTuple(args, "OOOnnnOOOOi|O", &oA, &ob, &oc, &m, &n, &zero, &ox, &oy,
-                          &ostatus, &oiter, &max_iterations, &obasis)) {
+    if (!PyArg_ParseTuple(args, "OOOnnnOOOOi|OO", &oA, &ob, &oc, &m, &n, &zero, &ox, &oy,
+                          &ostatus, &oiter, &max_iterations, &obasis, &omemo)) {
         return NULL;
     }
     if (m < 0 || n < 0 || zero < 0 || zero > m || m > (1 << 20) || n > (1 << 20)) {
@@ -924,8 +1179,8 @@ static PyObject *lp_solve(PyObject *self, PyObject *args) {
         return NULL;
     }
     Buf A = {0}, b = {0}, c = {0};
-    Py_buffer x, y, status, iters, basis;
-    int hx = 0, hy = 0, hs = 0, hi = 0, hb = 0;
+    Py_buffer x, y, status, iters, basis, memo;
+    int hx = 0, hy = 0, hs = 0, hi = 0, hb = 0, hm = 0;
     int *ibasis = NULL;
     PyObject *result = NULL;
     double *work = NULL;
@@ -983,6 +1238,12 @@ static PyObject *lp_solve(PyObject *self, PyObject *args) {
             ibasis[k] = (pb0[k] >= 0 && pb0[k] <= m) ? (int)pb0[k] : -1;
         }
     }
+    if (omemo != Py_None) {
+        if (get_out(omemo, &memo, 1 + m * n + 2 * (m + n), "memo") < 0) {
+            goto done;
+        }
+        hm = 1;
+    }
     size_t nd, ni;
     lp_workspace((int)m, (int)n, &nd, &ni);
     work = PyMem_RawMalloc(nd * sizeof(double) + 8);
@@ -1000,23 +1261,11 @@ static PyObject *lp_solve(PyObject *self, PyObject *args) {
             misses = 0;
         }
         Py_BEGIN_ALLOW_THREADS
+        double *rec = hm ? memo.buf : NULL;
         for (Py_ssize_t k = 0; k < N; k++) {
-            int it = 0, warmed = 0;
-            int *start = NULL;
-            if (ibasis != NULL) {
-                start = ibasis;
-                if (ibasis[0] >= 0 && misses >= 2 && misses % 16 != 0) {
-                    ibasis[0] = -1;  /* skip this try: the working set is rewritten below */
-                }
-            }
-            const int had = start != NULL && start[0] >= 0;
-            ps[k] = lp_solve_dense(pA + k * m * n, pb + k * m, pc + k * n, (int)m, (int)n,
-                                   (int)zero, px + k * n, py + k * m, max_iterations, &it,
-                                   work, iwork, start, &warmed);
-            pi[k] = it;
-            if (ibasis != NULL) {
-                misses = warmed ? 0 : misses + (had || misses > 0);
-            }
+            ps[k] = solve_instance(pA + k * m * n, pb + k * m, pc + k * n, (int)m, (int)n,
+                                   (int)zero, px + k * n, py + k * m, max_iterations, &pi[k],
+                                   work, iwork, ibasis, &misses, rec);
         }
         Py_END_ALLOW_THREADS
         if (ibasis != NULL) {
@@ -1034,6 +1283,9 @@ done:
     PyMem_RawFree(work);
     PyMem_RawFree(iwork);
     PyMem_RawFree(ibasis);
+    if (hm) {
+        PyBuffer_Release(&memo);
+    }
     if (hb) {
         PyBuffer_Release(&basis);
     }
@@ -1055,6 +1307,205 @@ done:
     return result;
 }
 
+/* ----- LPLane: gather, simplex and certificate in one call ---------------------------- */
+
+typedef struct {
+    PyObject_HEAD
+    GatherObject *gather;
+    PyObject *targets;     /* tuple of the gather's targets */
+    PyObject *arrays[7];   /* dense A, b, c, x, y, basis, memo (held) */
+    Py_ssize_t m, n, zero;
+    int max_iterations;
+    double *work, *cwork;
+    int *iwork, *ibasis;
+} LPLaneObject;
+
+static void LPLane_dealloc(LPLaneObject *self) {
+    Py_XDECREF(self->gather);
+    Py_XDECREF(self->targets);
+    for (int i = 0; i < 7; i++) {
+        Py_XDECREF(self->arrays[i]);
+    }
+    PyMem_Free(self->work);
+    PyMem_Free(self->cwork);
+    PyMem_Free(self->iwork);
+    PyMem_Free(self->ibasis);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+/* A held array's buffer with `count` items of 8 bytes (float64, or int64 when `integer`). */
+static int lane_buffer(PyObject *obj, Py_buffer *view, Py_ssize_t count, int integer,
+                       const char *name) {
+    if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+        return -1;
+    }
+    const int ok = integer ? is_int64(view)
+                           : (view->format != NULL && strcmp(view->format, "d") == 0);
+    if (!ok || view->len != count * 8) {
+        PyErr_Format(PyExc_ValueError, "%s must be %s with %zd values", name,
+                     integer ? "int64" : "float64", count);
+        PyBuffer_Release(view);
+        return -1;
+    }
+    return 0;
+}
+
+static const char *LANE_NAMES[7] = {"A", "b", "c", "x", "y", "basis", "memo"};
+
+static Py_ssize_t lane_count(const LPLaneObject *self, int i) {
+    const Py_ssize_t m = self->m, n = self->n;
+    const Py_ssize_t counts[7] = {m * n, m, n, n, m, n + 2, 1 + m * n + 2 * (m + n)};
+    return counts[i];
+}
+
+static PyObject *LPLane_new(PyTypeObject *type, PyObject *args, PyObject *kwds) {
+    PyObject *ogather, *otargets, *o[7];
+    Py_ssize_t m, n, zero;
+    int max_iterations;
+    static char *kwlist[] = {"gather", "targets", "A", "b", "c", "m", "n", "zero", "x", "y",
+                             "basis", "memo", "max_iterations", NULL};
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!O!OOOnnnOOOOi", kwlist, &GatherType,
+                                     &ogather, &PyTuple_Type, &otargets, &o[0], &o[1], &o[2],
+                                     &m, &n, &zero, &o[3], &o[4], &o[5], &o[6],
+                                     &max_iterations)) {
+        return NULL;
+    }
+    if (m < 0 || n < 0 || zero < 0 || zero > m || m > (1 << 20) || n > (1 << 20)) {
+        PyErr_SetString(PyExc_ValueError, "need 0 <= zero <= m and sizes below 2**20");
+        return NULL;
+    }
+    if (PyTuple_GET_SIZE(otargets) != ((GatherObject *)ogather)->nt) {
+        PyErr_SetString(PyExc_ValueError, "targets must be the gather's");
+        return NULL;
+    }
+    LPLaneObject *self = (LPLaneObject *)type->tp_alloc(type, 0);
+    if (self == NULL) {
+        return NULL;
+    }
+    self->m = m;
+    self->n = n;
+    self->zero = zero;
+    self->max_iterations = max_iterations;
+    Py_INCREF(ogather);
+    self->gather = (GatherObject *)ogather;
+    Py_INCREF(otargets);
+    self->targets = otargets;
+    for (int i = 0; i < 7; i++) {
+        Py_buffer view;
+        if (lane_buffer(o[i], &view, lane_count(self, i), i == 5, LANE_NAMES[i]) < 0) {
+            Py_DECREF(self);
+            return NULL;
+        }
+        PyBuffer_Release(&view);
+        Py_INCREF(o[i]);
+        self->arrays[i] = o[i];
+    }
+    size_t nd, ni;
+    lp_workspace((int)m, (int)n, &nd, &ni);
+    self->work = PyMem_Malloc(nd * sizeof(double) + 8);
+    self->cwork = PyMem_Malloc((size_t)(m + 2 * n + 1) * sizeof(double));
+    self->iwork = PyMem_Malloc(ni * sizeof(int) + 8);
+    self->ibasis = PyMem_Malloc((size_t)(n + 1) * sizeof(int));
+    if (self->work == NULL || self->cwork == NULL || self->iwork == NULL ||
+        self->ibasis == NULL) {
+        Py_DECREF(self);
+        return PyErr_NoMemory();
+    }
+    return (PyObject *)self;
+}
+
+static PyObject *LPLane_call(LPLaneObject *self, PyObject *args, PyObject *kwds) {
+    PyObject *osources, *oinfo;
+    if (kwds != NULL && PyDict_GET_SIZE(kwds) > 0) {
+        PyErr_SetString(PyExc_TypeError, "an LPLane takes (sources, info)");
+        return NULL;
+    }
+    if (!PyArg_ParseTuple(args, "O!O", &PyTuple_Type, &osources, &oinfo)) {
+        return NULL;
+    }
+    PyObject *result = NULL;
+    PyObject *gargs = PyTuple_Pack(2, osources, self->targets);
+    if (gargs == NULL) {
+        return NULL;
+    }
+    PyObject *done_gather = Gather_call(self->gather, gargs, NULL);
+    Py_DECREF(gargs);
+    if (done_gather == NULL) {
+        return NULL;
+    }
+    Py_DECREF(done_gather);
+    Py_buffer v[7], info;
+    int held = 0, info_held = 0;
+    for (; held < 7; held++) {
+        if (lane_buffer(self->arrays[held], &v[held], lane_count(self, held), held == 5,
+                        LANE_NAMES[held]) < 0) {
+            goto done;
+        }
+    }
+    if (lane_buffer(oinfo, &info, 7, 0, "info") < 0) {
+        goto done;
+    }
+    info_held = 1;
+    {
+        const Py_ssize_t m = self->m, n = self->n;
+        const double *A = v[0].buf, *b = v[1].buf, *c = v[2].buf;
+        double *x = v[3].buf, *y = v[4].buf, *rec = v[6].buf, *out = info.buf;
+        long long *basis = v[5].buf;
+        int *ibasis = self->ibasis;
+        for (Py_ssize_t k = 0; k <= n; k++) {  /* out of range: no start */
+            ibasis[k] = (basis[k] >= 0 && basis[k] <= m) ? (int)basis[k] : -1;
+        }
+        long long misses = basis[n + 1] < 0 ? 0 : basis[n + 1], iterations = 0, status;
+        int certified = -1;
+        Py_BEGIN_ALLOW_THREADS
+        status = solve_instance(A, b, c, (int)m, (int)n, (int)self->zero, x, y,
+                                self->max_iterations, &iterations, self->work, self->iwork,
+                                ibasis, &misses, rec);
+        if (status == 0) {
+            certified = certify_core(A, b, c, NULL, x, y, m, n, self->zero, m - self->zero,
+                                     NULL, 0, self->cwork, out + 1);
+        }
+        Py_END_ALLOW_THREADS
+        for (Py_ssize_t k = 0; k <= n; k++) {
+            basis[k] = ibasis[0] < 0 ? -1 : ibasis[k];
+        }
+        basis[n + 1] = misses;
+        out[0] = certified == 0 ? 1.0 : 0.0;
+        out[6] = (double)iterations;
+        result = PyLong_FromLongLong(status);
+    }
+
+done:
+    if (info_held) {
+        PyBuffer_Release(&info);
+    }
+    for (int i = 0; i < held; i++) {
+        PyBuffer_Release(&v[i]);
+    }
+    return result;
+}
+
+PyDoc_STRVAR(LPLane_doc,
+"LPLane(gather, targets, A, b, c, m, n, zero, x, y, basis, memo, max_iterations)\n\n"
+"A compiled LP's whole native solve in one call, for a program solved again and again:\n"
+"lane(sources, info) -> status runs gather(sources, targets) (the parameters into the\n"
+"data A (dense, one of the targets), b and c), then lp_solve on them with the warm start\n"
+"`basis` and the `memo` (as lp_solve's), then, on an optimum, certify's checks.  Writes\n"
+"x, y and info (float64 (7,)): [1 when the certificate was computed (0: an entry not\n"
+"finite or huge, or no optimum), primal, dual, gap, pobj, dobj, iterations].  Returns\n"
+"lp_solve's status code.  The arrays are checked when the lane is made and at each call.");
+
+static PyTypeObject LPLaneType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "forcedist._kernel.LPLane",
+    .tp_basicsize = sizeof(LPLaneObject),
+    .tp_dealloc = (destructor)LPLane_dealloc,
+    .tp_call = (ternaryfunc)LPLane_call,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = LPLane_doc,
+    .tp_new = LPLane_new,
+};
+
 static PyMethodDef methods[] = {
     {"lp_solve", lp_solve, METH_VARARGS, lp_solve_doc},
     {"stance_values", stance_values, METH_VARARGS, stance_values_doc},
@@ -1072,4 +1523,25 @@ static struct PyModuleDef module = {
     methods, NULL, NULL, NULL, NULL,
 };
 
-PyMODINIT_FUNC PyInit__kernel(void) { return PyModule_Create(&module); }
+PyMODINIT_FUNC PyInit__kernel(void) {
+    if (PyType_Ready(&GatherType) < 0 || PyType_Ready(&LPLaneType) < 0) {
+        return NULL;
+    }
+    PyObject *mod = PyModule_Create(&module);
+    if (mod == NULL) {
+        return NULL;
+    }
+    Py_INCREF(&GatherType);
+    if (PyModule_AddObject(mod, "Gather", (PyObject *)&GatherType) < 0) {
+        Py_DECREF(&GatherType);
+        Py_DECREF(mod);
+        return NULL;
+    }
+    Py_INCREF(&LPLaneType);
+    if (PyModule_AddObject(mod, "LPLane", (PyObject *)&LPLaneType) < 0) {
+        Py_DECREF(&LPLaneType);
+        Py_DECREF(mod);
+        return NULL;
+    }
+    return mod;
+}

@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 from forcedist.errors import CapabilityError, SolverError, SolverNotInstalledError
 from forcedist.solvers import get_route, solve_cvxpy
 from forcedist.solvers.native import Compiled, NativeOutcome, compiled_for, solve_data
+from forcedist.solvers.native.certify import Certificate
 from forcedist.solvers.native.compiler import ConicData
 from forcedist.solvers.native.session import Answer
 from forcedist.solvers.profiles import settings_for
@@ -424,6 +425,8 @@ class HotRoute:
     reliable: frozenset[str]
     profile: str
     chosen: tuple[str, dict[str, Any], float]
+    #: the lane's info array (:meth:`_lane_run`)
+    _info: NDArray[np.float64] = field(default_factory=lambda: np.zeros(7), repr=False)
 
     def solve(self) -> Run:
         """:meth:`Program.solve` for the program's current values on this route."""
@@ -441,6 +444,9 @@ class HotRoute:
         entry = program._compiled
         if entry is None:
             return None
+        found = self._lane_of(entry)
+        if found is not None:
+            return self._lane_run(entry, found)
         start = time.perf_counter()
         data = program.native_data()
         key, options, tol = self.chosen
@@ -451,5 +457,45 @@ class HotRoute:
         if outcome.status != "optimal":
             return None
         run = program._run_of(self.route, outcome, data)
+        run.solve_time_s = time.perf_counter() - start
+        return run
+
+    def _lane_of(self, entry: Compiled) -> tuple[Any, Any] | None:
+        """The route's session and its one-call solve (:meth:`Session.lane`), or ``None``:
+        no session yet (before a first solve), one configured for other settings, or a
+        back-end without a lane."""
+        key, options, _ = self.chosen
+        session = entry.sessions.get(key)
+        kept = entry.options.get(key)
+        if session is None or (kept is not options and kept != options):
+            return None
+        lane = session.lane(entry.native)
+        return None if lane is None else (session, lane)
+
+    def _lane_run(self, entry: Compiled, found: tuple[Any, Any]) -> Run | None:
+        """:meth:`certified` through the session's lane: the same gather, back-end call
+        and certificate in one kernel call, the same :class:`Run`."""
+        session, lane = found
+        native, program, info = entry.native, self.program, self._info
+        start = time.perf_counter()
+        try:
+            code = lane(native.sources(program.values), info)
+        except (TypeError, ValueError, BufferError, KeyError):  # a value it cannot read
+            return None
+        elapsed = time.perf_counter() - start
+        if code != 0 or info[0] != 1.0:
+            return None
+        primal, dual, gap, pobj, dobj, _ = info[1:].tolist()
+        tol = self.chosen[2]
+        if not (primal <= tol and dual <= tol and gap <= tol and math.isfinite(gap)):
+            return None
+        data = native.gathered()
+        value = pobj + data.offset
+        cert = Certificate("optimal", True, primal, dual, gap, value, dobj + data.offset, tol,
+                           "duals")
+        run = Run("optimal", self.route, 0.0, None, cert, True, backend_time_s=elapsed,
+                  _program=program)
+        run._x, run._y, run._data = session.x.copy(), session.y.copy(), data
+        run._objective = value if native.minimize else -value
         run.solve_time_s = time.perf_counter() - start
         return run

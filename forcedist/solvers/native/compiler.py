@@ -230,6 +230,20 @@ def _probe_selection(values: Any, probe: NDArray[np.float64], shape: tuple[int, 
     return _Selection(index, sign, shape, span)
 
 
+@dataclass(frozen=True, eq=False)
+class GatherPlan:
+    """:meth:`NativeProblem.data_of`'s and :meth:`NativeProblem.data`'s compiled gathers
+    (``forcedist._kernel.Gather``, their plans checked once): every data entry's source (a
+    parameter's C-ordered value or the constant; or the parameter vector's column), its
+    coefficient and its target."""
+
+    #: the parameters' ids, in the sources' order (the constant 1 after them)
+    ids: list[int]
+    from_values: Any
+    from_vector: Any
+    targets: tuple[NDArray[np.float64], ...]
+
+
 class NativeProblem:
     """A compiled DPP problem: parameter vector -> conic data -> answer (see the module docstring).
 
@@ -261,11 +275,8 @@ class NativeProblem:
     _q_map: TensorMap
     data_view: ConicData
     _plan_made: bool = False
-    _plan: tuple[list[int], NDArray[np.int64], NDArray[np.int64], NDArray[np.float64],
-                 tuple[NDArray[np.float64], ...]] | None = None
+    _plan: GatherPlan | None = None
     _offset: NDArray[np.float64]
-    _vector_rows: NDArray[np.int64]
-    _width_sizes: NDArray[np.int64]
 
     def __init__(self, problem: cp.Problem) -> None:
         if not problem.is_dpp():
@@ -447,12 +458,10 @@ class NativeProblem:
     def data(self, vec: NDArray[np.float64]) -> ConicData:
         """The conic data for a parameter vector (written into kept arrays; one map each,
         or one compiled gather from the vector where the kernel is built)."""
-        compiled = kernel.compiled
-        plan = self._gather_plan() if compiled is not None else None
-        if plan is not None and compiled is not None:
+        plan = self.gather_plan() if kernel.compiled is not None else None
+        if plan is not None:
             try:
-                compiled.gather((vec,), self._width_sizes, self._vector_rows, plan[3],
-                                plan[4])
+                plan.from_vector((vec,), plan.targets)
             except (TypeError, ValueError, BufferError):  # not a float64 vector of width
                 pass
             else:
@@ -479,22 +488,28 @@ class NativeProblem:
         the values' arrays in one compiled gather (:mod:`forcedist.kernel`); ``None`` where
         that cannot be (no kernel, a map that is not a gather, a value that is not a
         float64 array of its parameter's size): the caller then fills the vector."""
-        compiled = kernel.compiled
-        plan = self._gather_plan() if compiled is not None else None
-        if plan is None or compiled is None:
+        plan = self.gather_plan() if kernel.compiled is not None else None
+        if plan is None:
             return None
-        ids, sizes, rows, coef, targets = plan
         try:
-            compiled.gather(tuple([values[pid] for pid in ids]) + (_ONE,), sizes, rows, coef,
-                            targets)
+            plan.from_values(self.sources(values), plan.targets)
         except (TypeError, ValueError, BufferError, KeyError):
             return None
+        return self.gathered()
+
+    def sources(self, values: dict[int, Any]) -> tuple[Any, ...]:
+        """The gather's sources (:meth:`gather_plan`): the parameters' values, then 1."""
+        plan = self._plan
+        assert plan is not None
+        return tuple([values[pid] for pid in plan.ids]) + (_ONE,)
+
+    def gathered(self) -> ConicData:
+        """:attr:`data_view` after a gather into its arrays (the offset read out)."""
         view = self.data_view
         view.offset = float(self._offset[0])
         return view
 
-    def _gather_plan(self) -> tuple[list[int], NDArray[np.int64], NDArray[np.int64],
-                                    NDArray[np.float64], tuple[NDArray[np.float64], ...]] | None:
+    def gather_plan(self) -> GatherPlan | None:
         """:meth:`data_of`'s plan (made at the first call): every data entry's source, a
         parameter's C-ordered value or the constant, its coefficient and its target."""
         if self._plan_made:
@@ -546,14 +561,19 @@ class NativeProblem:
                                                 np.full(len(k), t, dtype=np.int64), dst])
                                for m, _, t, k, dst in parts]).astype(np.int64)
         # the same plan from the parameter vector itself (data(vec)): one source, its columns
-        self._vector_rows = np.ascontiguousarray(np.column_stack([
+        vector_rows = np.ascontiguousarray(np.column_stack([
             np.zeros(len(rows), dtype=np.int64),
             np.concatenate([m.col[k] for m, _, _, k, _ in parts]).astype(np.int64),
             rows[:, 2], rows[:, 3]]))
-        self._width_sizes = np.array([self.width], dtype=np.int64)
         coef = np.concatenate([sign * m.coef[k] for m, sign, _, k, _ in parts])
-        sizes = np.asarray([size for _, _, size in self.columns] + [1], dtype=np.int64)
-        self._plan = (ids, sizes, np.ascontiguousarray(rows), coef, tuple(targets))
+        sizes = [size for _, _, size in self.columns] + [1]
+        counts = [t.size for t in targets]
+        compiled = kernel.compiled
+        assert compiled is not None
+        self._plan = GatherPlan(ids, compiled.Gather(sizes, np.ascontiguousarray(rows), coef,
+                                                     counts),
+                                compiled.Gather([self.width], vector_rows, coef, counts),
+                                tuple(targets))
         return self._plan
 
     def data_batch(self, vecs: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:

@@ -103,6 +103,15 @@ class Session(ABC):
         """
         return None
 
+    def lane(self, native: Any) -> Any:
+        """The whole solve of this session's structure in one compiled call, where the
+        back-end has one: an object ``lane(sources, info) -> status`` that gathers the
+        parameters' arrays (``sources``, :class:`forcedist.solvers.native.compiler.GatherPlan`'s
+        order) into ``native``'s data, solves, writes this session's answer and, on an
+        optimum, forcedist's certificate into ``info`` (``forcedist._kernel.LPLane``);
+        ``None`` here (the caller solves through :meth:`solve`)."""
+        return None
+
     @staticmethod
     def timed() -> float:
         return time.perf_counter()

@@ -67,13 +67,14 @@ class SimplexSession(Session):
         #: kernel's ``basis``): each solve starts from the one before.
         self.basis = np.full(self.n + 2, -1, dtype=np.int64)
         self.basis[-1] = 0
-        #: The last optimum's data (A, b, c as bytes) and answer (x, y).
-        self.last: tuple[bytes, bytes, bytes, NDArray[np.float64], NDArray[np.float64]] | None
-        self.last = None
+        #: The last optimum's data (A, b, c) and answer (x, y), behind a flag (the kernel's
+        #: ``memo``): the same data again gets that answer, bitwise.
+        self.memo = np.zeros(1 + self.m * self.n + 2 * (self.m + self.n))
         self.configure(options)
 
     def configure(self, options: dict[str, Any]) -> None:
         super().configure(options)
+        self._lane: tuple[Any, Any] | None = None
         unknown = set(options) - {"max_iterations"}
         if unknown:
             raise ValueError(f"native:simplex takes the option max_iterations, not "
@@ -85,36 +86,46 @@ class SimplexSession(Session):
                     ) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
         """Every instance in one kernel call (the GIL released for all of them)."""
         count = A.shape[0]
-        self.last = None
         x, y = np.zeros((count, self.n)), np.zeros((count, self.m))
         status = np.zeros(count, dtype=np.int64)
         iterations = np.zeros(count, dtype=np.int64)
         self.lp_solve(A, b, c, self.m, self.n, self.form.zero, x, y, status, iterations,
-                      self.max_iterations, self.basis)
+                      self.max_iterations, self.basis, self.memo)
         return status == 0, x, y
+
+    def lane(self, native: Any) -> Any:
+        """forcedist's simplex with the gather before it and the certificate after it, in
+        one kernel call on this session's arrays (``_kernel.LPLane``; the same warm start
+        and memo as :meth:`solve`); ``None`` where the compiled problem has no gather plan or
+        no dense A."""
+        kept = self._lane
+        if kept is not None and kept[0] is native:
+            return kept[1]
+        plan = native.gather_plan()
+        dense = native.data_view.dense
+        lane = None
+        if plan is not None and dense is not None and any(t is dense for t in plan.targets):
+            import forcedist._kernel as _kernel
+
+            view = native.data_view
+            lane = _kernel.LPLane(plan.from_values, plan.targets, dense, view.b, view.c,
+                                  self.m, self.n, self.form.zero, self.x, self.y, self.basis,
+                                  self.memo, self.max_iterations)
+        self._lane = (native, lane)
+        return lane
 
     def solve(self, data: ConicData) -> Answer:
         form = self.form
         A = form.dense_of(data, self.A)
-        b, c = data.b.tobytes(), data.c.tobytes()
-        last = self.last
-        if last is not None and last[1] == b and last[2] == c and last[0] == A.tobytes():
-            # the data of the last optimum again: its answer (a warm start would reach the
-            # same vertex through other arithmetic, its last bits not the same)
-            return Answer("optimal", "optimal", last[3].copy(), last[4].copy(), iterations=0,
-                          time_s=0.0)
         start = self.timed()
         self.lp_solve(A, data.b, data.c, self.m, self.n, form.zero, self.x, self.y,
-                      self.status, self.iterations, self.max_iterations, self.basis)
+                      self.status, self.iterations, self.max_iterations, self.basis, self.memo)
         elapsed = self.timed() - start
         code = int(self.status[0])
         status, raw = STATUS.get(code, ("error", f"status {code}"))
         iterations = int(self.iterations[0])
-        self.last = None
         if status == "optimal":
-            x, y = self.x.copy(), self.y.copy()
-            self.last = (A.tobytes(), b, c, x, y)
-            return Answer(status, raw, x.copy(), y.copy(), iterations=iterations,
+            return Answer(status, raw, self.x.copy(), self.y.copy(), iterations=iterations,
                           time_s=elapsed)
         if status == "infeasible":
             ray = self.y.copy() if self.y.any() else None

@@ -383,6 +383,89 @@ static void residual_and_components(const double *V, const double *q, const doub
     }
 }
 
+/* verify's quantities of one force set q (3n) (see verify's docstring). */
+typedef struct {
+    double force_res, moment_res, max_force, sum_force, ratio, min_normal, friction, limits;
+    int loaded;
+} Checks;
+
+static void verify_core(const double *V, const double *q, const double *w, const double *mu,
+                        Py_ssize_t dof, int kind, double scale, const double *dir,
+                        Py_ssize_t facets, double floor_, const double *lim, double *work,
+                        Checks *out) {
+    const Py_ssize_t n = dof / 3;
+    const int limited = lim != NULL;
+    const double *Vd = V, *qd = q, *wd = w, *mud = mu;
+    double *z = work, *mags = work + dof;
+    double r[6];
+    residual_and_components(Vd, qd, wd, dof, r, z);
+    const double force_res = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+    const double moment_res = sqrt(r[3] * r[3] + r[4] * r[4] + r[5] * r[5]);
+    double max_force = 0.0, ratio = -1.0, min_normal = INFINITY, fric = 0.0, limit = 0.0;
+    int loaded = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double a = qd[3 * i], b = qd[3 * i + 1], c = qd[3 * i + 2];
+        const double mag = sqrt(a * a + b * b + c * c);
+        mags[i] = mag;
+        if (mag > max_force) {
+            max_force = mag;
+        }
+        const double zx = z[3 * i], zy = z[3 * i + 1], zn = z[3 * i + 2];
+        if (zn > floor_) {
+            const double rr = hypot(zx, zy) / zn;
+            if (!loaded || rr > ratio) {
+                ratio = rr;
+            }
+            loaded = 1;
+        }
+        if (zn < min_normal) {
+            min_normal = zn;
+        }
+        double excess = 0.0;
+        if (kind == 0) {
+            const double ax = fabs(zx), ay = fabs(zy), mm = scale * mud[i];
+            excess = ((ax >= ay ? ax : ay) - mm * zn);
+            if (excess > 0.0) {
+                excess /= sqrt(1.0 + mm * mm);
+            }
+        } else if (kind == 1) {
+            const double t = hypot(zx, zy), mm = mud[i];
+            if (t > mm * zn) {
+                excess = (mm * t <= -zn) ? hypot(t, zn) : (t - mm * zn) / sqrt(1.0 + mm * mm);
+            }
+        } else {
+            const double *u = dir, mm = scale * mud[i];
+            double tangential = -INFINITY;
+            for (Py_ssize_t j = 0; j < facets; j++) {
+                const double d = zx * u[2 * j] + zy * u[2 * j + 1];
+                if (d > tangential) {
+                    tangential = d;
+                }
+            }
+            excess = (tangential - mm * zn) / sqrt(1.0 + mm * mm);
+        }
+        if (excess > fric) {
+            fric = excess;
+        }
+        if (limited) {
+            const double over = zn - lim[i];
+            if (over > limit) {
+                limit = over;
+            }
+        }
+    }
+    const double sum_force = compensated_sum(mags, n);
+    out->force_res = force_res;
+    out->moment_res = moment_res;
+    out->max_force = max_force;
+    out->sum_force = sum_force;
+    out->ratio = ratio;
+    out->min_normal = min_normal;
+    out->friction = fric;
+    out->limits = limit;
+    out->loaded = loaded;
+}
+
 PyDoc_STRVAR(verify_doc,
 "verify(V, q, wrench, mus, kind, scale, directions, floor, limits)\n"
 "    -> (force_res, moment_res, max_force, sum_force, ratio, min_normal, friction, limits)\n\n"
@@ -422,66 +505,14 @@ static PyObject *verify(PyObject *self, PyObject *args) {
         PyErr_NoMemory();
         goto done;
     }
-    const double *Vd = DATA(V), *qd = DATA(q), *wd = DATA(w), *mud = DATA(mu);
-    double *z = work, *mags = work + dof;
-    double r[6];
-    residual_and_components(Vd, qd, wd, dof, r, z);
-    const double force_res = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-    const double moment_res = sqrt(r[3] * r[3] + r[4] * r[4] + r[5] * r[5]);
-    double max_force = 0.0, ratio = -1.0, min_normal = INFINITY, fric = 0.0, limit = 0.0;
-    int loaded = 0;
-    for (Py_ssize_t i = 0; i < n; i++) {
-        const double a = qd[3 * i], b = qd[3 * i + 1], c = qd[3 * i + 2];
-        const double mag = sqrt(a * a + b * b + c * c);
-        mags[i] = mag;
-        if (mag > max_force) {
-            max_force = mag;
-        }
-        const double zx = z[3 * i], zy = z[3 * i + 1], zn = z[3 * i + 2];
-        if (zn > floor_) {
-            const double rr = hypot(zx, zy) / zn;
-            if (!loaded || rr > ratio) {
-                ratio = rr;
-            }
-            loaded = 1;
-        }
-        if (zn < min_normal) {
-            min_normal = zn;
-        }
-        double excess = 0.0;
-        if (kind == 0) {
-            const double ax = fabs(zx), ay = fabs(zy), mm = scale * mud[i];
-            excess = ((ax >= ay ? ax : ay) - mm * zn);
-            if (excess > 0.0) {
-                excess /= sqrt(1.0 + mm * mm);
-            }
-        } else if (kind == 1) {
-            const double t = hypot(zx, zy), mm = mud[i];
-            if (t > mm * zn) {
-                excess = (mm * t <= -zn) ? hypot(t, zn) : (t - mm * zn) / sqrt(1.0 + mm * mm);
-            }
-        } else {
-            const double *u = DATA(dir), mm = scale * mud[i];
-            double tangential = -INFINITY;
-            for (Py_ssize_t j = 0; j < facets; j++) {
-                const double d = zx * u[2 * j] + zy * u[2 * j + 1];
-                if (d > tangential) {
-                    tangential = d;
-                }
-            }
-            excess = (tangential - mm * zn) / sqrt(1.0 + mm * mm);
-        }
-        if (excess > fric) {
-            fric = excess;
-        }
-        if (limited) {
-            const double over = zn - DATA(lim)[i];
-            if (over > limit) {
-                limit = over;
-            }
-        }
-    }
-    const double sum_force = compensated_sum(mags, n);
+    Checks k;
+    verify_core(DATA(V), DATA(q), DATA(w), DATA(mu), dof, kind, scale,
+                kind == 2 ? DATA(dir) : NULL, facets, floor_, limited ? DATA(lim) : NULL, work,
+                &k);
+    const double force_res = k.force_res, moment_res = k.moment_res, max_force = k.max_force;
+    const double sum_force = k.sum_force, ratio = k.ratio, min_normal = k.min_normal;
+    const double fric = k.friction, limit = k.limits;
+    const int loaded = k.loaded;
     PyObject *oratio = loaded ? PyFloat_FromDouble(ratio) : (Py_INCREF(Py_None), Py_None);
     if (oratio == NULL) {
         goto done;
@@ -500,6 +531,109 @@ done:
     return result;
 }
 
+
+PyDoc_STRVAR(check_doc,
+"check(V, x, start, unit, forces, wrench, mus, kind, scale, directions, floor, limits,\n"
+"      load, size, residual_tol, force_tol) -> (verified, violations, metrics)\n\n"
+"A solver's answer made forces and verified in one call: forces (3n,) = unit *\n"
+"x[start:start + 3n], then verify's checks of them (its arguments V, wrench, mus, kind,\n"
+"scale, directions, floor and limits), judged as forcedist.model.solution.verify judges\n"
+"them for a stance without linear constraints: the residuals over load (N) and load *\n"
+"max(size, 1e-12) (N m), verified when both are within residual_tol and the friction and\n"
+"limit violations within force_tol * load.  Returns the verdict and verify's two dicts.");
+
+static PyObject *check(PyObject *self, PyObject *args) {
+    PyObject *oV, *ox, *oforces, *ow, *omu, *odir, *olim;
+    Py_ssize_t start;
+    int kind;
+    double unit, scale, floor_, load, size, residual_tol, force_tol;
+    if (!PyArg_ParseTuple(args, "OOndOOOidOdOdddd", &oV, &ox, &start, &unit, &oforces, &ow,
+                          &omu, &kind, &scale, &odir, &floor_, &olim, &load, &size,
+                          &residual_tol, &force_tol)) {
+        return NULL;
+    }
+    Buf V = {0}, x = {0}, w = {0}, mu = {0}, dir = {0}, lim = {0};
+    Py_buffer forces;
+    int forces_held = 0;
+    PyObject *result = NULL;
+    double *work = NULL;
+    if (get_doubles(ox, &x, -1, "x") < 0) {
+        goto done;
+    }
+    if (PyObject_GetBuffer(oforces, &forces, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
+                           PyBUF_WRITABLE) < 0) {
+        goto done;
+    }
+    forces_held = 1;
+    const Py_ssize_t dof = forces.len / (Py_ssize_t)sizeof(double), n = dof / 3;
+    if (forces.format == NULL || strcmp(forces.format, "d") != 0 || dof % 3 != 0 || n == 0) {
+        PyErr_SetString(PyExc_ValueError, "forces must be float64 with 3 values a contact");
+        goto done;
+    }
+    if (start < 0 || start + dof > COUNT(x)) {
+        PyErr_SetString(PyExc_ValueError, "x[start:start + 3n] is out of range");
+        goto done;
+    }
+    if (get_doubles(oV, &V, (6 + dof) * dof, "V") < 0 || get_doubles(ow, &w, 6, "wrench") < 0 ||
+        get_doubles(omu, &mu, n, "mus") < 0) {
+        goto done;
+    }
+    Py_ssize_t facets = 0;
+    if (friction_form(kind, odir, &dir, &facets) < 0) {
+        goto done;
+    }
+    const int limited = olim != Py_None;
+    if (limited && get_doubles(olim, &lim, n, "limits") < 0) {
+        goto done;
+    }
+    work = PyMem_Malloc(sizeof(double) * (size_t)(dof + n));
+    if (work == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    double *q = forces.buf;
+    const double *xd = DATA(x) + start;
+    for (Py_ssize_t j = 0; j < dof; j++) {
+        q[j] = xd[j] * unit;
+    }
+    Checks k;
+    verify_core(DATA(V), q, DATA(w), DATA(mu), dof, kind, scale, kind == 2 ? DATA(dir) : NULL,
+                facets, floor_, limited ? DATA(lim) : NULL, work, &k);
+    const double force_res = k.force_res / load;
+    const double moment_res = k.moment_res / (load * (size > 1e-12 ? size : 1e-12));
+    double worst = k.friction;  /* Python's max(friction, limits, 0.0): NaN only first */
+    if (k.limits > worst) {
+        worst = k.limits;
+    }
+    if (0.0 > worst) {
+        worst = 0.0;
+    }
+    const int ok = force_res <= residual_tol && moment_res <= residual_tol &&
+                   worst <= force_tol * load;
+    PyObject *ratio = k.loaded ? PyFloat_FromDouble(k.ratio) : (Py_INCREF(Py_None), Py_None);
+    if (ratio == NULL) {
+        goto done;
+    }
+    result = Py_BuildValue("(N{sdsdsd}{sdsdsNsdsdsd})", PyBool_FromLong(ok),
+                           "friction", k.friction, "normal_limits", k.limits,
+                           "linear_constraints", 0.0,
+                           "max_force", k.max_force, "sum_force", k.sum_force,
+                           "max_friction_ratio", ratio, "min_normal_force", k.min_normal,
+                           "force_residual", force_res, "moment_residual", moment_res);
+
+done:
+    PyMem_Free(work);
+    if (forces_held) {
+        PyBuffer_Release(&forces);
+    }
+    release(&V);
+    release(&x);
+    release(&w);
+    release(&mu);
+    release(&dir);
+    release(&lim);
+    return result;
+}
 
 /* The rows of friction_rows into o (n k, 3); with `scaled`, m_i = scale * mus_i. */
 static void write_rows(double *o, const double *u, Py_ssize_t k, const double *R,
@@ -821,18 +955,69 @@ done:
 
 /* ----- Gather: a plan checked once ------------------------------------------------ */
 
+/* The plan is kept as runs of one (source, target) pair, the rows sorted by that pair,
+ * so that the scatter's loop reads two index arrays and the coefficients in order; a plan
+ * that writes a target entry twice is refused (its order would then matter). */
 typedef struct {
     PyObject_HEAD
-    Py_ssize_t ns, nt, K;
+    Py_ssize_t ns, nt, K, runs;
     long long src_n[MAX_ARRAYS], dst_n[MAX_ARRAYS];
-    long long *plan;
-    double *coef;
+    Py_ssize_t *run_start;  /* runs + 1 */
+    int *run_src, *run_dst; /* runs */
+    Py_ssize_t *from, *to;  /* K */
+    double *coef;           /* K */
 } GatherObject;
 
 static void Gather_dealloc(GatherObject *self) {
-    PyMem_Free(self->plan);
+    PyMem_Free(self->run_start);
+    PyMem_Free(self->run_src);
+    PyMem_Free(self->run_dst);
+    PyMem_Free(self->from);
+    PyMem_Free(self->to);
     PyMem_Free(self->coef);
     Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+/* The plan's rows by (source, target) pair, in runs (counting sort, stable). */
+static int Gather_runs(GatherObject *self, const long long *P, const double *coef) {
+    const Py_ssize_t K = self->K, pairs = self->ns * self->nt;
+    Py_ssize_t *count = PyMem_Calloc((size_t)pairs + 1, sizeof(Py_ssize_t));
+    self->from = PyMem_Malloc((size_t)(K + 1) * sizeof(Py_ssize_t));
+    self->to = PyMem_Malloc((size_t)(K + 1) * sizeof(Py_ssize_t));
+    self->coef = PyMem_Malloc((size_t)(K + 1) * sizeof(double));
+    self->run_start = PyMem_Malloc((size_t)(pairs + 1) * sizeof(Py_ssize_t));
+    self->run_src = PyMem_Malloc((size_t)(pairs + 1) * sizeof(int));
+    self->run_dst = PyMem_Malloc((size_t)(pairs + 1) * sizeof(int));
+    if (count == NULL || self->from == NULL || self->to == NULL || self->coef == NULL ||
+        self->run_start == NULL || self->run_src == NULL || self->run_dst == NULL) {
+        PyMem_Free(count);
+        PyErr_NoMemory();
+        return -1;
+    }
+    for (Py_ssize_t k = 0; k < K; k++) {
+        count[P[4 * k] * self->nt + P[4 * k + 2] + 1]++;
+    }
+    for (Py_ssize_t p = 0; p < pairs; p++) {
+        count[p + 1] += count[p];
+    }
+    self->runs = 0;
+    for (Py_ssize_t p = 0; p < pairs; p++) {
+        if (count[p + 1] > count[p]) {
+            self->run_start[self->runs] = count[p];
+            self->run_src[self->runs] = (int)(p / self->nt);
+            self->run_dst[self->runs] = (int)(p % self->nt);
+            self->runs++;
+        }
+    }
+    self->run_start[self->runs] = K;
+    for (Py_ssize_t k = 0; k < K; k++) {
+        const Py_ssize_t at = count[P[4 * k] * self->nt + P[4 * k + 2]]++;
+        self->from[at] = (Py_ssize_t)P[4 * k + 1];
+        self->to[at] = (Py_ssize_t)P[4 * k + 3];
+        self->coef[at] = coef[k];
+    }
+    PyMem_Free(count);
+    return 0;
 }
 
 /* n int64 counts from a sequence of ints into out (at most MAX_ARRAYS). */
@@ -896,14 +1081,32 @@ static PyObject *Gather_new(PyTypeObject *type, PyObject *args, PyObject *kwds) 
     if (check_plan(plan.buf, self->K, self->ns, self->src_n, self->nt, self->dst_n) < 0) {
         goto fail;
     }
-    self->plan = PyMem_Malloc((size_t)(4 * self->K + 1) * sizeof(long long));
-    self->coef = PyMem_Malloc((size_t)(self->K + 1) * sizeof(double));
-    if (self->plan == NULL || self->coef == NULL) {
-        PyErr_NoMemory();
+    {
+        Py_ssize_t total = 0, offsets[MAX_ARRAYS];
+        for (Py_ssize_t j = 0; j < self->nt; j++) {
+            offsets[j] = total;
+            total += (Py_ssize_t)self->dst_n[j];
+        }
+        char *seen = PyMem_Calloc((size_t)total + 1, 1);
+        if (seen == NULL) {
+            PyErr_NoMemory();
+            goto fail;
+        }
+        const long long *P = plan.buf;
+        for (Py_ssize_t k = 0; k < self->K; k++) {
+            const Py_ssize_t at = offsets[P[4 * k + 2]] + (Py_ssize_t)P[4 * k + 3];
+            if (seen[at]) {
+                PyMem_Free(seen);
+                PyErr_Format(PyExc_ValueError, "plan row %zd writes a target entry again", k);
+                goto fail;
+            }
+            seen[at] = 1;
+        }
+        PyMem_Free(seen);
+    }
+    if (Gather_runs(self, plan.buf, DATA(coef)) < 0) {
         goto fail;
     }
-    memcpy(self->plan, plan.buf, (size_t)(4 * self->K) * sizeof(long long));
-    memcpy(self->coef, DATA(coef), (size_t)self->K * sizeof(double));
     PyBuffer_Release(&plan);
     release(&coef);
     return (PyObject *)self;
@@ -951,7 +1154,15 @@ static PyObject *Gather_call(GatherObject *self, PyObject *args, PyObject *kwds)
             goto done;
         }
     }
-    scatter(self->plan, self->coef, self->K, src, dst);
+    for (Py_ssize_t r = 0; r < self->runs; r++) {
+        const double *from = DATA(src[self->run_src[r]]);
+        double *to = dst[self->run_dst[r]].view.buf;
+        const Py_ssize_t *fi = self->from, *ti = self->to;
+        const double *c = self->coef;
+        for (Py_ssize_t k = self->run_start[r]; k < self->run_start[r + 1]; k++) {
+            to[ti[k]] = c[k] * from[fi[k]];
+        }
+    }
     Py_INCREF(Py_None);
     result = Py_None;
 
@@ -987,7 +1198,7 @@ PyDoc_STRVAR(stance_values_doc,
 "stance_values(G, w, a, b, moment_rows, length, wrench, force, directions, axes, normals,\n"
 "              mus, scale) -> None\n\n"
 "A stance's shared parameter values in the problem's units\n"
-"(forcedist.formulations.convex.StanceProblem.set_stance), written into new arrays:\n"
+"(forcedist.formulations.convex.StanceProblem.set_stance), written into the given arrays:\n"
 "G (3, 3n) = moment_rows / length; w (6,) = the wrench's force over force and its moment\n"
 "over force * length; with directions (k, 2), a (n k, 3) = friction_rows of m_i = scale\n"
 "mus_i (b None); without (None: the cone), a (n, 3) = mus_i n_i and b (n,) =\n"
@@ -1512,6 +1723,7 @@ static PyMethodDef methods[] = {
     {"gather", gather, METH_VARARGS, gather_doc},
     {"certify", certify, METH_VARARGS, certify_doc},
     {"verify", verify, METH_VARARGS, verify_doc},
+    {"check", check, METH_VARARGS, check_doc},
     {"friction_rows", friction_rows, METH_VARARGS, friction_rows_doc},
     {"margin", margin, METH_VARARGS, margin_doc},
     {NULL, NULL, 0, NULL},

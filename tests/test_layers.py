@@ -1,7 +1,7 @@
 """Imports go down the layers (DEVELOPERS.md): never back up.
 
-errors and the compiled kernel (forcedist._kernel, under its shim forcedist.kernel),
-then model and solvers, then formulations, then robots, regions and solve, then
+errors, records and the compiled kernel (forcedist._kernel, under its shim
+forcedist.kernel), then model and solvers, then formulations, then robots, regions and solve, then
 studies, then reports (which draw a study), then bench and cli.  Checked on every
 module's import statements, including those inside functions.
 """
@@ -16,7 +16,7 @@ import pytest
 PACKAGE = Path(__file__).parents[1] / "forcedist"
 #: The package root re-exports layers 0-3 (forcedist.solve, Stance...): the layers above
 #: may import it, those it re-exports may not.
-LAYER = {"_kernel": -1, "errors": 0, "kernel": 0, "data": 0.5, "model": 1, "solvers": 1,
+LAYER = {"_kernel": -1, "errors": 0, "kernel": 0, "records": 0, "data": 0.5, "model": 1, "solvers": 1,
          "formulations": 2, "robots": 3,
          "solve": 3, "regions": 3, "__init__": 3.5, "arguments": 3.75, "studies": 4,
          "reports": 4.5, "bench": 5, "cli": 5,

@@ -34,8 +34,10 @@ from forcedist.errors import OptionError
 from forcedist.model.friction import Cone, FrictionModel, Polyhedral
 from forcedist.model.stance import Stance
 from forcedist.model.stance_batch import StanceBatch
+from forcedist.records import quick_init
 
 
+@quick_init
 @dataclass(frozen=True)
 class Scaling:
     """Units of the nondimensional problem: q_solver = F / force, r_solver = (r - origin) / length.
@@ -146,6 +148,9 @@ class StanceProblem:
         self.b = cp.Parameter(s.n_linear, name="b") if s.n_linear else None
         self.R_T = np.zeros((n, 3, 3))
         self.values: dict[int, Any] = {}
+        #: The compiled kernel's output arrays (:meth:`_kernel_values`, made at its first
+        #: call and written again for each stance) with its two constant arguments.
+        self._kept: tuple[Any, ...] | None = None
         force_rows = np.tile(np.eye(3), n)
         self.equilibrium = cp.hstack([force_rows @ self.q, self.G @ self.q]) == self.w
         self.limits: list[cp.Constraint] = []
@@ -256,23 +261,25 @@ class StanceProblem:
 
     def _kernel_values(self, stance: Stance, F: float, L: float) -> bool:
         """:meth:`set_stance`'s values by the compiled kernel (:mod:`forcedist.kernel`; the
-        same operations in the same order, into new arrays); False where it cannot (an
-        array it cannot read), and nothing is set."""
+        same operations in the same order, into this problem's kept arrays); False where it
+        cannot (an array it cannot read), and nothing is set."""
         compiled = kernel.compiled
         assert compiled is not None
         s = self.structure
         n = s.n
-        G, w = np.empty((3, 3 * n)), np.empty(6)
         polyhedral = self.rows is not None
-        a = np.empty((self.k * n, 3) if polyhedral else (n, 3))
-        b = None if polyhedral else np.empty(n)
-        friction = s.friction
+        kept = self._kept
+        if kept is None:
+            kept = self._kept = (np.empty((3, 3 * n)), np.empty(6),
+                                 np.empty((self.k * n, 3) if polyhedral else (n, 3)),
+                                 None if polyhedral else np.empty(n),
+                                 self.directions if polyhedral else None,
+                                 s.friction.scale if isinstance(s.friction, Polyhedral) else 1.0)
+        G, w, a, b, directions, mu_scale = kept
         R_T = stance.axes
         try:
             compiled.stance_values(G, w, a, b, stance.moment_rows, L, stance.centroid_wrench, F,
-                                   self.directions if polyhedral else None, R_T,
-                                   stance.normals, stance.mus,
-                                   friction.scale if isinstance(friction, Polyhedral) else 1.0)
+                                   directions, R_T, stance.normals, stance.mus, mu_scale)
         except (TypeError, ValueError, BufferError):
             return False
         values = self.values

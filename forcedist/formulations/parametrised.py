@@ -45,6 +45,7 @@ from forcedist.errors import OptionError, SolverError, StanceError
 from forcedist.formulations.base import BatchResult, Formulation, Result
 from forcedist.formulations.batched import BatchAnswer, solve_program_batch
 from forcedist.formulations.convex import Scaling, StanceProblem, Structure
+from forcedist.formulations.express import Express
 from forcedist.formulations.program import HotRoute, Program, Run
 from forcedist.model.frames import to_foot_components
 from forcedist.model.friction import FrictionModel
@@ -355,7 +356,17 @@ class ConvexFormulation(Formulation):
         hot = self._hot.get(key) if key is not None else None
         if hot is None or hot.main is None or hot.misses > SHORT_PATH_MISSES + hot.hits // 3:
             return None
-        found = self.short_path(hot, stance, friction, tolerances)
+        express = hot.express
+        if express is not None and not express.current:
+            express = hot.express = None
+        if express is None and hot.hits:
+            if hot.express_possible is None:
+                hot.express_possible = Express.possible(self, hot, friction)
+            if hot.express_possible:
+                express = hot.express = Express.make(self, hot, friction)
+        found = express(stance, tolerances) if express is not None else None
+        if found is None:
+            found = self.short_path(hot, stance, friction, tolerances)
         if found is None:
             hot.misses += 1
         else:
@@ -791,6 +802,10 @@ class Hot:
     #: the short path's answers and its give-ways on this memo
     hits: int = 0
     misses: int = 0
+    #: the short path with its lookups done (:class:`Express`, made after a first hit
+    #: where it is possible: ``None`` until that is known)
+    express: Express | None = None
+    express_possible: bool | None = None
 
 
 def hot_key(stance: Stance, friction: FrictionModel, solver: str | None,

@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 import forcedist.kernel as kernel
 from forcedist.model.friction import Cone, FrictionModel, Polyhedral
 from forcedist.model.metrics import relative_residuals
+from forcedist.records import quick_init
 
 if TYPE_CHECKING:
     from forcedist.model.stance import Stance
@@ -95,6 +96,7 @@ def hard_violation(stance: Stance, forces: NDArray[np.float64]) -> float:
     return worst
 
 
+@quick_init
 @dataclass(frozen=True)
 class PrimalProof:
     """What a balanced force set proves: its smallest friction margin and limit violation (N)."""

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 import forcedist.kernel as kernel
 from forcedist.model.friction import FrictionModel
 from forcedist.model.metrics import LOADED_FRACTION
+from forcedist.records import quick_init
 
 if TYPE_CHECKING:
     from forcedist.model.stance import Stance
@@ -170,6 +171,7 @@ def _verdict(stance: Stance, F: NDArray[np.float64], scale: float, tolerances: T
     return bool(ok), viol, metrics
 
 
+@quick_init
 @dataclass(frozen=True, eq=False)
 class Solution:
     """A force distribution, as ``docs/stance-format.md`` defines the solve output.

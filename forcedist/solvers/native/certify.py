@@ -36,6 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import forcedist.kernel as kernel
+from forcedist.records import quick_init
 from forcedist.solvers.native.compiler import ConicData, Dims
 
 #: Default tolerance of every certificate check (relative, nondimensional units).
@@ -44,6 +45,7 @@ CERTIFICATE_TOL = 1e-7
 ACTIVE_TOL = 1e-7
 
 
+@quick_init
 @dataclass(frozen=True)
 class Certificate:
     """What forcedist checked of an answer, and whether it stands.

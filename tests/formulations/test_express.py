@@ -1,0 +1,154 @@
+"""The express lane (:class:`forcedist.formulations.express.Express`): the short path with
+its lookups done once answers as the short path does, field by field.
+
+Its answer for a stance is compared with the short path's answer for the same stance
+(:meth:`ConvexFormulation.short_path`, run right after it on the same session: the
+simplex's memo then gives it the same x and y, so every field must be equal, bitwise),
+and with a fresh solve (every cache cleared: the forces within rounding of the
+simplex's other working-set history).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from stances import hexapod, stances
+
+import forcedist
+from forcedist import Stance, get_formulation
+from forcedist.formulations.express import Express
+from forcedist.formulations.parametrised import ConvexFormulation, hot_key
+from forcedist.model.friction import get_friction
+from forcedist.model.solution import DEFAULT_TOLERANCES
+
+#: (method, friction, options) the express lane takes (an LP on the simplex, no tie-break)
+TAKEN = [
+    ("min-max-force", "pyramid", {"norm": "inf", "tie_break": False}),
+    ("min-max-force", "polyhedral-8", {"tie_break": False}),
+    ("min-sum-force", "pyramid", {"tie_break": False}),
+    ("min-max-force", "pyramid", {"norm": "1", "tie_break": False}),
+]
+#: ... and those it leaves to the short path (a tie-break, the cone, a QP, a verdict, a
+#: formulation with parameters of its own)
+LEFT = [
+    ("min-max-force", "pyramid", {}),
+    ("min-max-force", "cone", {"tie_break": False}),
+    ("min-norm-friction", "pyramid", {}),
+    ("feasibility", "pyramid", {"tie_break": False}),
+    ("interaction-lp", "pyramid", {"tie_break": False}),
+]
+
+
+def _hot(stance: Stance, method: str, friction: str, options: dict[str, object]) -> object:
+    formulation = get_formulation(method)
+    assert isinstance(formulation, ConvexFormulation)
+    return formulation._hot[hot_key(stance, get_friction(friction), None, options)]
+
+
+def _warm(method: str, friction: str, options: dict[str, object], n: int = 6) -> None:
+    """Three stances of a structure: the general path, the short path, then the lane."""
+    formulation = get_formulation(method)
+    assert isinstance(formulation, ConvexFormulation)
+    formulation.clear_cache()
+    for seed in range(3):
+        forcedist.solve(hexapod(seed, n=n), method, friction=friction, **options)
+
+
+def _fields(solution: forcedist.Solution) -> dict[str, object]:
+    d = solution.to_dict()
+    d.pop("solve_time_s")
+    return d
+
+
+@pytest.mark.parametrize(("method", "friction", "options"), TAKEN)
+def test_the_lane_answers_as_the_short_path(method: str, friction: str,
+                                            options: dict[str, object]) -> None:
+    _warm(method, friction, options)
+    formulation = get_formulation(method)
+    assert isinstance(formulation, ConvexFormulation)
+    model = get_friction(friction)
+    for seed in range(10, 16):
+        stance = hexapod(seed)
+        hot = _hot(stance, method, friction, options)
+        assert isinstance(hot.express, Express)  # type: ignore[attr-defined]
+        got = hot.express(stance, DEFAULT_TOLERANCES)  # type: ignore[attr-defined]
+        assert got is not None and got.ok
+        short = formulation.short_path(hot, stance, model,  # type: ignore[arg-type]
+                                       DEFAULT_TOLERANCES)
+        assert short is not None
+        assert _fields(got) == _fields(short)
+        np.testing.assert_array_equal(got.forces, short.forces)
+
+
+@pytest.mark.parametrize(("method", "friction", "options"), TAKEN[:2])
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(stance=stances(min_contacts=4, max_contacts=4), seed=st.integers(0, 99))
+def test_the_lane_agrees_with_a_fresh_solve(method: str, friction: str,
+                                            options: dict[str, object], stance: Stance,
+                                            seed: int) -> None:
+    """Random four-contact stances after three of their structure: the lane's answer (when
+    it gives one) is the fresh solve's, the forces to 1e-7 of the largest (the simplex
+    may reach the optimum through another working set history) and the objective to 1e-9."""
+    _warm(method, friction, options, n=4)
+    forcedist.solve(hexapod(seed, n=4), method, friction=friction, **options)
+    hot = _hot(stance, method, friction, options)
+    express = hot.express  # type: ignore[attr-defined]
+    assert isinstance(express, Express)
+    got = express(stance, DEFAULT_TOLERANCES)
+    formulation = get_formulation(method)
+    assert isinstance(formulation, ConvexFormulation)
+    formulation.clear_cache()
+    want = forcedist.solve(stance, method, friction=friction, **options)
+    if got is None:  # not certified or not verified here: the short path decides
+        return
+    assert want.status == "optimal" and want.forces is not None and got.forces is not None
+    assert want.objective is not None and got.objective is not None
+    assert abs(got.objective - want.objective) <= 1e-9 * max(1.0, abs(want.objective))
+    scale = float(np.abs(want.forces).max())
+    # the optimum may be a face, not a vertex: compare what every optimum shares
+    assert got.metrics["max_force"] == pytest.approx(want.metrics["max_force"], rel=1e-7)
+    if method == "min-max-force" and friction == "pyramid":
+        np.testing.assert_allclose(np.abs(got.forces).max(), np.abs(want.forces).max(),
+                                   rtol=1e-7, atol=1e-7 * scale)
+
+
+@pytest.mark.parametrize(("method", "friction", "options"), LEFT)
+def test_the_lane_is_made_only_where_it_is_the_whole_short_path(
+        method: str, friction: str, options: dict[str, object]) -> None:
+    _warm(method, friction, options)
+    hot = _hot(hexapod(0), method, friction, options)
+    assert hot.express is None  # type: ignore[attr-defined]
+
+
+def test_a_limited_stance_takes_no_lane() -> None:
+    six = hexapod(0)
+    limited = [Stance.from_dict({**hexapod(s).to_dict(), "contacts": [
+        {**c, "max_normal_force": 1e6} if i == 2 else c
+        for i, c in enumerate(hexapod(s).to_dict()["contacts"])]}) for s in range(3)]
+    options = {"norm": "inf", "tie_break": False}
+    for stance in limited:
+        forcedist.solve(stance, "min-max-force", **options)
+    assert _hot(limited[0], "min-max-force", "pyramid", options).express is None  # type: ignore[attr-defined]
+    assert hot_key(six, get_friction("pyramid"), None, options) != hot_key(
+        limited[0], get_friction("pyramid"), None, options)
+
+
+def test_a_cold_start_retires_the_lane() -> None:
+    """cold_start forgets the sessions: the lane made on the old one is not used again, a
+    new one is made on the new session, and the answers stay the short path's."""
+    options = {"norm": "inf", "tie_break": False}
+    _warm("min-max-force", "pyramid", options)
+    hot = _hot(hexapod(0), "min-max-force", "pyramid", options)
+    old = hot.express  # type: ignore[attr-defined]
+    assert isinstance(old, Express) and old.current
+    formulation = get_formulation("min-max-force")
+    assert isinstance(formulation, ConvexFormulation)
+    formulation.cold_start()
+    assert not old.current
+    for seed in range(5, 9):
+        got = forcedist.solve(hexapod(seed), "min-max-force", **options)
+        assert got.ok and got.extras["cached"] is True
+    new = hot.express  # type: ignore[attr-defined]
+    assert isinstance(new, Express) and new is not old and new.current

@@ -16,7 +16,8 @@ import pytest
 PACKAGE = Path(__file__).parents[1] / "forcedist"
 #: The package root re-exports layers 0-3 (forcedist.solve, Stance...): the layers above
 #: may import it, those it re-exports may not.
-LAYER = {"_kernel": -1, "errors": 0, "kernel": 0, "records": 0, "data": 0.5, "model": 1, "solvers": 1,
+LAYER = {"_kernel": -1, "errors": 0, "kernel": 0, "records": 0,
+         "data": 0.5, "model": 1, "solvers": 1,
          "formulations": 2, "robots": 3,
          "solve": 3, "regions": 3, "__init__": 3.5, "arguments": 3.75, "studies": 4,
          "reports": 4.5, "bench": 5, "cli": 5,

@@ -11,6 +11,7 @@ fails here, not silently, unless ``FORCEDIST_KERNEL=0`` asks for the numpy path.
 from __future__ import annotations
 
 import os
+from typing import Any
 
 import numpy as np
 import pytest
@@ -334,3 +335,178 @@ def test_the_batch_certificate_matches_one_by_one(seed: int, zero: int, nonneg: 
                                                          abs=1e-12)
         assert cert.dual_objective[i] == pytest.approx(one.dual_objective, rel=1e-12,
                                                        abs=1e-12)
+
+
+# ----- Gather, the lane and check ---------------------------------------------------------
+def _compiled() -> object:
+    compiled = kernel.compiled
+    if compiled is None:
+        pytest.skip("the kernel is not built")
+    return compiled
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), count=st.integers(1, 60))
+def test_a_gather_does_what_gather_does(seed: int, count: int) -> None:
+    """Gather (its plan checked once, kept in runs) writes what the gather function
+    writes, entry for entry, from random plans over three sources and two targets."""
+    compiled: Any = _compiled()
+    rng = np.random.default_rng(seed)
+    sizes = [5, 1, 7]
+    sources = tuple(rng.normal(size=k) for k in sizes)
+    targets_n = [40, 30]
+    where = [(t, i) for t in range(2) for i in range(targets_n[t])]
+    chosen = rng.choice(len(where), size=min(count, len(where)), replace=False)
+    rows = []
+    for c in chosen:
+        t, i = where[c]
+        s = int(rng.integers(0, 3))
+        rows.append([s, int(rng.integers(0, sizes[s])), t, i])
+    plan = np.array(rows, dtype=np.int64)
+    coef = rng.normal(size=len(rows))
+    want = (np.zeros(40), np.zeros(30))
+    compiled.gather(sources, np.array(sizes, dtype=np.int64), plan, coef, want)
+    got = (np.zeros(40), np.zeros(30))
+    compiled.Gather(sizes, plan, coef, targets_n)(sources, got)
+    for a, b in zip(got, want, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_a_gather_refuses_what_it_cannot_do() -> None:
+    compiled: Any = _compiled()
+    plan = np.array([[0, 1, 0, 0]], dtype=np.int64)
+    with pytest.raises(ValueError, match="out of range"):
+        compiled.Gather([1], plan, np.ones(1), [2])
+    with pytest.raises(ValueError, match="again"):
+        compiled.Gather([3], np.array([[0, 1, 0, 0], [0, 2, 0, 0]], dtype=np.int64),
+                        np.ones(2), [2])
+    with pytest.raises(ValueError, match="int64"):
+        compiled.Gather([3], plan.astype(np.int32), np.ones(1), [2])
+    g = compiled.Gather([3], plan, np.ones(1), [2])
+    with pytest.raises(ValueError, match="expected 3"):
+        g((np.zeros(4),), (np.zeros(2),))
+    with pytest.raises(ValueError, match="target 0"):
+        g((np.zeros(3),), (np.zeros(5),))
+    with pytest.raises(ValueError, match="1 sources"):
+        g((np.zeros(3), np.zeros(3)), (np.zeros(2),))
+    with pytest.raises(TypeError):
+        g((np.zeros(3, dtype=np.float32),), (np.zeros(2),))
+
+
+def _lp(rng: np.random.Generator, m: int, n: int, zero: int) -> tuple[np.ndarray, ...]:
+    """A feasible, bounded LP min c'x, A[:zero] x = b, A[zero:] x <= b (box rows included)."""
+    A = rng.normal(size=(m, n))
+    A[zero: zero + 2 * n] = np.vstack([np.eye(n), -np.eye(n)])
+    x0 = rng.uniform(-0.5, 0.5, n)
+    b = A @ x0
+    b[zero:] += rng.uniform(0.0, 1.0, m - zero)
+    b[zero: zero + 2 * n] = 1.0 + np.abs(np.concatenate([x0, -x0]))
+    return np.ascontiguousarray(A), b, rng.normal(size=n)
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_the_lane_is_gather_simplex_and_certify(seed: int) -> None:
+    """An LPLane's call equals gather, then lp_solve (the same warm start and memo state),
+    then certify, on random LPs, bitwise; the same data again is the memo's answer."""
+    compiled: Any = _compiled()
+    rng = np.random.default_rng(seed)
+    m, n, zero = 14, 4, 2
+    A, b, c = _lp(rng, m, n, zero)
+    # the data come from one source: A's entries, b and c, through a plan
+    source = np.concatenate([A.ravel(), b, c])
+    rows = ([[0, k, 0, k] for k in range(m * n)] + [[0, m * n + i, 1, i] for i in range(m)]
+            + [[0, m * n + m + j, 2, j] for j in range(n)])
+    plan = np.array(rows, dtype=np.int64)
+    gather = compiled.Gather([source.size], plan, np.ones(len(rows)), [m * n, m, n])
+    dense, bb, cc = np.zeros((m, n)), np.zeros(m), np.zeros(n)
+    x, y = np.zeros(n), np.zeros(m)
+    basis = np.full(n + 2, -1, dtype=np.int64)
+    memo = np.zeros(1 + m * n + 2 * (m + n))
+    lane = compiled.LPLane(gather, (dense, bb, cc), dense, bb, cc, m, n, zero, x, y, basis,
+                           memo, 0)
+    info = np.zeros(7)
+    code = lane((source,), info)
+    wx, wy = np.zeros(n), np.zeros(m)
+    status, iterations = np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)
+    compiled.lp_solve(A, b, c, m, n, zero, wx, wy, status, iterations, 0)
+    assert code == status[0] == 0
+    np.testing.assert_array_equal(x, wx)
+    np.testing.assert_array_equal(y, wy)
+    assert info[0] == 1.0 and info[6] == iterations[0]
+    cert = compiled.certify(A, b, c, None, wx, wy, zero, m - zero, ())
+    np.testing.assert_array_equal(info[1:6], cert)
+    # the same data again: the memo's answer, no pivots
+    x[:], y[:] = 0.0, 0.0
+    assert lane((source,), info) == 0 and info[6] == 0
+    np.testing.assert_array_equal(x, wx)
+    with pytest.raises(ValueError):
+        lane((source[:-1],), info)
+    with pytest.raises(ValueError, match="info"):
+        lane((source,), np.zeros(6))
+
+
+def test_a_lane_checks_its_arrays() -> None:
+    compiled: Any = _compiled()
+    gather = compiled.Gather([1], np.array([[0, 0, 0, 0]], dtype=np.int64), np.ones(1), [6])
+    targets = (np.zeros(6),)
+    args = [gather, targets, np.zeros(6), np.zeros(3), np.zeros(2), 3, 2, 1, np.zeros(2),
+            np.zeros(3), np.full(4, -1, dtype=np.int64), np.zeros(1 + 6 + 10), 0]
+    compiled.LPLane(*args)
+    for k, bad in [(2, np.zeros(5)), (8, np.zeros(3)), (10, np.full(4, -1, dtype=np.int32)),
+                   (11, np.zeros(3))]:
+        wrong = list(args)
+        wrong[k] = bad
+        with pytest.raises(ValueError):
+            compiled.LPLane(*wrong)
+    wrong = list(args)
+    wrong[7] = 4  # zero > m
+    with pytest.raises(ValueError, match="zero"):
+        compiled.LPLane(*wrong)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(stance=stances(), seed=st.integers(0, 2**31 - 1),
+       friction=st.sampled_from(["pyramid", "cone", "polyhedral-8"]))
+def test_check_is_verify(stance: forcedist.Stance, seed: int, friction: str) -> None:
+    """check (forces from x, verify's compiled checks and verdict) gives what
+    forcedist.model.solution.verify gives for those forces: the forces bitwise, the
+    verdict, and both dicts exactly, on forces near a solution and far from one."""
+    from forcedist.model.friction import get_friction
+    from forcedist.model.metrics import LOADED_FRACTION
+    from forcedist.model.solution import DEFAULT_TOLERANCES, verify
+
+    compiled: Any = _compiled()
+    rng = np.random.default_rng(seed)
+    model = get_friction(friction)
+    form = model.kernel_form
+    assert form is not None
+    base = forcedist.solve(stance, "pseudo-inverse")
+    assert base.forces is not None
+    n = stance.n
+    for noise in (0.0, 1e-9, 1e-3):
+        x = np.concatenate([rng.normal(size=2), base.forces.ravel() / stance.load_scale
+                            * (1.0 + noise * rng.normal(size=3 * n)), rng.normal(size=1)])
+        F = stance.load_scale
+        forces = np.empty((n, 3))
+        got = compiled.check(stance.verification_matrix, x, 2, F, forces,
+                             stance.centroid_wrench, stance.mus, form[0], form[1], form[2],
+                             LOADED_FRACTION * F, None, F, stance.size,
+                             DEFAULT_TOLERANCES.residual, DEFAULT_TOLERANCES.force)
+        np.testing.assert_array_equal(forces, (x[2: 2 + 3 * n] * F).reshape(n, 3))
+        want = verify(stance, forces, model, DEFAULT_TOLERANCES)
+        assert got == want
+
+
+def test_check_checks_its_arguments() -> None:
+    compiled: Any = _compiled()
+    V, w, mus = np.zeros((12, 6)), np.zeros(6), np.ones(2)
+    ok = [V, np.zeros(8), 1, 1.0, np.zeros(6), w, mus, 0, 1.0, None, 0.0, None, 1.0, 1.0,
+          1e-6, 1e-6]
+    compiled.check(*ok)
+    for k, bad in [(2, 3), (4, np.zeros(5)), (0, np.zeros((11, 6))), (6, np.ones(3)),
+                   (7, 5)]:
+        wrong = list(ok)
+        wrong[k] = bad
+        with pytest.raises(ValueError):
+            compiled.check(*wrong)

@@ -11,12 +11,15 @@ ids, the variable's span) and builds a record of what it found (``Run``,
 :class:`Express` is the same sequence for one :class:`Hot` memo, with everything it
 looks up found once, when it is made: per stance, the compiled kernel's parameter values
 into the kept arrays (``_kernel.stance_values``), one call of the session's lane
-(gather, simplex, certificate: ``_kernel.LPLane``), the forces sliced and scaled,
+(gather, simplex, certificate: ``_kernel.LPLane``; on another back-end the compiled
+gather, the session's solve and the compiled certificate), the tie-break's the same way
+where the options ask for it, the forces sliced and scaled
 and their verification (``_kernel.check``: :func:`forcedist.model.solution.verify`'s
 compiled checks and verdict, in one call), and the :class:`Solution` with the records the
 short path keeps.  It is made only where that is the whole short path: a formulation
-whose short path and parameters are the base's, no tie-break, no normal-force limits or
-linear constraints, and a session with a lane (after a first solve).  Anything it cannot
+whose short path and parameters are the base's, no normal-force limits or linear
+constraints, dense data for the certificate, and the route's session (after a first
+solve).  Anything it cannot
 certify or verify gives ``None``, and the short path (then the general one) decides.
 The tests hold its answers to the short path's, field by field.
 """
@@ -34,17 +37,151 @@ from forcedist.model.friction import FrictionModel
 from forcedist.model.metrics import LOADED_FRACTION
 from forcedist.model.solution import KERNEL_CONTACTS, Solution, Tolerances
 from forcedist.model.stance import Stance
-from forcedist.solvers.native import SESSIONS
-from forcedist.solvers.native.session import Session
 
 if TYPE_CHECKING:
+    from forcedist.formulations.convex import StanceProblem
     from forcedist.formulations.parametrised import ConvexFormulation, Hot
+    from forcedist.formulations.program import HotRoute
 
 #: The gather's constant source.
 _ONE = np.ones(1)
 #: The objective's unit (:attr:`ConvexFormulation.objective_unit`) -> its power of the
 #: force unit (:meth:`ConvexFormulation.objective_scale`).
 POWERS = {"N": 1, "N^2": 2, "1": 0}
+#: The tie-break keeps the first objective within this (relative, solver units) of its optimum.
+TIE_BREAK_TOL = 1e-7
+
+
+def bound_of(optimum: float, minimise: bool) -> float:
+    """The tie-break's bound on the first objective (solver units): within
+    :data:`TIE_BREAK_TOL` of its optimum."""
+    slack = TIE_BREAK_TOL * (1.0 + abs(optimum))
+    return optimum + slack if minimise else optimum - slack
+
+
+class Step:
+    """One program's certified native answer from the stance's kept parameter arrays: the
+    lane's one call, or the compiled gather, the session's solve and the compiled
+    certificate (what :meth:`HotRoute.certified` does, without its records).
+
+    ``sources`` is the gather's sources with the frames' slots (``frame_slots``) set per
+    stance and a slot for the tie-break's bound (``bound_slot``, or -1)."""
+
+    def __init__(self, route: HotRoute, entry: Any, session: Any, lane: Any,
+                 sources: list[Any], frame_slots: list[int], bound_slot: int,
+                 start: int) -> None:
+        self.route = route.route
+        self.tol = route.chosen[2]
+        self.native = native = entry.native
+        self.minimise = native.minimize
+        self.session: Any = session
+        self.lane: Any = lane
+        self.sessions, self.key = entry.sessions, route.chosen[0]
+        self.plan = native.gather_plan()
+        self.sources = sources
+        self.frame_slots = frame_slots
+        self.bound_slot = bound_slot
+        #: where the forces start in x
+        self.start = start
+        self.info = np.zeros(7)
+        self.x: Any = None
+        dims = native.data_view.dims
+        self.dims = (dims.zero, dims.nonneg, tuple(dims.soc))
+
+    @classmethod
+    def make(cls, route: HotRoute, sp: StanceProblem, bound_id: int | None
+             ) -> Step | bool | None:
+        """The step of ``route``'s program: ``None`` until its session exists, ``False`` for
+        good (no gather plan, no span of the forces, a parameter of the formulation's own,
+        data the compiled certificate cannot read)."""
+        entry = route.program.compiled
+        if entry is None:
+            return False
+        key, options, _ = route.chosen
+        session = entry.sessions.get(key)
+        kept = entry.options.get(key)
+        if session is None or (kept is not options and kept != options):
+            return None
+        native = entry.native
+        plan = native.gather_plan()
+        select = native.variables.get(sp.q.id)
+        view = native.data_view
+        if (plan is None or select is None or select.span is None or view.dense is None
+                or (view.P is not None and view.dense_P is None) or sp._kept is None):
+            return False
+        G, w, a, b = sp._kept[:4]
+        shared: dict[int, Any] = {sp.G.id: G, sp.w.id: w}
+        if sp.rows is not None:
+            shared[sp.rows.id] = a
+        else:
+            assert sp.mu_normal is not None and sp.cone_root is not None
+            shared[sp.mu_normal.id], shared[sp.cone_root.id] = a, b
+        sources: list[Any] = []
+        frames: list[int] = []
+        bound = -1
+        for k, pid in enumerate(plan.ids):
+            if pid == sp.frames.id:
+                frames.append(k)
+            elif pid == bound_id:
+                bound = k
+            elif pid not in shared:
+                return False  # a parameter of the formulation's own
+            sources.append(shared.get(pid))
+        sources.append(_ONE)
+        return cls(route, entry, session, session.lane(native), sources, frames, bound,
+                   select.span[0])
+
+    @property
+    def current(self) -> bool:
+        """True while its session is the program's and has the lane it was made with (a
+        cold start forgets sessions, a change of settings makes another lane)."""
+        session: Any = self.session
+        if self.sessions.get(self.key) is not session:
+            return False
+        return self.lane is None or session.lane(self.native) is self.lane
+
+    def solve(self, frames: Any, bound: Any = None) -> tuple[float, float, float, float,
+                                                            float] | None:
+        """(primal, dual, gap, objective, seconds) of the certified answer (x in
+        :attr:`x`), or ``None``: no certified optimum here (the short path decides)."""
+        compiled = kernel.compiled
+        assert compiled is not None
+        sources = self.sources
+        for k in self.frame_slots:
+            sources[k] = frames
+        if self.bound_slot >= 0:
+            sources[self.bound_slot] = bound
+        info = self.info
+        start = time.perf_counter()
+        lane = self.lane
+        try:
+            if lane is not None:
+                if lane(tuple(sources), info) != 0 or info[0] != 1.0:
+                    return None
+                self.x = self.session.x
+                found: Any = info[1:6].tolist()
+            else:
+                plan = self.plan
+                plan.from_values(tuple(sources), plan.targets)
+                data = self.native.gathered()
+                answer = self.session.solve(data)
+                if answer.status not in ("optimal", "inaccurate") or answer.y is None:
+                    return None
+                self.x = x = answer.x
+                zero, nonneg, soc = self.dims
+                found = compiled.certify(data.dense, data.b, data.c, data.dense_P, x,
+                                         answer.y, zero, nonneg, soc)
+                if found is None:
+                    return None
+        except (TypeError, ValueError, BufferError):
+            return None
+        elapsed = time.perf_counter() - start
+        primal, dual, gap, pobj, _ = found
+        tol = self.tol
+        if not (primal <= tol and dual <= tol and gap <= tol and math.isfinite(gap)):
+            return None
+        value = pobj + float(self.native._offset[0])
+        return primal, dual, gap, value if self.minimise else -value, elapsed
 
 
 class Express:
@@ -55,55 +192,37 @@ class Express:
     """
 
     def __init__(self, formulation: ConvexFormulation, hot: Hot, friction: FrictionModel,
-                 session: Any, lane: Any, slots: list[int], arrays: list[Any]) -> None:
-        assert hot.main is not None
-        built = hot.built
-        sp = built.sp
-        entry = hot.main.program.compiled
-        assert entry is not None
-        native = entry.native
+                 main: Step, tie: Step | None) -> None:
+        sp = hot.built.sp
         self.name, self.friction_name = formulation.name, friction.name
-        self.friction = friction
-        self.route = hot.main.route
+        self.route = main.route
         self.certified_by = f"{self.route} (duals)"
         self.power = POWERS[formulation.objective_unit]
-        self.tol = hot.main.chosen[2]
-        self.minimise = native.minimize
-        self.native = native
-        self.session: Any = session
-        self.lane: Any = lane
-        self.sessions, self.key = entry.sessions, hot.main.chosen[0]
+        self.main, self.tie = main, tie
+        self.minimise = hot.built.minimise
         self.n = sp.n
-        span = native.variables[sp.q.id].span
-        assert span is not None
-        self.start = span[0]
         form = friction.kernel_form
         assert form is not None
         self.form = form
-        self.sources = arrays  # the gather's sources; the frames' slot is set per stance
-        self.frame_slots = slots
         kept = sp._kept
         assert kept is not None
         self.G, self.w, self.a, self.b, self.directions, self.mu_scale = kept
-        self.info = np.zeros(7)
 
     @staticmethod
     def possible(formulation: ConvexFormulation, hot: Hot, friction: FrictionModel) -> bool:
         """Whether ``hot`` can have an express lane at all (see the module docstring): what
-        its formulation, options, structure and route are, whatever the sessions."""
+        its formulation, options and structure are, whatever the sessions."""
         from forcedist.formulations.parametrised import ConvexFormulation
 
-        main = hot.main
         kind = type(formulation)
-        if (main is None or hot.tie is not None or kernel.compiled is None
+        if (hot.main is None or kernel.compiled is None
                 or kind.short_path is not ConvexFormulation.short_path
+                or kind.fast_finish is not ConvexFormulation.fast_finish
                 or kind.set_parameters is not ConvexFormulation.set_parameters
                 or kind.objective_scale is not ConvexFormulation.objective_scale
-                or formulation.objective_unit not in POWERS):
+                or formulation.objective_unit not in POWERS
+                or (hot.opts.get("tie_break") and hot.tie is None)):
             return False
-        session = SESSIONS.get(main.chosen[0])
-        if session is None or session.lane is Session.lane:
-            return False  # a back-end without a lane
         sp = hot.built.sp
         # (verify's compiled checks, which check() makes, take these)
         return (sp.limit_values is None and sp.A is None and friction.kernel_form is not None
@@ -113,50 +232,29 @@ class Express:
     def make(cls, formulation: ConvexFormulation, hot: Hot,
              friction: FrictionModel) -> Express | None:
         """The express lane of a ``hot`` memo that can have one (:meth:`possible`), or
-        ``None``: until its route's session exists (a first solve makes it), or for good
-        where the compiled problem has no gather plan, no span of the forces or a
-        parameter of the formulation's own (``hot.express_possible`` is then False)."""
-        main = hot.main
+        ``None``: until its routes' sessions exist (a first solve makes them), or for
+        good where a program cannot have a :class:`Step` (``hot.express_possible`` is
+        then False)."""
+        assert hot.main is not None
         sp = hot.built.sp
-        if main is None or sp._kept is None:
-            return None
-        entry = main.program.compiled
-        found = main._lane_of(entry) if entry is not None else None
-        if entry is None or found is None:
-            return None
-        native = entry.native
-        plan = native.gather_plan()
-        select = native.variables.get(sp.q.id)
-        if plan is None or select is None or select.span is None:
+        main = Step.make(hot.main, sp, None)
+        tie: Step | bool | None = None
+        if hot.tie is not None and main:
+            bound = hot.built.extra["objective_bound"]
+            tie = Step.make(hot.tie, sp, bound.id)
+            if isinstance(tie, Step) and tie.bound_slot < 0:
+                tie = False
+        if main is False or tie is False:
             hot.express_possible = False
             return None
-        G, w, a, b = sp._kept[:4]
-        shared: dict[int, Any] = {sp.G.id: G, sp.w.id: w}
-        if sp.rows is not None:
-            shared[sp.rows.id] = a
-        else:
-            assert sp.mu_normal is not None and sp.cone_root is not None
-            shared[sp.mu_normal.id], shared[sp.cone_root.id] = a, b
-        arrays: list[Any] = []
-        slots: list[int] = []
-        for k, pid in enumerate(plan.ids):
-            if pid == sp.frames.id:
-                slots.append(k)
-                arrays.append(None)
-            elif pid in shared:
-                arrays.append(shared[pid])
-            else:  # a parameter of the formulation's own
-                hot.express_possible = False
-                return None
-        arrays.append(_ONE)
-        return cls(formulation, hot, friction, found[0], found[1], slots, arrays)
+        if not isinstance(main, Step) or (hot.tie is not None and not isinstance(tie, Step)):
+            return None
+        return cls(formulation, hot, friction, main, tie if isinstance(tie, Step) else None)
 
     @property
     def current(self) -> bool:
-        """True while the session it was made on is the program's (a cold start forgets
-        sessions, a change of settings makes the session a new lane)."""
-        lane = self.session.lane(self.native)
-        return self.sessions.get(self.key) is self.session and lane is self.lane
+        """True while every step's session is its program's (:attr:`Step.current`)."""
+        return self.main.current and (self.tie is None or self.tie.current)
 
     def __call__(self, stance: Stance, tolerances: Tolerances) -> Solution | None:
         compiled = kernel.compiled
@@ -175,42 +273,40 @@ class Express:
                                    stance.normals, stance.mus, self.mu_scale)
         except (TypeError, ValueError, BufferError):
             return None
-        sources = self.sources
         frames = R_T.reshape(3 * n, 3)
-        for k in self.frame_slots:
-            sources[k] = frames
-        info = self.info
-        start = time.perf_counter()
-        try:
-            code = self.lane(tuple(sources), info)
-        except (TypeError, ValueError, BufferError):
+        main = self.main
+        found = main.solve(frames)
+        if found is None:
             return None
-        elapsed = time.perf_counter() - start
-        if code != 0 or info[0] != 1.0:
-            return None
-        primal, dual, gap, pobj, _, _ = info[1:].tolist()
-        tol = self.tol
-        if not (primal <= tol and dual <= tol and gap <= tol and math.isfinite(gap)):
-            return None
-        value = pobj + float(self.native._offset[0])
-        objective = (value if self.minimise else -value) * F**self.power
+        primal, dual, gap, optimum, elapsed = found
+        objective = optimum * F**self.power
         if not math.isfinite(objective):
             return None
+        extras: dict[str, Any] = {
+            "kkt": {"kind": "optimal", "certified": True, "primal": primal, "dual": dual,
+                    "gap": gap, "tol": main.tol, "by": "duals"},
+            "certified_by": self.certified_by}
+        step = main
+        tie = self.tie
+        if tie is not None:
+            second = tie.solve(frames, np.array(bound_of(optimum, self.minimise)))
+            if second is None:
+                return None
+            extras["tie_break"] = {"status": "optimal", "solver": tie.route,
+                                   "solve_time_s": second[4]}
+            step = tie
         forces = np.empty((n, 3))
         try:
             verified, violations, metrics = compiled.check(
-                stance.verification_matrix, self.session.x, self.start, F, forces,
+                stance.verification_matrix, step.x, step.start, F, forces,
                 stance.centroid_wrench, stance.mus, self.form[0], self.form[1], self.form[2],
                 LOADED_FRACTION * F, None, F, L, tolerances.residual, tolerances.force)
         except (TypeError, ValueError, BufferError):
             return None
         if not verified:
             return None
-        extras = {"kkt": {"kind": "optimal", "certified": True, "primal": primal, "dual": dual,
-                          "gap": gap, "tol": tol, "by": "duals"},
-                  "certified_by": self.certified_by,
-                  "scale": {"force_N": F, "length_m": L, "origin_m": stance.centroid.tolist()},
-                  "cached": True}
+        extras["scale"] = {"force_N": F, "length_m": L, "origin_m": stance.centroid.tolist()}
+        extras["cached"] = True
         return Solution(self.name, self.friction_name, self.route, "optimal", forces, objective,
                         metrics, True, violations, elapsed, 0.0, extras, None)
 

@@ -45,7 +45,7 @@ from forcedist.errors import OptionError, SolverError, StanceError
 from forcedist.formulations.base import BatchResult, Formulation, Result
 from forcedist.formulations.batched import BatchAnswer, solve_program_batch
 from forcedist.formulations.convex import Scaling, StanceProblem, Structure
-from forcedist.formulations.express import Express
+from forcedist.formulations.express import TIE_BREAK_TOL, Express, bound_of
 from forcedist.formulations.program import HotRoute, Program, Run
 from forcedist.model.frames import to_foot_components
 from forcedist.model.friction import FrictionModel
@@ -54,8 +54,6 @@ from forcedist.model.stance import Stance
 from forcedist.model.stance_batch import StanceBatch
 from forcedist.solvers import default_solver, reliable_solver
 
-#: The tie-break keeps the first objective within this (relative, solver units) of its optimum.
-TIE_BREAK_TOL = 1e-7
 #: A non-native route's optimum is certified when its forces' objective lies within this
 #: of the reliable native route's certified optimum: relative to max(|optimum|,
 #: :data:`CROSS_FLOOR`), in solver units (forces over the load), so that two certified
@@ -824,8 +822,7 @@ def hot_key(stance: Stance, friction: FrictionModel, solver: str | None,
 
 def tie_bound(built: Built, optimum: float) -> float:
     """The tie-break's bound on the first objective: within TIE_BREAK_TOL of its optimum."""
-    slack = TIE_BREAK_TOL * (1.0 + abs(optimum))
-    return optimum + slack if built.minimise else optimum - slack
+    return bound_of(optimum, built.minimise)
 
 
 class NormedFormulation(ConvexFormulation):

@@ -23,21 +23,26 @@ from forcedist.formulations.parametrised import ConvexFormulation, hot_key
 from forcedist.model.friction import get_friction
 from forcedist.model.solution import DEFAULT_TOLERANCES
 
-#: (method, friction, options) the express lane takes (an LP on the simplex, no tie-break)
+#: (method, friction, options) the express lane takes: LPs on the simplex (with the
+#: tie-break's QP on DAQP), a QP on DAQP, the cone's SOCP on Clarabel
 TAKEN = [
     ("min-max-force", "pyramid", {"norm": "inf", "tie_break": False}),
     ("min-max-force", "polyhedral-8", {"tie_break": False}),
     ("min-sum-force", "pyramid", {"tie_break": False}),
     ("min-max-force", "pyramid", {"norm": "1", "tie_break": False}),
-]
-#: ... and those it leaves to the short path (a tie-break, the cone, a QP, a verdict, a
-#: formulation with parameters of its own)
-LEFT = [
     ("min-max-force", "pyramid", {}),
-    ("min-max-force", "cone", {"tie_break": False}),
+    ("min-sum-force", "polyhedral-8", {}),
     ("min-norm-friction", "pyramid", {}),
+    ("min-max-force", "cone", {"tie_break": False}),
+    ("min-max-force", "cone", {}),
+]
+#: ... and those it leaves to the short path: the verdicts and method (d) (a short path
+#: of their own), a formulation with parameters of its own, one with its own run
+LEFT = [
     ("feasibility", "pyramid", {"tie_break": False}),
+    ("max-margin", "pyramid", {}),
     ("interaction-lp", "pyramid", {"tie_break": False}),
+    ("min-friction-angle", "pyramid", {}),
 ]
 
 
@@ -57,8 +62,10 @@ def _warm(method: str, friction: str, options: dict[str, object], n: int = 6) ->
 
 
 def _fields(solution: forcedist.Solution) -> dict[str, object]:
+    """Every field but the times."""
     d = solution.to_dict()
     d.pop("solve_time_s")
+    d["extras"].get("tie_break", {}).pop("solve_time_s", None)
     return d
 
 
@@ -120,6 +127,7 @@ def test_the_lane_is_made_only_where_it_is_the_whole_short_path(
     _warm(method, friction, options)
     hot = _hot(hexapod(0), method, friction, options)
     assert hot.express is None  # type: ignore[attr-defined]
+    assert hot.express_possible is not True  # type: ignore[attr-defined]
 
 
 def test_a_limited_stance_takes_no_lane() -> None:

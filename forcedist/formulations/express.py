@@ -91,12 +91,13 @@ class Step:
     @classmethod
     def make(cls, route: HotRoute, sp: StanceProblem, bound_id: int | None
              ) -> Step | bool | None:
-        """The step of ``route``'s program: ``None`` until its session exists, ``False`` for
-        good (no gather plan, no span of the forces, a parameter of the formulation's own,
+        """The step of ``route``'s program: ``None`` until it is compiled and its session
+        exists, ``False`` for good (no gather plan, no span of the forces, a parameter of the formulation's own,
         data the compiled certificate cannot read)."""
-        entry = route.program.compiled
+        program = route.program
+        entry = program._compiled  # (compiled by the program's first native solve)
         if entry is None:
-            return False
+            return False if program._tried else None
         key, options, _ = route.chosen
         session = entry.sessions.get(key)
         kept = entry.options.get(key)
@@ -140,10 +141,12 @@ class Step:
             return False
         return self.lane is None or session.lane(self.native) is self.lane
 
-    def solve(self, frames: Any, bound: Any = None) -> tuple[float, float, float, float,
-                                                            float] | None:
-        """(primal, dual, gap, objective, seconds) of the certified answer (x in
-        :attr:`x`), or ``None``: no certified optimum here (the short path decides)."""
+    def solve(self, frames: Any, bound: Any = None
+              ) -> tuple[float, float, float, float, float, float] | None:
+        """(primal, dual, gap, objective, dual objective, seconds) of the certified answer
+        (x in :attr:`x`; the objectives in solver units, the objective in the problem's
+        sense, the dual one the certificate's with the offset), or ``None``: no certified
+        optimum here (the short path decides)."""
         compiled = kernel.compiled
         assert compiled is not None
         sources = self.sources
@@ -176,12 +179,13 @@ class Step:
         except (TypeError, ValueError, BufferError):
             return None
         elapsed = time.perf_counter() - start
-        primal, dual, gap, pobj, _ = found
+        primal, dual, gap, pobj, dobj = found
         tol = self.tol
         if not (primal <= tol and dual <= tol and gap <= tol and math.isfinite(gap)):
             return None
-        value = pobj + float(self.native._offset[0])
-        return primal, dual, gap, value if self.minimise else -value, elapsed
+        offset = float(self.native._offset[0])
+        value = pobj + offset
+        return primal, dual, gap, value if self.minimise else -value, dobj + offset, elapsed
 
 
 class Express:
@@ -209,14 +213,22 @@ class Express:
         self.G, self.w, self.a, self.b, self.directions, self.mu_scale = kept
 
     @staticmethod
-    def possible(formulation: ConvexFormulation, hot: Hot, friction: FrictionModel) -> bool:
+    def takes(formulation: ConvexFormulation) -> bool:
+        """Whether the formulation's short path is the one this lane is the express of
+        (the base's: its one solve, the tie-break)."""
+        from forcedist.formulations.parametrised import ConvexFormulation
+
+        return type(formulation).short_path is ConvexFormulation.short_path
+
+    @classmethod
+    def possible(cls, formulation: ConvexFormulation, hot: Hot,
+                 friction: FrictionModel) -> bool:
         """Whether ``hot`` can have an express lane at all (see the module docstring): what
         its formulation, options and structure are, whatever the sessions."""
         from forcedist.formulations.parametrised import ConvexFormulation
 
         kind = type(formulation)
-        if (hot.main is None or kernel.compiled is None
-                or kind.short_path is not ConvexFormulation.short_path
+        if (hot.main is None or kernel.compiled is None or not cls.takes(formulation)
                 or kind.fast_finish is not ConvexFormulation.fast_finish
                 or kind.set_parameters is not ConvexFormulation.set_parameters
                 or kind.objective_scale is not ConvexFormulation.objective_scale
@@ -278,7 +290,7 @@ class Express:
         found = main.solve(frames)
         if found is None:
             return None
-        primal, dual, gap, optimum, elapsed = found
+        primal, dual, gap, optimum, _, elapsed = found
         objective = optimum * F**self.power
         if not math.isfinite(objective):
             return None
@@ -293,7 +305,7 @@ class Express:
             if second is None:
                 return None
             extras["tie_break"] = {"status": "optimal", "solver": tie.route,
-                                   "solve_time_s": second[4]}
+                                   "solve_time_s": second[5]}
             step = tie
         forces = np.empty((n, 3))
         try:

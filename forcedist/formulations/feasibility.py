@@ -34,8 +34,9 @@ forcedist checks the ray itself (:func:`forcedist.model.certificates.check_farka
 
 from __future__ import annotations
 
+import math
 import time
-from typing import Any
+from typing import Any, ClassVar
 
 import cvxpy as cp
 import numpy as np
@@ -45,17 +46,21 @@ from forcedist.errors import OptionError
 from forcedist.formulations.base import BatchResult, Result, register
 from forcedist.formulations.batched import BatchAnswer
 from forcedist.formulations.convex import Scaling
+from forcedist.formulations.express import Express, bound_of
 from forcedist.formulations.max_margin import MARGINAL_TOL, MarginFormulation, MarginVerdict
 from forcedist.formulations.parametrised import (
     PROFILE_OPTION,
     TIE_BREAK_OPTION,
     Ask,
     Built,
+    ConvexFormulation,
     Hot,
 )
 from forcedist.formulations.program import Run, dual_bound_error
+from forcedist.model.certificates import KERNEL_CONTACTS as PROOF_CONTACTS
 from forcedist.model.certificates import balanced_margins_batch, check_farkas
 from forcedist.model.friction import FrictionModel
+from forcedist.model.metrics import LOADED_FRACTION
 from forcedist.model.solution import Solution, Tolerances
 from forcedist.model.stance import Stance
 from forcedist.model.stance_batch import StanceBatch
@@ -85,6 +90,120 @@ def twist_of(y: NDArray[np.float64], scale: Scaling) -> dict[str, Any]:
     return out
 
 
+class VerdictExpress(Express):
+    """:meth:`Feasibility.short_path` with its lookups done (the express lane,
+    :mod:`forcedist.formulations.express`): the margin problem's certified answer from one
+    step, the primal proof of its forces (``_kernel.margin``) and the dual bound, decided
+    as :func:`forcedist.formulations.max_margin.margin_verdict` decides a certified native
+    answer; a stable stance's forces (the tie-break's where asked) verified by
+    ``_kernel.check``, an unstable one's answer without forces (``margin=True`` asks for
+    the Farkas ray: the short path's).  Marginal stances, and whatever cannot be
+    certified or verified, give ``None``."""
+
+    @staticmethod
+    def takes(formulation: ConvexFormulation) -> bool:
+        if not isinstance(formulation, Feasibility):
+            return False
+        kind = type(formulation)
+        return (kind.short_path is Feasibility.short_path
+                and kind.fast_verdict is MarginFormulation.fast_verdict
+                and kind.fast_unstable is MarginFormulation.fast_unstable)
+
+    @classmethod
+    def possible(cls, formulation: ConvexFormulation, hot: Hot,
+                 friction: FrictionModel) -> bool:
+        return (super().possible(formulation, hot, friction)
+                and hot.built.sp.n <= PROOF_CONTACTS)
+
+    def __init__(self, formulation: ConvexFormulation, hot: Hot, friction: FrictionModel,
+                 main: Any, tie: Any) -> None:
+        super().__init__(formulation, hot, friction, main, tie)
+        self.margin = bool(hot.opts.get("margin"))
+        self.program_minimise = hot.built.program().minimise
+
+    def __call__(self, stance: Stance, tolerances: Tolerances) -> Solution | None:
+        import forcedist.kernel as kernel
+
+        compiled = kernel.compiled
+        assert compiled is not None
+        n = self.n
+        if stance.n != n:
+            return None
+        F = stance.load_scale
+        L = stance.size
+        if L < 1e-12:
+            L = 1e-12
+        R_T = stance.axes
+        form = self.form
+        try:
+            compiled.stance_values(self.G, self.w, self.a, self.b, stance.moment_rows, L,
+                                   stance.centroid_wrench, F, self.directions, R_T,
+                                   stance.normals, stance.mus, self.mu_scale)
+            frames = R_T.reshape(3 * n, 3)
+            main = self.main
+            found = main.solve(frames)
+            if found is None:
+                return None
+            primal, dual, gap, optimum, dual_objective, elapsed = found
+            x = main.x
+            forces = np.empty((n, 3))
+            verified, violations, metrics = compiled.check(
+                stance.verification_matrix, x, main.start, F, forces, stance.centroid_wrench,
+                stance.mus, form[0], form[1], form[2], LOADED_FRACTION * F, None, F, L,
+                tolerances.residual, tolerances.force)
+            lower = compiled.margin(stance.verification_matrix, forces.reshape(-1),
+                                    stance.centroid_wrench, stance.grasp_pinv, stance.mus,
+                                    *form)[0]
+        except (TypeError, ValueError, BufferError):
+            return None
+        # margin_verdict on a certified native answer (its primal proof and dual bound)
+        tol = MARGINAL_TOL * F
+        upper = (dual_objective if self.program_minimise else -dual_objective) * F
+        margin_N = optimum * F
+        if lower > tol:
+            verdict, proof = "stable", "primal"
+        else:
+            error = dual_bound_error(dual, float(np.abs(main.native.data_view.c).max(
+                initial=0.0)), float(np.abs(x).sum()))
+            if not upper + error * F < -tol or self.margin:
+                return None  # marginal (the general path), or the Farkas ray asked for
+            verdict, proof = "unstable", "dual"
+        extras: dict[str, Any] = {
+            "kkt": {"kind": "optimal", "certified": True, "primal": primal, "dual": dual,
+                    "gap": gap, "tol": main.tol, "by": "duals"},
+            "certified_by": self.certified_by,
+            "verdict": verdict, "margin_N": margin_N, "force_closure": False,
+            "margin_bounds_N": [lower, upper], "verdict_proof": proof,
+            "margin": margin_N / F}
+        if verdict == "unstable":
+            extras["scale"] = {"force_N": F, "length_m": L,
+                               "origin_m": stance.centroid.tolist()}
+            extras["cached"] = True
+            return Solution(self.name, self.friction_name, self.route, "infeasible", None,
+                            None, {}, False, {}, elapsed, 0.0, extras, None)
+        tie = self.tie
+        if tie is not None:
+            second = tie.solve(frames, np.array(bound_of(optimum, self.minimise)))
+            if second is None:
+                return None
+            extras["tie_break"] = {"status": "optimal", "solver": tie.route,
+                                   "solve_time_s": second[5]}
+            forces = np.empty((n, 3))
+            try:
+                verified, violations, metrics = compiled.check(
+                    stance.verification_matrix, tie.x, tie.start, F, forces,
+                    stance.centroid_wrench, stance.mus, form[0], form[1], form[2],
+                    LOADED_FRACTION * F, None, F, L, tolerances.residual, tolerances.force)
+            except (TypeError, ValueError, BufferError):
+                return None
+        if not verified or not math.isfinite(margin_N):
+            return None
+        extras["scale"] = {"force_N": F, "length_m": L, "origin_m": stance.centroid.tolist()}
+        extras["cached"] = True
+        return Solution(self.name, self.friction_name, self.route, "optimal", forces, 0.0,
+                        metrics, True, violations, elapsed, 0.0, extras, None)
+
+
 @register
 class Feasibility(MarginFormulation):
     """Stability verdict by signed margin: any force set that balances the load (method e)."""
@@ -92,6 +211,7 @@ class Feasibility(MarginFormulation):
     name = "feasibility"
     paper = "Kumar & Waldron (1990), method (e), Phase I of the simplex method"
     problem_class = "LP"
+    express_lane: ClassVar[type[Express]] = VerdictExpress
     options = {
         "margin": "true: also report the Farkas certificate (a twist) of an unstable "
                   "stance; default false (the margin itself is always reported)",
@@ -264,3 +384,4 @@ class Feasibility(MarginFormulation):
 
 
 _ = MarginVerdict  # re-exported for callers of the verdict
+

@@ -175,6 +175,9 @@ class ConvexFormulation(Formulation):
     objective_unit: ClassVar[str] = "N"
     single_solve: ClassVar[bool] = True
     defaults: ClassVar[dict[str, Any]] = {"profile": "default", "tie_break": True}
+    #: The express lane of the short path (:class:`Express`: the base's; a formulation with
+    #: a short path of its own names its own, or gets none: :meth:`Express.takes`).
+    express_lane: ClassVar[type[Express]] = Express
 
     def __init__(self) -> None:
         self._cache: OrderedDict[tuple[object, ...], Built] = OrderedDict()
@@ -358,10 +361,11 @@ class ConvexFormulation(Formulation):
         if express is not None and not express.current:
             express = hot.express = None
         if express is None and hot.hits:
+            lane = self.express_lane
             if hot.express_possible is None:
-                hot.express_possible = Express.possible(self, hot, friction)
+                hot.express_possible = lane.possible(self, hot, friction)
             if hot.express_possible:
-                express = hot.express = Express.make(self, hot, friction)
+                express = hot.express = lane.make(self, hot, friction)
         found = express(stance, tolerances) if express is not None else None
         if found is None:
             found = self.short_path(hot, stance, friction, tolerances)

@@ -14,11 +14,12 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from stances import hexapod, stances
+from stances import WEIGHT, hexapod, stances
 
 import forcedist
 from forcedist import Stance, get_formulation
 from forcedist.formulations.express import Express
+from forcedist.formulations.feasibility import VerdictExpress
 from forcedist.formulations.parametrised import ConvexFormulation, hot_key
 from forcedist.model.friction import get_friction
 from forcedist.model.solution import DEFAULT_TOLERANCES
@@ -36,10 +37,10 @@ TAKEN = [
     ("min-max-force", "cone", {"tie_break": False}),
     ("min-max-force", "cone", {}),
 ]
-#: ... and those it leaves to the short path: the verdicts and method (d) (a short path
-#: of their own), a formulation with parameters of its own, one with its own run
+#: ... and those it leaves to the short path: method (d) (a short path of its own; the
+#: verdict's has a lane of its own, below), a formulation with parameters of its own,
+#: one with its own run
 LEFT = [
-    ("feasibility", "pyramid", {"tie_break": False}),
     ("max-margin", "pyramid", {}),
     ("interaction-lp", "pyramid", {"tie_break": False}),
     ("min-friction-angle", "pyramid", {}),
@@ -160,3 +161,55 @@ def test_a_cold_start_retires_the_lane() -> None:
         assert got.ok and got.extras["cached"] is True
     new = hot.express  # type: ignore[attr-defined]
     assert isinstance(new, Express) and new is not old and new.current
+
+
+def _pushed(seed: int, push: float) -> Stance:
+    """hexapod(seed) pushed sideways by ``push`` times its weight (1.0: unstable)."""
+    stance = hexapod(seed)
+    wrench = np.asarray(stance.wrench, dtype=float).copy()
+    wrench[0] = push * WEIGHT
+    return stance.with_wrench(wrench)
+
+
+@pytest.mark.parametrize("options", [{"tie_break": False}, {}, {"margin": True,
+                                                                 "tie_break": False}])
+def test_the_verdict_lane_decides_as_the_short_path(options: dict[str, object]) -> None:
+    """Method (e)'s lane (VerdictExpress) on stable and unstable stances: every answer
+    it gives equals the short path's on the same stance, field by field; an unstable
+    stance with margin=True (the Farkas ray) it leaves to the short path."""
+    formulation = get_formulation("feasibility")
+    assert isinstance(formulation, ConvexFormulation)
+    formulation.clear_cache()
+    for seed in range(3):
+        forcedist.solve(_pushed(seed, 0.1), "feasibility", **options)
+    model = get_friction("pyramid")
+    decided = set()
+    for seed, push in [(5, 0.1), (6, 1.0), (7, 0.3), (8, 1.2), (9, 0.0), (10, 0.2)]:
+        stance = _pushed(seed, push)
+        hot = _hot(stance, "feasibility", "pyramid", options)
+        express = hot.express  # type: ignore[attr-defined]
+        assert isinstance(express, VerdictExpress)
+        got = express(stance, DEFAULT_TOLERANCES)
+        short = formulation.short_path(hot, stance, model,  # type: ignore[arg-type]
+                                       DEFAULT_TOLERANCES)
+        fresh = _fresh_solve(stance, options)
+        for s in range(3):  # the memo again (the fresh solve cleared it)
+            forcedist.solve(_pushed(s, 0.1), "feasibility", **options)
+        if options.get("margin") and fresh.status == "infeasible":
+            assert got is None and short is None  # the Farkas ray: the general path's
+            continue
+        assert got is not None and short is not None
+        assert _fields(got) == _fields(short)
+        assert got.status == fresh.status and got.extras["verdict"] == fresh.extras["verdict"]
+        assert got.extras["margin_N"] == pytest.approx(fresh.extras["margin_N"], rel=1e-9,
+                                                       abs=1e-9 * stance.load_scale)
+        decided.add(got.extras["verdict"])
+    assert decided == ({"stable"} if options.get("margin") else {"stable", "unstable"})
+
+
+def _fresh_solve(stance: Stance, options: dict[str, object]) -> forcedist.Solution:
+    """A solve with every cache cleared (then the memo rebuilt by the caller)."""
+    formulation = get_formulation("feasibility")
+    assert isinstance(formulation, ConvexFormulation)
+    formulation.clear_cache()
+    return forcedist.solve(stance, "feasibility", **options)

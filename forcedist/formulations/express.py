@@ -92,8 +92,8 @@ class Step:
     def make(cls, route: HotRoute, sp: StanceProblem, bound_id: int | None
              ) -> Step | bool | None:
         """The step of ``route``'s program: ``None`` until it is compiled and its session
-        exists, ``False`` for good (no gather plan, no span of the forces, a parameter of the formulation's own,
-        data the compiled certificate cannot read)."""
+        exists, ``False`` for good (no gather plan, no span of the forces, a parameter of
+        the formulation's own, data the compiled certificate cannot read)."""
         program = route.program
         entry = program._compiled  # (compiled by the program's first native solve)
         if entry is None:

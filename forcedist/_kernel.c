@@ -532,12 +532,43 @@ done:
 }
 
 
+/* verify's dict keys, interned once at import: the violations' three, the metrics' six */
+static const char *const check_names[9] = {
+    "friction", "normal_limits", "linear_constraints", "max_force", "sum_force",
+    "max_friction_ratio", "min_normal_force", "force_residual", "moment_residual"};
+static PyObject *check_keys[9];
+
+/* A dict of count floats under keys, in order; at index `special` the object `obj`
+   (its reference stolen) instead of a float.  NULL on error (obj released). */
+static PyObject *float_dict(PyObject *const *keys, const double *values, int count,
+                            int special, PyObject *obj) {
+    PyObject *d = PyDict_New();
+    if (d == NULL) {
+        Py_XDECREF(obj);
+        return NULL;
+    }
+    for (int i = 0; i < count; i++) {
+        PyObject *v = i == special ? obj : PyFloat_FromDouble(values[i]);
+        if (v == NULL || PyDict_SetItem(d, keys[i], v) < 0) {
+            Py_XDECREF(v);
+            if (i < special) {
+                Py_XDECREF(obj);
+            }
+            Py_DECREF(d);
+            return NULL;
+        }
+        Py_DECREF(v);
+    }
+    return d;
+}
+
 PyDoc_STRVAR(check_doc,
 "check(V, x, start, unit, forces, wrench, mus, kind, scale, directions, floor, limits,\n"
 "      load, size, residual_tol, force_tol) -> (verified, violations, metrics)\n\n"
 "A solver's answer made forces and verified in one call: forces (3n,) = unit *\n"
-"x[start:start + 3n], then verify's checks of them (its arguments V, wrench, mus, kind,\n"
-"scale, directions, floor and limits), judged as forcedist.model.solution.verify judges\n"
+"x[start:start + 3n], or with forces None x[start:] read in place as the forces (unit\n"
+"unused), then verify's checks of them (its arguments V, wrench, mus, kind, scale,\n"
+"directions, floor and limits), judged as forcedist.model.solution.verify judges\n"
 "them for a stance without linear constraints: the residuals over load (N) and load *\n"
 "max(size, 1e-12) (N m), verified when both are within residual_tol and the friction and\n"
 "limit violations within force_tol * load.  Returns the verdict and verify's two dicts.");
@@ -560,14 +591,28 @@ static PyObject *check(PyObject *self, PyObject *args) {
     if (get_doubles(ox, &x, -1, "x") < 0) {
         goto done;
     }
-    if (PyObject_GetBuffer(oforces, &forces, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
-                           PyBUF_WRITABLE) < 0) {
+    if (start < 0 || start > COUNT(x)) {
+        PyErr_SetString(PyExc_ValueError, "start is out of x's range");
         goto done;
     }
-    forces_held = 1;
-    const Py_ssize_t dof = forces.len / (Py_ssize_t)sizeof(double), n = dof / 3;
-    if (forces.format == NULL || strcmp(forces.format, "d") != 0 || dof % 3 != 0 || n == 0) {
-        PyErr_SetString(PyExc_ValueError, "forces must be float64 with 3 values a contact");
+    Py_ssize_t dof;
+    if (oforces == Py_None) {  /* x[start:] are the forces themselves */
+        dof = COUNT(x) - start;
+    } else {
+        if (PyObject_GetBuffer(oforces, &forces, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
+                               PyBUF_WRITABLE) < 0) {
+            goto done;
+        }
+        forces_held = 1;
+        dof = forces.len / (Py_ssize_t)sizeof(double);
+        if (forces.format == NULL || strcmp(forces.format, "d") != 0) {
+            PyErr_SetString(PyExc_ValueError, "forces must be float64");
+            goto done;
+        }
+    }
+    const Py_ssize_t n = dof / 3;
+    if (dof % 3 != 0 || n == 0) {
+        PyErr_SetString(PyExc_ValueError, "the forces must be 3 values a contact");
         goto done;
     }
     if (start < 0 || start + dof > COUNT(x)) {
@@ -591,10 +636,14 @@ static PyObject *check(PyObject *self, PyObject *args) {
         PyErr_NoMemory();
         goto done;
     }
-    double *q = forces.buf;
     const double *xd = DATA(x) + start;
-    for (Py_ssize_t j = 0; j < dof; j++) {
-        q[j] = xd[j] * unit;
+    const double *q = xd;
+    if (forces_held) {
+        double *out = forces.buf;
+        for (Py_ssize_t j = 0; j < dof; j++) {
+            out[j] = xd[j] * unit;
+        }
+        q = out;
     }
     Checks k;
     verify_core(DATA(V), q, DATA(w), DATA(mu), dof, kind, scale, kind == 2 ? DATA(dir) : NULL,
@@ -614,12 +663,22 @@ static PyObject *check(PyObject *self, PyObject *args) {
     if (ratio == NULL) {
         goto done;
     }
-    result = Py_BuildValue("(N{sdsdsd}{sdsdsNsdsdsd})", PyBool_FromLong(ok),
-                           "friction", k.friction, "normal_limits", k.limits,
-                           "linear_constraints", 0.0,
-                           "max_force", k.max_force, "sum_force", k.sum_force,
-                           "max_friction_ratio", ratio, "min_normal_force", k.min_normal,
-                           "force_residual", force_res, "moment_residual", moment_res);
+    {
+        const double viol[3] = {k.friction, k.limits, 0.0};
+        const double met[6] = {k.max_force, k.sum_force, 0.0, k.min_normal, force_res,
+                               moment_res};
+        PyObject *dv = float_dict(check_keys, viol, 3, -1, NULL);
+        if (dv == NULL) {
+            Py_DECREF(ratio);
+            goto done;
+        }
+        PyObject *dm = float_dict(check_keys + 3, met, 6, 2, ratio);  /* ratio stolen */
+        if (dm == NULL) {
+            Py_DECREF(dv);
+            goto done;
+        }
+        result = Py_BuildValue("(NNN)", PyBool_FromLong(ok), dv, dm);
+    }
 
 done:
     PyMem_Free(work);
@@ -1738,6 +1797,12 @@ static struct PyModuleDef module = {
 PyMODINIT_FUNC PyInit__kernel(void) {
     if (PyType_Ready(&GatherType) < 0 || PyType_Ready(&LPLaneType) < 0) {
         return NULL;
+    }
+    for (int i = 0; i < 9; i++) {
+        check_keys[i] = PyUnicode_InternFromString(check_names[i]);
+        if (check_keys[i] == NULL) {
+            return NULL;
+        }
     }
     PyObject *mod = PyModule_Create(&module);
     if (mod == NULL) {

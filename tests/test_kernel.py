@@ -470,8 +470,10 @@ def test_a_lane_checks_its_arrays() -> None:
        friction=st.sampled_from(["pyramid", "cone", "polyhedral-8"]))
 def test_check_is_verify(stance: forcedist.Stance, seed: int, friction: str) -> None:
     """check (forces from x, verify's compiled checks and verdict) gives what
-    forcedist.model.solution.verify gives for those forces: the forces bitwise, the
-    verdict, and both dicts exactly, on forces near a solution and far from one."""
+    forcedist.model.solution.verify's numpy path gives for those forces (the forces
+    bitwise, the verdict, the dicts' keys, their values to 1e-14 relative, residuals and
+    violations also to 1e-15 and 1e-14 of the load), on forces near a solution and far
+    from one; with forces None (x's tail read in place) and through verify, bitwise."""
     from forcedist.model.friction import get_friction
     from forcedist.model.metrics import LOADED_FRACTION
     from forcedist.model.solution import DEFAULT_TOLERANCES, verify
@@ -494,8 +496,25 @@ def test_check_is_verify(stance: forcedist.Stance, seed: int, friction: str) -> 
                              LOADED_FRACTION * F, None, F, stance.size,
                              DEFAULT_TOLERANCES.residual, DEFAULT_TOLERANCES.force)
         np.testing.assert_array_equal(forces, (x[2: 2 + 3 * n] * F).reshape(n, 3))
-        want = verify(stance, forces, model, DEFAULT_TOLERANCES)
-        assert got == want
+        with pytest.MonkeyPatch.context() as patch:  # verify's numpy path
+            patch.setattr(forcedist.kernel, "compiled", None)
+            want = verify(stance, forces, model, DEFAULT_TOLERANCES)
+        assert got[0] == want[0] and list(got[1]) == list(want[1])
+        assert list(got[2]) == list(want[2])
+        for key, value in want[1].items():
+            assert got[1][key] == pytest.approx(value, rel=1e-14, abs=1e-14 * F), key
+        for key, value in want[2].items():  # the kernel's sums are compensated
+            assert (got[2][key] is None) == (value is None), key
+            floor = 1e-15 if key.endswith("_residual") else 0.0
+            assert got[2][key] == pytest.approx(value, rel=1e-14, abs=floor), key
+        # forces None: x[start:] are the forces themselves, read in place; verify calls it
+        q = forces.ravel().copy()
+        alone = compiled.check(stance.verification_matrix, q, 0, 1.0, None,
+                               stance.centroid_wrench, stance.mus, form[0], form[1],
+                               form[2], LOADED_FRACTION * F, None, F, stance.size,
+                               DEFAULT_TOLERANCES.residual, DEFAULT_TOLERANCES.force)
+        assert alone == got
+        assert verify(stance, forces, model, DEFAULT_TOLERANCES) == got
 
 
 def test_check_checks_its_arguments() -> None:
@@ -510,3 +529,11 @@ def test_check_checks_its_arguments() -> None:
         wrong[k] = bad
         with pytest.raises(ValueError):
             compiled.check(*wrong)
+    for start, x in [(9, np.zeros(8)), (0, np.zeros(13)), (8, np.zeros(8))]:
+        wrong = list(ok)  # forces None: x[start:] must be 3 values a contact, V's n
+        wrong[1], wrong[2], wrong[4] = x, start, None
+        with pytest.raises(ValueError):
+            compiled.check(*wrong)
+    fine = list(ok)
+    fine[1], fine[2], fine[4] = np.zeros(8), 2, None
+    compiled.check(*fine)

@@ -92,6 +92,18 @@ def verify(
     # the BLAS product that @ makes, without the ufunc's dispatch (0.2 us of a few)
     q = F.reshape(-1)
     compiled, form = kernel.compiled, friction.kernel_form
+    if (compiled is not None and form is not None and n <= KERNEL_CONTACTS
+            and stance.linear_constraints is None and q.dtype == np.float64):
+        try:  # the same checks and verdict in one compiled call (forcedist.kernel)
+            found: tuple[bool, dict[str, float], dict[str, float | None]] = compiled.check(
+                stance.verification_matrix, q, 0, 1.0, None, stance.centroid_wrench,
+                stance.mus, form[0], form[1], form[2], LOADED_FRACTION * scale,
+                stance.max_normal_forces if stance.has_limits else None, scale, stance.size,
+                tolerances.residual, tolerances.force)
+        except (TypeError, ValueError, BufferError):  # an array the kernel cannot read
+            pass
+        else:
+            return found
     if compiled is not None and form is not None and n <= KERNEL_CONTACTS:
         try:  # the same checks in compiled code (forcedist.kernel)
             (force_res, moment_res, max_force, sum_force, eps, min_normal, fric,

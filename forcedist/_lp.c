@@ -19,6 +19,12 @@
  * - Phase II minimises c'x with t held at 0 (the t row stays in W).  Its
  *   optimum's multipliers y (c + A'y = 0, y_I >= 0) are the LP's dual; no
  *   blocking row is an unbounded ray.
+ * - Warm start: the working set of an earlier optimum of the same structure.  When
+ *   its vertex is feasible here, phase II starts from it; when it is regular but
+ *   outside some inequality rows (the data moved a little: the multipliers nearly
+ *   dual feasible, the vertex a little out), a dual phase pivots the violated rows in
+ *   until the vertex is feasible, then phase II finishes; a dual phase that fails
+ *   or runs long falls back to the cold start.
  *
  * Each pivot: the multipliers (lambda = -W^-T g), the row to leave (a pseudo
  * row with any nonzero multiplier first, then the most negative inequality
@@ -511,11 +517,22 @@ static void write_multipliers(const lp_t *p, double *y) {
 static int finish(lp_t *p, double *x_out, double *y_out, int *iterations,
                   int max_iterations);
 
+/* Whether x (after recompute) satisfies every equality row within ftol. */
+static int equalities_hold(const lp_t *p) {
+    for (int i = 0; i < p->me; i++) {
+        if (fabs(row_dot(p, i, p->x) - p->b[i]) > p->ftol) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 /* A working set kept from an earlier optimum (`basis`, n + 1 row codes) as the start:
- * 1 when it is regular, holds every equality row and leaves no inequality row violated
- * (phase II can start from it), else 0. */
+ * 0 when it is singular, lacks the t row or leaves an equality row unsatisfied; 1 when
+ * it leaves no inequality row violated (phase II can start from it); 2 when it is
+ * otherwise fit but some inequality rows are violated (the dual phase first). */
 static int warm(lp_t *p, const int *basis) {
-    const int nv = p->nv, m = p->m, me = p->me;
+    const int nv = p->nv, m = p->m;
     for (int q = 0; q <= m; q++) {
         p->pos[q] = -1;
     }
@@ -535,12 +552,105 @@ static int warm(lp_t *p, const int *basis) {
         return 0;
     }
     recompute(p);
-    for (int i = 0; i < me; i++) {
-        if (fabs(row_dot(p, i, p->x) - p->b[i]) > p->ftol) {
-            return 0;
+    if (!equalities_hold(p)) {
+        return 0;
+    }
+    return violation(p) <= p->ftol ? 1 : 2;
+}
+
+/* The dual phase from a warm working set that some inequality rows violate: the
+ * problem's data changed a little since the working set was optimal, so its
+ * multipliers are nearly those of the new optimum (nearly dual feasible) while its
+ * vertex is a little outside.  Each pivot takes the most violated row q into W
+ * (violations over the rows' largest coefficients) and lets out the row r whose
+ * multiplier first reaches zero as q's grows: with v = W^-T w_q, the multipliers go to
+ * lam - tau v and q's to tau, so r is the inequality row with v_r > 0 of the smallest
+ * max(lam_r, 0) / v_r (the largest v_r among ties; equality rows and the t row never
+ * leave).  The vertex moves off row r onto row q, which it then satisfies.  It ends at
+ * the first vertex that violates no row (LP_OPTIMAL: phase II then finishes from a
+ * feasible start), or gives up (any other status: the caller starts cold) when no row
+ * can leave (the problem may be infeasible, which the cold start proves with a ray) or
+ * after 2 (n + 1) + 20 pivots (a dual phase that long is no warm start). */
+static int run_dual(lp_t *p, int *iterations, int max_iterations) {
+    const int nv = p->nv, n = p->n, m = p->m, me = p->me;
+    double *lam = p->lam, *v = p->v, *d = p->d, *x = p->x;
+    const int cap = *iterations + 2 * nv + 20;
+    int since = 0, fresh = 1;
+    memcpy(p->g, p->c, (size_t)n * sizeof(double));
+    p->g[n] = 0.0;
+    for (;;) {
+        int q = -1;
+        double worst = 0.0;
+        for (int i = me; i < m; i++) {
+            if (p->pos[i] >= 0 || !(-p->slack[i] > p->ftol)) {
+                continue;
+            }
+            const double viol = -p->slack[i] / p->rownorm[i];
+            if (viol > worst) {
+                worst = viol;
+                q = i;
+            }
+        }
+        if (q < 0) {
+            if (fresh) {
+                return LP_OPTIMAL;
+            }
+            recompute(p);  /* the slacks updated along the way, made fresh to confirm */
+            fresh = 1;
+            continue;
+        }
+        if (*iterations >= max_iterations || *iterations >= cap) {
+            return LP_ITERATION_LIMIT;
+        }
+        multipliers(p, 0);
+        row_winv(p, q, v);
+        double vmax = 0.0;
+        for (int k = 0; k < nv; k++) {
+            if (fabs(v[k]) > vmax) {
+                vmax = fabs(v[k]);
+            }
+        }
+        const double ptol = 1e-9 * vmax;
+        int r = -1;
+        double best = INFINITY, v_r = 0.0;
+        for (int k = 0; k < nv; k++) {
+            const int w = p->ws[k];
+            if (w < me || w >= m || !(v[k] > ptol)) {
+                continue;
+            }
+            const double ratio = (lam[k] > 0.0 ? lam[k] : 0.0) / v[k];
+            if (ratio < best || (ratio == best && v[k] > v_r)) {
+                best = ratio;
+                r = k;
+                v_r = v[k];
+            }
+        }
+        if (r < 0) {
+            return LP_INFEASIBLE;
+        }
+        /* the step off row r onto row q: x += sigma d, d = -W^-1 e_r (w_q' d = -v_r) */
+        const double sigma = -p->slack[q] / v_r;
+        for (int i = 0; i < nv; i++) {
+            const double di = -p->Winv[(size_t)i * nv + r];
+            d[i] = di;
+            x[i] += sigma * di;
+        }
+        for (int i = me; i < m; i++) {
+            p->slack[i] -= sigma * row_dot(p, i, d);
+        }
+        p->slack[q] = 0.0;
+        replace(p, r, q);
+        ++*iterations;
+        fresh = 0;
+        if (++since >= p->refactor_every) {
+            since = 0;
+            if (refactor(p) < 0) {
+                return LP_NUMERICAL;
+            }
+            recompute(p);
+            fresh = 1;
         }
     }
-    return violation(p) <= p->ftol;
 }
 
 /* One attempt from a first working set (equality rows and pseudo rows holding x at
@@ -809,7 +919,11 @@ int lp_solve_dense(const double *A, const double *b, const double *c, int m, int
     p.bcol = bcol;
     p.refactor_every = REFACTOR_EVERY;
     int status = LP_NUMERICAL;
-    const int from_basis = basis != NULL && basis[0] >= 0 && warm(&p, basis);
+    int from_basis = basis != NULL && basis[0] >= 0 ? warm(&p, basis) : 0;
+    if (from_basis == 2) {  /* regular but outside: the dual phase to a feasible vertex */
+        from_basis = run_dual(&p, iterations, max_iterations) == LP_OPTIMAL &&
+                     equalities_hold(&p);
+    }
     if (warmed != NULL) {
         *warmed = from_basis;
     }

@@ -22,7 +22,8 @@ void lp_workspace(int m, int n, size_t *doubles, size_t *ints);
  * `work` and `iwork` hold at least lp_workspace's counts.  Returns the status; *iterations
  * gets the pivots made.  `basis` (n + 1 ints, or NULL): on entry, when basis[0] >= 0, the
  * working set of an earlier optimum of the same structure to start from (used when it
- * is regular and feasible here, else the cold start); on exit the optimum's working set,
+ * is regular here: from its vertex when feasible, else after a dual phase to a feasible
+ * vertex, else the cold start); on exit the optimum's working set,
  * or basis[0] = -1 when the status is not LP_OPTIMAL.  *warmed (when not NULL) says
  * whether the solve started from `basis`. */
 int lp_solve_dense(const double *A, const double *b, const double *c, int m, int n, int me,

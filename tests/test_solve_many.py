@@ -270,7 +270,8 @@ def test_batched_verdicts_equal_solve(friction: str, options: dict[str, bool]) -
     """solve_many(feasibility) decides a batch's stances as solve decides each alone
     (stable with forces, unstable with its dual bound, marginal ones and collinear feet
     one by one): statuses and verdicts alike, margins and their bounds to 1e-9 of the
-    load, forces to 1e-6 of the load (the tie-break's QP), and every batch-decided
+    load, forces to 1e-6 of the load where the tie-break's QP makes them unique (without
+    it, any optimal vertex: a warm start may reach another), and every batch-decided
     stance says so."""
     stances = _verdict_stances(60, seed=5)
     many = forcedist.solve_many(stances, "feasibility", friction=friction, **options)
@@ -296,7 +297,8 @@ def test_batched_verdicts_equal_solve(friction: str, options: dict[str, bool]) -
                 assert b == pytest.approx(a, abs=1e-9 * load)
         if one.forces is not None:
             assert got.forces is not None
-            np.testing.assert_allclose(got.forces, one.forces, atol=1e-6 * stance.load)
+            if options.get("tie_break") is not False:  # else any vertex of the margin LP
+                np.testing.assert_allclose(got.forces, one.forces, atol=1e-6 * stance.load)
         if "certified with its batch" in str(got.extras.get("certified_by")):
             decided += 1
             if got.status == "infeasible":
@@ -361,7 +363,8 @@ def test_stances_with_normal_limits_are_batched_and_equal_solve(
         method: str, options: dict[str, object]) -> None:
     """Stances whose contacts have normal-force limits go through the batch paths (grouped
     by which contacts are limited) and answer as solve does: statuses, verdicts, the
-    normal-limit violations, forces to 1e-6 of the load; the optimisers keep the limits
+    normal-limit violations, forces to 1e-6 of the load (an LP without its tie-break:
+    the objective to 1e-9 relative, any optimal vertex); the optimisers keep the limits
     (0.17 of the load on a six-legged stance: some bind, some cannot hold the load), the
     closed forms report them."""
     stances = []
@@ -383,7 +386,10 @@ def test_stances_with_normal_limits_are_batched_and_equal_solve(
             assert got.violations[key] == pytest.approx(value, abs=1e-6 * stance.load), key
         if one.forces is not None:
             assert got.forces is not None
-            np.testing.assert_allclose(got.forces, one.forces, atol=1e-6 * stance.load)
+            if options.get("tie_break") is not False:  # else any optimal vertex
+                np.testing.assert_allclose(got.forces, one.forces, atol=1e-6 * stance.load)
+            else:
+                assert got.objective == pytest.approx(one.objective, rel=1e-9), i
             normal = np.einsum("ij,ij->i", one.forces, stance.normals)
             binding += bool(np.any(normal > stance.max_normal_forces - 1e-6 * stance.load))
         extras = got.extras or {}

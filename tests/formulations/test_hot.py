@@ -5,7 +5,10 @@
 routes' checks and settings (:meth:`forcedist.formulations.program.Program.hot`).  The
 answers must not depend on it: here every answer of a stance solved after others of
 its structure equals, bitwise, the answer of the same stance solved with every cache
-cleared first (a new build, a new compile, a new session).
+cleared first (a new build, a new compile, a new session).  A session's warm state
+(the simplex's working set, a kept interior-point session's scaling) is the one
+history an answer may show: within a back-end's tolerance, and, for an LP without its
+tie-break, as another optimal vertex of the same objective.
 """
 
 from __future__ import annotations
@@ -56,10 +59,20 @@ def _fresh(stance: Stance, method: str, friction: str, options: dict[str, object
 KEPT_SESSION_RTOL = 1e-5
 
 
-def _same(a: forcedist.Solution, b: forcedist.Solution, exact: bool = False) -> None:
+def _same(a: forcedist.Solution, b: forcedist.Solution, exact: bool = False,
+          unique: bool = True) -> None:
     """a is b, field by field: bitwise where ``exact`` or on DAQP alone, else (a kept
-    Clarabel session's history) the forces within KEPT_SESSION_RTOL."""
+    Clarabel session's history) the forces within KEPT_SESSION_RTOL.  Not ``unique``
+    (an LP without its tie-break, whose optimal forces need not be unique: a warm
+    started simplex may reach another optimal vertex than a cold one): the verdict and
+    the objective to 1e-9 relative, both answers verified, the forces not compared."""
     assert (a.status, a.solver, a.verified) == (b.status, b.solver, b.verified)
+    if not unique and not exact:
+        assert (a.objective is None) == (b.objective is None)
+        if a.objective is not None and b.objective is not None:
+            assert a.objective == pytest.approx(b.objective, rel=1e-9, abs=1e-12)
+        assert a.extras.get("verdict") == b.extras.get("verdict")
+        return
     tie = a.extras.get("tie_break", {}).get("solver")
     exact = exact or (a.solver in (None, "native:daqp") and tie in (None, "native:daqp"))
     if exact:
@@ -192,7 +205,7 @@ def test_the_short_path_answers_a_memoised_structure(
     with monkeypatch.context() as patch:
         patch.setattr(formulation, "solve", general)
         got = forcedist.solve(second, method, friction=friction, **options)
-    _same(got, want)
+    _same(got, want, unique=options.get("tie_break") is not False)
     assert got.ok
 
 
@@ -234,12 +247,13 @@ def test_the_short_path_decides_unstable_stances(options: dict[str, object],
     with monkeypatch.context() as patch:
         patch.setattr(formulation, "solve", general)
         got = forcedist.solve(unstable, "feasibility", **options)
-    _same(got, want)
+    _same(got, want, unique=options.get("tie_break") is not False)
     ray = {**options, "margin": True}
     forcedist.solve(_pushed(3, 0.2), "feasibility", **ray)
     with_ray = forcedist.solve(unstable, "feasibility", **ray)
     assert with_ray.status == "infeasible" and "certificate" in with_ray.extras
-    _same(with_ray, _fresh(unstable, "feasibility", "pyramid", ray))
+    _same(with_ray, _fresh(unstable, "feasibility", "pyramid", ray),
+          unique=options.get("tie_break") is not False)
 
 
 def test_an_uncertified_short_path_gives_way(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -260,7 +274,7 @@ def test_an_uncertified_short_path_gives_way(monkeypatch: pytest.MonkeyPatch) ->
         got = forcedist.solve(hexapod(4), "min-max-force", norm="inf", tie_break=False)
     assert got.ok  # the general path's own certificate
     _same(got, _fresh(hexapod(4), "min-max-force", "pyramid",
-                      {"norm": "inf", "tie_break": False}))
+                      {"norm": "inf", "tie_break": False}), unique=False)
 
 
 def test_the_short_path_stops_where_it_keeps_giving_way(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -206,6 +206,98 @@ def test_warm_start_from_the_last_working_set() -> None:
     assert basis[-1] == 0 and warm < cold  # that start was taken (b2 only widens the rows)
 
 
+def test_the_dual_phase_starts_from_a_working_set_outside_the_new_rows() -> None:
+    """The last optimum's rows moved in past its vertex (which now violates them, its
+    working set still regular): the warm start is taken (no miss counted), reaches HiGHS's
+    optimum with valid multipliers, in fewer pivots than the cold start."""
+    A, b, c, me = random_lp(7, n=6, me=2, mi=14)
+    basis = np.full(A.shape[1] + 2, -1, dtype=np.int64)
+    basis[-1] = 0
+    status, x0, _, _ = solve(A, b, c, me, basis)
+    assert status == OPTIMAL
+    slack = b[me:] - A[me:] @ x0
+    b2 = b.copy()
+    tight = np.flatnonzero(slack < 1e-9) + me  # the vertex's rows, moved in past it
+    b2[tight] -= 0.01 * (1 + np.abs(b[tight]))
+    assert (A[me:] @ x0 - b2[me:]).max() > 0.009  # the old vertex is outside
+    ref = reference(A, b2, c, me)
+    assert ref.status == 0
+    _, _, _, cold = solve(A, b2, c, me)
+    status, x2, y2, warm = solve(A, b2, c, me, basis)
+    assert status == OPTIMAL and c @ x2 == pytest.approx(ref.fun, abs=1e-9)
+    assert_optimal(A, b2, c, me, x2, y2)
+    assert basis[-1] == 0 and warm < cold
+
+
+def _perturbed(base: tuple, rng: np.random.Generator, size: float) -> tuple:
+    """base's A, b and c moved by ``size`` (relative, uniform), equality rows too."""
+    A, b, c, me = base
+    return (A * (1 + size * rng.uniform(-1, 1, A.shape)),
+            b * (1 + size * rng.uniform(-1, 1, b.shape)) + size * rng.uniform(-1, 1, b.shape),
+            c * (1 + size * rng.uniform(-1, 1, c.shape)), me)
+
+
+@settings(derandomize=True, deadline=None, max_examples=40)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(2, 9), me=st.integers(0, 3),
+       mi=st.integers(4, 24), size=st.sampled_from([1e-6, 1e-3, 0.05, 0.5]))
+def test_a_warm_batch_of_perturbed_lps_answers_as_cold_starts(
+        seed: int, n: int, me: int, mi: int, size: float) -> None:
+    """A sequence of LPs near one another (A, b and c moved, some now infeasible: the
+    box rows tightened past the others) in one warm-started batch: each status as its
+    cold solve's, each optimum HiGHS's value with valid multipliers, each ray valid."""
+    rng = np.random.default_rng(seed)
+    base = random_lp(seed, n=n, me=min(me, n - 1), mi=mi)
+    lps = [_perturbed(base, rng, size) for _ in range(12)]
+    for k in (4, 9):  # the box rows of x0 made x0 <= -6 and -x0 <= 5: infeasible
+        A, b, c, me_ = lps[k]
+        A, b = A.copy(), b.copy()
+        up, down = me_ + mi, me_ + mi + n
+        A[up], A[down] = 0.0, 0.0
+        A[up, 0], A[down, 0] = 1.0, -1.0
+        b[up], b[down] = -6.0, 5.0
+        lps[k] = (A, b, c, me_)
+    me_ = lps[0][3]
+    status, x, y, _ = solve(np.stack([lp[0] for lp in lps]), np.stack([lp[1] for lp in lps]),
+                            np.stack([lp[2] for lp in lps]), me_,
+                            np.full(n + 2, -1, dtype=np.int64))
+    for i, (A, b, c, _) in enumerate(lps):
+        cold = solve(A, b, c, me_)[0]
+        assert status[i] == cold, i
+        if status[i] == OPTIMAL:
+            ref = reference(A, b, c, me_)
+            assert c @ x[i] == pytest.approx(ref.fun, abs=1e-8 * (1 + abs(ref.fun))), i
+            assert_optimal(A, b, c, me_, x[i], y[i])
+        elif status[i] == INFEASIBLE:
+            assert i in (4, 9)
+            scale = 1 + np.abs(b).max()
+            assert np.abs(A.T @ y[i]).max() <= 1e-9 * scale * (1 + np.abs(y[i]).max())
+            assert y[i][me_:].min() >= 0.0 and b @ y[i] < 0.0
+
+
+def test_warm_starts_save_pivots_on_force_distribution() -> None:
+    """The six-foot LP (c) of forcedist bench on 100 perturbed stances, in one warm batch:
+    the same optima as cold starts (1e-9 of the largest), in under half their pivots
+    (29.4 a stance cold, 9.4 warm, measured 2026-12-22)."""
+    from forcedist.bench.floor import instances
+    from forcedist.bench.stances import asv_six, perturbed
+
+    items = instances(perturbed(asv_six(), 100, seed=11), "min-max-force", "pyramid",
+                      norm="inf", tie_break=False)
+    A = np.stack([it.dense for it in items])
+    b = np.stack([it.b for it in items])
+    c = np.stack([it.c for it in items])
+    me = items[0].zero
+    s_cold, x_cold, _, i_cold = solve(A, b, c, me)
+    s_warm, x_warm, y_warm, i_warm = solve(A, b, c, me, np.full(A.shape[2] + 2, -1,
+                                                                 dtype=np.int64))
+    assert (s_cold == OPTIMAL).all() and (s_warm == OPTIMAL).all()
+    f_cold, f_warm = np.einsum("ij,ij->i", c, x_cold), np.einsum("ij,ij->i", c, x_warm)
+    np.testing.assert_allclose(f_warm, f_cold, rtol=0, atol=1e-9 * np.abs(f_cold).max())
+    for i in range(0, 100, 10):
+        assert_optimal(A[i], b[i], c[i], me, x_warm[i], y_warm[i])
+    assert i_warm.sum() < 0.5 * i_cold.sum()
+
+
 def test_a_basis_that_does_not_fit_falls_back_to_a_cold_start() -> None:
     A, b, c, me = random_lp(8, n=4, me=1, mi=8)
     n = A.shape[1]

@@ -16,11 +16,17 @@ forcedist is installed with a C compiler); without it the route is not
 installed and the defaults fall back to the third-party back-ends.
 
 Each solve starts from the working set of the session's last optimum when that
-set is regular and feasible for the new data (then phase II alone, often no pivot):
-consecutive instants of a walk sampled every 2 ms took 19-24 us a stance warm
-against 90-102 cold (5 feet, measured 2026-12-22); independent stances rarely
-share one, and after two misses in a row only every 16th solve tries (a failed
-try costs one factorisation).  The data of the session's last optimum again gets that
+set is regular for the new data: from its vertex when that is feasible (then phase
+II alone, often no pivot: consecutive instants of a walk sampled every 2 ms took
+19-24 us a stance warm against 90-102 cold, 5 feet), else after a dual phase that
+pivots the rows its vertex violates into the working set until the vertex is
+feasible (perturbed six-foot stances of ``forcedist bench``: 9.4 pivots a stance
+for LP (c) against 29.4 cold, 6.0 against 18.6 for the verdict's LP; measured
+2026-12-22).  A dual phase that fails (no row can leave: perhaps infeasible) or
+runs past 2 (n + 1) + 20 pivots gives way to the cold start; after two misses in a
+row only every 16th solve tries (a failed try costs one factorisation).  Where an
+LP's optimum is not unique (no tie-break), the vertex reached may depend on the
+solve before it; its objective does not.  The data of the session's last optimum again gets that
 optimum's answer, bitwise (a warm start would reach the same vertex through other
 arithmetic).
 

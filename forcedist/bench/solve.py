@@ -14,7 +14,9 @@ copies of the stance, in interleaved rounds (:mod:`forcedist.bench.timing`):
 - ``many``: :func:`forcedist.solve_many` on all the copies, per stance;
 - ``hpp``: hpp-centroidal-dynamics' ``setNewContacts`` plus
   ``computeEquilibriumRobustness`` on the same (gravity-only) stances, for the
-  stability verdict, when the optional peer is installed (in a subprocess).
+  stability verdict, when the optional peer is installed.  It runs in a subprocess
+  (its wheel needs its own library path), and :func:`forcedist.solve` runs there
+  too, interleaved with it stance by stance: the verdict target compares those two.
 
 What is compared is interleaved, pair by pair (:func:`bench_case`): first the
 back-ends' direct calls among themselves, which names the floor; then
@@ -130,6 +132,8 @@ class Row:
     #: native, where the floor is forcedist's own simplex (``None`` otherwise).
     third_us: float | None = None
     third_backend: str | None = None
+    #: forcedist.solve's median timed with hpp, stance by stance in hpp's process.
+    native_hpp_us: float | None = None
 
     @property
     def third_ratio(self) -> float | None:
@@ -199,10 +203,12 @@ def bench_case(case: Case, count: int, rounds: int, use_hpp: bool = True) -> Row
     many = median_of_passes(lambda: forcedist.solve_many(stances, case.method,
                                                          friction=case.friction, **opts),
                             passes=rounds) / count
-    hpp_us = None
+    hpp_us = native_hpp_us = None
     if case.peer and use_hpp:
-        hpp = hpp_times(stances, rounds)
-        hpp_us = None if hpp is None else 1e6 * hpp
+        hpp = hpp_times(stances, rounds, case.method, case.friction, opts)
+        if hpp is not None:
+            hpp_us = 1e6 * hpp[0]
+            native_hpp_us = None if hpp[1] is None else 1e6 * hpp[1]
     statuses: dict[str, int] = {}
     for s in stances:
         status = native(s).status
@@ -211,7 +217,7 @@ def bench_case(case: Case, count: int, rounds: int, use_hpp: bool = True) -> Row
                route, 1e6 * medians["native"], cvxpy_us, floor_us, floor_backend, same_us,
                1e6 * many, hpp_us, direct_us, statuses, count,
                1e6 * medians["third"] if "third" in medians else None,
-               third if "third" in medians else None)
+               third if "third" in medians else None, native_hpp_us)
 
 
 def _indexed(call: Callable[[int], Any], index: dict[int, int]) -> Callable[[Any], Any]:
@@ -224,19 +230,30 @@ _HPP_TIMER = r"""
 import json, sys, time, statistics
 import numpy as np
 import hpp_centroidal_dynamics as hpp
-cases, rounds = json.load(sys.stdin)
+cases, rounds, method, friction, options = json.load(sys.stdin)
+try:  # forcedist in the same process, timed in the same rounds
+    import forcedist
+    stances = [forcedist.Stance.from_dict(c["stance"]) for c in cases]
+    for s in stances[:3]:
+        forcedist.solve(s, method, friction=friction, **options)
+except Exception:  # noqa: BLE001 - then hpp alone, and the caller says so
+    stances = None
 eq = hpp.Equilibrium("bench", cases[0]["mass"], 4, hpp.SolverLP.SOLVER_LP_QPOASES)
 prepared = [(np.array(c["positions"]), np.array(c["normals"]), c["mu"], np.array(c["com"]))
             for c in cases]
 algorithm = hpp.EquilibriumAlgorithm.EQUILIBRIUM_ALGORITHM_DLP
-times = []
+times, ours = [], []
 for _ in range(rounds):
-    for P, N, mu, com in prepared:
+    for k, (P, N, mu, com) in enumerate(prepared):
         start = time.perf_counter()
         eq.setNewContacts(P, N, mu, algorithm)
         eq.computeEquilibriumRobustness(com)
         times.append(time.perf_counter() - start)
-json.dump(statistics.median(times), sys.stdout)
+        if stances is not None:
+            start = time.perf_counter()
+            forcedist.solve(stances[k], method, friction=friction, **options)
+            ours.append(time.perf_counter() - start)
+json.dump([statistics.median(times), statistics.median(ours) if ours else None], sys.stdout)
 """
 
 
@@ -256,8 +273,14 @@ def _hpp_lib() -> str | None:
     return None
 
 
-def hpp_times(stances: Sequence[Stance], rounds: int) -> float | None:
-    """hpp's median seconds per stance for setNewContacts + computeEquilibriumRobustness."""
+def hpp_times(stances: Sequence[Stance], rounds: int, method: str = "feasibility",
+              friction: str = "pyramid", options: dict[str, Any] | None = None
+              ) -> tuple[float, float | None] | None:
+    """hpp's median seconds per stance for setNewContacts + computeEquilibriumRobustness,
+    and forcedist.solve's (``method``, ``friction``, ``options``) on the same stances,
+    interleaved stance by stance in the same process (hpp needs its own library path,
+    so both run in a subprocess); ``None`` for forcedist's where it could not run there,
+    ``None`` altogether where hpp cannot."""
     import os
 
     lib = _hpp_lib()
@@ -269,13 +292,16 @@ def hpp_times(stances: Sequence[Stance], rounds: int) -> float | None:
         com = np.cross(f, s.moment) / float(f @ f)
         com[2] = 0.0
         cases.append({"positions": s.positions.tolist(), "normals": s.normals.tolist(),
-                      "mu": float(s.mus[0]), "mass": float(f[2] / 9.81), "com": com.tolist()})
+                      "mu": float(s.mus[0]), "mass": float(f[2] / 9.81), "com": com.tolist(),
+                      "stance": s.to_dict()})
     env = dict(os.environ, LD_LIBRARY_PATH=f"{lib}:{os.environ.get('LD_LIBRARY_PATH', '')}")
-    done = subprocess.run([sys.executable, "-c", _HPP_TIMER], input=json.dumps([cases, rounds]),
+    payload = json.dumps([cases, rounds, method, friction, options or {}])
+    done = subprocess.run([sys.executable, "-c", _HPP_TIMER], input=payload,
                           capture_output=True, text=True, env=env, timeout=600, check=False)
     if done.returncode != 0:
         return None
-    return float(json.loads(done.stdout))
+    theirs, ours = json.loads(done.stdout)
+    return float(theirs), None if ours is None else float(ours)
 
 
 # ----- certificate cost and the closed forms ----------------------------------------
@@ -371,9 +397,14 @@ def targets(rows: Sequence[Row], certificate: dict[str, float] | None,
             f"{r.native_us:.0f} us against {r.floor_backend} {r.floor_us:.0f} us")
         third_party("LP (c) with tie-break / fastest direct call", r, r.third_ratio, 2.5)
     for r in rows:
-        if r.hpp_us:
+        if r.hpp_us and r.native_hpp_us:
+            add(f"{r.label}: forcedist / hpp", r.native_hpp_us / r.hpp_us, 1.0,
+                f"{r.native_hpp_us:.0f} us against hpp {r.hpp_us:.0f} us, interleaved in "
+                "one process")
+        elif r.hpp_us:  # forcedist could not run in hpp's process: timed apart
             add(f"{r.label}: forcedist / hpp", r.native_us / r.hpp_us, 1.0,
-                f"{r.native_us:.0f} us against hpp {r.hpp_us:.0f} us")
+                f"{r.native_us:.0f} us against hpp {r.hpp_us:.0f} us, in two processes "
+                "(not interleaved)")
         if r.problem_class in ("QP", "SOCP") and r.same_ratio is not None:
             add(f"{r.label}: native / same back-end direct", r.same_ratio, 1.5,
                 f"{r.route} {r.native_us:.0f} us against {r.same_backend_us:.0f} us")

@@ -466,6 +466,32 @@ static void verify_core(const double *V, const double *q, const double *w, const
     out->loaded = loaded;
 }
 
+/* verify's checks of q (3n = dof values) into k: the friction model's form (its
+ * directions into dir), the limits (into lim, when not None), the workspace; 0, or -1
+ * with an exception set (the caller releases dir and lim). */
+static int checks_of(const double *V, const double *q, const double *w, const double *mu,
+                     Py_ssize_t dof, int kind, double scale, PyObject *odir, double floor_,
+                     PyObject *olim, Buf *dir, Buf *lim, Checks *k) {
+    const Py_ssize_t n = dof / 3;
+    Py_ssize_t facets = 0;
+    if (friction_form(kind, odir, dir, &facets) < 0) {
+        return -1;
+    }
+    const int limited = olim != Py_None;
+    if (limited && get_doubles(olim, lim, n, "limits") < 0) {
+        return -1;
+    }
+    double *work = PyMem_Malloc(sizeof(double) * (size_t)(dof + n));
+    if (work == NULL) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    verify_core(V, q, w, mu, dof, kind, scale, kind == 2 ? DATA(*dir) : NULL, facets, floor_,
+                limited ? DATA(*lim) : NULL, work, k);
+    PyMem_Free(work);
+    return 0;
+}
+
 PyDoc_STRVAR(verify_doc,
 "verify(V, q, wrench, mus, kind, scale, directions, floor, limits)\n"
 "    -> (force_res, moment_res, max_force, sum_force, ratio, min_normal, friction, limits)\n\n"
@@ -487,28 +513,14 @@ static PyObject *verify(PyObject *self, PyObject *args) {
     }
     Buf V = {0}, q = {0}, w = {0}, mu = {0}, dir = {0}, lim = {0};
     PyObject *result = NULL;
-    double *work = NULL;
     if (force_set(oV, oq, ow, omu, &V, &q, &w, &mu) < 0) {
         goto done;
     }
-    const Py_ssize_t dof = COUNT(q), n = dof / 3;
-    Py_ssize_t facets = 0;
-    if (friction_form(kind, odir, &dir, &facets) < 0) {
-        goto done;
-    }
-    const int limited = olim != Py_None;
-    if (limited && get_doubles(olim, &lim, n, "limits") < 0) {
-        goto done;
-    }
-    work = PyMem_Malloc(sizeof(double) * (size_t)(dof + n));
-    if (work == NULL) {
-        PyErr_NoMemory();
-        goto done;
-    }
     Checks k;
-    verify_core(DATA(V), DATA(q), DATA(w), DATA(mu), dof, kind, scale,
-                kind == 2 ? DATA(dir) : NULL, facets, floor_, limited ? DATA(lim) : NULL, work,
-                &k);
+    if (checks_of(DATA(V), DATA(q), DATA(w), DATA(mu), COUNT(q), kind, scale, odir, floor_,
+                  olim, &dir, &lim, &k) < 0) {
+        goto done;
+    }
     const double force_res = k.force_res, moment_res = k.moment_res, max_force = k.max_force;
     const double sum_force = k.sum_force, ratio = k.ratio, min_normal = k.min_normal;
     const double fric = k.friction, limit = k.limits;
@@ -521,7 +533,6 @@ static PyObject *verify(PyObject *self, PyObject *args) {
                            min_normal, fric, limit);
 
 done:
-    PyMem_Free(work);
     release(&V);
     release(&q);
     release(&w);
@@ -587,7 +598,6 @@ static PyObject *check(PyObject *self, PyObject *args) {
     Py_buffer forces;
     int forces_held = 0;
     PyObject *result = NULL;
-    double *work = NULL;
     if (get_doubles(ox, &x, -1, "x") < 0) {
         goto done;
     }
@@ -623,19 +633,6 @@ static PyObject *check(PyObject *self, PyObject *args) {
         get_doubles(omu, &mu, n, "mus") < 0) {
         goto done;
     }
-    Py_ssize_t facets = 0;
-    if (friction_form(kind, odir, &dir, &facets) < 0) {
-        goto done;
-    }
-    const int limited = olim != Py_None;
-    if (limited && get_doubles(olim, &lim, n, "limits") < 0) {
-        goto done;
-    }
-    work = PyMem_Malloc(sizeof(double) * (size_t)(dof + n));
-    if (work == NULL) {
-        PyErr_NoMemory();
-        goto done;
-    }
     const double *xd = DATA(x) + start;
     const double *q = xd;
     if (forces_held) {
@@ -646,8 +643,10 @@ static PyObject *check(PyObject *self, PyObject *args) {
         q = out;
     }
     Checks k;
-    verify_core(DATA(V), q, DATA(w), DATA(mu), dof, kind, scale, kind == 2 ? DATA(dir) : NULL,
-                facets, floor_, limited ? DATA(lim) : NULL, work, &k);
+    if (checks_of(DATA(V), q, DATA(w), DATA(mu), dof, kind, scale, odir, floor_, olim, &dir,
+                  &lim, &k) < 0) {
+        goto done;
+    }
     const double force_res = k.force_res / load;
     const double moment_res = k.moment_res / (load * (size > 1e-12 ? size : 1e-12));
     double worst = k.friction;  /* Python's max(friction, limits, 0.0): NaN only first */
@@ -681,7 +680,6 @@ static PyObject *check(PyObject *self, PyObject *args) {
     }
 
 done:
-    PyMem_Free(work);
     if (forces_held) {
         PyBuffer_Release(&forces);
     }

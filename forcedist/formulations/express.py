@@ -268,7 +268,10 @@ class Express:
         """True while every step's session is its program's (:attr:`Step.current`)."""
         return self.main.current and (self.tie is None or self.tie.current)
 
-    def __call__(self, stance: Stance, tolerances: Tolerances) -> Solution | None:
+    def set_stance(self, stance: Stance) -> tuple[float, float, Any] | None:
+        """The stance's parameter values into the kept arrays (one compiled call):
+        (load scale F, length scale L, the foot frames (3n, 3)), or ``None`` for a
+        stance of another size or arrays the kernel cannot read."""
         compiled = kernel.compiled
         assert compiled is not None
         n = self.n
@@ -285,7 +288,16 @@ class Express:
                                    stance.normals, stance.mus, self.mu_scale)
         except (TypeError, ValueError, BufferError):
             return None
-        frames = R_T.reshape(3 * n, 3)
+        return F, L, R_T.reshape(3 * n, 3)
+
+    def __call__(self, stance: Stance, tolerances: Tolerances) -> Solution | None:
+        compiled = kernel.compiled
+        assert compiled is not None
+        n = self.n
+        scaled = self.set_stance(stance)
+        if scaled is None:
+            return None
+        F, L, frames = scaled
         main = self.main
         found = main.solve(frames)
         if found is None:

@@ -127,19 +127,12 @@ class VerdictExpress(Express):
         compiled = kernel.compiled
         assert compiled is not None
         n = self.n
-        if stance.n != n:
+        scaled = self.set_stance(stance)
+        if scaled is None:
             return None
-        F = stance.load_scale
-        L = stance.size
-        if L < 1e-12:
-            L = 1e-12
-        R_T = stance.axes
+        F, L, frames = scaled
         form = self.form
         try:
-            compiled.stance_values(self.G, self.w, self.a, self.b, stance.moment_rows, L,
-                                   stance.centroid_wrench, F, self.directions, R_T,
-                                   stance.normals, stance.mus, self.mu_scale)
-            frames = R_T.reshape(3 * n, 3)
             main = self.main
             found = main.solve(frames)
             if found is None:

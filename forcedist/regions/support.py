@@ -30,6 +30,7 @@ from forcedist.regions.problem import BOX, Oracle, problem_for, route_for
 from forcedist.regions.projection import project
 from forcedist.regions.region import Region
 from forcedist.solvers import reliable_solver
+from forcedist.solvers.native import cold_start
 
 log = logging.getLogger(__name__)
 
@@ -113,6 +114,9 @@ def support_region(stance: Stance, *, friction: str | FrictionModel | None = Non
     route = solver or route_for(problem_class, stance.n)
     rp, cached = problem_for(structure, route)
     scale = rp.set_stance(stance, load, where)
+    # each region's solves start cold (the first direction), so that the polygon of a
+    # stance does not depend, to the last bit, on the regions computed before it
+    cold_start(rp.problem)
     oracle = Oracle(rp, route, None if solver else reliable_solver(problem_class))
     try:
         proj = project(oracle, float(tol), max_solves, ABS_AREA)

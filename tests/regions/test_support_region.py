@@ -257,3 +257,20 @@ def test_a_default_route_s_inaccurate_directions_are_solved_again(monkeypatch) -
         assert region.inaccurate == 0 and region.area == pytest.approx(4.0, rel=1e-9)
         asked = forcedist.support_region(square(), solver="fake:shaky")  # asked: kept as is
         assert asked.fallbacks == 0 and asked.inaccurate == asked.solves
+
+
+@pytest.mark.parametrize("friction", ["pyramid", "cone"])
+def test_a_region_does_not_depend_on_the_regions_before_it(friction: str) -> None:
+    """A stance's polygon, computed again after another stance's of the same structure
+    (the native sessions warm from it), is the same to the last bit: each region's
+    solves start cold (a report rendered twice draws the same figures)."""
+    from regions.rcases import hexapod
+
+    first, second = hexapod(11), hexapod(12)
+    alone = forcedist.support_region(second, friction=friction)
+    forcedist.support_region(first, friction=friction)
+    again = forcedist.support_region(second, friction=friction)
+    np.testing.assert_array_equal(again.vertices, alone.vertices)
+    np.testing.assert_array_equal(again.outer, alone.outer)
+    np.testing.assert_array_equal(again.offsets, alone.offsets)
+    assert again.area == alone.area and again.solves == alone.solves

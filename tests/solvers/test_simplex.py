@@ -243,8 +243,9 @@ def _perturbed(base: tuple, rng: np.random.Generator, size: float) -> tuple:
 def test_a_warm_batch_of_perturbed_lps_answers_as_cold_starts(
         seed: int, n: int, me: int, mi: int, size: float) -> None:
     """A sequence of LPs near one another (A, b and c moved, some now infeasible: the
-    box rows tightened past the others) in one warm-started batch: each status as its
-    cold solve's, each optimum HiGHS's value with valid multipliers, each ray valid."""
+    box rows of x0 made contradictory, others by large moves) in one warm-started batch:
+    each status as its cold solve's, each optimum HiGHS's value with valid multipliers,
+    each infeasible one HiGHS's too, with a valid ray."""
     rng = np.random.default_rng(seed)
     base = random_lp(seed, n=n, me=min(me, n - 1), mi=mi)
     lps = [_perturbed(base, rng, size) for _ in range(12)]
@@ -260,6 +261,7 @@ def test_a_warm_batch_of_perturbed_lps_answers_as_cold_starts(
     status, x, y, _ = solve(np.stack([lp[0] for lp in lps]), np.stack([lp[1] for lp in lps]),
                             np.stack([lp[2] for lp in lps]), me_,
                             np.full(n + 2, -1, dtype=np.int64))
+    assert status[4] == status[9] == INFEASIBLE
     for i, (A, b, c, _) in enumerate(lps):
         cold = solve(A, b, c, me_)[0]
         assert status[i] == cold, i
@@ -267,8 +269,8 @@ def test_a_warm_batch_of_perturbed_lps_answers_as_cold_starts(
             ref = reference(A, b, c, me_)
             assert c @ x[i] == pytest.approx(ref.fun, abs=1e-8 * (1 + abs(ref.fun))), i
             assert_optimal(A, b, c, me_, x[i], y[i])
-        elif status[i] == INFEASIBLE:
-            assert i in (4, 9)
+        elif status[i] == INFEASIBLE:  # (4 and 9 by construction, others by the moves)
+            assert reference(A, b, c, me_).status == 2, i
             scale = 1 + np.abs(b).max()
             assert np.abs(A.T @ y[i]).max() <= 1e-9 * scale * (1 + np.abs(y[i]).max())
             assert y[i][me_:].min() >= 0.0 and b @ y[i] < 0.0

@@ -236,3 +236,12 @@ def compiled_for(problem: cp.Problem) -> Compiled | None:
 def forget(problem: cp.Problem) -> None:
     """Drop ``problem``'s native form and sessions (recompiled at the next native solve)."""
     _COMPILED.pop(problem, None)
+
+
+def cold_start(problem: cp.Problem) -> None:
+    """Drop ``problem``'s sessions, and with them their warm state (a simplex's working
+    set, a kept solver's scaling), keeping its native form: its next native solve starts
+    from nothing, its answer independent of the solves before it."""
+    entry = _COMPILED.get(problem)
+    if entry is not None:
+        entry.sessions.clear()

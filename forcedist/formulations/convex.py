@@ -346,10 +346,10 @@ class StanceProblem:
         mus = batch.mus
         if self.rows is not None:
             assert isinstance(s.friction, Polyhedral)
-            mu = s.friction.coefficient(mus)
-            rows = np.einsum("kj,bnjc->bnkc", self.directions, R_T[:, :, :2, :])
-            rows -= mu[:, :, None, None] * batch.normals[:, :, None, :]
-            rows /= np.sqrt(1.0 + mu * mu)[:, :, None, None]
+            mu = np.asarray(s.friction.coefficient(mus), dtype=float)
+            # every contact of the batch alike: one call over the (count n) contacts
+            rows = self._friction_rows(R_T.reshape(-1, 3, 3), batch.normals.reshape(-1, 3),
+                                       mu.reshape(-1))
             out[self.rows.id] = rows.reshape(count, -1, 3)
         else:
             assert self.mu_normal is not None and self.cone_root is not None

@@ -165,13 +165,14 @@ class StanceBatch:
                 raise StanceError(f"stance {i} has linear constraints: "
                                   "solve it on its own (forcedist.solve_many does)")
         batch = cls.__new__(cls)  # the stances are valid already: stack, do not re-check
+        # np.array stacks same-shape arrays in C (np.stack checks each in Python)
         arrays = {
-            "positions": np.stack([s.positions for s in stances]),
-            "normals": np.stack([s.normals for s in stances]),
-            "mus": np.stack([s.mus for s in stances]),
-            "wrenches": np.stack([np.asarray(s.wrench) for s in stances]),
+            "positions": np.array([s.positions for s in stances], dtype=float),
+            "normals": np.array([s.normals for s in stances], dtype=float),
+            "mus": np.array([s.mus for s in stances], dtype=float),
+            "wrenches": np.array([s.wrench for s in stances], dtype=float),
         }
-        limits = (np.stack([s.max_normal_forces for s in stances])
+        limits = (np.array([s.max_normal_forces for s in stances], dtype=float)
                   if any(s.has_limits for s in stances) else None)
         if limits is not None:
             arrays["max_normal_forces"] = limits

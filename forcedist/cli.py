@@ -516,6 +516,12 @@ def _run_bench(args: argparse.Namespace) -> int:
     rows = bsolve.run(count, args.rounds, _bench_cases(args),
                       progress=lambda r: _out(bsolve.format_row(r)))
     extra: dict[str, Any] = {"stances": count, "rounds": args.rounds}
+    for r in rows:
+        if r.hpp_us and r.native_hpp_us and r.many_hpp_us and r.hpp_pass_us:
+            _out(f"{r.label}, in hpp's process: solve {r.native_hpp_us:.0f} us against hpp "
+                 f"{r.hpp_us:.0f} us a stance (interleaved stance by stance); solve_many "
+                 f"{r.many_hpp_us:.0f} us a stance against hpp's loop {r.hpp_pass_us:.0f} us "
+                 "(pass by pass)")
     certificate = closed = None
     if not args.method and not args.friction:
         certificate = bsolve.certificate_share()

@@ -134,6 +134,9 @@ class Row:
     third_backend: str | None = None
     #: forcedist.solve's median timed with hpp, stance by stance in hpp's process.
     native_hpp_us: float | None = None
+    #: forcedist.solve_many's per stance and hpp's loop's, pass by pass in hpp's process.
+    many_hpp_us: float | None = None
+    hpp_pass_us: float | None = None
 
     @property
     def third_ratio(self) -> float | None:
@@ -203,12 +206,13 @@ def bench_case(case: Case, count: int, rounds: int, use_hpp: bool = True) -> Row
     many = median_of_passes(lambda: forcedist.solve_many(stances, case.method,
                                                          friction=case.friction, **opts),
                             passes=rounds) / count
-    hpp_us = native_hpp_us = None
+    hpp_us = native_hpp_us = many_hpp_us = hpp_pass_us = None
     if case.peer and use_hpp:
         hpp = hpp_times(stances, rounds, case.method, case.friction, opts)
         if hpp is not None:
             hpp_us = 1e6 * hpp[0]
-            native_hpp_us = None if hpp[1] is None else 1e6 * hpp[1]
+            native_hpp_us, many_hpp_us, hpp_pass_us = (None if v is None else 1e6 * v
+                                                       for v in hpp[1:])
     statuses: dict[str, int] = {}
     for s in stances:
         status = native(s).status
@@ -217,7 +221,8 @@ def bench_case(case: Case, count: int, rounds: int, use_hpp: bool = True) -> Row
                route, 1e6 * medians["native"], cvxpy_us, floor_us, floor_backend, same_us,
                1e6 * many, hpp_us, direct_us, statuses, count,
                1e6 * medians["third"] if "third" in medians else None,
-               third if "third" in medians else None, native_hpp_us)
+               third if "third" in medians else None, native_hpp_us, many_hpp_us,
+               hpp_pass_us)
 
 
 def _indexed(call: Callable[[int], Any], index: dict[int, int]) -> Callable[[Any], Any]:
@@ -253,7 +258,19 @@ for _ in range(rounds):
             start = time.perf_counter()
             forcedist.solve(stances[k], method, friction=friction, **options)
             ours.append(time.perf_counter() - start)
-json.dump([statistics.median(times), statistics.median(ours) if ours else None], sys.stdout)
+many = []  # solve_many on the whole list, pass by pass with hpp's loop over it
+for _ in range(rounds if stances is not None else 0):
+    start = time.perf_counter()
+    for P, N, mu, com in prepared:
+        eq.setNewContacts(P, N, mu, algorithm)
+        eq.computeEquilibriumRobustness(com)
+    theirs = time.perf_counter() - start
+    start = time.perf_counter()
+    forcedist.solve_many(stances, method, friction=friction, **options)
+    many.append((time.perf_counter() - start, theirs))
+json.dump([statistics.median(times), statistics.median(ours) if ours else None,
+           statistics.median(m for m, _ in many) / len(cases) if many else None,
+           statistics.median(t for _, t in many) / len(cases) if many else None], sys.stdout)
 """
 
 
@@ -275,12 +292,13 @@ def _hpp_lib() -> str | None:
 
 def hpp_times(stances: Sequence[Stance], rounds: int, method: str = "feasibility",
               friction: str = "pyramid", options: dict[str, Any] | None = None
-              ) -> tuple[float, float | None] | None:
-    """hpp's median seconds per stance for setNewContacts + computeEquilibriumRobustness,
-    and forcedist.solve's (``method``, ``friction``, ``options``) on the same stances,
-    interleaved stance by stance in the same process (hpp needs its own library path,
-    so both run in a subprocess); ``None`` for forcedist's where it could not run there,
-    ``None`` altogether where hpp cannot."""
+              ) -> tuple[float, float | None, float | None, float | None] | None:
+    """Seconds per stance, in one process (hpp needs its own library path, so a
+    subprocess): hpp's median for setNewContacts + computeEquilibriumRobustness and
+    forcedist.solve's (``method``, ``friction``, ``options``) on the same stances,
+    interleaved stance by stance; then forcedist.solve_many's on the whole list and hpp's
+    loop over it, pass by pass (medians of the passes).  ``None`` for forcedist's where
+    it could not run there, ``None`` altogether where hpp cannot."""
     import os
 
     lib = _hpp_lib()
@@ -300,8 +318,9 @@ def hpp_times(stances: Sequence[Stance], rounds: int, method: str = "feasibility
                           capture_output=True, text=True, env=env, timeout=600, check=False)
     if done.returncode != 0:
         return None
-    theirs, ours = json.loads(done.stdout)
-    return float(theirs), None if ours is None else float(ours)
+    theirs, ours, many, passes = json.loads(done.stdout)
+    return (float(theirs), None if ours is None else float(ours),
+            None if many is None else float(many), None if passes is None else float(passes))
 
 
 # ----- certificate cost and the closed forms ----------------------------------------

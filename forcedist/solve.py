@@ -148,22 +148,28 @@ def solve_many(
         counts = np.full(len(stances), stances.n, dtype=np.int64)
     else:
         stances = list(stances)
+        # one batch per shape: the contact count and which contacts have a normal-force
+        # limit; stances with linear constraints one by one (one pass: this is per stance)
+        keyed: dict[tuple[int, bool, tuple[int, ...]], list[int]] = {}
+        sizes: list[int] = []
         for i, stance in enumerate(stances):
             if not isinstance(stance, Stance):
                 raise InputError(f"stances[{i}] must be a forcedist.Stance, "
                                  f"got {type(stance).__name__}")
-        # one batch per shape: the contact count and which contacts have a normal-force
-        # limit; stances with linear constraints one by one
-        keyed: dict[tuple[int, bool, tuple[int, ...]], list[int]] = {}
-        for i, stance in enumerate(stances):
-            plain = stance.linear_constraints is None
-            keyed.setdefault((stance.n, plain, stance.limited), []).append(i)
+            n = len(stance.contacts)
+            sizes.append(n)
+            key = (n, stance.linear_constraints is None, stance.limited)
+            rows_of = keyed.get(key)
+            if rows_of is None:
+                keyed[key] = [i]
+            else:
+                rows_of.append(i)
         groups = []
         for (_, plain, _), rows in keyed.items():
             members = [stances[i] for i in rows]
             groups.append((np.asarray(rows, dtype=np.int64),
                            StanceBatch.from_stances(members) if plain else members))
-        counts = np.asarray([s.n for s in stances], dtype=np.int64)
+        counts = np.asarray(sizes, dtype=np.int64)
     out = _Collector(formulation.name, model.name, counts)
     for idx, group in groups:
         done = 0

@@ -325,15 +325,15 @@ class Feasibility(MarginFormulation):
             if is_stable:
                 out.forces[rows] = forces[rows]
                 out.objective[rows] = 0.0
-            records = []
-            for low, up, value, unit in zip(lower[rows].tolist(), upper[rows].tolist(),
-                                            margin_N[rows].tolist(), F[rows].tolist(),
-                                            strict=True):
-                verdict = MarginVerdict("stable" if is_stable else "unstable", value, low, up,
-                                        proof="primal" if is_stable else "dual")
-                extras = verdict.to_extras()
-                extras["margin"] = value / unit
-                records.append(extras)
+            # MarginVerdict(...).to_extras() of each, written out (this runs per stance)
+            word, proof = ("stable", "primal") if is_stable else ("unstable", "dual")
+            records = [{"verdict": word, "margin_N": value, "force_closure": False,
+                        "margin_bounds_N": [low, up], "verdict_proof": proof,
+                        "margin": value / unit}
+                       for low, up, value, unit in zip(lower[rows].tolist(),
+                                                       upper[rows].tolist(),
+                                                       margin_N[rows].tolist(),
+                                                       F[rows].tolist(), strict=True)]
             self.batch_records(batch, out, rows, route, route_of_tie, elapsed, first.by[rows],
                                records)
         return decided

@@ -619,19 +619,23 @@ class ConvexFormulation(Formulation):
         ``extra`` each row's own records, merged in."""
         out.solver[rows] = route
         out.solve_time_s[rows] = elapsed
-        F_list, lengths, origins = (batch.load_scale.tolist(), batch.size.tolist(),
-                                    batch.centroid.tolist())
-        for k, i in enumerate(rows.tolist()):
+        index = rows.tolist()
+        F_list, lengths, origins = (batch.load_scale[rows].tolist(), batch.size[rows].tolist(),
+                                    batch.centroid[rows].tolist())
+        names = {b: f"{route} ({b}, certified with its batch)" for b in set(by.tolist())}
+        tie = None if tie_route is None else {"status": "optimal", "solver": tie_route,
+                                              "solve_time_s": 0.0}
+        target = out.extras
+        for k, (i, b, F, L, origin) in enumerate(zip(index, by.tolist(), F_list, lengths,
+                                                     origins, strict=True)):
             extras: dict[str, Any] = {
-                "certified_by": f"{route} ({by[k]}, certified with its batch)",
-                "scale": {"force_N": F_list[i], "length_m": lengths[i], "origin_m": origins[i]},
-                "cached": True}
-            if tie_route is not None:
-                extras["tie_break"] = {"status": "optimal", "solver": tie_route,
-                                       "solve_time_s": 0.0}
+                "certified_by": names[b],
+                "scale": {"force_N": F, "length_m": L, "origin_m": origin}, "cached": True}
+            if tie is not None:
+                extras["tie_break"] = dict(tie)
             if extra is not None:
                 extras.update(extra[k])
-            out.extras[i] = extras
+            target[i] = extras
 
     def _solve(self, program: Program, ask: Ask, problem_class: str, opts: dict[str, Any],
                settings: dict[str, Any]) -> Run:

@@ -159,7 +159,7 @@ class StanceBatch:
             raise StanceError("a stance batch needs at least one stance")
         n = stances[0].n
         for i, s in enumerate(stances):
-            if s.n != n:
+            if len(s.contacts) != n:
                 raise StanceError(f"stance {i} has {s.n} contacts, the batch {n}")
             if s.linear_constraints is not None:
                 raise StanceError(f"stance {i} has linear constraints: "

@@ -154,7 +154,14 @@ def _quadprog(items: Sequence[Instance]) -> Callable[[int], Any]:
         assert it.P is not None
         prepared.append((np.asarray(it.P.toarray()), -it.c, (A * sign[:, None]).T, it.b * sign,
                          it.zero))
-    return lambda i: quadprog.solve_qp(*prepared[i])
+
+    def call(i: int) -> Any:
+        try:
+            return quadprog.solve_qp(*prepared[i])
+        except ValueError:  # quadprog's word for an infeasible instance: timed alike
+            return None
+
+    return call
 
 
 def _simplex(items: Sequence[Instance]) -> Callable[[int], Any]:

@@ -45,6 +45,21 @@ def test_direct_calls_solve_the_same_problem(method: str, friction: str, cls: st
         assert value * scale == pytest.approx(optimum.objective, rel=1e-6)
 
 
+def test_direct_calls_take_an_infeasible_instance() -> None:
+    """A stance that cannot hold its load (pushed sideways by twice its weight): every
+    back-end's direct call returns (quadprog says so by raising, which its call takes)."""
+    base = standard_stances()["asv-six"]
+    wrench = np.asarray(base.wrench, dtype=float).copy()
+    wrench[0] = 2.0 * abs(wrench[2])
+    pushed = base.with_wrench(wrench)
+    assert forcedist.solve(pushed, "min-norm-friction").status == "infeasible"
+    items = instances([pushed], "min-norm-friction", "pyramid")
+    calls = direct_calls(items, "QP")
+    assert "quadprog" in calls
+    for call in calls.values():
+        call(0)
+
+
 def test_bench_case_rows_and_targets() -> None:
     case = bsolve.Case("QP", "quadruped", "min-norm-friction", "pyramid")
     row = bsolve.bench_case(case, count=4, rounds=1, use_hpp=False)

@@ -37,6 +37,7 @@ from forcedist.model.friction import FrictionModel
 from forcedist.model.metrics import LOADED_FRACTION
 from forcedist.model.solution import KERNEL_CONTACTS, Solution, Tolerances
 from forcedist.model.stance import Stance
+from forcedist.solvers.native.certify import within
 
 if TYPE_CHECKING:
     from forcedist.formulations.convex import StanceProblem
@@ -98,10 +99,8 @@ class Step:
         entry = program._compiled  # (compiled by the program's first native solve)
         if entry is None:
             return False if program._tried else None
-        key, options, _ = route.chosen
-        session = entry.sessions.get(key)
-        kept = entry.options.get(key)
-        if session is None or (kept is not options and kept != options):
+        session = route.session_of(entry)
+        if session is None:
             return None
         native = entry.native
         plan = native.gather_plan()
@@ -181,7 +180,7 @@ class Step:
         elapsed = time.perf_counter() - start
         primal, dual, gap, pobj, dobj = found
         tol = self.tol
-        if not (primal <= tol and dual <= tol and gap <= tol and math.isfinite(gap)):
+        if not within(tol, primal, dual, gap):
             return None
         offset = float(self.native._offset[0])
         value = pobj + offset
@@ -290,10 +289,37 @@ class Express:
             return None
         return F, L, R_T.reshape(3 * n, 3)
 
-    def __call__(self, stance: Stance, tolerances: Tolerances) -> Solution | None:
+    def tie_break(self, frames: Any, optimum: float, extras: dict[str, Any]) -> bool:
+        """The tie-break's certified answer (its step's x), recorded in ``extras``; False
+        without one."""
+        tie = self.tie
+        assert tie is not None
+        second = tie.solve(frames, np.array(bound_of(optimum, self.minimise)))
+        if second is None:
+            return False
+        extras["tie_break"] = {"status": "optimal", "solver": tie.route,
+                               "solve_time_s": second[5]}
+        return True
+
+    def check(self, stance: Stance, step: Step, F: float, L: float, tolerances: Tolerances
+              ) -> tuple[bool, dict[str, float], dict[str, float | None], Any] | None:
+        """A step's forces (n, 3) (its x from its start, times F) and verify's verdict and
+        dicts of them, by one compiled call (``_kernel.check``): (verified, violations,
+        metrics, forces), or ``None`` for arrays the kernel cannot read."""
         compiled = kernel.compiled
         assert compiled is not None
-        n = self.n
+        forces = np.empty((self.n, 3))
+        form = self.form
+        try:
+            verified, violations, metrics = compiled.check(
+                stance.verification_matrix, step.x, step.start, F, forces,
+                stance.centroid_wrench, stance.mus, form[0], form[1], form[2],
+                LOADED_FRACTION * F, None, F, L, tolerances.residual, tolerances.force)
+        except (TypeError, ValueError, BufferError):
+            return None
+        return verified, violations, metrics, forces
+
+    def __call__(self, stance: Stance, tolerances: Tolerances) -> Solution | None:
         scaled = self.set_stance(stance)
         if scaled is None:
             return None
@@ -311,24 +337,14 @@ class Express:
                     "gap": gap, "tol": main.tol, "by": "duals"},
             "certified_by": self.certified_by}
         step = main
-        tie = self.tie
-        if tie is not None:
-            second = tie.solve(frames, np.array(bound_of(optimum, self.minimise)))
-            if second is None:
+        if self.tie is not None:
+            if not self.tie_break(frames, optimum, extras):
                 return None
-            extras["tie_break"] = {"status": "optimal", "solver": tie.route,
-                                   "solve_time_s": second[5]}
-            step = tie
-        forces = np.empty((n, 3))
-        try:
-            verified, violations, metrics = compiled.check(
-                stance.verification_matrix, step.x, step.start, F, forces,
-                stance.centroid_wrench, stance.mus, self.form[0], self.form[1], self.form[2],
-                LOADED_FRACTION * F, None, F, L, tolerances.residual, tolerances.force)
-        except (TypeError, ValueError, BufferError):
+            step = self.tie
+        checked = self.check(stance, step, F, L, tolerances)
+        if checked is None or not checked[0]:
             return None
-        if not verified:
-            return None
+        _, violations, metrics, forces = checked
         extras["scale"] = {"force_N": F, "length_m": L, "origin_m": stance.centroid.tolist()}
         extras["cached"] = True
         return Solution(self.name, self.friction_name, self.route, "optimal", forces, objective,

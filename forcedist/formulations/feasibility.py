@@ -42,11 +42,12 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import NDArray
 
+import forcedist.kernel as kernel
 from forcedist.errors import OptionError
 from forcedist.formulations.base import BatchResult, Result, register
 from forcedist.formulations.batched import BatchAnswer
 from forcedist.formulations.convex import Scaling
-from forcedist.formulations.express import Express, bound_of
+from forcedist.formulations.express import Express
 from forcedist.formulations.max_margin import MARGINAL_TOL, MarginFormulation, MarginVerdict
 from forcedist.formulations.parametrised import (
     PROFILE_OPTION,
@@ -60,7 +61,6 @@ from forcedist.formulations.program import Run, dual_bound_error
 from forcedist.model.certificates import KERNEL_CONTACTS as PROOF_CONTACTS
 from forcedist.model.certificates import balanced_margins_batch, check_farkas
 from forcedist.model.friction import FrictionModel
-from forcedist.model.metrics import LOADED_FRACTION
 from forcedist.model.solution import Solution, Tolerances
 from forcedist.model.stance import Stance
 from forcedist.model.stance_batch import StanceBatch
@@ -122,31 +122,26 @@ class VerdictExpress(Express):
         self.program_minimise = hot.built.program().minimise
 
     def __call__(self, stance: Stance, tolerances: Tolerances) -> Solution | None:
-        import forcedist.kernel as kernel
-
         compiled = kernel.compiled
         assert compiled is not None
-        n = self.n
         scaled = self.set_stance(stance)
         if scaled is None:
             return None
         F, L, frames = scaled
-        form = self.form
+        main = self.main
+        found = main.solve(frames)
+        if found is None:
+            return None
+        primal, dual, gap, optimum, dual_objective, elapsed = found
+        x = main.x
+        checked = self.check(stance, main, F, L, tolerances)
+        if checked is None:
+            return None
+        verified, violations, metrics, forces = checked
         try:
-            main = self.main
-            found = main.solve(frames)
-            if found is None:
-                return None
-            primal, dual, gap, optimum, dual_objective, elapsed = found
-            x = main.x
-            forces = np.empty((n, 3))
-            verified, violations, metrics = compiled.check(
-                stance.verification_matrix, x, main.start, F, forces, stance.centroid_wrench,
-                stance.mus, form[0], form[1], form[2], LOADED_FRACTION * F, None, F, L,
-                tolerances.residual, tolerances.force)
             lower = compiled.margin(stance.verification_matrix, forces.reshape(-1),
                                     stance.centroid_wrench, stance.grasp_pinv, stance.mus,
-                                    *form)[0]
+                                    *self.form)[0]
         except (TypeError, ValueError, BufferError):
             return None
         # margin_verdict on a certified native answer (its primal proof and dual bound)
@@ -174,21 +169,13 @@ class VerdictExpress(Express):
             extras["cached"] = True
             return Solution(self.name, self.friction_name, self.route, "infeasible", None,
                             None, {}, False, {}, elapsed, 0.0, extras, None)
-        tie = self.tie
-        if tie is not None:
-            second = tie.solve(frames, np.array(bound_of(optimum, self.minimise)))
-            if second is None:
+        if self.tie is not None:
+            if not self.tie_break(frames, optimum, extras):
                 return None
-            extras["tie_break"] = {"status": "optimal", "solver": tie.route,
-                                   "solve_time_s": second[5]}
-            forces = np.empty((n, 3))
-            try:
-                verified, violations, metrics = compiled.check(
-                    stance.verification_matrix, tie.x, tie.start, F, forces,
-                    stance.centroid_wrench, stance.mus, form[0], form[1], form[2],
-                    LOADED_FRACTION * F, None, F, L, tolerances.residual, tolerances.force)
-            except (TypeError, ValueError, BufferError):
+            checked = self.check(stance, self.tie, F, L, tolerances)
+            if checked is None:
                 return None
+            verified, violations, metrics, forces = checked
         if not verified or not math.isfinite(margin_N):
             return None
         extras["scale"] = {"force_N": F, "length_m": L, "origin_m": stance.centroid.tolist()}

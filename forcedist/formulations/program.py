@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from forcedist.errors import CapabilityError, SolverError, SolverNotInstalledError
 from forcedist.solvers import get_route, solve_cvxpy
 from forcedist.solvers.native import Compiled, NativeOutcome, compiled_for, solve_data
-from forcedist.solvers.native.certify import Certificate
+from forcedist.solvers.native.certify import Certificate, within
 from forcedist.solvers.native.compiler import ConicData
 from forcedist.solvers.native.session import Answer
 from forcedist.solvers.profiles import settings_for
@@ -460,14 +460,22 @@ class HotRoute:
         run.solve_time_s = time.perf_counter() - start
         return run
 
-    def _lane_of(self, entry: Compiled) -> tuple[Any, Any] | None:
-        """The route's session and its one-call solve (:meth:`Session.lane`), or ``None``:
-        no session yet (before a first solve), one configured for other settings, or a
-        back-end without a lane."""
+    def session_of(self, entry: Compiled) -> Any:
+        """The route's session of ``entry`` configured for this route's settings, or
+        ``None``: no session yet (before a first solve), or one for other settings."""
         key, options, _ = self.chosen
         session = entry.sessions.get(key)
         kept = entry.options.get(key)
         if session is None or (kept is not options and kept != options):
+            return None
+        return session
+
+    def _lane_of(self, entry: Compiled) -> tuple[Any, Any] | None:
+        """The route's session and its one-call solve (:meth:`Session.lane`), or ``None``:
+        no session for this route's settings (:meth:`session_of`), or a back-end without
+        a lane."""
+        session = self.session_of(entry)
+        if session is None:
             return None
         lane = session.lane(entry.native)
         return None if lane is None else (session, lane)
@@ -487,7 +495,7 @@ class HotRoute:
             return None
         primal, dual, gap, pobj, dobj, _ = info[1:].tolist()
         tol = self.chosen[2]
-        if not (primal <= tol and dual <= tol and gap <= tol and math.isfinite(gap)):
+        if not within(tol, primal, dual, gap):
             return None
         data = native.gathered()
         value = pobj + data.offset

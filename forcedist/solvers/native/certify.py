@@ -173,6 +173,12 @@ def _block_maxima(blocks: list[NDArray[np.float64]]) -> list[float]:
     return out
 
 
+def within(tol: float, primal: float, dual: float, gap: float) -> bool:
+    """Whether a pair's relative residuals certify it optimal: primal and dual
+    feasibility and the gap within ``tol``, the gap finite (a NaN fails)."""
+    return primal <= tol and dual <= tol and gap <= tol and math.isfinite(gap)
+
+
 def certify_optimal(data: ConicData, x: NDArray[np.float64], y: NDArray[np.float64],
                     tol: float = CERTIFICATE_TOL, by: str = "duals") -> Certificate:
     """Check a primal-dual pair (x, y) for optimality (see the module docstring).
@@ -193,7 +199,7 @@ def certify_optimal(data: ConicData, x: NDArray[np.float64], y: NDArray[np.float
             if found is None:
                 return Certificate("optimal", False, None, None, None, tol=tol, by=by)
             primal, dual, gap, pobj, dobj = found
-            ok = primal <= tol and dual <= tol and gap <= tol and math.isfinite(gap)
+            ok = within(tol, primal, dual, gap)
             return Certificate("optimal", ok, primal, dual, gap, pobj + data.offset,
                                dobj + data.offset, tol, by)
     x_norm, y_norm = _block_maxima([x, y])
@@ -224,7 +230,7 @@ def certify_optimal(data: ConicData, x: NDArray[np.float64], y: NDArray[np.float
     primal_objective = 0.5 * quad + linear
     dual_objective = -0.5 * quad - float(b @ y)
     gap = abs(primal_objective - dual_objective) / (1.0 + abs(primal_objective))
-    ok = primal <= tol and dual <= tol and gap <= tol and math.isfinite(gap)
+    ok = within(tol, primal, dual, gap)
     return Certificate("optimal", ok, primal, dual, gap, primal_objective + data.offset,
                        dual_objective + data.offset, tol, by)
 

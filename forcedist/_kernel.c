@@ -37,7 +37,10 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <limits.h>
 #include <math.h>
+#include <stddef.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "_lp.h"
@@ -1775,6 +1778,300 @@ static PyTypeObject LPLaneType = {
     .tp_new = LPLane_new,
 };
 
+/* ----- DaqpLane: gather, DAQP and certificate in one call ----------------------------- */
+
+/* DAQP's C entry point and the three structs it takes, declared by their layout in
+ * DAQP 0.11 (its api.h and types.h, double precision).  Nothing here links to DAQP:
+ * the caller hands over the addresses of daqp_quadprog and daqp_default_settings in the
+ * daqp module it has loaded, and only for a DAQP version whose layout this is
+ * (forcedist.solvers.native.daqp_.C_API_VERSIONS). */
+typedef struct {
+    int n, m, ms;
+    double *H, *f, *A, *bupper, *blower;
+    int *sense;
+    int *break_points;
+    int nh;
+    int problem_type;
+} DaqpProblem;
+
+typedef struct {
+    double primal_tol, dual_tol, zero_tol, pivot_tol, progress_tol;
+    int cycle_tol, iter_limit;
+    double fval_bound, eps_prox, eta_prox, rho_soft, rel_subopt, abs_subopt, sing_tol,
+        refactor_tol, time_limit, w_soft;
+    int eq_reduction, presolve;
+} DaqpSettings;
+
+typedef struct {
+    double *x, *lam;
+    double fval, soft_slack;
+    int exitflag, iter, nodes;
+    double solve_time, setup_time;
+} DaqpResult;
+
+typedef void (*daqp_quadprog_fn)(DaqpResult *, DaqpProblem *, DaqpSettings *);
+typedef void (*daqp_defaults_fn)(DaqpSettings *);
+
+/* The settings daqp.solve takes by keyword, and where each lives in DaqpSettings. */
+static const struct {
+    const char *name;
+    size_t offset;
+    int integer;
+} DAQP_FIELDS[] = {
+    {"primal_tol", offsetof(DaqpSettings, primal_tol), 0},
+    {"dual_tol", offsetof(DaqpSettings, dual_tol), 0},
+    {"zero_tol", offsetof(DaqpSettings, zero_tol), 0},
+    {"pivot_tol", offsetof(DaqpSettings, pivot_tol), 0},
+    {"progress_tol", offsetof(DaqpSettings, progress_tol), 0},
+    {"cycle_tol", offsetof(DaqpSettings, cycle_tol), 1},
+    {"iter_limit", offsetof(DaqpSettings, iter_limit), 1},
+    {"fval_bound", offsetof(DaqpSettings, fval_bound), 0},
+    {"eps_prox", offsetof(DaqpSettings, eps_prox), 0},
+    {"eta_prox", offsetof(DaqpSettings, eta_prox), 0},
+    {"rho_soft", offsetof(DaqpSettings, rho_soft), 0},
+    {"rel_subopt", offsetof(DaqpSettings, rel_subopt), 0},
+    {"abs_subopt", offsetof(DaqpSettings, abs_subopt), 0},
+    {"sing_tol", offsetof(DaqpSettings, sing_tol), 0},
+    {"refactor_tol", offsetof(DaqpSettings, refactor_tol), 0},
+    {"time_limit", offsetof(DaqpSettings, time_limit), 0},
+    {"w_soft", offsetof(DaqpSettings, w_soft), 0},
+    {"eq_reduction", offsetof(DaqpSettings, eq_reduction), 1},
+    {"presolve", offsetof(DaqpSettings, presolve), 1},
+};
+#define DAQP_FIELD_COUNT ((Py_ssize_t)(sizeof(DAQP_FIELDS) / sizeof(DAQP_FIELDS[0])))
+
+/* DAQP's defaults with the settings of `options` (a dict of daqp.solve's keywords). */
+static int daqp_settings(PyObject *options, daqp_defaults_fn defaults, DaqpSettings *out) {
+    defaults(out);
+    PyObject *key, *value;
+    Py_ssize_t pos = 0;
+    while (PyDict_Next(options, &pos, &key, &value)) {
+        const char *name = PyUnicode_Check(key) ? PyUnicode_AsUTF8(key) : NULL;
+        if (name == NULL) {
+            PyErr_SetString(PyExc_TypeError, "DAQP's settings are named by strings");
+            return -1;
+        }
+        Py_ssize_t k = 0;
+        while (k < DAQP_FIELD_COUNT && strcmp(DAQP_FIELDS[k].name, name) != 0) {
+            k++;
+        }
+        if (k == DAQP_FIELD_COUNT) {
+            PyErr_Format(PyExc_ValueError, "DAQP has no setting %s", name);
+            return -1;
+        }
+        char *at = (char *)out + DAQP_FIELDS[k].offset;
+        if (DAQP_FIELDS[k].integer) {
+            const long v = PyLong_AsLong(value);
+            if (v == -1 && PyErr_Occurred()) {
+                return -1;
+            }
+            if (v < INT_MIN || v > INT_MAX) {
+                PyErr_Format(PyExc_ValueError, "DAQP's %s is out of range", name);
+                return -1;
+            }
+            *(int *)at = (int)v;
+        } else {
+            const double v = PyFloat_AsDouble(value);
+            if (v == -1.0 && PyErr_Occurred()) {
+                return -1;
+            }
+            *(double *)at = v;
+        }
+    }
+    return 0;
+}
+
+typedef struct {
+    PyObject_HEAD
+    GatherObject *gather;
+    PyObject *targets;     /* tuple of the gather's targets */
+    PyObject *arrays[6];   /* dense A, b, c, dense P (or None), x, y (held) */
+    Py_ssize_t m, n, zero;
+    daqp_quadprog_fn quadprog;
+    DaqpSettings settings;
+    double *blower, *cwork;
+    int *sense;
+} DaqpLaneObject;
+
+static void DaqpLane_dealloc(DaqpLaneObject *self) {
+    Py_XDECREF(self->gather);
+    Py_XDECREF(self->targets);
+    for (int i = 0; i < 6; i++) {
+        Py_XDECREF(self->arrays[i]);
+    }
+    PyMem_Free(self->blower);
+    PyMem_Free(self->cwork);
+    PyMem_Free(self->sense);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+static const char *DAQP_LANE_NAMES[6] = {"A", "b", "c", "P", "x", "y"};
+
+static Py_ssize_t daqp_lane_count(const DaqpLaneObject *self, int i) {
+    const Py_ssize_t m = self->m, n = self->n;
+    const Py_ssize_t counts[6] = {m * n, m, n, n * n, n, m};
+    return counts[i];
+}
+
+static PyObject *DaqpLane_new(PyTypeObject *type, PyObject *args, PyObject *kwds) {
+    PyObject *ogather, *otargets, *o[6], *options;
+    Py_ssize_t m, n, zero;
+    unsigned long long quadprog, defaults;
+    static char *kwlist[] = {"gather", "targets", "A", "b", "c", "P", "m", "n", "zero", "x",
+                             "y", "quadprog", "defaults", "settings", NULL};
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!O!OOOOnnnOOKKO!", kwlist, &GatherType,
+                                     &ogather, &PyTuple_Type, &otargets, &o[0], &o[1], &o[2],
+                                     &o[3], &m, &n, &zero, &o[4], &o[5], &quadprog, &defaults,
+                                     &PyDict_Type, &options)) {
+        return NULL;
+    }
+    if (m < 1 || n < 1 || zero < 0 || zero > m || m > (1 << 20) || n > (1 << 20)) {
+        PyErr_SetString(PyExc_ValueError, "need 0 <= zero <= m, m and n from 1 to 2**20");
+        return NULL;
+    }
+    if (quadprog == 0 || defaults == 0) {
+        PyErr_SetString(PyExc_ValueError, "need DAQP's entry points");
+        return NULL;
+    }
+    if (PyTuple_GET_SIZE(otargets) != ((GatherObject *)ogather)->nt) {
+        PyErr_SetString(PyExc_ValueError, "targets must be the gather's");
+        return NULL;
+    }
+    DaqpLaneObject *self = (DaqpLaneObject *)type->tp_alloc(type, 0);
+    if (self == NULL) {
+        return NULL;
+    }
+    self->m = m;
+    self->n = n;
+    self->zero = zero;
+    self->quadprog = (daqp_quadprog_fn)(uintptr_t)quadprog;
+    Py_INCREF(ogather);
+    self->gather = (GatherObject *)ogather;
+    Py_INCREF(otargets);
+    self->targets = otargets;
+    for (int i = 0; i < 6; i++) {
+        Py_INCREF(o[i]);
+        self->arrays[i] = o[i];
+        if (o[i] == Py_None && i == 3) {
+            continue;  /* a linear objective: DAQP's LP mode */
+        }
+        Py_buffer view;
+        if (lane_buffer(o[i], &view, daqp_lane_count(self, i), 0, DAQP_LANE_NAMES[i]) < 0) {
+            Py_DECREF(self);
+            return NULL;
+        }
+        PyBuffer_Release(&view);
+    }
+    if (daqp_settings(options, (daqp_defaults_fn)(uintptr_t)defaults, &self->settings) < 0) {
+        Py_DECREF(self);
+        return NULL;
+    }
+    self->blower = PyMem_Malloc((size_t)m * sizeof(double));
+    self->cwork = PyMem_Malloc((size_t)(m + 2 * n + 1) * sizeof(double));
+    self->sense = PyMem_Malloc((size_t)m * sizeof(int));
+    if (self->blower == NULL || self->cwork == NULL || self->sense == NULL) {
+        Py_DECREF(self);
+        return PyErr_NoMemory();
+    }
+    return (PyObject *)self;
+}
+
+static PyObject *DaqpLane_call(DaqpLaneObject *self, PyObject *args, PyObject *kwds) {
+    PyObject *osources, *oinfo;
+    if (kwds != NULL && PyDict_GET_SIZE(kwds) > 0) {
+        PyErr_SetString(PyExc_TypeError, "a DaqpLane takes (sources, info)");
+        return NULL;
+    }
+    if (!PyArg_ParseTuple(args, "O!O", &PyTuple_Type, &osources, &oinfo)) {
+        return NULL;
+    }
+    PyObject *result = NULL;
+    PyObject *gargs = PyTuple_Pack(2, osources, self->targets);
+    if (gargs == NULL) {
+        return NULL;
+    }
+    PyObject *done_gather = Gather_call(self->gather, gargs, NULL);
+    Py_DECREF(gargs);
+    if (done_gather == NULL) {
+        return NULL;
+    }
+    Py_DECREF(done_gather);
+    Py_buffer v[6], info;
+    int held[6] = {0, 0, 0, 0, 0, 0}, info_held = 0;
+    for (int i = 0; i < 6; i++) {
+        if (i == 3 && self->arrays[3] == Py_None) {
+            continue;
+        }
+        if (lane_buffer(self->arrays[i], &v[i], daqp_lane_count(self, i), 0,
+                        DAQP_LANE_NAMES[i]) < 0) {
+            goto done;
+        }
+        held[i] = 1;
+    }
+    if (lane_buffer(oinfo, &info, 7, 0, "info") < 0) {
+        goto done;
+    }
+    info_held = 1;
+    {
+        const Py_ssize_t m = self->m, n = self->n, zero = self->zero;
+        double *A = v[0].buf, *b = v[1].buf, *c = v[2].buf;
+        double *P = held[3] ? v[3].buf : NULL, *x = v[4].buf, *y = v[5].buf;
+        double *out = info.buf;
+        for (Py_ssize_t i = 0; i < m; i++) {
+            self->blower[i] = i < zero ? b[i] : -1e20;  /* session.BIG */
+            self->sense[i] = i < zero ? 5 : 0;          /* 5: an equality */
+        }
+        DaqpProblem problem = {(int)n, (int)m, 0, P, c, A, b, self->blower, self->sense,
+                               NULL, 0, 0};
+        DaqpSettings settings = self->settings;
+        DaqpResult res = {x, y, 0.0, 0.0, 0, 0, 0, 0.0, 0.0};
+        int certified = -1;
+        Py_BEGIN_ALLOW_THREADS
+        self->quadprog(&res, &problem, &settings);
+        if (res.exitflag == 1 || res.exitflag == 2) {
+            certified = certify_core(A, b, c, P, x, y, m, n, zero, m - zero, NULL, 0,
+                                     self->cwork, out + 1);
+        }
+        Py_END_ALLOW_THREADS
+        out[0] = certified == 0 ? 1.0 : 0.0;
+        out[6] = (double)res.iter;
+        result = PyLong_FromLong(res.exitflag == 1 || res.exitflag == 2 ? 0 : res.exitflag);
+    }
+
+done:
+    if (info_held) {
+        PyBuffer_Release(&info);
+    }
+    for (int i = 0; i < 6; i++) {
+        if (held[i]) {
+            PyBuffer_Release(&v[i]);
+        }
+    }
+    return result;
+}
+
+PyDoc_STRVAR(DaqpLane_doc,
+"DaqpLane(gather, targets, A, b, c, P, m, n, zero, x, y, quadprog, defaults, settings)\n\n"
+"A compiled LP's or QP's whole DAQP solve in one call: lane(sources, info) -> code runs\n"
+"gather(sources, targets) (the parameters into the dense A, b, c and P, all among the\n"
+"targets; P None for an LP), then DAQP's daqp_quadprog (at the address `quadprog`, with\n"
+"daqp_default_settings at `defaults` and the dict `settings` of daqp.solve's keywords\n"
+"over them) on min 1/2 x'Px + c'x s.t. A x <= b, the first `zero` rows equalities, then,\n"
+"on an optimum, certify's checks.  Writes x, y (DAQP's multipliers: the conic dual) and\n"
+"info as LPLane's.  Returns 0 for DAQP's exit flags 1 and 2 (optimal, soft optimal),\n"
+"else the exit flag.  The arrays are checked when the lane is made and at each call.");
+
+static PyTypeObject DaqpLaneType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "forcedist._kernel.DaqpLane",
+    .tp_basicsize = sizeof(DaqpLaneObject),
+    .tp_dealloc = (destructor)DaqpLane_dealloc,
+    .tp_call = (ternaryfunc)DaqpLane_call,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = DaqpLane_doc,
+    .tp_new = DaqpLane_new,
+};
+
 static PyMethodDef methods[] = {
     {"lp_solve", lp_solve, METH_VARARGS, lp_solve_doc},
     {"stance_values", stance_values, METH_VARARGS, stance_values_doc},
@@ -1794,7 +2091,8 @@ static struct PyModuleDef module = {
 };
 
 PyMODINIT_FUNC PyInit__kernel(void) {
-    if (PyType_Ready(&GatherType) < 0 || PyType_Ready(&LPLaneType) < 0) {
+    if (PyType_Ready(&GatherType) < 0 || PyType_Ready(&LPLaneType) < 0 ||
+        PyType_Ready(&DaqpLaneType) < 0) {
         return NULL;
     }
     for (int i = 0; i < 9; i++) {
@@ -1816,6 +2114,12 @@ PyMODINIT_FUNC PyInit__kernel(void) {
     Py_INCREF(&LPLaneType);
     if (PyModule_AddObject(mod, "LPLane", (PyObject *)&LPLaneType) < 0) {
         Py_DECREF(&LPLaneType);
+        Py_DECREF(mod);
+        return NULL;
+    }
+    Py_INCREF(&DaqpLaneType);
+    if (PyModule_AddObject(mod, "DaqpLane", (PyObject *)&DaqpLaneType) < 0) {
+        Py_DECREF(&DaqpLaneType);
         Py_DECREF(mod);
         return NULL;
     }

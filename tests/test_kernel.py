@@ -465,6 +465,114 @@ def test_a_lane_checks_its_arrays() -> None:
         compiled.LPLane(*wrong)
 
 
+def _daqp_entry() -> tuple[int, int]:
+    from forcedist.solvers.native.daqp_ import C_API_VERSIONS, c_entry
+
+    found = c_entry()
+    if found is None:
+        from importlib import metadata
+
+        version = metadata.version("daqp")
+        assert version not in C_API_VERSIONS, "a DAQP of C_API_VERSIONS must give its entry"
+        pytest.skip(f"DAQP {version} is not a version whose C structs the kernel declares")
+    return found
+
+
+def _daqp_lane(compiled: Any, A: np.ndarray, b: np.ndarray, c: np.ndarray,
+               P: np.ndarray | None, zero: int, settings: dict[str, Any]) -> tuple[Any, ...]:
+    """A DaqpLane over one source (A's entries, b, c and P's) and its arrays."""
+    m, n = A.shape
+    parts = [A.ravel(), b, c] + ([] if P is None else [P.ravel()])
+    source = np.concatenate(parts)
+    rows, at = [], 0
+    for t, part in enumerate(parts):
+        rows += [[0, at + k, t, k] for k in range(part.size)]
+        at += part.size
+    plan = np.array(rows, dtype=np.int64)
+    sizes = [p.size for p in parts]
+    gather = compiled.Gather([source.size], plan, np.ones(len(rows)), sizes)
+    arrays = (np.zeros((m, n)), np.zeros(m), np.zeros(n)) + (
+        () if P is None else (np.zeros((n, n)),))
+    x, y = np.zeros(n), np.zeros(m)
+    quadprog, defaults = _daqp_entry()
+    lane = compiled.DaqpLane(gather, arrays, arrays[0], arrays[1], arrays[2],
+                             None if P is None else arrays[3], m, n, zero, x, y, quadprog,
+                             defaults, settings)
+    return lane, source, x, y
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), quadratic=st.booleans(),
+       semidefinite=st.booleans())
+def test_the_daqp_lane_is_gather_daqp_and_certify(seed: int, quadratic: bool,
+                                                  semidefinite: bool) -> None:
+    """A DaqpLane's call equals gather, then daqp.solve with the same settings, then
+    certify, on random LPs and QPs (positive definite, or semidefinite with DAQP's
+    proximal iterations), bitwise."""
+    import daqp
+
+    compiled: Any = _compiled()
+    rng = np.random.default_rng(seed)
+    m, n, zero = 14, 4, 2
+    A, b, c = _lp(rng, m, n, zero)
+    P = None
+    settings_: dict[str, Any] = {"primal_tol": 1e-9}
+    if quadratic:
+        M = rng.normal(size=(n, n))
+        P = M @ M.T + (0.0 if semidefinite else 1.0) * np.eye(n)
+        if semidefinite:
+            P[:, -1] = P[-1, :] = 0.0
+            settings_["eps_prox"] = 0.1
+    lane, source, x, y = _daqp_lane(compiled, A, b, c, P, zero, settings_)
+    info = np.zeros(7)
+    code = lane((source,), info)
+    blower = np.concatenate([b[:zero], np.full(m - zero, -1e20)])
+    sense = np.zeros(m, dtype=np.int32)
+    sense[:zero] = 5
+    wx, _, flag, got = daqp.solve(P, c, A, b, blower, sense, **settings_)
+    assert flag in (1, 2) and code == 0
+    np.testing.assert_array_equal(x, wx)
+    np.testing.assert_array_equal(y, got["lam"])
+    assert info[0] == 1.0 and info[6] == got["iterations"]
+    cert = compiled.certify(A, b, c, P, wx, got["lam"], zero, m - zero, ())
+    np.testing.assert_array_equal(info[1:6], cert)
+    # the certificate of DAQP's answer holds (the LPs and QPs have an optimum)
+    assert max(info[1:4]) < 1e-7
+
+
+def test_the_daqp_lane_passes_on_an_exit_flag() -> None:
+    """An infeasible instance: DAQP's exit flag -1 back, no certificate."""
+    compiled: Any = _compiled()
+    A = np.array([[1.0, 0.0], [1.0, 0.0], [-1.0, 0.0]])
+    b = np.array([0.0, -1.0, -1.0])  # x1 = 0 and x1 >= 1
+    lane, source, _, _ = _daqp_lane(compiled, A, b, np.zeros(2), np.eye(2), 1, {})
+    info = np.full(7, 9.0)
+    assert lane((source,), info) == -1
+    assert info[0] == 0.0
+
+
+def test_a_daqp_lane_checks_its_arguments() -> None:
+    compiled: Any = _compiled()
+    quadprog, defaults = _daqp_entry()
+    gather = compiled.Gather([1], np.array([[0, 0, 0, 0]], dtype=np.int64), np.ones(1), [6])
+    targets = (np.zeros(6),)
+    args = [gather, targets, np.zeros(6), np.zeros(3), np.zeros(2), np.zeros(4), 3, 2, 1,
+            np.zeros(2), np.zeros(3), quadprog, defaults, {"primal_tol": 1e-9}]
+    compiled.DaqpLane(*args)
+    for k, bad, match in [(2, np.zeros(5), "A must"), (5, np.zeros(3), "P must"),
+                          (10, np.zeros(2), "y must"), (8, 4, "zero"), (11, 0, "entry"),
+                          (13, {"tolerance": 1.0}, "no setting tolerance"),
+                          (13, {"iter_limit": 2**40}, "iter_limit")]:
+        wrong = list(args)
+        wrong[k] = bad
+        with pytest.raises((ValueError, OverflowError), match=match):
+            compiled.DaqpLane(*wrong)
+    wrong = list(args)
+    wrong[13] = {"primal_tol": "tight"}
+    with pytest.raises(TypeError):
+        compiled.DaqpLane(*wrong)
+
+
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(stance=stances(), seed=st.integers(0, 2**31 - 1),
        friction=st.sampled_from(["pyramid", "cone", "polyhedral-8"]))

@@ -332,3 +332,46 @@ def test_gather_refuses_a_bad_plan() -> None:
         with pytest.raises(TypeError, match="float64"):
             compiled.gather(sources, counts, plan, np.array([1.0]), targets)
         assert sys.getrefcount(single) == before
+
+
+def test_daqp_lane_answers_as_daqp_solve(monkeypatch: pytest.MonkeyPatch) -> None:
+    """forcedist.solve on native:daqp through the DAQP lane (the kernel's call of DAQP's C
+    entry point) gives the forces, objective and certificate of the same solves through
+    daqp.solve, bitwise: a QP, an LP and the LP's tie-break QP (semidefinite, with
+    DAQP's proximal iterations), on seeded six- and four-contact stances.  DAQP keeps no
+    state between solves, so the two passes see the same instances."""
+    import forcedist
+    from forcedist.bench.stances import asv_six, perturbed, quadruped
+    from forcedist.solvers.native import daqp_
+
+    if daqp_.c_entry() is None:
+        pytest.skip("no DAQP lane here (see daqp_.C_API_VERSIONS)")
+    stances = perturbed(asv_six(), 12, seed=5) + perturbed(quadruped(), 12, seed=6)
+    cases = [("min-norm-friction", {}),
+             ("min-max-force", {"norm": "inf", "solver": "native:daqp", "tie_break": True})]
+    calls = []
+    solve = daqp_.DaqpSession.solve
+
+    def counted(self: Any, data: Any) -> Any:
+        calls.append(1)
+        return solve(self, data)
+
+    monkeypatch.setattr(daqp_.DaqpSession, "solve", counted)
+
+    def run() -> list[Any]:
+        return [forcedist.solve(s, m, **o) for m, o in cases for s in stances]
+
+    with_lane = run()
+    # the lane answered all but the first solves of each structure and program
+    assert len(calls) <= 12, len(calls)
+    monkeypatch.setattr(daqp_.DaqpSession, "lane", lambda self, native: None)
+    calls.clear()
+    without = run()
+    assert len(calls) >= len(without)
+    for a, b in zip(with_lane, without, strict=True):
+        assert a.status == b.status == "optimal" and a.solver == b.solver == "native:daqp"
+        np.testing.assert_array_equal(a.forces, b.forces)
+        assert a.objective == b.objective
+        assert a.extras["kkt"] == b.extras["kkt"]
+        assert a.extras.get("tie_break", {}).get("solver") == b.extras.get(
+            "tie_break", {}).get("solver")

@@ -23,6 +23,8 @@ gives no infeasibility ray: its ``infeasible`` is confirmed by a reliable route.
 
 from __future__ import annotations
 
+import functools
+from importlib import metadata
 from typing import Any, ClassVar
 
 import numpy as np
@@ -46,6 +48,37 @@ RAW = {1: "optimal", 2: "soft optimal", -1: "infeasible", -2: "cycling", -3: "un
        -7: "time limit"}
 
 
+#: DAQP versions whose ``DAQPProblem``, ``DAQPSettings`` and ``DAQPResult`` (api.h,
+#: types.h) have the layout that forcedist's kernel declares for its lane.
+C_API_VERSIONS = frozenset({"0.11.0"})
+
+
+@functools.cache
+def c_entry() -> tuple[int, int] | None:
+    """The addresses of ``daqp_quadprog`` and ``daqp_default_settings`` in the loaded
+    daqp module, or ``None``: a DAQP version not in :data:`C_API_VERSIONS`, or symbols
+    not exported."""
+    try:
+        version = metadata.version("daqp")
+    except metadata.PackageNotFoundError:
+        return None
+    if version not in C_API_VERSIONS:
+        return None
+    import ctypes
+
+    import daqp
+
+    try:
+        lib = ctypes.CDLL(daqp.__file__)
+        quadprog = ctypes.cast(lib.daqp_quadprog, ctypes.c_void_p).value
+        defaults = ctypes.cast(lib.daqp_default_settings, ctypes.c_void_p).value
+    except (OSError, AttributeError):
+        return None
+    if not quadprog or not defaults:
+        return None
+    return int(quadprog), int(defaults)
+
+
 class DaqpSession(Session):
     """DAQP on the dense form of a linear conic structure."""
 
@@ -67,6 +100,9 @@ class DaqpSession(Session):
         self.blower = np.full(m, -BIG)
         self.sense = np.zeros(m, dtype=np.int32)
         self.sense[: form.zero] = 5
+        #: The lane's answer (:meth:`lane`)
+        self.x = np.zeros(n)
+        self.y = np.zeros(m)
         #: A QP whose P leaves some variable out (a column without nonzeros): semidefinite
         self.semidefinite = self.quadratic and bool(
             data.P is not None and (np.diff(data.P.indptr) == 0).any())
@@ -74,9 +110,39 @@ class DaqpSession(Session):
 
     def configure(self, options: dict[str, Any]) -> None:
         super().configure(options)
+        self._lane: tuple[Any, Any] | None = None
         self.settings = {k: float(v) if k == "time_limit" else v for k, v in options.items()}
         if self.semidefinite:
             self.settings.setdefault("eps_prox", SEMIDEFINITE_PROX)
+
+    def lane(self, native: Any) -> Any:
+        """DAQP with the gather before it and the certificate after it, in one kernel call
+        on this session's arrays (``_kernel.DaqpLane``, see the module docstring); ``None``
+        without the kernel or a DAQP of :data:`C_API_VERSIONS`, or where the compiled
+        problem has no gather plan or no dense A (and P)."""
+        kept = self._lane
+        if kept is not None and kept[0] is native:
+            return kept[1]
+        lane = None
+        entry = c_entry()
+        plan = native.gather_plan() if entry is not None else None
+        view = native.data_view
+        dense, P = view.dense, view.dense_P if self.quadratic else None
+        if (entry is not None and plan is not None and dense is not None
+                and any(t is dense for t in plan.targets)
+                and (not self.quadratic or (P is not None
+                                            and any(t is P for t in plan.targets)))):
+            try:
+                import forcedist._kernel as _kernel
+
+                lane = _kernel.DaqpLane(plan.from_values, plan.targets, dense, view.b, view.c,
+                                        P, self.form.zero + self.form.nonneg, self.form.n,
+                                        self.form.zero, self.x, self.y, entry[0], entry[1],
+                                        self.settings)
+            except (ImportError, TypeError, ValueError, OverflowError):  # a setting it cannot take
+                lane = None
+        self._lane = (native, lane)
+        return lane
 
     def solve(self, data: ConicData) -> Answer:
         form = self.form

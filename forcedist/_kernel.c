@@ -1881,6 +1881,25 @@ static int daqp_settings(PyObject *options, daqp_defaults_fn defaults, DaqpSetti
     return 0;
 }
 
+/* One DAQP solve of min 1/2 x'Px + c'x s.t. A x <= b, the first `zero` rows
+ * equalities (P NULL: DAQP's LP mode), into x and y (DAQP's multipliers); blower and
+ * sense are scratch of m entries.  Returns DAQP's exit flag. */
+static int daqp_run(daqp_quadprog_fn quadprog, const DaqpSettings *kept, double *A,
+                    double *b, double *c, double *P, Py_ssize_t m, Py_ssize_t n,
+                    Py_ssize_t zero, double *x, double *y, double *blower, int *sense,
+                    int *iterations) {
+    for (Py_ssize_t i = 0; i < m; i++) {
+        blower[i] = i < zero ? b[i] : -1e20;  /* session.BIG */
+        sense[i] = i < zero ? 5 : 0;          /* 5: an equality */
+    }
+    DaqpProblem problem = {(int)n, (int)m, 0, P, c, A, b, blower, sense, NULL, 0, 0};
+    DaqpSettings settings = *kept;
+    DaqpResult res = {x, y, 0.0, 0.0, 0, 0, 0, 0.0, 0.0};
+    quadprog(&res, &problem, &settings);
+    *iterations = res.iter;
+    return res.exitflag;
+}
+
 typedef struct {
     PyObject_HEAD
     GatherObject *gather;
@@ -2017,25 +2036,18 @@ static PyObject *DaqpLane_call(DaqpLaneObject *self, PyObject *args, PyObject *k
         double *A = v[0].buf, *b = v[1].buf, *c = v[2].buf;
         double *P = held[3] ? v[3].buf : NULL, *x = v[4].buf, *y = v[5].buf;
         double *out = info.buf;
-        for (Py_ssize_t i = 0; i < m; i++) {
-            self->blower[i] = i < zero ? b[i] : -1e20;  /* session.BIG */
-            self->sense[i] = i < zero ? 5 : 0;          /* 5: an equality */
-        }
-        DaqpProblem problem = {(int)n, (int)m, 0, P, c, A, b, self->blower, self->sense,
-                               NULL, 0, 0};
-        DaqpSettings settings = self->settings;
-        DaqpResult res = {x, y, 0.0, 0.0, 0, 0, 0, 0.0, 0.0};
-        int certified = -1;
+        int certified = -1, iterations = 0, flag;
         Py_BEGIN_ALLOW_THREADS
-        self->quadprog(&res, &problem, &settings);
-        if (res.exitflag == 1 || res.exitflag == 2) {
+        flag = daqp_run(self->quadprog, &self->settings, A, b, c, P, m, n, zero, x, y,
+                        self->blower, self->sense, &iterations);
+        if (flag == 1 || flag == 2) {
             certified = certify_core(A, b, c, P, x, y, m, n, zero, m - zero, NULL, 0,
                                      self->cwork, out + 1);
         }
         Py_END_ALLOW_THREADS
         out[0] = certified == 0 ? 1.0 : 0.0;
-        out[6] = (double)res.iter;
-        result = PyLong_FromLong(res.exitflag == 1 || res.exitflag == 2 ? 0 : res.exitflag);
+        out[6] = (double)iterations;
+        result = PyLong_FromLong(flag == 1 || flag == 2 ? 0 : flag);
     }
 
 done:
@@ -2072,8 +2084,106 @@ static PyTypeObject DaqpLaneType = {
     .tp_new = DaqpLane_new,
 };
 
+PyDoc_STRVAR(daqp_batch_doc,
+"daqp_batch(quadprog, defaults, settings, A, b, c, P, zero, x, y, flags, iterations)\n\n"
+"DAQP (as DaqpLane calls it) on N dense instances of one structure, the GIL released for\n"
+"all of them: A (N, m, n), b (N, m), c (N, n), P (N, n, n) or None (LPs); writes x\n"
+"(N, n), y (N, m), DAQP's exit flags and iteration counts (int64 (N,)).");
+
+static PyObject *daqp_batch(PyObject *self, PyObject *args) {
+    (void)self;
+    unsigned long long quadprog, defaults;
+    PyObject *options, *o[9];
+    Py_ssize_t zero;
+    if (!PyArg_ParseTuple(args, "KKO!OOOOnOOOO", &quadprog, &defaults, &PyDict_Type, &options,
+                          &o[0], &o[1], &o[2], &o[3], &zero, &o[4], &o[5], &o[6], &o[7])) {
+        return NULL;
+    }
+    if (quadprog == 0 || defaults == 0) {
+        PyErr_SetString(PyExc_ValueError, "need DAQP's entry points");
+        return NULL;
+    }
+    DaqpSettings settings;
+    if (daqp_settings(options, (daqp_defaults_fn)(uintptr_t)defaults, &settings) < 0) {
+        return NULL;
+    }
+    static const char *names[8] = {"A", "b", "c", "P", "x", "y", "flags", "iterations"};
+    Py_buffer v[8];
+    int held[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    PyObject *result = NULL;
+    double *blower = NULL;
+    int *sense = NULL;
+    for (int i = 0; i < 8; i++) {
+        if (i == 3 && o[3] == Py_None) {
+            continue;
+        }
+        if (PyObject_GetBuffer(o[i], &v[i], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
+                               (i >= 4 ? PyBUF_WRITABLE : 0)) < 0) {
+            goto done;
+        }
+        held[i] = 1;
+        const int ok = i >= 6 ? is_int64(&v[i])
+                              : (v[i].format != NULL && strcmp(v[i].format, "d") == 0);
+        if (!ok) {
+            PyErr_Format(PyExc_TypeError, "%s must be %s", names[i],
+                         i >= 6 ? "int64" : "float64");
+            goto done;
+        }
+    }
+    if (v[0].ndim != 3) {
+        PyErr_SetString(PyExc_ValueError, "A must be (N, m, n)");
+        goto done;
+    }
+    {
+        const Py_ssize_t N = v[0].shape[0], m = v[0].shape[1], n = v[0].shape[2];
+        const Py_ssize_t counts[8] = {N * m * n, N * m, N * n, N * n * n, N * n, N * m, N, N};
+        for (int i = 0; i < 8; i++) {
+            if (held[i] && v[i].len != counts[i] * 8) {
+                PyErr_Format(PyExc_ValueError, "%s must have %zd values", names[i], counts[i]);
+                goto done;
+            }
+        }
+        if (m < 1 || n < 1 || zero < 0 || zero > m) {
+            PyErr_SetString(PyExc_ValueError, "need 0 <= zero <= m and m, n >= 1");
+            goto done;
+        }
+        blower = PyMem_Malloc((size_t)m * sizeof(double));
+        sense = PyMem_Malloc((size_t)m * sizeof(int));
+        if (blower == NULL || sense == NULL) {
+            PyErr_NoMemory();
+            goto done;
+        }
+        double *A = v[0].buf, *b = v[1].buf, *c = v[2].buf;
+        double *P = held[3] ? v[3].buf : NULL, *x = v[4].buf, *y = v[5].buf;
+        long long *flags = v[6].buf, *iterations = v[7].buf;
+        const daqp_quadprog_fn call = (daqp_quadprog_fn)(uintptr_t)quadprog;
+        Py_BEGIN_ALLOW_THREADS
+        for (Py_ssize_t k = 0; k < N; k++) {
+            int its = 0;
+            flags[k] = daqp_run(call, &settings, A + k * m * n, b + k * m, c + k * n,
+                                P == NULL ? NULL : P + k * n * n, m, n, zero, x + k * n,
+                                y + k * m, blower, sense, &its);
+            iterations[k] = its;
+        }
+        Py_END_ALLOW_THREADS
+        Py_INCREF(Py_None);
+        result = Py_None;
+    }
+
+done:
+    PyMem_Free(blower);
+    PyMem_Free(sense);
+    for (int i = 0; i < 8; i++) {
+        if (held[i]) {
+            PyBuffer_Release(&v[i]);
+        }
+    }
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"lp_solve", lp_solve, METH_VARARGS, lp_solve_doc},
+    {"daqp_batch", daqp_batch, METH_VARARGS, daqp_batch_doc},
     {"stance_values", stance_values, METH_VARARGS, stance_values_doc},
     {"gather", gather, METH_VARARGS, gather_doc},
     {"certify", certify, METH_VARARGS, certify_doc},

@@ -540,6 +540,50 @@ def test_the_daqp_lane_is_gather_daqp_and_certify(seed: int, quadratic: bool,
     assert max(info[1:4]) < 1e-7
 
 
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), quadratic=st.booleans())
+def test_daqp_batch_is_daqp_solve_instance_by_instance(seed: int, quadratic: bool) -> None:
+    """daqp_batch on N instances equals daqp.solve on each (x, y, exit flag and
+    iterations, bitwise), an infeasible instance among them."""
+    import daqp
+
+    compiled: Any = _compiled()
+    quadprog, defaults = _daqp_entry()
+    rng = np.random.default_rng(seed)
+    N, m, n, zero = 5, 14, 4, 2
+    items = [_lp(rng, m, n, zero) for _ in range(N)]
+    A = np.array([it[0] for it in items])
+    b = np.array([it[1] for it in items])
+    c = np.array([it[2] for it in items])
+    b[2, zero] = -b[2, zero + n] - 1.0  # x_0 <= b and -x_0 <= b' that cannot both hold
+    P = None
+    if quadratic:
+        M = rng.normal(size=(N, n, n))
+        P = np.ascontiguousarray(M @ M.transpose(0, 2, 1) + np.eye(n))
+    settings_ = {"primal_tol": 1e-9}
+    x, y = np.zeros((N, n)), np.zeros((N, m))
+    flags, its = np.zeros(N, dtype=np.int64), np.zeros(N, dtype=np.int64)
+    compiled.daqp_batch(quadprog, defaults, settings_, A, b, c, P, zero, x, y, flags, its)
+    blower = np.full(m, -1e20)
+    sense = np.zeros(m, dtype=np.int32)
+    sense[:zero] = 5
+    for k in range(N):
+        blower[:zero] = b[k, :zero]
+        wx, _, flag, info = daqp.solve(None if P is None else P[k], c[k], A[k], b[k], blower,
+                                       sense, **settings_)
+        assert flags[k] == flag and its[k] == info["iterations"]
+        if flag in (1, 2):
+            np.testing.assert_array_equal(x[k], wx)
+            np.testing.assert_array_equal(y[k], info["lam"])
+    assert flags[2] == -1 and set(flags.tolist()) - {-1} <= {1, 2}
+    with pytest.raises(ValueError, match="x must"):
+        compiled.daqp_batch(quadprog, defaults, settings_, A, b, c, P, zero, x[:2], y, flags,
+                            its)
+    with pytest.raises(TypeError, match="flags"):
+        compiled.daqp_batch(quadprog, defaults, settings_, A, b, c, P, zero, x, y,
+                            flags.astype(np.int32), its)
+
+
 def test_the_daqp_lane_passes_on_an_exit_flag() -> None:
     """An infeasible instance: DAQP's exit flag -1 back, no certificate."""
     compiled: Any = _compiled()

@@ -430,3 +430,38 @@ def test_a_stance_batch_keeps_normal_limits() -> None:
     with pytest.raises(forcedist.errors.StanceFormatError, match=r"\(3, 6\)"):
         StanceBatch(batch.positions, batch.normals, batch.mus, batch.wrenches,
                     max_normal_forces=np.ones((3, 5)))
+
+
+@pytest.mark.parametrize(("method", "options"), [
+    ("min-norm-friction", {}),
+    ("min-max-force", {"norm": "inf", "solver": "native:daqp"}),
+    ("min-max-force", {"norm": "inf"})])
+def test_daqp_takes_a_batch_in_one_call(monkeypatch: pytest.MonkeyPatch, method: str,
+                                        options: dict[str, object]) -> None:
+    """solve_many's DAQP solves (a QP, an LP and the tie-breaks after it, the tie-breaks
+    of the simplex's LP) go through DAQP's C entry point in one kernel call per batch,
+    never one solve at a time, and answer as forcedist.solve does (DAQP keeps no state:
+    the forces bitwise where DAQP has the last word, else to 1e-9 of the load)."""
+    from forcedist.solvers.native import daqp_
+
+    if daqp_.c_entry() is None:
+        pytest.skip("no DAQP entry here (see daqp_.C_API_VERSIONS)")
+    stances = [hexapod(seed=70 + k) for k in range(12)]
+    forcedist.solve_many(stances[:2], method, **options)  # the structure compiled
+    calls: list[int] = []
+    solve = daqp_.DaqpSession.solve
+
+    def counted(self: object, data: object) -> object:
+        calls.append(1)
+        return solve(self, data)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(daqp_.DaqpSession, "solve", counted)
+    many = forcedist.solve_many(stances, method, **options)
+    assert calls == []
+    monkeypatch.setattr(daqp_.DaqpSession, "solve", solve)
+    for i, stance in enumerate(stances):
+        one = forcedist.solve(stance, method, **options)
+        assert many[i].status == one.status == "optimal", i
+        assert "certified with its batch" in many[i].extras["certified_by"]
+        np.testing.assert_allclose(many[i].forces, one.forces, rtol=0,
+                                   atol=1e-9 * stance.load)

@@ -6,7 +6,8 @@ The engine is :mod:`forcedist.solvers.native.batch`.
 or its tie-break) for every stance of a batch: the stances' parameter vectors
 at once, then each stance's data from its vector and the default route's kept
 session on it, one stance after another (a back-end with a batch call, forcedist's
-own simplex, takes the whole dense batch in one call), and forcedist's certificate over the
+own simplex, and DAQP through its C entry point, take the whole dense batch in one
+call), and forcedist's certificate over the
 whole batch at once (:func:`forcedist.solvers.native.batch.certify_batch`).
 An answer that fails the certificate is certified another way where it can be,
 as it would be alone (:func:`forcedist.solvers.native.rescue`: the polished dual,
@@ -106,9 +107,9 @@ def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]]
     claimed = np.zeros(count, dtype=bool)
     try:
         session = entry.session(key, native.data(vectors[0]), options)
-        whole = (session.solve_batch(data.A, data.b, data.c) if data.P is None
-                 and data.dims.linear else None)
-        if whole is not None:  # the back-end's own batch call (forcedist's simplex)
+        whole = (session.solve_batch(data.A, data.b, data.c, data.P) if data.dims.linear
+                 else None)
+        if whole is not None:  # the back-end's batch call (forcedist's simplex, DAQP's C)
             claimed, x, y = whole
             x = np.where(claimed[:, None], x, np.nan)
         else:

@@ -144,6 +144,29 @@ class DaqpSession(Session):
         self._lane = (native, lane)
         return lane
 
+    def solve_batch(self, A: NDArray[np.float64], b: NDArray[np.float64],
+                    c: NDArray[np.float64], P: NDArray[np.float64] | None = None
+                    ) -> tuple[NDArray[np.bool_], NDArray[np.float64],
+                               NDArray[np.float64]] | None:
+        """Every instance through DAQP's C entry point in one kernel call
+        (``_kernel.daqp_batch``, the settings and answers of :meth:`solve`, the GIL
+        released for all of them); ``None`` where the session has no lane's entry
+        (:func:`c_entry`)."""
+        entry = c_entry()
+        if entry is None or (P is None) == self.quadratic:
+            return None
+        try:
+            import forcedist._kernel as _kernel
+        except ImportError:
+            return None
+        count, m = b.shape
+        x, y = np.zeros((count, self.form.n)), np.zeros((count, m))
+        flags = np.zeros(count, dtype=np.int64)
+        iterations = np.zeros(count, dtype=np.int64)
+        _kernel.daqp_batch(entry[0], entry[1], self.settings, A, b, c, P, self.form.zero, x,
+                           y, flags, iterations)
+        return (flags == 1) | (flags == 2), x, y
+
     def solve(self, data: ConicData) -> Answer:
         form = self.form
         A = form.dense_of(data, self.A)

@@ -91,12 +91,13 @@ class Session(ABC):
         """Solve one instance (written into the back-end's kept data)."""
 
     def solve_batch(self, A: NDArray[np.float64], b: NDArray[np.float64],
-                    c: NDArray[np.float64]
+                    c: NDArray[np.float64], P: NDArray[np.float64] | None = None
                     ) -> tuple[NDArray[np.bool_], NDArray[np.float64],
                                NDArray[np.float64]] | None:
         """Solve N dense instances of the structure in one call, where the back-end can.
 
-        ``A`` (N, m, n), ``b`` (N, m), ``c`` (N, n), C-ordered, linear objective.
+        ``A`` (N, m, n), ``b`` (N, m), ``c`` (N, n), ``P`` (N, n, n) or ``None`` (a
+        linear objective), C-ordered, a linear cone (zero and non-negative rows).
         Returns which the back-end calls optimal and their x (N, n) and y (N, m) (the
         conic convention), or ``None``: the back-end has no batch call (the caller
         solves one instance after another).

@@ -88,9 +88,13 @@ class SimplexSession(Session):
         self.max_iterations = int(options.get("max_iterations", 0))
 
     def solve_batch(self, A: NDArray[np.float64], b: NDArray[np.float64],
-                    c: NDArray[np.float64]
-                    ) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
-        """Every instance in one kernel call (the GIL released for all of them)."""
+                    c: NDArray[np.float64], P: NDArray[np.float64] | None = None
+                    ) -> tuple[NDArray[np.bool_], NDArray[np.float64],
+                               NDArray[np.float64]] | None:
+        """Every instance in one kernel call (the GIL released for all of them); ``None``
+        for a quadratic objective."""
+        if P is not None:
+            return None
         count = A.shape[0]
         x, y = np.zeros((count, self.n)), np.zeros((count, self.m))
         status = np.zeros(count, dtype=np.int64)

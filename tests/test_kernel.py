@@ -689,3 +689,51 @@ def test_check_checks_its_arguments() -> None:
     fine = list(ok)
     fine[1], fine[2], fine[4] = np.zeros(8), 2, None
     compiled.check(*fine)
+
+
+_SWITCHED_OFF = """
+import json, sys
+import numpy as np
+import forcedist
+from forcedist.bench.stances import asv_six, perturbed
+stances = perturbed(asv_six(), 6, seed=3)
+out = {}
+for method, options in [("min-max-force", {"norm": "inf", "tie_break": False}),
+                        ("min-max-force", {"norm": "inf"}), ("min-norm-friction", {}),
+                        ("feasibility", {})]:
+    key = method + str(sorted(options.items()))
+    one = [forcedist.solve(s, method, **options) for s in stances * 2]
+    many = forcedist.solve_many(stances, method, **options)
+    out[key] = {"status": [s.status for s in one] + list(map(str, many.status)),
+                "forces": [s.forces.tolist() for s in one]
+                + [many[i].forces.tolist() for i in range(len(stances))]}
+json.dump(out, sys.stdout)
+"""
+
+
+def test_the_solves_answer_alike_with_the_kernel_switched_off() -> None:
+    """With FORCEDIST_KERNEL=0 (the numpy checks, no lanes) the solves and batches of an
+    LP, its tie-break, a QP and a verdict answer as with the kernel (a fresh process
+    each: the switch is read at import), to 1e-9 of the load: forcedist's simplex and
+    DAQP take the same data either way.  Before, a solve's short path stopped on an
+    assertion there (the simplex's lane asked the kernel for its gather)."""
+    import json
+    import subprocess
+    import sys
+
+    answers = {}
+    for switch in ("1", "0"):
+        env = dict(os.environ, FORCEDIST_KERNEL=switch)
+        done = subprocess.run([sys.executable, "-c", _SWITCHED_OFF], env=env,
+                              capture_output=True, text=True, timeout=300, check=False)
+        assert done.returncode == 0, done.stderr[-2000:]
+        assert done.stderr == ""
+        answers[switch] = json.loads(done.stdout)
+    load = asv_six().load_scale
+    on, off = answers["1"], answers["0"]
+    assert on.keys() == off.keys() and len(on) == 4
+    for key, got in off.items():
+        assert got["status"] == on[key]["status"], key
+        assert set(got["status"]) == {"optimal"}, key
+        for a, b in zip(got["forces"], on[key]["forces"], strict=True):
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-9 * load, err_msg=key)

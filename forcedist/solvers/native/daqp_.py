@@ -30,6 +30,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
+import forcedist.kernel as kernel
 from forcedist.solvers.native.compiler import ConicData
 from forcedist.solvers.native.session import BIG, Answer, DenseP, LinearForm, Session
 
@@ -124,22 +125,21 @@ class DaqpSession(Session):
         if kept is not None and kept[0] is native:
             return kept[1]
         lane = None
-        entry = c_entry()
+        compiled = kernel.compiled
+        entry = c_entry() if compiled is not None else None
         plan = native.gather_plan() if entry is not None else None
         view = native.data_view
         dense, P = view.dense, view.dense_P if self.quadratic else None
-        if (entry is not None and plan is not None and dense is not None
+        if (compiled is not None and entry is not None and plan is not None and dense is not None
                 and any(t is dense for t in plan.targets)
                 and (not self.quadratic or (P is not None
                                             and any(t is P for t in plan.targets)))):
             try:
-                import forcedist._kernel as _kernel
-
-                lane = _kernel.DaqpLane(plan.from_values, plan.targets, dense, view.b, view.c,
+                lane = compiled.DaqpLane(plan.from_values, plan.targets, dense, view.b, view.c,
                                         P, self.form.zero + self.form.nonneg, self.form.n,
                                         self.form.zero, self.x, self.y, entry[0], entry[1],
                                         self.settings)
-            except (ImportError, TypeError, ValueError, OverflowError):  # a setting it cannot take
+            except (TypeError, ValueError, OverflowError):  # a setting it cannot take
                 lane = None
         self._lane = (native, lane)
         return lane
@@ -150,20 +150,17 @@ class DaqpSession(Session):
                                NDArray[np.float64]] | None:
         """Every instance through DAQP's C entry point in one kernel call
         (``_kernel.daqp_batch``, the settings and answers of :meth:`solve`, the GIL
-        released for all of them); ``None`` where the session has no lane's entry
-        (:func:`c_entry`)."""
-        entry = c_entry()
-        if entry is None or (P is None) == self.quadratic:
-            return None
-        try:
-            import forcedist._kernel as _kernel
-        except ImportError:
+        released for all of them); ``None`` where the session has no lane (the kernel
+        off, or no :func:`c_entry`)."""
+        compiled = kernel.compiled
+        entry = c_entry() if compiled is not None else None
+        if compiled is None or entry is None or (P is None) == self.quadratic:
             return None
         count, m = b.shape
         x, y = np.zeros((count, self.form.n)), np.zeros((count, m))
         flags = np.zeros(count, dtype=np.int64)
         iterations = np.zeros(count, dtype=np.int64)
-        _kernel.daqp_batch(entry[0], entry[1], self.settings, A, b, c, P, self.form.zero, x,
+        compiled.daqp_batch(entry[0], entry[1], self.settings, A, b, c, P, self.form.zero, x,
                            y, flags, iterations)
         return (flags == 1) | (flags == 2), x, y
 

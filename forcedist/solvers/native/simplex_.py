@@ -40,6 +40,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
+import forcedist.kernel as kernel
 from forcedist.solvers.native.compiler import ConicData
 from forcedist.solvers.native.session import Answer, LinearForm, Session
 
@@ -107,10 +108,13 @@ class SimplexSession(Session):
         """forcedist's simplex with the gather before it and the certificate after it, in
         one kernel call on this session's arrays (``_kernel.LPLane``; the same warm start
         and memo as :meth:`solve`); ``None`` where the compiled problem has no gather plan or
-        no dense A."""
+        no dense A, or with the kernel's checks off (``FORCEDIST_KERNEL=0``)."""
         kept = self._lane
         if kept is not None and kept[0] is native:
             return kept[1]
+        if kernel.compiled is None:  # FORCEDIST_KERNEL=0: the compiled checks are off
+            self._lane = (native, None)
+            return None
         plan = native.gather_plan()
         dense = native.data_view.dense
         lane = None

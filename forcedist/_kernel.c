@@ -42,6 +42,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <string.h>
+#include <time.h>
 
 #include "_lp.h"
 
@@ -2084,6 +2085,282 @@ static PyTypeObject DaqpLaneType = {
     .tp_new = DaqpLane_new,
 };
 
+/* ----- Express: a stance's parameter values, a lane and the check in one call ---------- */
+
+typedef struct {
+    PyObject_HEAD
+    PyObject *values;     /* stance_values' leading arguments (G, w, a, b) */
+    PyObject *directions; /* stance_values' directions (None: the cone) */
+    double mu_scale;
+    PyObject *lane;       /* an LPLane or DaqpLane (any callable lane(sources, info)) */
+    PyObject *sources;    /* the lane's sources, tuple, the frames' slots to be set */
+    Py_ssize_t *frame_slots;
+    Py_ssize_t frames;
+    PyObject *info;       /* float64 (7,) */
+    PyObject *offset;     /* float64 (1,): the objective's constant, after the gather */
+    double tol;
+    PyObject *x;          /* the lane's answer */
+    Py_ssize_t start;
+    int kind;             /* check's friction form */
+    double scale, loaded;
+    PyObject *check_directions;
+} ExpressObject;
+
+static void Express_dealloc(ExpressObject *self) {
+    Py_XDECREF(self->values);
+    Py_XDECREF(self->directions);
+    Py_XDECREF(self->lane);
+    Py_XDECREF(self->sources);
+    Py_XDECREF(self->info);
+    Py_XDECREF(self->offset);
+    Py_XDECREF(self->x);
+    Py_XDECREF(self->check_directions);
+    PyMem_Free(self->frame_slots);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+static PyObject *Express_new(PyTypeObject *type, PyObject *args, PyObject *kwds) {
+    PyObject *values, *directions, *lane, *sources, *slots, *info, *offset, *x, *cdir;
+    double mu_scale, tol, scale, loaded;
+    Py_ssize_t start;
+    int kind;
+    static char *kwlist[] = {"values", "directions", "mu_scale", "lane", "sources",
+                             "frame_slots", "info", "offset", "tol", "x", "start", "kind",
+                             "scale", "check_directions", "loaded", NULL};
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!OdOO!O!OOdOnidOd", kwlist, &PyTuple_Type,
+                                     &values, &directions, &mu_scale, &lane, &PyTuple_Type,
+                                     &sources, &PyTuple_Type, &slots, &info, &offset, &tol,
+                                     &x, &start, &kind, &scale, &cdir, &loaded)) {
+        return NULL;
+    }
+    if (PyTuple_GET_SIZE(values) != 4 || !PyCallable_Check(lane)) {
+        PyErr_SetString(PyExc_ValueError, "values must be (G, w, a, b) and lane callable");
+        return NULL;
+    }
+    const Py_ssize_t count = PyTuple_GET_SIZE(slots), ns = PyTuple_GET_SIZE(sources);
+    ExpressObject *self = (ExpressObject *)type->tp_alloc(type, 0);
+    if (self == NULL) {
+        return NULL;
+    }
+    self->frame_slots = PyMem_Malloc((size_t)(count + 1) * sizeof(Py_ssize_t));
+    if (self->frame_slots == NULL) {
+        Py_DECREF(self);
+        return PyErr_NoMemory();
+    }
+    for (Py_ssize_t k = 0; k < count; k++) {
+        const Py_ssize_t at = PyLong_AsSsize_t(PyTuple_GET_ITEM(slots, k));
+        if (at == -1 && PyErr_Occurred()) {
+            Py_DECREF(self);
+            return NULL;
+        }
+        if (at < 0 || at >= ns) {
+            PyErr_SetString(PyExc_ValueError, "a frame slot is out of the sources' range");
+            Py_DECREF(self);
+            return NULL;
+        }
+        self->frame_slots[k] = at;
+    }
+    self->frames = count;
+    PyObject *held[8] = {values, directions, lane, sources, info, offset, x, cdir};
+    for (int i = 0; i < 8; i++) {
+        Py_INCREF(held[i]);
+    }
+    self->values = values;
+    self->directions = directions;
+    self->lane = lane;
+    self->sources = sources;
+    self->info = info;
+    self->offset = offset;
+    self->x = x;
+    self->check_directions = cdir;
+    self->mu_scale = mu_scale;
+    self->tol = tol;
+    self->start = start;
+    self->kind = kind;
+    self->scale = scale;
+    self->loaded = loaded;
+    Buf probe[3];
+    const Py_ssize_t sizes[3] = {7, 1, -1};
+    PyObject *arrays[3] = {info, offset, x};
+    for (int i = 0; i < 3; i++) {
+        if (get_doubles(arrays[i], &probe[i], sizes[i], i == 0 ? "info" : i == 1 ? "offset"
+                                                                        : "x") < 0) {
+            for (int j = 0; j <= i; j++) {
+                release(&probe[j]);
+            }
+            Py_DECREF(self);
+            return NULL;
+        }
+    }
+    for (int i = 0; i < 3; i++) {
+        release(&probe[i]);
+    }
+    return (PyObject *)self;
+}
+
+/* A new tuple of `items`' references (n of them). */
+static PyObject *pack(PyObject *const *items, Py_ssize_t n) {
+    PyObject *t = PyTuple_New(n);
+    if (t == NULL) {
+        return NULL;
+    }
+    for (Py_ssize_t i = 0; i < n; i++) {
+        Py_INCREF(items[i]);
+        PyTuple_SET_ITEM(t, i, items[i]);
+    }
+    return t;
+}
+
+static PyObject *Express_call(ExpressObject *self, PyObject *args, PyObject *kwds) {
+    PyObject *moment_rows, *wrench, *axes, *normals, *mus, *V, *forces;
+    double size, force, residual_tol, force_tol;
+    if (kwds != NULL && PyDict_GET_SIZE(kwds) > 0) {
+        PyErr_SetString(PyExc_TypeError, "an Express takes positional arguments");
+        return NULL;
+    }
+    if (!PyArg_ParseTuple(args, "OdOdOOOOOdd", &moment_rows, &size, &wrench, &force, &axes,
+                          &normals, &mus, &V, &forces, &residual_tol, &force_tol)) {
+        return NULL;
+    }
+    const double length = size < 1e-12 ? 1e-12 : size;
+    PyObject *result = NULL, *call = NULL, *got = NULL, *sources = NULL;
+    /* 1. the stance's values into G, w, a, b */
+    {
+        PyObject *const *v = &PyTuple_GET_ITEM(self->values, 0);
+        PyObject *l = PyFloat_FromDouble(length), *f = PyFloat_FromDouble(force),
+                 *s = PyFloat_FromDouble(self->mu_scale);
+        if (l == NULL || f == NULL || s == NULL) {
+            Py_XDECREF(l);
+            Py_XDECREF(f);
+            Py_XDECREF(s);
+            return NULL;
+        }
+        PyObject *items[13] = {v[0], v[1], v[2], v[3], moment_rows, l, wrench, f,
+                               self->directions, axes, normals, mus, s};
+        call = pack(items, 13);
+        Py_DECREF(l);
+        Py_DECREF(f);
+        Py_DECREF(s);
+        if (call == NULL) {
+            return NULL;
+        }
+        got = stance_values(NULL, call);
+        Py_CLEAR(call);
+        if (got == NULL) {
+            return NULL;
+        }
+        Py_CLEAR(got);
+    }
+    /* 2. the lane, the frames in their slots */
+    const Py_ssize_t ns = PyTuple_GET_SIZE(self->sources);
+    sources = pack(&PyTuple_GET_ITEM(self->sources, 0), ns);
+    if (sources == NULL) {
+        return NULL;
+    }
+    for (Py_ssize_t k = 0; k < self->frames; k++) {
+        const Py_ssize_t at = self->frame_slots[k];
+        Py_INCREF(axes);
+        Py_SETREF(PyTuple_GET_ITEM(sources, at), axes);
+    }
+    PyObject *items2[2] = {sources, self->info};
+    call = pack(items2, 2);
+    Py_CLEAR(sources);
+    if (call == NULL) {
+        return NULL;
+    }
+    struct timespec t0, t1;
+    timespec_get(&t0, TIME_UTC);
+    got = PyObject_Call(self->lane, call, NULL);
+    timespec_get(&t1, TIME_UTC);
+    Py_CLEAR(call);
+    if (got == NULL) {
+        return NULL;
+    }
+    const long code = PyLong_AsLong(got);
+    Py_CLEAR(got);
+    if (code == -1 && PyErr_Occurred()) {
+        return NULL;
+    }
+    Buf info = {0}, offset = {0};
+    if (get_doubles(self->info, &info, 7, "info") < 0 ||
+        get_doubles(self->offset, &offset, 1, "offset") < 0) {
+        goto done;
+    }
+    const double *r = DATA(info);
+    const double tol = self->tol;
+    if (code != 0 || r[0] != 1.0 || !(r[1] <= tol && r[2] <= tol && r[3] <= tol &&
+                                      isfinite(r[3]))) {
+        Py_INCREF(Py_None);
+        result = Py_None;  /* no certified optimum: the short path decides */
+        goto done;
+    }
+    const double elapsed = (double)(t1.tv_sec - t0.tv_sec) +
+                           1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    const double off = DATA(offset)[0];
+    PyObject *checked;
+    /* 3. the forces out of x and verify's checks (forces None: no check asked) */
+    if (forces == Py_None) {
+        Py_INCREF(Py_None);
+        checked = Py_None;
+    } else {
+        PyObject *st = PyLong_FromSsize_t(self->start), *f = PyFloat_FromDouble(force),
+                 *kd = PyLong_FromLong(self->kind), *sc = PyFloat_FromDouble(self->scale),
+                 *fl = PyFloat_FromDouble(self->loaded * force),
+                 *L = PyFloat_FromDouble(length), *rt = PyFloat_FromDouble(residual_tol),
+                 *ft = PyFloat_FromDouble(force_tol);
+        if (st == NULL || f == NULL || kd == NULL || sc == NULL || fl == NULL || L == NULL ||
+            rt == NULL || ft == NULL) {
+            Py_XDECREF(st); Py_XDECREF(f); Py_XDECREF(kd); Py_XDECREF(sc);
+            Py_XDECREF(fl); Py_XDECREF(L); Py_XDECREF(rt); Py_XDECREF(ft);
+            goto done;
+        }
+        PyObject *items3[16] = {V, self->x, st, f, forces, wrench, mus, kd, sc,
+                                self->check_directions, fl, Py_None, f, L, rt, ft};
+        call = pack(items3, 16);
+        Py_DECREF(st); Py_DECREF(f); Py_DECREF(kd); Py_DECREF(sc);
+        Py_DECREF(fl); Py_DECREF(L); Py_DECREF(rt); Py_DECREF(ft);
+        if (call == NULL) {
+            goto done;
+        }
+        checked = check(NULL, call);
+        Py_CLEAR(call);
+        if (checked == NULL) {
+            goto done;
+        }
+    }
+    result = Py_BuildValue("(ddddddN)", r[1], r[2], r[3], r[4] + off, r[5] + off, elapsed,
+                           checked);
+
+done:
+    release(&info);
+    release(&offset);
+    return result;
+}
+
+PyDoc_STRVAR(Express_doc,
+"Express(values, directions, mu_scale, lane, sources, frame_slots, info, offset, tol, x,\n"
+"        start, kind, scale, check_directions, loaded)\n\n"
+"An express lane's first step in one call: e(moment_rows, size, wrench, force, axes,\n"
+"normals, mus, V, forces, residual_tol, force_tol) runs stance_values(*values,\n"
+"moment_rows, max(size, 1e-12), wrench, force, directions, axes, normals, mus, mu_scale)\n"
+"(values: the kept (G, w, a, b)), then lane(sources with axes in the frame slots, info),\n"
+"then, where the lane's answer is certified within tol (primal, dual, gap, the gap\n"
+"finite), check(V, x, start, force, forces, wrench, mus, kind, scale, check_directions,\n"
+"loaded * force, None, force, size, residual_tol, force_tol) unless forces is None.\n"
+"Returns None without a certified optimum, else (primal, dual, gap, objective, dual\n"
+"objective (both with offset[0]), the lane's seconds, check's answer or None).");
+
+static PyTypeObject ExpressType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "forcedist._kernel.Express",
+    .tp_basicsize = sizeof(ExpressObject),
+    .tp_dealloc = (destructor)Express_dealloc,
+    .tp_call = (ternaryfunc)Express_call,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = Express_doc,
+    .tp_new = Express_new,
+};
+
 PyDoc_STRVAR(daqp_batch_doc,
 "daqp_batch(quadprog, defaults, settings, A, b, c, P, zero, x, y, flags, iterations)\n\n"
 "DAQP (as DaqpLane calls it) on N dense instances of one structure, the GIL released for\n"
@@ -2202,7 +2479,7 @@ static struct PyModuleDef module = {
 
 PyMODINIT_FUNC PyInit__kernel(void) {
     if (PyType_Ready(&GatherType) < 0 || PyType_Ready(&LPLaneType) < 0 ||
-        PyType_Ready(&DaqpLaneType) < 0) {
+        PyType_Ready(&DaqpLaneType) < 0 || PyType_Ready(&ExpressType) < 0) {
         return NULL;
     }
     for (int i = 0; i < 9; i++) {
@@ -2230,6 +2507,12 @@ PyMODINIT_FUNC PyInit__kernel(void) {
     Py_INCREF(&DaqpLaneType);
     if (PyModule_AddObject(mod, "DaqpLane", (PyObject *)&DaqpLaneType) < 0) {
         Py_DECREF(&DaqpLaneType);
+        Py_DECREF(mod);
+        return NULL;
+    }
+    Py_INCREF(&ExpressType);
+    if (PyModule_AddObject(mod, "Express", (PyObject *)&ExpressType) < 0) {
+        Py_DECREF(&ExpressType);
         Py_DECREF(mod);
         return NULL;
     }

@@ -35,6 +35,18 @@ class DaqpLane:
                  defaults: int, settings: dict[str, Any]) -> None: ...
     def __call__(self, sources: tuple[Any, ...], info: Any) -> int: ...
 
+class Express:
+    def __init__(self, values: tuple[Any, Any, Any, Any], directions: Any, mu_scale: float,
+                 lane: Any, sources: tuple[Any, ...], frame_slots: tuple[int, ...], info: Any,
+                 offset: Any, tol: float, x: Any, start: int, kind: int, scale: float,
+                 check_directions: Any, loaded: float) -> None: ...
+    def __call__(self, moment_rows: Any, size: float, wrench: Any, force: float, axes: Any,
+                 normals: Any, mus: Any, V: Any, forces: Any, residual_tol: float,
+                 force_tol: float
+                 ) -> tuple[float, float, float, float, float, float,
+                            tuple[bool, dict[str, float], dict[str, float | None]] | None
+                            ] | None: ...
+
 def check(V: Any, x: Any, start: int, unit: float, forces: Any, wrench: Any, mus: Any,
           kind: int, scale: float, directions: Any, floor: float, limits: Any, load: float,
           size: float, residual_tol: float, force_tol: float

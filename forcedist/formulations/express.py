@@ -210,6 +210,19 @@ class Express:
         kept = sp._kept
         assert kept is not None
         self.G, self.w, self.a, self.b, self.directions, self.mu_scale = kept
+        #: the first step's calls fused (``_kernel.Express``: the stance's values, the main
+        #: step's lane and the check, one call), where the main step has a lane
+        self.fused: Any = None
+        compiled = kernel.compiled
+        if compiled is not None and main.lane is not None and main.bound_slot < 0:
+            try:
+                self.fused = compiled.Express(
+                    (self.G, self.w, self.a, self.b), self.directions, float(self.mu_scale),
+                    main.lane, tuple(main.sources), tuple(main.frame_slots), main.info,
+                    main.native._offset, float(main.tol), main.session.x, main.start,
+                    form[0], float(form[1]), form[2], LOADED_FRACTION)
+            except (TypeError, ValueError, BufferError):
+                self.fused = None
 
     @staticmethod
     def takes(formulation: ConvexFormulation) -> bool:
@@ -289,6 +302,53 @@ class Express:
             return None
         return F, L, R_T.reshape(3 * n, 3)
 
+    def first(self, stance: Stance, tolerances: Tolerances, checked: bool
+              ) -> tuple[float, float, Any, tuple[float, float, float, float, float, float],
+                         tuple[bool, dict[str, float], dict[str, float | None], Any] | None
+                         ] | None:
+        """The main step's certified answer for ``stance`` and, with ``checked``, its forces
+        verified: (F, L, frames, the step's (primal, dual, gap, objective, dual objective,
+        seconds), :meth:`check`'s answer or ``None``), or ``None`` (what :meth:`set_stance`,
+        :meth:`Step.solve` and :meth:`check` give way on).  One kernel call where the
+        lane is fused (:attr:`fused`), the same arithmetic in the same order."""
+        fused = self.fused
+        if fused is None:
+            scaled = self.set_stance(stance)
+            if scaled is None:
+                return None
+            F, L, frames = scaled
+            found = self.main.solve(frames)
+            if found is None:
+                return None
+            verdict = self.check(stance, self.main, F, L, tolerances) if checked else None
+            if checked and verdict is None:
+                return None
+            return F, L, frames, found, verdict
+        if stance.n != self.n:
+            return None
+        F = stance.load_scale
+        forces = np.empty((self.n, 3)) if checked else None
+        axes = stance.axes
+        try:
+            got = fused(stance.moment_rows, stance.size, stance.centroid_wrench, F, axes,
+                        stance.normals, stance.mus, stance.verification_matrix, forces,
+                        tolerances.residual, tolerances.force)
+        except (TypeError, ValueError, BufferError):
+            return None
+        if got is None:
+            return None
+        primal, dual, gap, pobj, dobj, elapsed, verdict = got
+        main = self.main
+        main.x = main.session.x
+        L = stance.size
+        if L < 1e-12:
+            L = 1e-12
+        found = (primal, dual, gap, pobj if main.minimise else -pobj, dobj, elapsed)
+        if verdict is None:
+            return F, L, axes, found, None
+        verified, violations, metrics = verdict
+        return F, L, axes, found, (verified, violations, metrics, forces)
+
     def tie_break(self, frames: Any, optimum: float, extras: dict[str, Any]) -> bool:
         """The tie-break's certified answer (its step's x), recorded in ``extras``; False
         without one."""
@@ -320,14 +380,11 @@ class Express:
         return verified, violations, metrics, forces
 
     def __call__(self, stance: Stance, tolerances: Tolerances) -> Solution | None:
-        scaled = self.set_stance(stance)
-        if scaled is None:
+        begun = self.first(stance, tolerances, self.tie is None)
+        if begun is None:
             return None
-        F, L, frames = scaled
+        F, L, frames, found, checked = begun
         main = self.main
-        found = main.solve(frames)
-        if found is None:
-            return None
         primal, dual, gap, optimum, _, elapsed = found
         objective = optimum * F**self.power
         if not math.isfinite(objective):
@@ -336,12 +393,10 @@ class Express:
             "kkt": {"kind": "optimal", "certified": True, "primal": primal, "dual": dual,
                     "gap": gap, "tol": main.tol, "by": "duals"},
             "certified_by": self.certified_by}
-        step = main
         if self.tie is not None:
             if not self.tie_break(frames, optimum, extras):
                 return None
-            step = self.tie
-        checked = self.check(stance, step, F, L, tolerances)
+            checked = self.check(stance, self.tie, F, L, tolerances)
         if checked is None or not checked[0]:
             return None
         _, violations, metrics, forces = checked

@@ -124,19 +124,14 @@ class VerdictExpress(Express):
     def __call__(self, stance: Stance, tolerances: Tolerances) -> Solution | None:
         compiled = kernel.compiled
         assert compiled is not None
-        scaled = self.set_stance(stance)
-        if scaled is None:
+        begun = self.first(stance, tolerances, True)
+        if begun is None:
             return None
-        F, L, frames = scaled
+        F, L, frames, found, checked = begun
+        assert checked is not None
         main = self.main
-        found = main.solve(frames)
-        if found is None:
-            return None
         primal, dual, gap, optimum, dual_objective, elapsed = found
         x = main.x
-        checked = self.check(stance, main, F, L, tolerances)
-        if checked is None:
-            return None
         verified, violations, metrics, forces = checked
         try:
             lower = compiled.margin(stance.verification_matrix, forces.reshape(-1),

@@ -213,3 +213,60 @@ def _fresh_solve(stance: Stance, options: dict[str, object]) -> forcedist.Soluti
     assert isinstance(formulation, ConvexFormulation)
     formulation.clear_cache()
     return forcedist.solve(stance, "feasibility", **options)
+
+
+@pytest.mark.parametrize(("method", "friction", "options"), [
+    *TAKEN[:3], TAKEN[4], TAKEN[6], ("feasibility", "pyramid", {"tie_break": False}),
+    ("feasibility", "pyramid", {})])
+def test_the_fused_call_answers_as_the_calls_it_fuses(method: str, friction: str,
+                                                      options: dict[str, object]) -> None:
+    """An express lane's first step in one kernel call (``_kernel.Express``: the stance's
+    values, the main step's lane, the check) answers as the three calls it fuses, field
+    by field and bitwise, stance after stance (the simplex's memo and warm start see the
+    same data in both: the pair runs on one stance before the next)."""
+    _warm(method, friction, options)
+    for seed in range(20, 26):
+        stance = hexapod(seed)
+        express = _hot(stance, method, friction, options).express  # type: ignore[attr-defined]
+        assert isinstance(express, Express) and express.fused is not None
+        got = express(stance, DEFAULT_TOLERANCES)
+        fused, express.fused = express.fused, None
+        try:
+            want = express(stance, DEFAULT_TOLERANCES)
+        finally:
+            express.fused = fused
+        assert got is not None and want is not None
+        assert _fields(got) == _fields(want)
+        np.testing.assert_array_equal(got.forces, want.forces)
+
+
+def test_the_fused_call_gives_way_where_its_parts_do() -> None:
+    """No certified optimum (a certificate tolerance no pair meets) gives None, as do a
+    stance of another size and arrays the kernel cannot read; the kernel type checks
+    what it is made with."""
+    from forcedist.kernel import compiled
+
+    options = {"norm": "inf", "tie_break": False}
+    _warm("min-max-force", "pyramid", options)
+    stance = hexapod(30)
+    express = _hot(stance, "min-max-force", "pyramid", options).express  # type: ignore[attr-defined]
+    assert isinstance(express, Express) and express.fused is not None and compiled is not None
+    main = express.main
+    args = [(express.G, express.w, express.a, express.b), express.directions,
+            float(express.mu_scale), main.lane, tuple(main.sources), tuple(main.frame_slots),
+            main.info, main.native._offset, -1.0, main.session.x, main.start,
+            express.form[0], float(express.form[1]), express.form[2], 0.05]
+    strict = compiled.Express(*args)
+    call = (stance.moment_rows, stance.size, stance.centroid_wrench, stance.load_scale,
+            stance.axes, stance.normals, stance.mus, stance.verification_matrix,
+            np.empty((6, 3)), 1e-6, 1e-6)
+    assert strict(*call) is None  # tol -1: nothing is certified
+    assert express.first(hexapod(1, n=4), DEFAULT_TOLERANCES, True) is None  # 4 contacts
+    with pytest.raises(TypeError):
+        strict(*call[:5], call[5].astype(np.float32), *call[6:])
+    for k, bad, error in [(0, (express.G,), ValueError), (3, None, ValueError),
+                          (5, (99,), ValueError), (6, np.zeros(6), ValueError)]:
+        wrong = list(args)
+        wrong[k] = bad
+        with pytest.raises(error):
+            compiled.Express(*wrong)

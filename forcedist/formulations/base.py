@@ -99,6 +99,8 @@ class Formulation(ABC):
 
     def check_options(self, options: dict[str, Any]) -> None:
         """Reject options this formulation does not know, listing those it does."""
+        if not options or options.keys() <= self.options.keys():  # (no sets made)
+            return
         unknown = set(options) - set(self.options)
         if unknown:
             valid = ", ".join(sorted(self.options)) or "(none)"

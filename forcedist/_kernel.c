@@ -1687,26 +1687,36 @@ static PyObject *LPLane_new(PyTypeObject *type, PyObject *args, PyObject *kwds) 
     return (PyObject *)self;
 }
 
-static PyObject *LPLane_call(LPLaneObject *self, PyObject *args, PyObject *kwds) {
-    PyObject *osources, *oinfo;
+/* A lane's call (sources, info): its arguments checked, the gather run on them into the
+ * lane's targets; *info is the info array (borrowed).  -1 with an exception set. */
+static int lane_gather(GatherObject *gather, PyObject *targets, PyObject *args,
+                       PyObject *kwds, const char *kind, PyObject **info) {
+    PyObject *osources;
     if (kwds != NULL && PyDict_GET_SIZE(kwds) > 0) {
-        PyErr_SetString(PyExc_TypeError, "an LPLane takes (sources, info)");
-        return NULL;
+        PyErr_Format(PyExc_TypeError, "%s takes (sources, info)", kind);
+        return -1;
     }
-    if (!PyArg_ParseTuple(args, "O!O", &PyTuple_Type, &osources, &oinfo)) {
-        return NULL;
+    if (!PyArg_ParseTuple(args, "O!O", &PyTuple_Type, &osources, info)) {
+        return -1;
     }
-    PyObject *result = NULL;
-    PyObject *gargs = PyTuple_Pack(2, osources, self->targets);
+    PyObject *gargs = PyTuple_Pack(2, osources, targets);
     if (gargs == NULL) {
-        return NULL;
+        return -1;
     }
-    PyObject *done_gather = Gather_call(self->gather, gargs, NULL);
+    PyObject *done = Gather_call(gather, gargs, NULL);
     Py_DECREF(gargs);
-    if (done_gather == NULL) {
+    if (done == NULL) {
+        return -1;
+    }
+    Py_DECREF(done);
+    return 0;
+}
+
+static PyObject *LPLane_call(LPLaneObject *self, PyObject *args, PyObject *kwds) {
+    PyObject *oinfo, *result = NULL;
+    if (lane_gather(self->gather, self->targets, args, kwds, "an LPLane", &oinfo) < 0) {
         return NULL;
     }
-    Py_DECREF(done_gather);
     Py_buffer v[7], info;
     int held = 0, info_held = 0;
     for (; held < 7; held++) {
@@ -1997,25 +2007,10 @@ static PyObject *DaqpLane_new(PyTypeObject *type, PyObject *args, PyObject *kwds
 }
 
 static PyObject *DaqpLane_call(DaqpLaneObject *self, PyObject *args, PyObject *kwds) {
-    PyObject *osources, *oinfo;
-    if (kwds != NULL && PyDict_GET_SIZE(kwds) > 0) {
-        PyErr_SetString(PyExc_TypeError, "a DaqpLane takes (sources, info)");
+    PyObject *oinfo, *result = NULL;
+    if (lane_gather(self->gather, self->targets, args, kwds, "a DaqpLane", &oinfo) < 0) {
         return NULL;
     }
-    if (!PyArg_ParseTuple(args, "O!O", &PyTuple_Type, &osources, &oinfo)) {
-        return NULL;
-    }
-    PyObject *result = NULL;
-    PyObject *gargs = PyTuple_Pack(2, osources, self->targets);
-    if (gargs == NULL) {
-        return NULL;
-    }
-    PyObject *done_gather = Gather_call(self->gather, gargs, NULL);
-    Py_DECREF(gargs);
-    if (done_gather == NULL) {
-        return NULL;
-    }
-    Py_DECREF(done_gather);
     Py_buffer v[6], info;
     int held[6] = {0, 0, 0, 0, 0, 0}, info_held = 0;
     for (int i = 0; i < 6; i++) {

@@ -2221,7 +2221,10 @@ static PyObject *Express_call(ExpressObject *self, PyObject *args, PyObject *kwd
     PyObject *result = NULL, *call = NULL, *got = NULL, *sources = NULL;
     /* 1. the stance's values into G, w, a, b */
     {
-        PyObject *const *v = &PyTuple_GET_ITEM(self->values, 0);
+        PyObject *v[4];
+        for (Py_ssize_t i = 0; i < 4; i++) {
+            v[i] = PyTuple_GET_ITEM(self->values, i);
+        }
         PyObject *l = PyFloat_FromDouble(length), *f = PyFloat_FromDouble(force),
                  *s = PyFloat_FromDouble(self->mu_scale);
         if (l == NULL || f == NULL || s == NULL) {
@@ -2248,14 +2251,21 @@ static PyObject *Express_call(ExpressObject *self, PyObject *args, PyObject *kwd
     }
     /* 2. the lane, the frames in their slots */
     const Py_ssize_t ns = PyTuple_GET_SIZE(self->sources);
-    sources = pack(&PyTuple_GET_ITEM(self->sources, 0), ns);
+    sources = PyTuple_New(ns);  /* a fresh tuple: the template is never written */
     if (sources == NULL) {
         return NULL;
     }
+    for (Py_ssize_t i = 0; i < ns; i++) {
+        PyObject *item = PyTuple_GET_ITEM(self->sources, i);
+        Py_INCREF(item);
+        PyTuple_SET_ITEM(sources, i, item);
+    }
     for (Py_ssize_t k = 0; k < self->frames; k++) {
         const Py_ssize_t at = self->frame_slots[k];
+        PyObject *old = PyTuple_GET_ITEM(sources, at);
         Py_INCREF(axes);
-        Py_SETREF(PyTuple_GET_ITEM(sources, at), axes);
+        PyTuple_SET_ITEM(sources, at, axes);
+        Py_DECREF(old);
     }
     PyObject *items2[2] = {sources, self->info};
     call = pack(items2, 2);

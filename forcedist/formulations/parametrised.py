@@ -818,9 +818,7 @@ def hot_key(stance: Stance, friction: FrictionModel, solver: str | None,
             options: dict[str, Any]) -> tuple[object, ...] | None:
     """What a :class:`Hot` path is kept for: the structure (:class:`Structure`'s key),
     the route asked and the options as given; ``None`` for unhashable options."""
-    lc = stance.linear_constraints
-    key = (friction.name, solver, stance.n, stance.limited,
-           0 if lc is None else lc.A.shape[0], *options.items())
+    key = (friction.name, solver, stance.structure_key, *options.items())
     try:
         hash(key)
     except TypeError:

@@ -457,6 +457,14 @@ class Stance:
             return ()
         return tuple(np.flatnonzero(np.isfinite(self.max_normal_forces)).tolist())
 
+    @_cached_property
+    def structure_key(self) -> tuple[int, tuple[int, ...], int]:
+        """What a compiled problem's structure takes from the stance (a key of the memos):
+        the contact count, the limited contacts (:attr:`limited`) and the linear constraint
+        rows (0 without)."""
+        lc = self.linear_constraints
+        return len(self.contacts), self.limited, 0 if lc is None else int(lc.A.shape[0])
+
     @property
     def names(self) -> list[str]:
         """Contact names in order."""

@@ -11,13 +11,16 @@ ids, the variable's span) and builds a record of what it found (``Run``,
 :class:`Express` is the same sequence for one :class:`Hot` memo, with everything it
 looks up found once, when it is made: per stance, the compiled kernel's parameter values
 into the kept arrays (``_kernel.stance_values``), one call of the session's lane
-(gather, simplex, certificate: ``_kernel.LPLane``; on another back-end the compiled
-gather, the session's solve and the compiled certificate), the tie-break's the same way
-where the options ask for it, the forces sliced and scaled
-and their verification (``_kernel.check``: :func:`forcedist.model.solution.verify`'s
-compiled checks and verdict, in one call), and the :class:`Solution` with the records the
-short path keeps.  It is made only where that is the whole short path: a formulation
-whose short path and parameters are the base's, no normal-force limits or linear
+(gather, back-end, certificate: ``_kernel.LPLane`` on the simplex, ``_kernel.DaqpLane``
+on DAQP; on another back-end the compiled gather, the session's solve and the compiled
+certificate), the tie-break's the same way where the options ask for it, the forces
+sliced and scaled and their verification (``_kernel.check``:
+:func:`forcedist.model.solution.verify`'s compiled checks and verdict, in one call), and
+the :class:`Solution` with the records the short path keeps.  Where the main step has a
+lane, its first three calls are one (``_kernel.Express``, :attr:`Express.fused`: the same
+functions called one after another in C).  It is made only where that is the whole
+short path: a formulation whose short path and parameters are the base's, no
+normal-force limits or linear
 constraints, dense data for the certificate, and the route's session (after a first
 solve).  Anything it cannot
 certify or verify gives ``None``, and the short path (then the general one) decides.

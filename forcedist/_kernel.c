@@ -27,6 +27,12 @@
  *       a compiled problem's parameter-to-data map, from the parameters' arrays
  *       into the back-end's data (forcedist.solvers.native.compiler).
  *
+ * Beside them: lp_solve, forcedist's own simplex (_lp.c); the lanes, which run a
+ * compiled problem's gather, its back-end and the certificate in one call (LPLane on
+ * the simplex, DaqpLane on DAQP's C entry point daqp_quadprog, whose address and struct
+ * layout the caller vouches for: forcedist.solvers.native.daqp_), daqp_batch (DAQP on a
+ * batch), and Express, an express lane's first step (stance_values, a lane, check).
+ *
  * Each computes what its numpy version computes, in the same order of
  * operations where it matters (the results agree to rounding; the tests hold
  * them to it), and all are pure functions of their arguments (a Gather keeps only the

@@ -247,6 +247,50 @@ def test_daqp_takes_proximal_iterations_on_a_semidefinite_qp() -> None:
     assert not session.semidefinite and "eps_prox" not in session.settings
 
 
+@pytest.mark.parametrize("n", [4, 6, 16, 20])
+def test_daqp_solves_small_strictly_convex_qps_without_equality_elimination(n: int) -> None:
+    """A positive-definite QP of up to NO_ELIMINATION_VARIABLES variables runs with DAQP's
+    eq_reduction off (unless the options set it); a larger one, an LP and the
+    semidefinite tie-break keep DAQP's default.  The answers with and without agree
+    (the forces to 1e-9 of the load, the objective to 1e-12), both certified."""
+    from forcedist.solvers.native import solve_data
+    from forcedist.solvers.native.daqp_ import NO_ELIMINATION_VARIABLES, DaqpSession
+
+    qp = get_formulation("min-norm-friction")
+    assert isinstance(qp, ConvexFormulation)
+    model = get_friction("pyramid")
+    qopts, _ = qp.resolved(model, {})
+    for seed in range(5):
+        stance = ring(n, seed)
+        built, _ = qp.built_for(stance, model, qopts)
+        built.sp.set_stance(stance, Scaling.of(stance))
+        program = built.program()
+        assert program.compiled is not None
+        data = program.native_data()
+        session = DaqpSession(data, {"primal_tol": 1e-9})
+        small = data.n <= NO_ELIMINATION_VARIABLES
+        assert small == (3 * n <= NO_ELIMINATION_VARIABLES)
+        assert session.settings.get("eq_reduction") == (-1 if small else None)
+        assert DaqpSession(data, {"eq_reduction": 0}).settings["eq_reduction"] == 0
+        with_default = DaqpSession(data, {"primal_tol": 1e-9, "eq_reduction": 0})
+        a, b = solve_data(session, data), solve_data(with_default, data)
+        assert a.status == b.status == "optimal"
+        assert a.answer.x is not None and b.answer.x is not None
+        assert a.certificate is not None and b.certificate is not None
+        # (solver units: the forces in units of the load)
+        np.testing.assert_allclose(a.answer.x, b.answer.x, rtol=0, atol=1e-9)
+        assert a.certificate.primal_objective == pytest.approx(
+            b.certificate.primal_objective, rel=1e-12)
+    lp = get_formulation("min-max-force")
+    assert isinstance(lp, ConvexFormulation)
+    lopts, _ = lp.resolved(model, {"norm": "inf", "tie_break": False})
+    built, _ = lp.built_for(ring(4, 0), model, lopts)
+    built.sp.set_stance(ring(4, 0), Scaling.of(ring(4, 0)))
+    program = built.program()
+    assert program.compiled is not None
+    assert "eq_reduction" not in DaqpSession(program.native_data(), {}).settings
+
+
 @pytest.mark.parametrize(("method", "friction", "options", "limits"), [
     ("min-max-force", "pyramid", {"norm": "inf"}, False),
     ("min-norm-friction", "pyramid", {}, True),      # a QP: P's values and its dense copy

@@ -42,6 +42,16 @@ from forcedist.solvers.native.session import BIG, Answer, DenseP, LinearForm, Se
 #: (1e-3: 81-113 us, 1e-2: 111, 1: 75; measured 2026-12-18).
 SEMIDEFINITE_PROX = 0.1
 
+#: Up to this many variables a strictly convex QP runs without DAQP's elimination of the
+#: equality rows (``eq_reduction=-1``, unless the options set it).  On min-norm-friction
+#: QPs (whose optimum keeps few friction rows active) DAQP's automatic elimination cost
+#: more than it saved: ``daqp.solve`` took 0.72-0.81 of its default time off at 4 to 8
+#: contacts (the quadruped, asv-walk-four, asv-six, rings), 0.90-0.93 at 12 and 16
+#: (48 variables), 0.98-1.00 at 3, 20 and 24 and 1.14 at 32, with the same iterations
+#: (interleaved, fastest of 12 passes, 2026-12-22).  On DAQP's LPs it was slower, and
+#: the semidefinite QPs' proximal iterations do not use it.
+NO_ELIMINATION_VARIABLES = 48
+
 STATUS = {1: "optimal", 2: "optimal", -1: "infeasible", -2: "error", -3: "unbounded",
           -4: "inaccurate", -5: "error", -6: "error", -7: "inaccurate"}
 RAW = {1: "optimal", 2: "soft optimal", -1: "infeasible", -2: "cycling", -3: "unbounded",
@@ -115,6 +125,8 @@ class DaqpSession(Session):
         self.settings = {k: float(v) if k == "time_limit" else v for k, v in options.items()}
         if self.semidefinite:
             self.settings.setdefault("eps_prox", SEMIDEFINITE_PROX)
+        elif self.quadratic and self.form.n <= NO_ELIMINATION_VARIABLES:
+            self.settings.setdefault("eq_reduction", -1)
 
     def lane(self, native: Any) -> Any:
         """DAQP with the gather before it and the certificate after it, in one kernel call

@@ -65,8 +65,12 @@ def instances(stances: Sequence[Stance], method: str, friction: str,
     return out
 
 
-def _daqp(items: Sequence[Instance]) -> Callable[[int], Any]:
+def _daqp(items: Sequence[Instance], tuned: bool = False) -> Callable[[int], Any]:
+    """DAQP's own call with the default profile's tolerance; ``tuned``: with the settings
+    forcedist's session passes for each structure too (``structure_settings``)."""
     import daqp
+
+    from forcedist.solvers.native.daqp_ import structure_settings
 
     prepared = []
     for it in items:
@@ -75,8 +79,18 @@ def _daqp(items: Sequence[Instance]) -> Callable[[int], Any]:
         sense = np.zeros(m, dtype=np.int32)
         sense[: it.zero] = 5
         H = None if it.P is None else np.asarray(it.P.toarray())
-        prepared.append((H, it.c, it.dense, it.b, lower, sense))
-    return lambda i: daqp.solve(*prepared[i], primal_tol=1e-9)
+        settings: dict[str, Any] = {"primal_tol": 1e-9}
+        if tuned:
+            semidefinite = it.P is not None and bool((np.diff(it.P.indptr) == 0).any())
+            settings = structure_settings(settings, it.P is not None, semidefinite,
+                                          it.A.shape[1])
+        prepared.append(((H, it.c, it.dense, it.b, lower, sense), settings))
+    return lambda i: daqp.solve(*prepared[i][0], **prepared[i][1])
+
+
+def daqp_tuned(items: Sequence[Instance]) -> Callable[[int], Any]:
+    """DAQP's direct call with forcedist's settings for the structure (:func:`_daqp`)."""
+    return _daqp(items, tuned=True)
 
 
 def _highs(items: Sequence[Instance]) -> Callable[[int], Any]:

@@ -46,7 +46,7 @@ from typing import Any
 import numpy as np
 
 import forcedist
-from forcedist.bench.floor import direct_calls, instances
+from forcedist.bench.floor import daqp_tuned, direct_calls, instances
 from forcedist.bench.stances import asv_six, perturbed, quadruped
 from forcedist.bench.timing import interleave, median_of_passes
 from forcedist.formulations.base import get_formulation
@@ -137,6 +137,9 @@ class Row:
     #: forcedist.solve_many's per stance and hpp's loop's, pass by pass in hpp's process.
     many_hpp_us: float | None = None
     hpp_pass_us: float | None = None
+    #: DAQP's direct call with the settings forcedist's session passes for the structure
+    #: (:func:`forcedist.solvers.native.daqp_.structure_settings`), where the route is DAQP.
+    tuned_us: float | None = None
 
     @property
     def third_ratio(self) -> float | None:
@@ -190,6 +193,8 @@ def bench_case(case: Case, count: int, rounds: int, use_hpp: bool = True) -> Row
                 default=None)
     if floor_backend in OWN and third is not None:
         pair["third"] = calls[third]
+    if backend == "daqp" and "daqp" in calls:  # DAQP with the session's settings too
+        pair["tuned"] = _indexed(daqp_tuned(items), index)
     medians = interleave(pair, stances, rounds=rounds)
     floor_us = 1e6 * medians["floor"]
     same_us = (1e6 * medians["same"] if "same" in medians
@@ -222,7 +227,7 @@ def bench_case(case: Case, count: int, rounds: int, use_hpp: bool = True) -> Row
                1e6 * many, hpp_us, direct_us, statuses, count,
                1e6 * medians["third"] if "third" in medians else None,
                third if "third" in medians else None, native_hpp_us, many_hpp_us,
-               hpp_pass_us)
+               hpp_pass_us, 1e6 * medians["tuned"] if "tuned" in medians else None)
 
 
 def _indexed(call: Callable[[int], Any], index: dict[int, int]) -> Callable[[Any], Any]:
@@ -427,6 +432,10 @@ def targets(rows: Sequence[Row], certificate: dict[str, float] | None,
         if r.problem_class in ("QP", "SOCP") and r.same_ratio is not None:
             add(f"{r.label}: native / same back-end direct", r.same_ratio, 1.5,
                 f"{r.route} {r.native_us:.0f} us against {r.same_backend_us:.0f} us")
+            if r.tuned_us:  # the stricter reading: the back-end with forcedist's settings
+                add(f"{r.label}: native / same back-end direct with forcedist's settings",
+                    r.native_us / r.tuned_us, 1.5,
+                    f"{r.route} {r.native_us:.0f} us against {r.tuned_us:.0f} us")
     if certificate:
         add("certificate check / native solve", certificate["share"], 0.2,
             f"{certificate['certificate_us']:.1f} us of {certificate['native_solve_us']:.0f} us")

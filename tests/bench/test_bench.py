@@ -74,6 +74,28 @@ def test_bench_case_rows_and_targets() -> None:
     assert all(t["met"] == (t["value"] <= t["bound"]) for t in results)
     data = json.loads(bsolve.to_json([row], {"targets": results}))
     assert data["rows"][0]["problem_class"] == "QP"
+    # the QP on DAQP is timed against DAQP with forcedist's settings too (the stricter
+    # reading of its target), a target line of its own
+    assert row.route == "native:daqp" and row.tuned_us is not None and row.tuned_us > 0
+    assert "QP: native / same back-end direct with forcedist's settings" in names
+    assert data["rows"][0]["tuned_us"] == row.tuned_us
+
+
+def test_daqp_with_forcedist_settings_solves_the_same_problem() -> None:
+    """DAQP's tuned direct call (the session's settings: here the equality elimination
+    off) reaches the optimum of its default call on six-contact QPs: x to 1e-9 (units of
+    the load), the objective to 1e-12."""
+    from forcedist.bench.floor import daqp_tuned
+
+    stances = perturbed(standard_stances()["asv-six"], 3, seed=5)
+    items = instances(stances, "min-norm-friction", "pyramid")
+    plain, tuned = direct_calls(items, "QP")["daqp"], daqp_tuned(items)
+    for i in range(len(items)):
+        x, value, flag, _ = plain(i)
+        x_t, value_t, flag_t, _ = tuned(i)
+        assert flag == flag_t == 1
+        np.testing.assert_allclose(x_t, x, rtol=0, atol=1e-9)
+        assert value_t == pytest.approx(value, rel=1e-12)
 
 
 def test_growth_rows() -> None:

@@ -90,6 +90,21 @@ def c_entry() -> tuple[int, int] | None:
     return int(quadprog), int(defaults)
 
 
+def structure_settings(options: dict[str, Any], quadratic: bool, semidefinite: bool,
+                       n: int) -> dict[str, Any]:
+    """DAQP's settings for a structure: the options (``time_limit`` a float) with
+    :data:`SEMIDEFINITE_PROX` on a semidefinite QP and the equality elimination off on a
+    strictly convex QP of up to :data:`NO_ELIMINATION_VARIABLES` variables, unless the
+    options set them (what a session passes to DAQP; ``forcedist bench`` times DAQP's
+    direct call with them too)."""
+    settings = {k: float(v) if k == "time_limit" else v for k, v in options.items()}
+    if semidefinite:
+        settings.setdefault("eps_prox", SEMIDEFINITE_PROX)
+    elif quadratic and n <= NO_ELIMINATION_VARIABLES:
+        settings.setdefault("eq_reduction", -1)
+    return settings
+
+
 class DaqpSession(Session):
     """DAQP on the dense form of a linear conic structure."""
 
@@ -122,11 +137,8 @@ class DaqpSession(Session):
     def configure(self, options: dict[str, Any]) -> None:
         super().configure(options)
         self._lane: tuple[Any, Any] | None = None
-        self.settings = {k: float(v) if k == "time_limit" else v for k, v in options.items()}
-        if self.semidefinite:
-            self.settings.setdefault("eps_prox", SEMIDEFINITE_PROX)
-        elif self.quadratic and self.form.n <= NO_ELIMINATION_VARIABLES:
-            self.settings.setdefault("eq_reduction", -1)
+        self.settings = structure_settings(options, self.quadratic, self.semidefinite,
+                                           self.form.n)
 
     def lane(self, native: Any) -> Any:
         """DAQP with the gather before it and the certificate after it, in one kernel call

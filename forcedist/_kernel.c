@@ -2299,6 +2299,7 @@ static PyObject *Express_call(ExpressObject *self, PyObject *args, PyObject *kwd
     }
     const double *r = DATA(info);
     const double tol = self->tol;
+    /* certify.within's rule: primal, dual and gap within tol, the gap finite */
     if (code != 0 || r[0] != 1.0 || !(r[1] <= tol && r[2] <= tol && r[3] <= tol &&
                                       isfinite(r[3]))) {
         Py_INCREF(Py_None);

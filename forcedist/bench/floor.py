@@ -81,9 +81,7 @@ def _daqp(items: Sequence[Instance], tuned: bool = False) -> Callable[[int], Any
         H = None if it.P is None else np.asarray(it.P.toarray())
         settings: dict[str, Any] = {"primal_tol": 1e-9}
         if tuned:
-            semidefinite = it.P is not None and bool((np.diff(it.P.indptr) == 0).any())
-            settings = structure_settings(settings, it.P is not None, semidefinite,
-                                          it.A.shape[1])
+            settings = structure_settings(settings, it.P, it.A.shape[1])
         prepared.append(((H, it.c, it.dense, it.b, lower, sense), settings))
     return lambda i: daqp.solve(*prepared[i][0], **prepared[i][1])
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import functools
 from importlib import metadata
+from types import ModuleType
 from typing import Any, ClassVar
 
 import numpy as np
@@ -90,17 +91,31 @@ def c_entry() -> tuple[int, int] | None:
     return int(quadprog), int(defaults)
 
 
-def structure_settings(options: dict[str, Any], quadratic: bool, semidefinite: bool,
-                       n: int) -> dict[str, Any]:
-    """DAQP's settings for a structure: the options (``time_limit`` a float) with
-    :data:`SEMIDEFINITE_PROX` on a semidefinite QP and the equality elimination off on a
+def c_path() -> tuple[ModuleType, int, int] | None:
+    """The kernel and :func:`c_entry`'s addresses, or ``None``: no kernel (or
+    ``FORCEDIST_KERNEL=0``), or no entry (the lane's and the batch call's one check)."""
+    compiled = kernel.compiled
+    entry = c_entry() if compiled is not None else None
+    return None if compiled is None or entry is None else (compiled, *entry)
+
+
+def leaves_out_variables(P: Any) -> bool:
+    """Whether a quadratic objective's P (CSC, or ``None``) leaves some variable out (a
+    column without nonzeros): a semidefinite QP, such as the tie-break's."""
+    return P is not None and bool((np.diff(P.indptr) == 0).any())
+
+
+def structure_settings(options: dict[str, Any], P: Any, n: int) -> dict[str, Any]:
+    """DAQP's settings for a structure (P its quadratic objective, CSC or ``None``; n
+    variables): the options (``time_limit`` a float) with :data:`SEMIDEFINITE_PROX` on a
+    semidefinite QP (:func:`leaves_out_variables`) and the equality elimination off on a
     strictly convex QP of up to :data:`NO_ELIMINATION_VARIABLES` variables, unless the
     options set them (what a session passes to DAQP; ``forcedist bench`` times DAQP's
     direct call with them too)."""
     settings = {k: float(v) if k == "time_limit" else v for k, v in options.items()}
-    if semidefinite:
+    if leaves_out_variables(P):
         settings.setdefault("eps_prox", SEMIDEFINITE_PROX)
-    elif quadratic and n <= NO_ELIMINATION_VARIABLES:
+    elif P is not None and n <= NO_ELIMINATION_VARIABLES:
         settings.setdefault("eq_reduction", -1)
     return settings
 
@@ -129,16 +144,15 @@ class DaqpSession(Session):
         #: The lane's answer (:meth:`lane`)
         self.x = np.zeros(n)
         self.y = np.zeros(m)
-        #: A QP whose P leaves some variable out (a column without nonzeros): semidefinite
-        self.semidefinite = self.quadratic and bool(
-            data.P is not None and (np.diff(data.P.indptr) == 0).any())
+        #: A QP whose P leaves some variable out: semidefinite (its settings differ)
+        self.semidefinite = leaves_out_variables(data.P)
+        self._P = data.P
         self.configure(options)
 
     def configure(self, options: dict[str, Any]) -> None:
         super().configure(options)
         self._lane: tuple[Any, Any] | None = None
-        self.settings = structure_settings(options, self.quadratic, self.semidefinite,
-                                           self.form.n)
+        self.settings = structure_settings(options, self._P, self.form.n)
 
     def lane(self, native: Any) -> Any:
         """DAQP with the gather before it and the certificate after it, in one kernel call
@@ -149,20 +163,20 @@ class DaqpSession(Session):
         if kept is not None and kept[0] is native:
             return kept[1]
         lane = None
-        compiled = kernel.compiled
-        entry = c_entry() if compiled is not None else None
-        plan = native.gather_plan() if entry is not None else None
+        path = c_path()
+        plan = native.gather_plan() if path is not None else None
         view = native.data_view
         dense, P = view.dense, view.dense_P if self.quadratic else None
-        if (compiled is not None and entry is not None and plan is not None and dense is not None
+        if (path is not None and plan is not None and dense is not None
                 and any(t is dense for t in plan.targets)
                 and (not self.quadratic or (P is not None
                                             and any(t is P for t in plan.targets)))):
             try:
+                compiled, quadprog, defaults = path
                 lane = compiled.DaqpLane(plan.from_values, plan.targets, dense, view.b, view.c,
-                                        P, self.form.zero + self.form.nonneg, self.form.n,
-                                        self.form.zero, self.x, self.y, entry[0], entry[1],
-                                        self.settings)
+                                         P, self.form.zero + self.form.nonneg, self.form.n,
+                                         self.form.zero, self.x, self.y, quadprog, defaults,
+                                         self.settings)
             except (TypeError, ValueError, OverflowError):  # a setting it cannot take
                 lane = None
         self._lane = (native, lane)
@@ -174,18 +188,18 @@ class DaqpSession(Session):
                                NDArray[np.float64]] | None:
         """Every instance through DAQP's C entry point in one kernel call
         (``_kernel.daqp_batch``, the settings and answers of :meth:`solve`, the GIL
-        released for all of them); ``None`` where the session has no lane (the kernel
-        off, or no :func:`c_entry`)."""
-        compiled = kernel.compiled
-        entry = c_entry() if compiled is not None else None
-        if compiled is None or entry is None or (P is None) == self.quadratic:
+        released for all of them); ``None`` where the session has no lane (no
+        :func:`c_path`)."""
+        path = c_path()
+        if path is None or (P is None) == self.quadratic:
             return None
+        compiled, quadprog, defaults = path
         count, m = b.shape
         x, y = np.zeros((count, self.form.n)), np.zeros((count, m))
         flags = np.zeros(count, dtype=np.int64)
         iterations = np.zeros(count, dtype=np.int64)
-        compiled.daqp_batch(entry[0], entry[1], self.settings, A, b, c, P, self.form.zero, x,
-                           y, flags, iterations)
+        compiled.daqp_batch(quadprog, defaults, self.settings, A, b, c, P, self.form.zero, x,
+                            y, flags, iterations)
         return (flags == 1) | (flags == 2), x, y
 
     def solve(self, data: ConicData) -> Answer:

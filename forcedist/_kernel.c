@@ -311,6 +311,114 @@ done:
     return result;
 }
 
+PyDoc_STRVAR(certify_many_doc,
+"certify_many(A, b, c, P, x, y, zero, nonneg, soc, out) -> None\n\n"
+"certify on N instances at once: A (N, m, n), b (N, m), c (N, n), P (N, n, n) or None,\n"
+"x (N, n), y (N, m), all float64 C-ordered; writes out (N, 6): [1 when the certificate\n"
+"was computed (0: an entry of x or y not finite or past 1e100, the rest of the row\n"
+"then NaN), primal, dual, gap, pobj, dobj] per instance, as certify's.");
+
+static PyObject *certify_many(PyObject *self, PyObject *args) {
+    PyObject *oA, *ob, *oc, *oP, *ox, *oy, *osoc, *oout;
+    Py_ssize_t zero, nonneg;
+    if (!PyArg_ParseTuple(args, "OOOOOOnnOO", &oA, &ob, &oc, &oP, &ox, &oy, &zero, &nonneg,
+                          &osoc, &oout)) {
+        return NULL;
+    }
+    Buf A = {0}, b = {0}, c = {0}, P = {0}, x = {0}, y = {0}, out = {0};
+    PyObject *result = NULL;
+    double *work = NULL;
+    Py_ssize_t *sizes = NULL, cones = 0;
+    if (PyObject_GetBuffer(oout, &out.view,
+                           PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+        goto done;
+    }
+    out.held = 1;
+    if (out.view.format == NULL || strcmp(out.view.format, "d") != 0 || COUNT(out) % 6 != 0) {
+        PyErr_SetString(PyExc_ValueError, "out must be float64 (N, 6)");
+        goto done;
+    }
+    const Py_ssize_t N = COUNT(out) / 6;
+    if (get_doubles(ox, &x, -1, "x") < 0 || get_doubles(oy, &y, -1, "y") < 0) {
+        goto done;
+    }
+    if (N == 0 || COUNT(x) % N != 0 || COUNT(y) % N != 0) {
+        PyErr_SetString(PyExc_ValueError, "x and y must have N rows (out's)");
+        goto done;
+    }
+    const Py_ssize_t n = COUNT(x) / N, m = COUNT(y) / N;
+    if (get_doubles(oA, &A, N * m * n, "A") < 0 || get_doubles(ob, &b, N * m, "b") < 0 ||
+        get_doubles(oc, &c, N * n, "c") < 0) {
+        goto done;
+    }
+    const int quadratic = oP != Py_None;
+    if (quadratic && get_doubles(oP, &P, N * n * n, "P") < 0) {
+        goto done;
+    }
+    if (!PyTuple_Check(osoc)) {
+        PyErr_SetString(PyExc_TypeError, "soc must be a tuple of cone sizes");
+        goto done;
+    }
+    cones = PyTuple_GET_SIZE(osoc);
+    sizes = PyMem_Malloc(sizeof(Py_ssize_t) * (size_t)(cones + 1));
+    work = PyMem_Malloc(sizeof(double) * (size_t)(m + 2 * n + 1));
+    if (sizes == NULL || work == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    Py_ssize_t total = zero + nonneg;
+    for (Py_ssize_t k = 0; k < cones; k++) {
+        const Py_ssize_t q = PyLong_AsSsize_t(PyTuple_GET_ITEM(osoc, k));
+        if (q == -1 && PyErr_Occurred()) {
+            goto done;
+        }
+        if (q < 1) {
+            PyErr_SetString(PyExc_ValueError, "a second-order cone has at least one row");
+            goto done;
+        }
+        sizes[k] = q;
+        total += q;
+    }
+    if (zero < 0 || nonneg < 0 || total != m) {
+        PyErr_Format(PyExc_ValueError, "the cone has %zd rows, y has %zd", total, m);
+        goto done;
+    }
+    {
+        double *o = (double *)out.view.buf;
+        const double *Ad = DATA(A), *bd = DATA(b), *cd = DATA(c), *xd = DATA(x), *yd = DATA(y);
+        const double *Pd = quadratic ? DATA(P) : NULL;
+        Py_BEGIN_ALLOW_THREADS
+        for (Py_ssize_t i = 0; i < N; i++) {
+            double *row = o + 6 * i;
+            if (certify_core(Ad + i * m * n, bd + i * m, cd + i * n,
+                             Pd != NULL ? Pd + i * n * n : NULL, xd + i * n, yd + i * m, m, n,
+                             zero, nonneg, sizes, cones, work, row + 1) < 0) {
+                row[0] = 0.0;
+                for (int k = 1; k < 6; k++) {
+                    row[k] = NAN;
+                }
+            } else {
+                row[0] = 1.0;
+            }
+        }
+        Py_END_ALLOW_THREADS
+    }
+    Py_INCREF(Py_None);
+    result = Py_None;
+
+done:
+    PyMem_Free(sizes);
+    PyMem_Free(work);
+    release(&A);
+    release(&b);
+    release(&c);
+    release(&P);
+    release(&x);
+    release(&y);
+    release(&out);
+    return result;
+}
+
 /* Neumaier's compensated sum of non-negative terms (verify's sum of force magnitudes,
  * which the numpy path takes with math.fsum: the two agree to an ulp or so). */
 static double compensated_sum(const double *v, Py_ssize_t n) {
@@ -1243,6 +1351,78 @@ done:
     return result;
 }
 
+/* g.many(sources, targets): the plan on N stacked instances.  Source i holds N rows of
+ * src_n[i] values and target j N rows of dst_n[j] (C order); row k of each target is
+ * written from row k of the sources, only at the plan's entries (the others untouched). */
+static PyObject *Gather_many(GatherObject *self, PyObject *args) {
+    PyObject *osources, *otargets;
+    if (!PyArg_ParseTuple(args, "O!O!", &PyTuple_Type, &osources, &PyTuple_Type, &otargets)) {
+        return NULL;
+    }
+    if (PyTuple_GET_SIZE(osources) != self->ns || PyTuple_GET_SIZE(otargets) != self->nt) {
+        PyErr_Format(PyExc_ValueError, "this gather takes %zd sources and %zd targets",
+                     self->ns, self->nt);
+        return NULL;
+    }
+    Buf src[MAX_ARRAYS], dst[MAX_ARRAYS];
+    Py_ssize_t got_s = 0, got_t = 0, count = -1;
+    PyObject *result = NULL;
+    if (gather_buffers(osources, otargets, src, dst, &got_s, &got_t) < 0) {
+        goto done;
+    }
+    /* the instance count: the same from every array with entries per instance */
+    for (Py_ssize_t i = 0; i < self->ns + self->nt; i++) {
+        const int is_src = i < self->ns;
+        const Py_ssize_t at = is_src ? i : i - self->ns;
+        const long long per = is_src ? self->src_n[at] : self->dst_n[at];
+        const Py_ssize_t have = is_src ? COUNT(src[at]) : COUNT(dst[at]);
+        if (per == 0 ? have != 0 : (have % per != 0 || (count >= 0 && have / per != count))) {
+            PyErr_Format(PyExc_ValueError, "%s %zd has %zd values: not N rows of %lld with "
+                         "the others' N", is_src ? "source" : "target", at, have, per);
+            goto done;
+        }
+        if (per > 0 && count < 0) {
+            count = have / (Py_ssize_t)per;
+        }
+    }
+    if (count < 0) {
+        count = 0;
+    }
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t inst = 0; inst < count; inst++) {
+        for (Py_ssize_t r = 0; r < self->runs; r++) {
+            const int si = self->run_src[r], ti = self->run_dst[r];
+            const double *from = DATA(src[si]) + inst * (Py_ssize_t)self->src_n[si];
+            double *to = (double *)dst[ti].view.buf + inst * (Py_ssize_t)self->dst_n[ti];
+            const Py_ssize_t *fi = self->from, *tk = self->to;
+            const double *c = self->coef;
+            for (Py_ssize_t k = self->run_start[r]; k < self->run_start[r + 1]; k++) {
+                to[tk[k]] = c[k] * from[fi[k]];
+            }
+        }
+    }
+    Py_END_ALLOW_THREADS
+    Py_INCREF(Py_None);
+    result = Py_None;
+
+done:
+    for (Py_ssize_t i = 0; i < got_s; i++) {
+        release(&src[i]);
+    }
+    for (Py_ssize_t i = 0; i < got_t; i++) {
+        release(&dst[i]);
+    }
+    return result;
+}
+
+static PyMethodDef Gather_methods[] = {
+    {"many", (PyCFunction)Gather_many, METH_VARARGS,
+     "many(sources, targets): the plan on N stacked instances: source i (N, its size),\n"
+     "target j (N, its size), C-ordered; instance k's targets from its sources, only at\n"
+     "the plan's entries (the others are left as they are)."},
+    {NULL, NULL, 0, NULL},
+};
+
 PyDoc_STRVAR(Gather_doc,
 "Gather(sizes, plan, coef, target_sizes)\n\n"
 "gather's plan checked once: sizes (the sources' counts) and target_sizes (the targets')\n"
@@ -1256,6 +1436,7 @@ static PyTypeObject GatherType = {
     .tp_basicsize = sizeof(GatherObject),
     .tp_dealloc = (destructor)Gather_dealloc,
     .tp_call = (ternaryfunc)Gather_call,
+    .tp_methods = Gather_methods,
     .tp_flags = Py_TPFLAGS_DEFAULT,
     .tp_doc = Gather_doc,
     .tp_new = Gather_new,
@@ -2476,6 +2657,7 @@ static PyMethodDef methods[] = {
     {"stance_values", stance_values, METH_VARARGS, stance_values_doc},
     {"gather", gather, METH_VARARGS, gather_doc},
     {"certify", certify, METH_VARARGS, certify_doc},
+    {"certify_many", certify_many, METH_VARARGS, certify_many_doc},
     {"verify", verify, METH_VARARGS, verify_doc},
     {"check", check, METH_VARARGS, check_doc},
     {"friction_rows", friction_rows, METH_VARARGS, friction_rows_doc},

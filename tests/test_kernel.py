@@ -337,6 +337,101 @@ def test_the_batch_certificate_matches_one_by_one(seed: int, zero: int, nonneg: 
                                                        abs=1e-12)
 
 
+@settings(derandomize=True, deadline=None, max_examples=40)
+@given(seed=st.integers(0, 2**32 - 1), zero=st.integers(0, 4), nonneg=st.integers(0, 10),
+       soc=st.lists(st.integers(1, 4), max_size=5), n=st.integers(1, 12),
+       quadratic=st.booleans())
+def test_the_batch_certificate_is_numpys_with_the_kernel(seed: int, zero: int, nonneg: int,
+                                                         soc: list[int], n: int,
+                                                         quadratic: bool) -> None:
+    """certify_batch through the kernel (certify_many) against its numpy path: the verdict
+    alike and the figures to 1e-12, a row with a non-finite x not certified by either."""
+    from forcedist.solvers.native.batch import BatchData, certify_batch
+
+    if KERNEL is None:
+        pytest.skip("the kernel is not built")
+    rng = np.random.default_rng(seed)
+    rows = [_data(rng, zero, nonneg, tuple(soc), n, quadratic) for _ in range(6)]
+    x = rng.normal(0, 1.0, (6, n))
+    y = rng.normal(0, 1.0, (6, rows[0].m))
+    y[:, zero:] = np.abs(y[:, zero:])
+    x[5, 0] = np.nan
+    batch = BatchData(np.stack([d.dense for d in rows]), np.stack([d.b for d in rows]),
+                      np.stack([d.c for d in rows]), np.array([d.offset for d in rows]),
+                      None if not quadratic else np.stack([d.dense_P for d in rows]),
+                      rows[0].dims)
+    tol = 1e3
+    got = certify_batch(batch, x, y, tol)
+    saved = kernel.compiled
+    kernel.compiled = None
+    try:
+        want = certify_batch(batch, x, y, tol)
+    finally:
+        kernel.compiled = saved
+    np.testing.assert_array_equal(got.certified, want.certified)
+    assert not got.certified[5]
+    for name in ("dual", "primal_objective", "dual_objective"):
+        np.testing.assert_allclose(getattr(got, name)[:5], getattr(want, name)[:5],
+                                   rtol=1e-12, atol=1e-12)
+
+
+def test_certify_many_checks_its_arguments() -> None:
+    if KERNEL is None:
+        pytest.skip("the kernel is not built")
+    A, b, c, x, y = np.zeros((2, 3, 2)), np.zeros((2, 3)), np.zeros((2, 2)), np.zeros(
+        (2, 2)), np.zeros((2, 3))
+    out = np.zeros((2, 6))
+    KERNEL.certify_many(A, b, c, None, x, y, 1, 2, (), out)
+    assert (out[:, 0] == 1.0).all() and (out[:, 1:] == 0.0).all()
+    with pytest.raises(ValueError, match="cone has 4 rows"):
+        KERNEL.certify_many(A, b, c, None, x, y, 2, 2, (), out)
+    with pytest.raises(ValueError, match=r"\(N, 6\)"):
+        KERNEL.certify_many(A, b, c, None, x, y, 1, 2, (), np.zeros(5))
+    with pytest.raises(ValueError, match="A has"):
+        KERNEL.certify_many(A[:1], b, c, None, x, y, 1, 2, (), out)
+    with pytest.raises(ValueError, match="read-only"):
+        frozen = np.zeros((2, 6))
+        frozen.flags.writeable = False
+        KERNEL.certify_many(A, b, c, None, x, y, 1, 2, (), frozen)
+
+
+@pytest.mark.parametrize("method", ["min-max-force", "min-norm-friction", "feasibility"])
+def test_the_gathered_batch_data_is_the_sparse_products(method: str) -> None:
+    """batch_data by the compiled gather (Gather.many) against its sparse products, on
+    the parameter vectors of real stances: the same data, entry for entry."""
+    from forcedist.formulations import batched
+    from forcedist.solvers.native import batch as native_batch
+
+    if KERNEL is None:
+        pytest.skip("the kernel is not built")
+    seen: dict[str, Any] = {}
+    original = batched.batch_data
+
+    def spy(native: Any, vectors: np.ndarray) -> Any:
+        seen.setdefault("args", (native, vectors.copy()))
+        return original(native, vectors)
+
+    batched.batch_data = spy
+    try:
+        forcedist.solve_many(perturbed(asv_six(), 7, seed=3), method, friction="pyramid")
+    finally:
+        batched.batch_data = original
+    native, vectors = seen["args"]
+    got = native_batch._gathered(native, vectors)
+    assert got is not None
+    saved = kernel.compiled
+    kernel.compiled = None
+    try:
+        want = native_batch.batch_data(native, vectors)
+    finally:
+        kernel.compiled = saved
+    for name in ("A", "b", "c", "offset", "P"):
+        a, b = getattr(got, name), getattr(want, name)
+        assert (a is None) == (b is None)
+        if a is not None:
+            np.testing.assert_allclose(a, b, rtol=1e-15, atol=0.0)
+
+
 # ----- Gather, the lane and check ---------------------------------------------------------
 def _compiled() -> object:
     compiled = kernel.compiled
@@ -370,6 +465,49 @@ def test_a_gather_does_what_gather_does(seed: int, count: int) -> None:
     compiled.Gather(sizes, plan, coef, targets_n)(sources, got)
     for a, b in zip(got, want, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), count=st.integers(1, 60), instances=st.integers(0, 9))
+def test_gather_many_is_the_gather_instance_by_instance(seed: int, count: int,
+                                                        instances: int) -> None:
+    """Gather.many on N stacked instances writes, row by row, what the Gather's call
+    writes on that row's sources, and leaves the entries outside the plan as they were."""
+    compiled: Any = _compiled()
+    rng = np.random.default_rng(seed)
+    sizes, targets_n = [5, 1, 7], [40, 30]
+    where = [(t, i) for t in range(2) for i in range(targets_n[t])]
+    chosen = rng.choice(len(where), size=min(count, len(where)), replace=False)
+    rows = []
+    for c in chosen:
+        t, i = where[c]
+        s = int(rng.integers(0, 3))
+        rows.append([s, int(rng.integers(0, sizes[s])), t, i])
+    plan = np.array(rows, dtype=np.int64)
+    coef = rng.normal(size=len(rows))
+    g = compiled.Gather(sizes, plan, coef, targets_n)
+    sources = tuple(rng.normal(size=(instances, k)) for k in sizes)
+    before = tuple(rng.normal(size=(instances, k)) for k in targets_n)
+    got = tuple(t.copy() for t in before)
+    g.many(sources, got)
+    for k in range(instances):
+        want = tuple(t[k].copy() for t in before)
+        g(tuple(s[k] for s in sources), want)
+        for a, b in zip(got, want, strict=True):
+            np.testing.assert_array_equal(a[k], b)
+
+
+def test_gather_many_refuses_mismatched_rows() -> None:
+    compiled: Any = _compiled()
+    g = compiled.Gather([3], np.array([[0, 1, 0, 0]], dtype=np.int64), np.ones(1), [2])
+    with pytest.raises(ValueError, match="rows"):
+        g.many((np.zeros((4, 3)),), (np.zeros((3, 2)),))
+    with pytest.raises(ValueError, match="rows"):
+        g.many((np.zeros(7),), (np.zeros((3, 2)),))
+    with pytest.raises(ValueError, match="1 sources"):
+        g.many((np.zeros((2, 3)), np.zeros((2, 3))), (np.zeros((2, 2)),))
+    with pytest.raises(TypeError):
+        g.many((np.zeros((2, 3), dtype=np.float32),), (np.zeros((2, 2)),))
 
 
 def test_a_gather_refuses_what_it_cannot_do() -> None:

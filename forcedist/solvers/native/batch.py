@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+import forcedist.kernel as kernel
 from forcedist.solvers.native.certify import Certificate, cones_of
 from forcedist.solvers.native.compiler import ConicData, Dims, NativeProblem
 
@@ -73,14 +74,19 @@ def _kept(native: NativeProblem, name: str, rows: int, width: int) -> NDArray[np
 
 
 def batch_data(native: NativeProblem, vectors: NDArray[np.float64]) -> BatchData:
-    """The dense data of N parameter vectors (N, width), one sparse product per block.
+    """The dense data of N parameter vectors (N, width): the compiled gather run on each
+    (one kernel call, :func:`_gathered`) where the problem has one, else one sparse
+    product per block.
 
     A and P are views of arrays the compiled problem keeps (:func:`_kept`): the next
     batch of the same problem writes over them.
     """
-    A_values, b, c, offset, P_values = native.data_batch(vectors.T)
     count = vectors.shape[0]
     m, n = native.m, native.n
+    gathered = _gathered(native, vectors)
+    if gathered is not None:
+        return gathered
+    A_values, b, c, offset, P_values = native.data_batch(vectors.T)
     A = _kept(native, "A", count, m * n)
     A[:, native.A_positions] = A_values.T
     P: NDArray[np.float64] | None = None
@@ -91,6 +97,32 @@ def batch_data(native: NativeProblem, vectors: NDArray[np.float64]) -> BatchData
     dims: Dims = native.dims
     return BatchData(A.reshape(count, m, n), b.T.copy(), c.T.copy(), np.asarray(offset),
                      P, dims)
+
+
+def _gathered(native: NativeProblem, vectors: NDArray[np.float64]) -> BatchData | None:
+    """:func:`batch_data` by the compiled gather from the vectors (``Gather.many``: each
+    instance's entries written where :meth:`NativeProblem.data` writes one instance's),
+    or ``None`` where there is no such gather (no kernel, no plan, no dense A or P)."""
+    compiled = kernel.compiled
+    plan = native.gather_plan() if compiled is not None else None
+    if plan is None or "dense" not in plan.roles or ("P" in plan.roles
+                                                     and "dense_P" not in plan.roles):
+        return None
+    count = vectors.shape[0]
+    # the dense A and P kept (only their structure's entries are written), the rest fresh
+    kept = {"dense", "dense_P", "A", "P"}
+    targets = tuple(_kept(native, f"gather:{role}", count, target.size) if role in kept
+                    else np.zeros((count, target.size))
+                    for role, target in zip(plan.roles, plan.targets, strict=True))
+    try:
+        plan.from_vector.many((np.ascontiguousarray(vectors, dtype=float),), targets)
+    except (TypeError, ValueError, BufferError):
+        return None
+    got = dict(zip(plan.roles, targets, strict=True))
+    m, n = native.m, native.n
+    P = got["dense_P"].reshape(count, n, n) if "dense_P" in got else None
+    return BatchData(got["dense"].reshape(count, m, n), got["b"], got["c"],
+                     got["offset"][:, 0], P, native.dims)
 
 
 def working_set(data: ConicData, x: NDArray[np.float64], y: NDArray[np.float64],
@@ -213,9 +245,26 @@ def _soc_violations(blocks: list[NDArray[np.intp]], v: NDArray[np.float64]
 
 def certify_batch(batch: BatchData, x: NDArray[Any], y: NDArray[Any],
                   tol: float) -> BatchCertificate:
-    """Forcedist's certificate (:func:`forcedist.solvers.native.certify.certify_optimal`),
-    vectorised over the instances."""
+    """Forcedist's certificate (:func:`forcedist.solvers.native.certify.certify_optimal`)
+    of every instance: the compiled certificate on each (one kernel call,
+    ``_kernel.certify_many``: an instance with an entry of x or y not finite or past
+    1e100 is not certified), or the same checks vectorised in numpy."""
     z = batch.dims.zero
+    compiled = kernel.compiled
+    if compiled is not None:
+        out = np.empty((len(batch), 6))
+        try:
+            compiled.certify_many(batch.A, batch.b, batch.c, batch.P, x, y, z,
+                                  batch.dims.nonneg, tuple(batch.dims.soc), out)
+        except (TypeError, ValueError, BufferError):
+            pass
+        else:
+            primal, dual, gap = out[:, 1], out[:, 2], out[:, 3]
+            with np.errstate(invalid="ignore"):
+                certified = ((out[:, 0] == 1.0) & (primal <= tol) & (dual <= tol)
+                             & (gap <= tol))
+            return BatchCertificate(certified, dual, out[:, 4] + batch.offset,
+                                    out[:, 5] + batch.offset)
     finite = np.isfinite(x).all(axis=1) & np.isfinite(y).all(axis=1)
     x0, y0 = np.where(finite[:, None], x, 0.0), np.where(finite[:, None], y, 0.0)
     s = batch.b - np.einsum("bmn,bn->bm", batch.A, x0)

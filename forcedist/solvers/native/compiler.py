@@ -242,6 +242,9 @@ class GatherPlan:
     from_values: Any
     from_vector: Any
     targets: tuple[NDArray[np.float64], ...]
+    #: what each target is: ``A`` (A's nonzeros), ``b``, ``c``, ``offset``, ``dense`` (A
+    #: dense), ``P`` (P's nonzeros), ``dense_P``
+    roles: tuple[str, ...] = ()
 
 
 class NativeProblem:
@@ -536,12 +539,16 @@ class NativeProblem:
         self._offset = np.zeros(1)
         view = self.data_view
         targets: list[NDArray[np.float64]] = [self._A.data, self._b, view.c, self._offset]
+        roles = ["A", "b", "c", "offset"]
         if self._dense is not None:
             targets.append(self._dense)
+            roles.append("dense")
         if self._P is not None:
             targets.append(self._P.data)
+            roles.append("P")
             if self._P_dense is not None:
                 targets.append(self._P_dense)
+                roles.append("dense_P")
         parts: list[tuple[TensorMap, float, int, NDArray[np.int64], NDArray[np.int64]]] = []
         nnz, m_b = self._A_nnz, len(self._b_rows)
         A, q = self._A_map, self._q_map
@@ -573,7 +580,7 @@ class NativeProblem:
         self._plan = GatherPlan(ids, compiled.Gather(sizes, np.ascontiguousarray(rows), coef,
                                                      counts),
                                 compiled.Gather([self.width], vector_rows, coef, counts),
-                                tuple(targets))
+                                tuple(targets), tuple(roles))
         return self._plan
 
     def data_batch(self, vecs: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:

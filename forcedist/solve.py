@@ -115,7 +115,8 @@ def solve_many(
     :class:`Stance` (contact counts may differ) or a :class:`StanceBatch`.
     Stances are grouped by shape (contact count and which contacts have a normal-force
     limit; stances with linear constraints on their own); a group is solved by the formulation's
-    batched form where it has one (closed forms vectorised over the batch,
+    batched form where it has one (for an optimiser, a group of at least :data:`BATCH_FROM`
+    stances or a :class:`StanceBatch`) (closed forms vectorised over the batch,
     optimisers on kept native sessions with the stances' parameters computed for
     the whole batch at once), one stance at a time otherwise.  Every answer is
     verified (over the whole batch at once) as :func:`solve` verifies one.  A
@@ -167,8 +168,9 @@ def solve_many(
         groups = []
         for (_, plain, _), rows in keyed.items():
             members = [stances[i] for i in rows]
+            batched = plain and (not formulation.optimiser or len(rows) >= BATCH_FROM)
             groups.append((np.asarray(rows, dtype=np.int64),
-                           StanceBatch.from_stances(members) if plain else members))
+                           StanceBatch.from_stances(members) if batched else members))
         counts = np.asarray(sizes, dtype=np.int64)
     out = _Collector(formulation.name, model.name, counts)
     for idx, group in groups:
@@ -187,6 +189,18 @@ def solve_many(
                 out.fail(i, str(exn))
     return out.solutions()
 
+
+#: The fewest stances of one shape an optimiser solves as a batch when they come as
+#: :class:`Stance` objects; fewer go one by one through :func:`solve` (its express lane on
+#: the stances' own cached arrays), as a batch's fixed cost (the stances stacked, the
+#: batch's parameters, verification and records: 0.3-0.7 ms) is then more than what it
+#: saves per stance.  Measured on six-contact ASV stances (one run, us a stance, batch /
+#: one by one): LP (c) 77/62 at 24, 63/59 at 40, 57/52 at 64, 48/52 at 96; with the
+#: tie-break 147/119, 118/111, 117/113, 105/109; the verdict (e) 51/37, 43/36, 38/36,
+#: 31/34; the QP 33/24, 26/25, 22/27, 22/26; at 2 stances 420-480 against 35-115.  A
+#: StanceBatch stays a batch at any size (one by one it would first make each stance, 170
+#: us each), and so do closed forms (their batch is vectorised: 6-8 us a stance at 100).
+BATCH_FROM = 48
 
 #: Contacts per slice of a closed form's batched solve (6144 six-contact stances).  A
 #: slice's working arrays, some forty of (n, stances), stay in the core's cache and are

@@ -400,6 +400,7 @@ def test_the_gathered_batch_data_is_the_sparse_products(method: str) -> None:
     """batch_data by the compiled gather (Gather.many) against its sparse products, on
     the parameter vectors of real stances: the same data, entry for entry."""
     from forcedist.formulations import batched
+    from forcedist.model.stance_batch import StanceBatch
     from forcedist.solvers.native import batch as native_batch
 
     if KERNEL is None:
@@ -413,7 +414,8 @@ def test_the_gathered_batch_data_is_the_sparse_products(method: str) -> None:
 
     batched.batch_data = spy
     try:
-        forcedist.solve_many(perturbed(asv_six(), 7, seed=3), method, friction="pyramid")
+        forcedist.solve_many(StanceBatch.from_stances(perturbed(asv_six(), 7, seed=3)), method,
+                             friction="pyramid")
     finally:
         batched.batch_data = original
     native, vectors = seen["args"]

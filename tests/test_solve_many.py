@@ -100,6 +100,7 @@ def test_stance_batch_from_arrays_and_bad_rows() -> None:
                                           np.stack([base.wrench] * 3))
 
 
+@pytest.mark.usefixtures("every_group_batched")
 def test_a_batch_of_one_shape_solves_on_the_default_route_as_alone() -> None:
     # 12 six-contact stances: one batch on the default route's kept session, certified
     # together; each answer is the one forcedist.solve gives (the same back-end, cold)
@@ -114,6 +115,7 @@ def test_a_batch_of_one_shape_solves_on_the_default_route_as_alone() -> None:
         np.testing.assert_allclose(many.forces[i], one.forces, atol=1e-9 * stance.load)
 
 
+@pytest.mark.usefixtures("every_group_batched")
 @pytest.mark.parametrize(("method", "options"), [
     ("min-max-force", {"norm": "inf"}),          # an LP and its tie-break QP (dense P)
     ("feasibility", {"tie_break": False}),
@@ -264,6 +266,7 @@ def _verdict_stances(count: int, seed: int) -> list[forcedist.Stance]:
     return out
 
 
+@pytest.mark.usefixtures("every_group_batched")
 @pytest.mark.parametrize("friction", ["pyramid", "polyhedral-8", "cone"])
 @pytest.mark.parametrize("options", [{"tie_break": False}, {}, {"margin": True}])
 def test_batched_verdicts_equal_solve(friction: str, options: dict[str, bool]) -> None:
@@ -355,6 +358,7 @@ def _limited(stance: forcedist.Stance, fraction: float, which: tuple[int, ...]) 
         for i, c in enumerate(stance.contacts)), wrench=stance.wrench, mu=stance.mu)
 
 
+@pytest.mark.usefixtures("every_group_batched")
 @pytest.mark.parametrize(("method", "options"), [
     ("min-max-force", {"norm": "inf", "tie_break": False}), ("min-max-force", {}),
     ("feasibility", {"tie_break": False}), ("feasibility", {}), ("min-norm-friction", {}),
@@ -432,6 +436,7 @@ def test_a_stance_batch_keeps_normal_limits() -> None:
                     max_normal_forces=np.ones((3, 5)))
 
 
+@pytest.mark.usefixtures("every_group_batched")
 @pytest.mark.parametrize(("method", "options"), [
     ("min-norm-friction", {}),
     ("min-max-force", {"norm": "inf", "solver": "native:daqp"}),
@@ -465,3 +470,32 @@ def test_daqp_takes_a_batch_in_one_call(monkeypatch: pytest.MonkeyPatch, method:
         assert "certified with its batch" in many[i].extras["certified_by"]
         np.testing.assert_allclose(many[i].forces, one.forces, rtol=0,
                                    atol=1e-9 * stance.load)
+
+
+def test_a_small_list_goes_one_by_one_and_a_batch_stays_a_batch() -> None:
+    """Fewer than BATCH_FROM stances of a shape, given as Stance objects, are solved one by
+    one by forcedist.solve (the same answers, field by field, and the single solve's
+    records); the same stances as a StanceBatch, or a closed form, stay a batch."""
+    import sys
+
+    from forcedist.model.stance_batch import StanceBatch
+
+    rule = sys.modules["forcedist.solve"].BATCH_FROM
+    stances = [hexapod(seed=s, n=6) for s in range(3)]
+    assert len(stances) < rule
+    many = forcedist.solve_many(stances, "min-norm-friction")
+    for i, stance in enumerate(stances):
+        one = forcedist.solve(stance, "min-norm-friction")
+        got = many[i]
+        assert got.status == one.status == "optimal"
+        assert got.forces is not None and one.forces is not None
+        np.testing.assert_allclose(got.forces, one.forces, rtol=0, atol=1e-9 * stance.load)
+        assert got.objective == pytest.approx(one.objective, rel=1e-9)
+        assert got.solver == one.solver
+        assert "batch" not in got.extras["certified_by"]
+    batched = forcedist.solve_many(StanceBatch.from_stances(stances), "min-norm-friction")
+    assert all("certified with its batch" in batched[i].extras["certified_by"]
+               for i in range(len(stances)))
+    np.testing.assert_allclose(batched.forces, many.forces, atol=1e-6 * stances[0].load)
+    closed = forcedist.solve_many(stances, "equilibrating")
+    assert closed.status.tolist() == ["optimal"] * len(stances)

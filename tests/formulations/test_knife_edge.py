@@ -108,6 +108,7 @@ def _check_batch(knives: tuple[Knife, ...], friction: str) -> int:
     return batched
 
 
+@pytest.mark.usefixtures("every_group_batched")
 @pytest.mark.parametrize("friction", ["pyramid", "cone"])
 def test_batched_verdicts_on_knife_edges(friction: str) -> None:
     """The small set through solve_many: most of it decided by the batch's own proofs."""

@@ -43,6 +43,7 @@
 #include "_lp.h"
 
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define BLAND_AFTER 40
@@ -145,46 +146,45 @@ static double rhs_of(const lp_t *p, int q) {
     return p->x[q - p->m - 1];
 }
 
-/* W = M^-1 ((nv, nv), row-major; M is overwritten) by Gauss-Jordan with partial
- * pivoting; -1 when M is singular. */
-static int gj_invert(double *M, double *W, int nv) {
-    memset(W, 0, (size_t)nv * nv * sizeof(double));
-    for (int r = 0; r < nv; r++) {
-        W[(size_t)r * nv + r] = 1.0;
+/* W = M^-1 ((nv, nv), row-major; M is left as it was) by Gauss-Jordan in place with
+ * partial pivoting: W starts as M, each step scales its pivot row and clears its column
+ * from the other rows, the column then holding the inverse's (nv^3 multiply-adds against
+ * 1.5 nv^3 for M and an identity side by side); the row interchanges are undone on the
+ * columns at the end.  -1 when M is singular. */
+static int gj_invert(const double *M, double *W, int nv) {
+    int small[256];
+    int *piv = nv <= 256 ? small : malloc((size_t)nv * sizeof(int));
+    if (piv == NULL) {
+        return -1;
     }
+    memcpy(W, M, (size_t)nv * nv * sizeof(double));
+    int status = 0;
     for (int j = 0; j < nv; j++) {
-        int piv = j;
-        double best = fabs(M[(size_t)j * nv + j]);
+        int best_i = j;
+        double best = fabs(W[(size_t)j * nv + j]);
         for (int i = j + 1; i < nv; i++) {
-            const double a = fabs(M[(size_t)i * nv + j]);
+            const double a = fabs(W[(size_t)i * nv + j]);
             if (a > best) {
                 best = a;
-                piv = i;
+                best_i = i;
             }
         }
         if (!(best > 1e-13)) {
-            return -1;
+            status = -1;
+            break;
         }
-        if (piv != j) {
-            double *a = M + (size_t)piv * nv, *bb = M + (size_t)j * nv;
-            for (int k = j; k < nv; k++) {
-                const double t = a[k];
-                a[k] = bb[k];
-                bb[k] = t;
-            }
-            a = W + (size_t)piv * nv;
-            bb = W + (size_t)j * nv;
+        piv[j] = best_i;
+        double *wj = W + (size_t)j * nv;
+        if (best_i != j) {
+            double *wp = W + (size_t)best_i * nv;
             for (int k = 0; k < nv; k++) {
-                const double t = a[k];
-                a[k] = bb[k];
-                bb[k] = t;
+                const double t = wp[k];
+                wp[k] = wj[k];
+                wj[k] = t;
             }
         }
-        double *mj = M + (size_t)j * nv, *wj = W + (size_t)j * nv;
-        const double inv = 1.0 / mj[j];
-        for (int k = j; k < nv; k++) {
-            mj[k] *= inv;
-        }
+        const double inv = 1.0 / wj[j];
+        wj[j] = 1.0;
         for (int k = 0; k < nv; k++) {
             wj[k] *= inv;
         }
@@ -192,21 +192,34 @@ static int gj_invert(double *M, double *W, int nv) {
             if (i == j) {
                 continue;
             }
-            double *mi = M + (size_t)i * nv;
-            const double f = mi[j];
+            double *wi = W + (size_t)i * nv;
+            const double f = wi[j];
             if (f == 0.0) {
                 continue;
             }
-            for (int k = j; k < nv; k++) {
-                mi[k] -= f * mj[k];
-            }
-            double *wi = W + (size_t)i * nv;
+            wi[j] = 0.0;
             for (int k = 0; k < nv; k++) {
                 wi[k] -= f * wj[k];
             }
         }
     }
-    return 0;
+    if (status == 0) {
+        for (int j = nv - 1; j >= 0; j--) {  /* the interchanges, undone on the columns */
+            const int p = piv[j];
+            if (p != j) {
+                for (int i = 0; i < nv; i++) {
+                    double *wi = W + (size_t)i * nv;
+                    const double t = wi[p];
+                    wi[p] = wi[j];
+                    wi[j] = t;
+                }
+            }
+        }
+    }
+    if (piv != small) {
+        free(piv);
+    }
+    return status;
 }
 
 /* Winv = W^-1 of the working set; -1 when W is singular. */

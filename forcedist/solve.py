@@ -114,11 +114,12 @@ def solve_many(
     Parameters are those of :func:`solve`; ``stances`` is a sequence of
     :class:`Stance` (contact counts may differ) or a :class:`StanceBatch`.
     Stances are grouped by shape (contact count and which contacts have a normal-force
-    limit; stances with linear constraints on their own); a group is solved by the formulation's
-    batched form where it has one (for an optimiser, a group of at least :data:`BATCH_FROM`
-    stances or a :class:`StanceBatch`) (closed forms vectorised over the batch,
-    optimisers on kept native sessions with the stances' parameters computed for
-    the whole batch at once), one stance at a time otherwise.  Every answer is
+    limit; stances with linear constraints on their own); a group is solved by the
+    formulation's batched form where it has one (closed forms vectorised over the
+    batch, optimisers on kept native sessions with the stances' parameters computed
+    for the whole batch at once; for an optimiser, a group of at least
+    :data:`BATCH_FROM` stances, :data:`BATCH_FROM_ARRAYS` of a :class:`StanceBatch`),
+    one stance at a time otherwise.  Every answer is
     verified (over the whole batch at once) as :func:`solve` verifies one.  A
     stance the method cannot handle (collinear contacts for method (a)...) gets
     status ``error`` and the reason in ``messages``; bad options raise before
@@ -143,6 +144,7 @@ def solve_many(
     model = get_friction(friction)
     formulation.check_options(options)
     tol = tolerances or DEFAULT_TOLERANCES
+    group_of_stances = not isinstance(stances, StanceBatch)
     if isinstance(stances, StanceBatch):
         groups: list[tuple[NDArray[np.int64], StanceBatch | list[Stance]]] = [
             (np.arange(len(stances)), stances)]
@@ -175,11 +177,13 @@ def solve_many(
     out = _Collector(formulation.name, model.name, counts)
     for idx, group in groups:
         done = 0
-        if isinstance(group, StanceBatch):
+        if isinstance(group, StanceBatch) and (not formulation.optimiser or len(group) >= (
+                BATCH_FROM if group_of_stances else BATCH_FROM_ARRAYS)):
             done = _solve_group(out, idx, group, formulation, model, solver, tol, options)
             if done == len(group):
                 continue
-        members = [group.stance(i) for i in range(done, len(group))] if isinstance(
+        # one by one: a batch's stances as views of its arrays (checked when it was made)
+        members = [group.view(i) for i in range(done, len(group))] if isinstance(
             group, StanceBatch) else group
         for i, stance in zip(idx[done:].tolist(), members, strict=True):
             try:
@@ -190,17 +194,24 @@ def solve_many(
     return out.solutions()
 
 
-#: The fewest stances of one shape an optimiser solves as a batch when they come as
-#: :class:`Stance` objects; fewer go one by one through :func:`solve` (its express lane on
-#: the stances' own cached arrays), as a batch's fixed cost (the stances stacked, the
+#: The fewest stances of one shape, given as :class:`Stance` objects, an optimiser solves
+#: as a batch; fewer go one by one through :func:`solve` (its express lane on the
+#: stances' own cached arrays), as a batch's fixed cost (the stances stacked, the
 #: batch's parameters, verification and records: 0.3-0.7 ms) is then more than what it
 #: saves per stance.  Measured on six-contact ASV stances (one run, us a stance, batch /
 #: one by one): LP (c) 77/62 at 24, 63/59 at 40, 57/52 at 64, 48/52 at 96; with the
 #: tie-break 147/119, 118/111, 117/113, 105/109; the verdict (e) 51/37, 43/36, 38/36,
-#: 31/34; the QP 33/24, 26/25, 22/27, 22/26; at 2 stances 420-480 against 35-115.  A
-#: StanceBatch stays a batch at any size (one by one it would first make each stance, 170
-#: us each), and so do closed forms (their batch is vectorised: 6-8 us a stance at 100).
+#: 31/34; the QP 33/24, 26/25, 22/27, 22/26; at 2 stances 420-480 against 35-115.
+#: Closed forms are batches at any size (vectorised: 6-8 us a stance at 100 against
+#: 20-350 one by one).
 BATCH_FROM = 48
+
+#: :data:`BATCH_FROM` for a :class:`StanceBatch`, whose stances go one by one as views of
+#: its arrays (each view computes what the express lane reads that the batch has not, the
+#: verdict's pseudo-inverse of G among them): LP (c) batch/one by one 176/57 us a stance
+#: at 4, 78/60 at 8, 55/60 at 16, 49/63 at 32; the verdict 142/79, 80/75, 47/71, 32/71;
+#: the QP 95/42, 52/38, 30/35, 19/37 (a validated Stance made from each row took 170 us).
+BATCH_FROM_ARRAYS = 12
 
 #: Contacts per slice of a closed form's batched solve (6144 six-contact stances).  A
 #: slice's working arrays, some forty of (n, stances), stay in the core's cache and are

@@ -395,6 +395,7 @@ def test_certify_many_checks_its_arguments() -> None:
         KERNEL.certify_many(A, b, c, None, x, y, 1, 2, (), frozen)
 
 
+@pytest.mark.usefixtures("every_group_batched")
 @pytest.mark.parametrize("method", ["min-max-force", "min-norm-friction", "feasibility"])
 def test_the_gathered_batch_data_is_the_sparse_products(method: str) -> None:
     """batch_data by the compiled gather (Gather.many) against its sparse products, on

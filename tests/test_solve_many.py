@@ -472,7 +472,7 @@ def test_daqp_takes_a_batch_in_one_call(monkeypatch: pytest.MonkeyPatch, method:
                                    atol=1e-9 * stance.load)
 
 
-def test_a_small_list_goes_one_by_one_and_a_batch_stays_a_batch() -> None:
+def test_a_small_group_goes_one_by_one() -> None:
     """Fewer than BATCH_FROM stances of a shape, given as Stance objects, are solved one by
     one by forcedist.solve (the same answers, field by field, and the single solve's
     records); the same stances as a StanceBatch, or a closed form, stay a batch."""
@@ -493,7 +493,17 @@ def test_a_small_list_goes_one_by_one_and_a_batch_stays_a_batch() -> None:
         assert got.objective == pytest.approx(one.objective, rel=1e-9)
         assert got.solver == one.solver
         assert "batch" not in got.extras["certified_by"]
-    batched = forcedist.solve_many(StanceBatch.from_stances(stances), "min-norm-friction")
+    as_batch = forcedist.solve_many(StanceBatch.from_stances(stances), "min-norm-friction")
+    np.testing.assert_allclose(as_batch.forces, many.forces, rtol=0,
+                               atol=1e-9 * stances[0].load)
+    assert not any("batch" in as_batch[i].extras["certified_by"] for i in range(len(stances)))
+    module = sys.modules["forcedist.solve"]
+    assert len(stances) < module.BATCH_FROM_ARRAYS
+    saved, module.BATCH_FROM_ARRAYS = module.BATCH_FROM_ARRAYS, 2
+    try:
+        batched = forcedist.solve_many(StanceBatch.from_stances(stances), "min-norm-friction")
+    finally:
+        module.BATCH_FROM_ARRAYS = saved
     assert all("certified with its batch" in batched[i].extras["certified_by"]
                for i in range(len(stances)))
     np.testing.assert_allclose(batched.forces, many.forces, atol=1e-6 * stances[0].load)

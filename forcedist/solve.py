@@ -118,7 +118,8 @@ def solve_many(
     formulation's batched form where it has one (closed forms vectorised over the
     batch, optimisers on kept native sessions with the stances' parameters computed
     for the whole batch at once; for an optimiser, a group of at least
-    :data:`BATCH_FROM` stances, :data:`BATCH_FROM_ARRAYS` of a :class:`StanceBatch`),
+    :data:`BATCH_FROM` stances by problem class, :data:`BATCH_FROM_ARRAYS` of a
+    :class:`StanceBatch`),
     one stance at a time otherwise.  Every answer is
     verified (over the whole batch at once) as :func:`solve` verifies one.  A
     stance the method cannot handle (collinear contacts for method (a)...) gets
@@ -145,6 +146,7 @@ def solve_many(
     formulation.check_options(options)
     tol = tolerances or DEFAULT_TOLERANCES
     group_of_stances = not isinstance(stances, StanceBatch)
+    batch_from = _batch_from(formulation, model, options) if formulation.optimiser else 0
     if isinstance(stances, StanceBatch):
         groups: list[tuple[NDArray[np.int64], StanceBatch | list[Stance]]] = [
             (np.arange(len(stances)), stances)]
@@ -170,7 +172,7 @@ def solve_many(
         groups = []
         for (_, plain, _), rows in keyed.items():
             members = [stances[i] for i in rows]
-            batched = plain and (not formulation.optimiser or len(rows) >= BATCH_FROM)
+            batched = plain and (not formulation.optimiser or len(rows) >= batch_from)
             groups.append((np.asarray(rows, dtype=np.int64),
                            StanceBatch.from_stances(members) if batched else members))
         counts = np.asarray(sizes, dtype=np.int64)
@@ -178,7 +180,7 @@ def solve_many(
     for idx, group in groups:
         done = 0
         if isinstance(group, StanceBatch) and (not formulation.optimiser or len(group) >= (
-                BATCH_FROM if group_of_stances else BATCH_FROM_ARRAYS)):
+                batch_from if group_of_stances else BATCH_FROM_ARRAYS)):
             done = _solve_group(out, idx, group, formulation, model, solver, tol, options)
             if done == len(group):
                 continue
@@ -195,16 +197,17 @@ def solve_many(
 
 
 #: The fewest stances of one shape, given as :class:`Stance` objects, an optimiser solves
-#: as a batch; fewer go one by one through :func:`solve` (its express lane on the
-#: stances' own cached arrays), as a batch's fixed cost (the stances stacked, the
-#: batch's parameters, verification and records: 0.3-0.7 ms) is then more than what it
-#: saves per stance.  Measured on six-contact ASV stances (one run, us a stance, batch /
-#: one by one): LP (c) 77/62 at 24, 63/59 at 40, 57/52 at 64, 48/52 at 96; with the
-#: tie-break 147/119, 118/111, 117/113, 105/109; the verdict (e) 51/37, 43/36, 38/36,
-#: 31/34; the QP 33/24, 26/25, 22/27, 22/26; at 2 stances 420-480 against 35-115.
-#: Closed forms are batches at any size (vectorised: 6-8 us a stance at 100 against
-#: 20-350 one by one).
-BATCH_FROM = 48
+#: as a batch, by problem class; fewer go one by one through :func:`solve` (its express
+#: lane on the stances' own cached arrays), as a batch's fixed cost (the stances stacked,
+#: the batch's parameters, verification and records: 0.3-0.7 ms) is then more than what
+#: it saves per stance.  Measured on six-contact ASV stances (one run each, us a stance,
+#: batch / one by one): LP (c) 80/56 at 16, 66/54 at 32, 54/51 at 64, 48/51 at 96 and
+#: 128; the verdict (e) 65/34, 44/35, 36/34, 33/35, 29/35; with the tie-break 147/119 at
+#: 24, 117/113 at 64, 105/109 at 96; the QP 33/24 at 24, 26/25 at 40, 22/27 at 64; the
+#: SOCP (c) under the cone 701/671 at 16, 646/662 at 32, 370/381 at 64, and its verdict
+#: 271/241, 244/239, 224/236; at 2 stances 420-480 against 35-115.  Closed forms are
+#: batches at any size (vectorised: 6-8 us a stance at 100 against 20-350 one by one).
+BATCH_FROM: dict[str, int] = {"LP": 80, "QP": 48, "SOCP": 32}
 
 #: :data:`BATCH_FROM` for a :class:`StanceBatch`, whose stances go one by one as views of
 #: its arrays (each view computes what the express lane reads that the batch has not, the
@@ -220,6 +223,15 @@ BATCH_FROM_ARRAYS = 12
 #: slices of 4096 to 8192 stances within 5 % of each other, 6144 the fastest, 2048 and
 #: 12288 slower, the whole batch at once about twice as slow.
 CLOSED_FORM_SLICE = 36_864
+
+
+def _batch_from(formulation: Formulation, model: FrictionModel, options: dict[str, Any]
+                ) -> int:
+    """:data:`BATCH_FROM` of the optimiser's problem class under these options."""
+    resolved = getattr(formulation, "resolved", None)
+    problem_class = (resolved(model, options)[1] if resolved is not None
+                     else formulation.problem_class_for(model))
+    return BATCH_FROM.get(problem_class, min(BATCH_FROM.values()))
 
 
 def _solve_group(out: _Collector, idx: NDArray[np.int64], group: StanceBatch,

@@ -473,14 +473,16 @@ def test_daqp_takes_a_batch_in_one_call(monkeypatch: pytest.MonkeyPatch, method:
 
 
 def test_a_small_group_goes_one_by_one() -> None:
-    """Fewer than BATCH_FROM stances of a shape, given as Stance objects, are solved one by
-    one by forcedist.solve (the same answers, field by field, and the single solve's
-    records); the same stances as a StanceBatch, or a closed form, stay a batch."""
+    """Fewer than BATCH_FROM stances of a shape (its problem class's) as Stance objects,
+    or BATCH_FROM_ARRAYS as a StanceBatch, are solved one by one by forcedist.solve (its
+    answers, to 1e-9 of the load: the QP's optimum is unique, and a warm start from
+    another stance may round it differently, and its records); with the rule at 2 the
+    same stances are a batch, and a closed form is a batch at any size."""
     import sys
 
     from forcedist.model.stance_batch import StanceBatch
 
-    rule = sys.modules["forcedist.solve"].BATCH_FROM
+    rule = sys.modules["forcedist.solve"].BATCH_FROM["QP"]
     stances = [hexapod(seed=s, n=6) for s in range(3)]
     assert len(stances) < rule
     many = forcedist.solve_many(stances, "min-norm-friction")

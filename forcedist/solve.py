@@ -283,24 +283,46 @@ class _Collector:
         self.messages: list[str | None] = [None] * N
         #: Lazy extras of consecutive slices covering the batch from row 0, in order.
         self.columns: list[ExtrasColumns] = []
+        #: Rows taken one by one, not filed yet (:meth:`take`).
+        self.taken: list[tuple[int, Solution]] = []
         self.covered = 0
 
     def take(self, i: int, sol: Solution) -> None:
-        extras = self._extras_list()
-        self.status[i] = sol.status
-        self.forces[i] = np.nan
-        if sol.forces is not None:
-            self.forces[i, : len(sol.forces)] = sol.forces
-        self.objective[i] = np.nan if sol.objective is None else sol.objective
-        self.verified[i] = sol.verified
-        self.solver[i] = sol.solver or ""
-        self.solve_time[i], self.build_time[i] = sol.solve_time_s, sol.build_time_s
+        """Row i is ``sol`` (filed with the other taken rows by :meth:`_file`, column by
+        column: a row's dozen scalar writes into numpy arrays took 7 us a stance)."""
+        self.taken.append((i, sol))
+
+    def _file(self) -> None:
+        """The rows :meth:`take` kept, written into the arrays, one assignment a column."""
+        taken = self.taken
+        if not taken:
+            return
+        self.taken = []
+        rows = np.fromiter((i for i, _ in taken), dtype=np.int64, count=len(taken))
+        sols = [sol for _, sol in taken]
+        nan = math.nan
+        self.status[rows] = [sol.status for sol in sols]
+        self.objective[rows] = [nan if sol.objective is None else sol.objective
+                                for sol in sols]
+        self.verified[rows] = [sol.verified for sol in sols]
+        self.solver[rows] = [sol.solver or "" for sol in sols]
+        self.solve_time[rows] = [sol.solve_time_s for sol in sols]
+        self.build_time[rows] = [sol.build_time_s for sol in sols]
         for k, values in self.metrics.items():
-            v = sol.metrics.get(k)
-            values[i] = np.nan if v is None else v
+            values[rows] = [nan if (v := sol.metrics.get(k)) is None else v for sol in sols]
         for k, values in self.violations.items():
-            values[i] = sol.violations.get(k, np.nan)
-        extras[i], self.messages[i] = sol.extras, sol.message
+            values[rows] = [sol.violations.get(k, nan) for sol in sols]
+        self.forces[rows] = nan
+        by_count: dict[int, tuple[list[int], list[NDArray[np.float64]]]] = {}
+        extras, messages = self._extras_list(), self.messages
+        for i, sol in taken:
+            if sol.forces is not None:
+                at, forces = by_count.setdefault(len(sol.forces), ([], []))
+                at.append(i)
+                forces.append(sol.forces)
+            extras[i], messages[i] = sol.extras, sol.message
+        for n, (at, forces) in by_count.items():  # the rows of each contact count at once
+            self.forces[at, :n] = forces
 
     def fail(self, i: int, message: str) -> None:
         self.status[i], self.messages[i] = "error", message
@@ -321,6 +343,7 @@ class _Collector:
         ``rows`` is a slice when the batch is consecutive rows of the output (a slice of
         a :class:`StanceBatch`), else the rows' indices.
         """
+        self._file()  # (a batch of every row adopts its arrays: nothing may wait to be filed)
         count = len(batch)
         status = result.status.astype(STATUS_DTYPE, copy=False)
         has = status == "optimal"
@@ -393,6 +416,7 @@ class _Collector:
             listed[row], self.messages[row] = extras[at], messages[at]
 
     def solutions(self) -> Solutions:
+        self._file()
         extras = self.extras
         if self.columns:
             joined = _join_columns(self.columns)

@@ -188,6 +188,11 @@ def solve_many(
         members = [group.view(i) for i in range(done, len(group))] if isinstance(
             group, StanceBatch) else group
         for i, stance in zip(idx[done:].tolist(), members, strict=True):
+            # solve's short path first (the arguments were checked above), then solve
+            fast = formulation.fast_solve(stance, model, solver, options, tol)
+            if fast is not None:
+                out.take(i, fast)
+                continue
             try:
                 out.take(i, solve(stance, method, friction=model, solver=solver,
                                   tolerances=tol, **options))

@@ -1767,6 +1767,177 @@ done:
     return result;
 }
 
+PyDoc_STRVAR(lp_gathered_doc,
+"lp_gathered(gather, targets, at, vectors, m, n, zero, x, y, status, iterations,\n"
+"            max_iterations, basis, memo, cert, b_out, c_out, offset_out) -> None\n\n"
+"lp_solve on N instances whose data a Gather makes from their parameter vectors, each\n"
+"instance's made in the single instance's targets just before it is solved and\n"
+"certified there (no (N, m, n) array): gather from vectors[k] (N rows of the gather's\n"
+"one source) into targets, whose entries at (the int64 (4,) positions in targets of the\n"
+"dense A, b, c and the offset) are the instance's data; then lp_solve's loop body with\n"
+"the warm start basis and the memo (as lp_solve's), and on an optimum certify's checks\n"
+"into cert (N, 6) ([1 when computed, primal, dual, gap, pobj, dobj]; 0 and NaN\n"
+"otherwise); b, c and the offset copied out (N, m), (N, n), (N,).");
+
+static PyObject *lp_gathered(PyObject *self, PyObject *args) {
+    PyObject *ogather, *otargets, *oat, *ovec, *ox, *oy, *ostatus, *oiter, *obasis, *omemo;
+    PyObject *ocert, *obout, *ocout, *ooff;
+    Py_ssize_t m, n, zero;
+    int max_iterations;
+    if (!PyArg_ParseTuple(args, "O!O!OOnnnOOOOiOOOOOO", &GatherType, &ogather, &PyTuple_Type,
+                          &otargets, &oat, &ovec, &m, &n, &zero, &ox, &oy, &ostatus, &oiter,
+                          &max_iterations, &obasis, &omemo, &ocert, &obout, &ocout, &ooff)) {
+        return NULL;
+    }
+    GatherObject *g = (GatherObject *)ogather;
+    if (m < 0 || n < 0 || zero < 0 || zero > m || m > (1 << 20) || n > (1 << 20)) {
+        PyErr_SetString(PyExc_ValueError, "need 0 <= zero <= m and sizes below 2**20");
+        return NULL;
+    }
+    if (g->ns != 1 || PyTuple_GET_SIZE(otargets) != g->nt) {
+        PyErr_SetString(PyExc_ValueError, "the gather must take one source (the vector) and "
+                        "these targets");
+        return NULL;
+    }
+    PyObject *sources = PyTuple_Pack(1, ovec);
+    if (sources == NULL) {
+        return NULL;
+    }
+    Buf src[MAX_ARRAYS], dst[MAX_ARRAYS];
+    Py_ssize_t got_s = 0, got_t = 0;
+    Py_buffer at, x, y, status, iters, basis, memo, cert, bout, cout, off;
+    int h[11] = {0};
+    Py_buffer *views[11] = {&at, &x, &y, &status, &iters, &basis, &memo, &cert, &bout, &cout,
+                            &off};
+    PyObject *objs[11] = {oat, ox, oy, ostatus, oiter, obasis, omemo, ocert, obout, ocout,
+                          ooff};
+    PyObject *result = NULL;
+    double *work = NULL, *cwork = NULL;
+    int *iwork = NULL, *ibasis = NULL;
+    if (gather_buffers(sources, otargets, src, dst, &got_s, &got_t) < 0) {
+        goto done;
+    }
+    for (int i = 0; i < 11; i++) {
+        if (PyObject_GetBuffer(objs[i], views[i], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
+                               (i == 0 ? 0 : PyBUF_WRITABLE)) < 0) {
+            goto done;
+        }
+        h[i] = 1;
+    }
+    const Py_ssize_t width = (Py_ssize_t)g->src_n[0];
+    const Py_ssize_t N = width > 0 ? COUNT(src[0]) / width : 0;
+    if (width <= 0 || COUNT(src[0]) != N * width) {
+        PyErr_SetString(PyExc_ValueError, "vectors must be N rows of the gather's source");
+        goto done;
+    }
+    for (Py_ssize_t j = 0; j < g->nt; j++) {
+        if (COUNT(dst[j]) != g->dst_n[j]) {
+            PyErr_Format(PyExc_ValueError, "target %zd has %zd values, expected %lld", j,
+                         COUNT(dst[j]), g->dst_n[j]);
+            goto done;
+        }
+    }
+    const long long *ai = at.buf;
+    if (!is_int64(&at) || at.len != 4 * 8) {
+        PyErr_SetString(PyExc_TypeError, "at must be int64 (4,)");
+        goto done;
+    }
+    for (int k = 0; k < 4; k++) {
+        const long long want = k == 0 ? m * n : k == 1 ? m : k == 2 ? n : 1;
+        if (ai[k] < 0 || ai[k] >= g->nt || g->dst_n[ai[k]] != want) {
+            PyErr_SetString(PyExc_ValueError, "at must name the targets of A (dense), b, c "
+                            "and the offset");
+            goto done;
+        }
+    }
+    const int dbl[11] = {0, 1, 1, 0, 0, 0, 1, 1, 1, 1, 1};
+    const Py_ssize_t counts[11] = {4, N * n, N * m, N, N, n + 2, 1 + m * n + 2 * (m + n),
+                                   6 * N, N * m, N * n, N};
+    for (int i = 1; i < 11; i++) {
+        const int ok = dbl[i] ? (views[i]->format != NULL && strcmp(views[i]->format, "d") == 0)
+                              : is_int64(views[i]);
+        if (!ok || views[i]->len != counts[i] * 8) {
+            PyErr_Format(PyExc_ValueError, "argument %d must be %s with %zd values", i + 4,
+                         dbl[i] ? "float64" : "int64", counts[i]);
+            goto done;
+        }
+    }
+    size_t nd, ni;
+    lp_workspace((int)m, (int)n, &nd, &ni);
+    work = PyMem_RawMalloc(nd * sizeof(double) + 8);
+    cwork = PyMem_RawMalloc((size_t)(m + 2 * n + 1) * sizeof(double));
+    iwork = PyMem_RawMalloc(ni * sizeof(int) + 8);
+    ibasis = PyMem_RawMalloc((size_t)(n + 1) * sizeof(int));
+    if (work == NULL || cwork == NULL || iwork == NULL || ibasis == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    {
+        long long *pb0 = basis.buf;
+        for (Py_ssize_t k = 0; k <= n; k++) {  /* out of range: no start */
+            ibasis[k] = (pb0[k] >= 0 && pb0[k] <= m) ? (int)pb0[k] : -1;
+        }
+        long long misses = pb0[n + 1] < 0 ? 0 : pb0[n + 1];
+        const double *A = DATA(dst[ai[0]]), *b = DATA(dst[ai[1]]), *c = DATA(dst[ai[2]]);
+        const double *offset = DATA(dst[ai[3]]);
+        double *px = x.buf, *py = y.buf, *pc = cert.buf, *pbo = bout.buf, *pco = cout.buf;
+        double *po = off.buf, *rec = memo.buf;
+        long long *ps = status.buf, *pi = iters.buf;
+        const double *vec = DATA(src[0]);
+        Py_BEGIN_ALLOW_THREADS
+        for (Py_ssize_t k = 0; k < N; k++) {
+            const double *from = vec + k * width;
+            for (Py_ssize_t r = 0; r < g->runs; r++) {
+                double *to = (double *)dst[g->run_dst[r]].view.buf;
+                for (Py_ssize_t e = g->run_start[r]; e < g->run_start[r + 1]; e++) {
+                    to[g->to[e]] = g->coef[e] * from[g->from[e]];
+                }
+            }
+            memcpy(pbo + k * m, b, (size_t)m * sizeof(double));
+            memcpy(pco + k * n, c, (size_t)n * sizeof(double));
+            po[k] = offset[0];
+            double *xk = px + k * n, *yk = py + k * m, *ck = pc + 6 * k;
+            ps[k] = solve_instance(A, b, c, (int)m, (int)n, (int)zero, xk, yk, max_iterations,
+                                   &pi[k], work, iwork, ibasis, &misses, rec);
+            if (ps[k] == 0 && certify_core(A, b, c, NULL, xk, yk, m, n, zero, m - zero, NULL, 0,
+                                           cwork, ck + 1) == 0) {
+                ck[0] = 1.0;
+            } else {
+                ck[0] = 0.0;
+                for (int q = 1; q < 6; q++) {
+                    ck[q] = NAN;
+                }
+            }
+        }
+        Py_END_ALLOW_THREADS
+        for (Py_ssize_t k = 0; k <= n; k++) {
+            pb0[k] = ibasis[0] < 0 ? -1 : ibasis[k];
+        }
+        pb0[n + 1] = misses;
+    }
+    Py_INCREF(Py_None);
+    result = Py_None;
+
+done:
+    PyMem_RawFree(work);
+    PyMem_RawFree(cwork);
+    PyMem_RawFree(iwork);
+    PyMem_RawFree(ibasis);
+    for (int i = 0; i < 11; i++) {
+        if (h[i]) {
+            PyBuffer_Release(views[i]);
+        }
+    }
+    for (Py_ssize_t i = 0; i < got_s; i++) {
+        release(&src[i]);
+    }
+    for (Py_ssize_t i = 0; i < got_t; i++) {
+        release(&dst[i]);
+    }
+    Py_DECREF(sources);
+    return result;
+}
+
 /* ----- LPLane: gather, simplex and certificate in one call ---------------------------- */
 
 typedef struct {
@@ -2658,6 +2829,7 @@ static PyMethodDef methods[] = {
     {"gather", gather, METH_VARARGS, gather_doc},
     {"certify", certify, METH_VARARGS, certify_doc},
     {"certify_many", certify_many, METH_VARARGS, certify_many_doc},
+    {"lp_gathered", lp_gathered, METH_VARARGS, lp_gathered_doc},
     {"verify", verify, METH_VARARGS, verify_doc},
     {"check", check, METH_VARARGS, check_doc},
     {"friction_rows", friction_rows, METH_VARARGS, friction_rows_doc},

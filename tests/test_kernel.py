@@ -587,6 +587,39 @@ def test_the_lane_is_gather_simplex_and_certify(seed: int) -> None:
         lane((source,), np.zeros(6))
 
 
+def test_lp_gathered_checks_its_arguments() -> None:
+    compiled: Any = _compiled()
+    g = compiled.Gather([2], np.array([[0, 0, 0, 0], [0, 1, 1, 0]], dtype=np.int64),
+                        np.ones(2), [1, 1, 1, 1])
+    targets = (np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1))
+    at = np.array([0, 1, 2, 3], dtype=np.int64)
+    N, m, n = 2, 1, 1
+
+    def call(**changed: Any) -> None:
+        args = dict(gather=g, targets=targets, at=at, vectors=np.zeros((N, 2)), m=m, n=n,
+                    zero=0, x=np.zeros((N, n)), y=np.zeros((N, m)),
+                    status=np.zeros(N, dtype=np.int64), iterations=np.zeros(N, dtype=np.int64),
+                    max_iterations=0, basis=np.full(n + 2, -1, dtype=np.int64),
+                    memo=np.zeros(1 + m * n + 2 * (m + n)), cert=np.zeros((N, 6)),
+                    b_out=np.zeros((N, m)), c_out=np.zeros((N, n)), offset_out=np.zeros(N))
+        args.update(changed)
+        compiled.lp_gathered(*args.values())
+
+    call()  # min x s.t. x <= 0 (the vector's entries give A = 1, b = 0): unbounded
+    with pytest.raises(ValueError, match="N rows"):
+        call(vectors=np.zeros(5))
+    with pytest.raises(ValueError, match="at must name"):
+        call(at=np.array([0, 1, 2, 7], dtype=np.int64))
+    with pytest.raises(TypeError, match="at must be int64"):
+        call(at=np.array([0, 1, 2], dtype=np.int64))
+    with pytest.raises(ValueError, match="float64 with 12 values"):
+        call(cert=np.zeros((N, 5)))
+    with pytest.raises(ValueError, match="one source"):
+        compiled.lp_gathered(compiled.Gather([1, 1], np.zeros((0, 4), dtype=np.int64),
+                                             np.zeros(0), [1]), (np.zeros(1),), at,
+                             np.zeros(2), 1, 1, 0, *([None] * 4), 0, *([None] * 6))
+
+
 def test_a_lane_checks_its_arrays() -> None:
     compiled: Any = _compiled()
     gather = compiled.Gather([1], np.array([[0, 0, 0, 0]], dtype=np.int64), np.ones(1), [6])

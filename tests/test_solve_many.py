@@ -511,3 +511,45 @@ def test_a_small_group_goes_one_by_one() -> None:
     np.testing.assert_allclose(batched.forces, many.forces, atol=1e-6 * stances[0].load)
     closed = forcedist.solve_many(stances, "equilibrating")
     assert closed.status.tolist() == ["optimal"] * len(stances)
+
+
+@pytest.mark.usefixtures("every_group_batched")
+@pytest.mark.parametrize(("method", "options"), [
+    ("min-max-force", {"norm": "inf", "tie_break": False}),
+    ("min-max-force", {"norm": "inf", "tie_break": True}),
+    ("feasibility", {"tie_break": False}),
+])
+def test_the_gathered_simplex_batch_is_the_dense_batch(method: str, options: dict) -> None:
+    """A batch on forcedist's simplex made, solved and certified instance by instance
+    (SimplexSession.solve_gathered, one kernel call) gives what the dense batch's path
+    gives (batch_data, lp_solve, certify_many): the same data and warm starts, so the
+    same answers bitwise, the same statuses and records."""
+    import sys
+
+    from forcedist.bench.stances import asv_six, perturbed
+    from forcedist.model.stance_batch import StanceBatch
+    from forcedist.solvers.native import simplex_
+
+    stances = perturbed(asv_six(), 40, seed=11)
+    if method == "feasibility":
+        from forcedist.bench.solve import gravity_only
+
+        stances = [gravity_only(s) for s in stances]
+    batch = StanceBatch.from_stances(stances)
+    formulation = sys.modules["forcedist.formulations.base"].get_formulation(method)
+    formulation.cold_start()
+    gathered = forcedist.solve_many(batch, method, **options)
+    assert any("certified with its batch" in str(e.get("certified_by"))
+               for e in gathered.extras if e)
+    original = simplex_.SimplexSession.solve_gathered
+    simplex_.SimplexSession.solve_gathered = lambda self, native, vectors: None  # type: ignore
+    try:
+        formulation.cold_start()
+        dense = forcedist.solve_many(batch, method, **options)
+    finally:
+        simplex_.SimplexSession.solve_gathered = original  # type: ignore[method-assign]
+    assert gathered.status.tolist() == dense.status.tolist()
+    np.testing.assert_array_equal(gathered.forces, dense.forces)
+    np.testing.assert_array_equal(gathered.objective, dense.objective)
+    assert [e.get("certified_by") if e else None for e in gathered.extras] == [
+        e.get("certified_by") if e else None for e in dense.extras]

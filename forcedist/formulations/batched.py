@@ -39,6 +39,7 @@ from forcedist.solvers.native.batch import (
     BatchCertificate,
     BatchData,
     batch_data,
+    certificate_from,
     certify_batch,
 )
 
@@ -100,28 +101,44 @@ def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]]
         return None
     native = entry.native
     vectors = parameter_vectors(program, values, count)
-    data = batch_data(native, vectors)
     key, options, tol = route_settings(route, profile, {})
     m, n = native.m, native.n
     x, y = np.full((count, n), np.nan), np.zeros((count, m))
     claimed = np.zeros(count, dtype=bool)
+    data: BatchData | None = None
+    certificate: BatchCertificate | None = None
     try:
         session = entry.session(key, native.data(vectors[0]), options)
-        whole = (session.solve_batch(data.A, data.b, data.c, data.P) if data.dims.linear
-                 else None)
-        if whole is not None:  # the back-end's batch call (forcedist's simplex, DAQP's C)
-            claimed, x, y = whole
-            x = np.where(claimed[:, None], x, np.nan)
+        gathered = getattr(session, "solve_gathered", None)
+        got = (gathered(native, vectors) if gathered is not None and native.dims.linear
+               else None)
+        if got is not None:  # forcedist's simplex: made, solved and certified in one call
+            claimed, y = got.claimed, got.y
+            x = np.where(claimed[:, None], got.x, np.nan)
+            data = BatchData(None, got.b, got.c, got.offset, None, native.dims)
+            certificate = certificate_from(got.certificate, got.offset, tol)
         else:
-            for i in range(count):
-                answer = session.solve(native.data(vectors[i]))
-                if (answer.status == "optimal" and answer.x is not None
-                        and answer.y is not None):
-                    x[i], y[i], claimed[i] = answer.x, answer.y, True
+            data = batch_data(native, vectors)
+            assert data.A is not None
+            whole = (session.solve_batch(data.A, data.b, data.c, data.P) if data.dims.linear
+                     else None)
+            if whole is not None:  # the back-end's batch call (DAQP's C)
+                claimed, x, y = whole
+                x = np.where(claimed[:, None], x, np.nan)
+            else:
+                for i in range(count):
+                    answer = session.solve(native.data(vectors[i]))
+                    if (answer.status == "optimal" and answer.x is not None
+                            and answer.y is not None):
+                        x[i], y[i], claimed[i] = answer.x, answer.y, True
     except Exception:  # a back-end's own error: the one-by-one path reports it
-        claimed[:] = False
-    with np.errstate(all="ignore"):
-        certificate = certify_batch(data, x, y, tol)
+        claimed = np.zeros(count, dtype=bool)
+        certificate = None
+    if certificate is None:
+        if data is None or data.A is None:
+            data = batch_data(native, vectors)
+        with np.errstate(all="ignore"):
+            certificate = certify_batch(data, x, y, tol)
     done = claimed & certificate.certified
     by = np.full(count, "duals", dtype=object)
     for i in np.flatnonzero(claimed & ~done).tolist():  # certified another way, as alone
@@ -133,4 +150,5 @@ def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]]
     # the certificate's primal objective: 1/2 x'Px + c'x + offset, in the problem's sense
     value = certificate.primal_objective
     objective = np.where(done, value if native.minimize else -value, np.nan)
+    assert data is not None
     return BatchAnswer(x, done, objective, data, certificate, by)

@@ -33,14 +33,16 @@ class BatchData:
     Attributes
     ----------
     A, b, c, offset
-        (N, m, n), (N, m), (N, n), (N,).
+        (N, m, n), (N, m), (N, n), (N,); A is ``None`` where the instances were solved
+        and certified as their data was made, one by one (``lp_gathered``), and the
+        dense batch was never formed.
     P
         (N, n, n) or ``None`` for a linear objective.
     dims
         The cone.
     """
 
-    A: NDArray[np.float64]
+    A: NDArray[np.float64] | None
     b: NDArray[np.float64]
     c: NDArray[np.float64]
     offset: NDArray[np.float64]
@@ -48,7 +50,7 @@ class BatchData:
     dims: Dims
 
     def __len__(self) -> int:
-        return int(self.A.shape[0])
+        return int(self.b.shape[0])
 
 
 #: Largest dense batch array (bytes) a compiled problem keeps for its next batch.  A
@@ -243,6 +245,17 @@ def _soc_violations(blocks: list[NDArray[np.intp]], v: NDArray[np.float64]
     return worst
 
 
+def certificate_from(out: NDArray[np.float64], offset: NDArray[np.float64], tol: float
+                     ) -> BatchCertificate:
+    """The :class:`BatchCertificate` of the kernel's rows ``out`` (N, 6): [1 when computed,
+    primal, dual, gap, pobj, dobj] (``certify_many``'s and ``lp_gathered``'s), the
+    offsets added to both objectives; certified when computed and all three within tol."""
+    primal, dual, gap = out[:, 1], out[:, 2], out[:, 3]
+    with np.errstate(invalid="ignore"):
+        certified = (out[:, 0] == 1.0) & (primal <= tol) & (dual <= tol) & (gap <= tol)
+    return BatchCertificate(certified, dual, out[:, 4] + offset, out[:, 5] + offset)
+
+
 def certify_batch(batch: BatchData, x: NDArray[Any], y: NDArray[Any],
                   tol: float) -> BatchCertificate:
     """Forcedist's certificate (:func:`forcedist.solvers.native.certify.certify_optimal`)
@@ -250,6 +263,7 @@ def certify_batch(batch: BatchData, x: NDArray[Any], y: NDArray[Any],
     ``_kernel.certify_many``: an instance with an entry of x or y not finite or past
     1e100 is not certified), or the same checks vectorised in numpy."""
     z = batch.dims.zero
+    assert batch.A is not None, "certify_batch needs the dense batch"
     compiled = kernel.compiled
     if compiled is not None:
         out = np.empty((len(batch), 6))
@@ -259,12 +273,7 @@ def certify_batch(batch: BatchData, x: NDArray[Any], y: NDArray[Any],
         except (TypeError, ValueError, BufferError):
             pass
         else:
-            primal, dual, gap = out[:, 1], out[:, 2], out[:, 3]
-            with np.errstate(invalid="ignore"):
-                certified = ((out[:, 0] == 1.0) & (primal <= tol) & (dual <= tol)
-                             & (gap <= tol))
-            return BatchCertificate(certified, dual, out[:, 4] + batch.offset,
-                                    out[:, 5] + batch.offset)
+            return certificate_from(out, batch.offset, tol)
     finite = np.isfinite(x).all(axis=1) & np.isfinite(y).all(axis=1)
     x0, y0 = np.where(finite[:, None], x, 0.0), np.where(finite[:, None], y, 0.0)
     s = batch.b - np.einsum("bmn,bn->bm", batch.A, x0)

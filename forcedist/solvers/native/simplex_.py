@@ -35,6 +35,7 @@ Option: ``max_iterations`` (pivots; 0 or absent: 20 (m + n + 1) + 100).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -48,6 +49,22 @@ from forcedist.solvers.native.session import Answer, LinearForm, Session
 STATUS = {0: ("optimal", "optimal"), 1: ("infeasible", "infeasible"),
           2: ("unbounded", "unbounded"), 3: ("error", "iteration limit"),
           4: ("error", "numerical trouble")}
+
+
+@dataclass
+class GatheredLP:
+    """:meth:`SimplexSession.solve_gathered`'s N instances: which the simplex solved to an
+    optimum (``claimed``), x (N, n), y (N, m), the kernel's certificate rows (N, 6) (see
+    :func:`forcedist.solvers.native.batch.certificate_from`), and each instance's b, c
+    and objective offset."""
+
+    claimed: NDArray[np.bool_]
+    x: NDArray[np.float64]
+    y: NDArray[np.float64]
+    certificate: NDArray[np.float64]
+    b: NDArray[np.float64]
+    c: NDArray[np.float64]
+    offset: NDArray[np.float64]
 
 
 class SimplexSession(Session):
@@ -103,6 +120,39 @@ class SimplexSession(Session):
         self.lp_solve(A, b, c, self.m, self.n, self.form.zero, x, y, status, iterations,
                       self.max_iterations, self.basis, self.memo)
         return status == 0, x, y
+
+    def solve_gathered(self, native: Any, vectors: NDArray[np.float64]
+                       ) -> GatheredLP | None:
+        """Every instance of the parameter vectors (N, width) in one kernel call
+        (``_kernel.lp_gathered``): each instance's data made by the compiled gather in the
+        problem's own arrays, solved there from the last optimum's working set (the
+        session's warm start and memo, as :meth:`solve_batch`) and certified, with no dense
+        batch formed; ``None`` without the kernel or a gather plan of a linear problem with
+        a dense A (the caller then forms the batch)."""
+        compiled = kernel.compiled
+        plan = native.gather_plan() if compiled is not None else None
+        if (plan is None or "dense" not in plan.roles or "P" in plan.roles
+                or (native.m, native.n) != (self.m, self.n)):
+            return None
+        assert compiled is not None
+        count = vectors.shape[0]
+        m, n = self.m, self.n
+        at = np.array([plan.roles.index(r) for r in ("dense", "b", "c", "offset")],
+                      dtype=np.int64)
+        x, y = np.zeros((count, n)), np.zeros((count, m))
+        status = np.zeros(count, dtype=np.int64)
+        iterations = np.zeros(count, dtype=np.int64)
+        cert, b, c, offset = (np.empty((count, 6)), np.empty((count, m)),
+                              np.empty((count, n)), np.empty(count))
+        try:
+            compiled.lp_gathered(plan.from_vector, plan.targets, at,
+                                 np.ascontiguousarray(vectors, dtype=float), m, n,
+                                 self.form.zero, x, y, status, iterations,
+                                 self.max_iterations, self.basis, self.memo, cert, b, c,
+                                 offset)
+        except (TypeError, ValueError, BufferError):
+            return None
+        return GatheredLP(status == 0, x, y, cert, b, c, offset)
 
     def lane(self, native: Any) -> Any:
         """forcedist's simplex with the gather before it and the certificate after it, in

@@ -210,9 +210,12 @@ def solve_many(
 #: 128; the verdict (e) 65/34, 44/35, 36/34, 33/35, 29/35; with the tie-break 147/119 at
 #: 24, 117/113 at 64, 105/109 at 96; the QP 33/24 at 24, 26/25 at 40, 22/27 at 64; the
 #: SOCP (c) under the cone 701/671 at 16, 646/662 at 32, 370/381 at 64, and its verdict
-#: 271/241, 244/239, 224/236; at 2 stances 420-480 against 35-115.  Closed forms are
-#: batches at any size (vectorised: 6-8 us a stance at 100 against 20-350 one by one).
-BATCH_FROM: dict[str, int] = {"LP": 80, "QP": 48, "SOCP": 32}
+#: 271/241, 244/239, 224/236; at 2 stances 420-480 against 35-115.  After the simplex's
+#: batch became one kernel call (lp_gathered), on a loaded machine (two runs): LP (c)
+#: 106-109/91-99 at 32, 94-95/86-95 at 48, 83-86/86-91 at 64, 79-85/88 at 80; the verdict
+#: 77-84/60-61, 65-68/58, 54-58/54-57, 52-54/57.  Closed forms are batches at any size
+#: (vectorised: 6-8 us a stance at 100 against 20-350 one by one).
+BATCH_FROM: dict[str, int] = {"LP": 64, "QP": 48, "SOCP": 32}
 
 #: :data:`BATCH_FROM` for a :class:`StanceBatch`, whose stances go one by one as views of
 #: its arrays (each view computes what the express lane reads that the batch has not, the

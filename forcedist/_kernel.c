@@ -218,6 +218,66 @@ static int certify_core(const double *Ad, const double *bd, const double *cd, co
     return 0;
 }
 
+/* The second-order cones' sizes from `osoc` (a tuple of ints) into a new array (*sizes,
+ * for PyMem_Free), their count into *cones: -1 with an exception set when osoc is not a
+ * tuple, a size is below 1, or zero + nonneg + the sizes is not m (y's rows). */
+static int cone_sizes(PyObject *osoc, Py_ssize_t zero, Py_ssize_t nonneg, Py_ssize_t m,
+                      Py_ssize_t **sizes, Py_ssize_t *cones) {
+    if (!PyTuple_Check(osoc)) {
+        PyErr_SetString(PyExc_TypeError, "soc must be a tuple of cone sizes");
+        return -1;
+    }
+    *cones = PyTuple_GET_SIZE(osoc);
+    *sizes = PyMem_Malloc(sizeof(Py_ssize_t) * (size_t)(*cones + 1));
+    if (*sizes == NULL) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    Py_ssize_t total = zero + nonneg;
+    for (Py_ssize_t k = 0; k < *cones; k++) {
+        const Py_ssize_t q = PyLong_AsSsize_t(PyTuple_GET_ITEM(osoc, k));
+        if (q == -1 && PyErr_Occurred()) {
+            return -1;
+        }
+        if (q < 1) {
+            PyErr_SetString(PyExc_ValueError, "a second-order cone has at least one row");
+            return -1;
+        }
+        (*sizes)[k] = q;
+        total += q;
+    }
+    if (zero < 0 || nonneg < 0 || total != m) {
+        PyErr_Format(PyExc_ValueError, "the cone has %zd rows, y has %zd", total, m);
+        return -1;
+    }
+    return 0;
+}
+
+/* certify's and certify_many's data for N instances of (m, n): A, b, c (and P unless
+ * oP is None) as float64 buffers of N rows, the cones' sizes (cone_sizes) and a work
+ * array of m + 2n + 1 doubles (PyMem_Free both): -1 with an exception set. */
+static int certify_inputs(PyObject *oA, PyObject *ob, PyObject *oc, PyObject *oP,
+                          PyObject *osoc, Py_ssize_t N, Py_ssize_t m, Py_ssize_t n,
+                          Py_ssize_t zero, Py_ssize_t nonneg, Buf *A, Buf *b, Buf *c, Buf *P,
+                          Py_ssize_t **sizes, Py_ssize_t *cones, double **work) {
+    if (get_doubles(oA, A, N * m * n, "A") < 0 || get_doubles(ob, b, N * m, "b") < 0 ||
+        get_doubles(oc, c, N * n, "c") < 0) {
+        return -1;
+    }
+    if (oP != Py_None && get_doubles(oP, P, N * n * n, "P") < 0) {
+        return -1;
+    }
+    if (cone_sizes(osoc, zero, nonneg, m, sizes, cones) < 0) {
+        return -1;
+    }
+    *work = PyMem_Malloc(sizeof(double) * (size_t)(m + 2 * n + 1));
+    if (*work == NULL) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    return 0;
+}
+
 PyDoc_STRVAR(certify_doc,
 "certify(A, b, c, P, x, y, zero, nonneg, soc) -> None or (primal, dual, gap, pobj, dobj)\n\n"
 "The optimality certificate of (x, y) for min 1/2 x'Px + c'x s.t. A x + s = b, s in K,\n"
@@ -237,55 +297,16 @@ static PyObject *certify(PyObject *self, PyObject *args) {
     Buf A = {0}, b = {0}, c = {0}, P = {0}, x = {0}, y = {0};
     PyObject *result = NULL;
     double *work = NULL;
-    Py_ssize_t sizes_small[64];
-    Py_ssize_t *sizes = sizes_small;
+    Py_ssize_t *sizes = NULL;
     Py_ssize_t cones = 0;
 
     if (get_doubles(ox, &x, -1, "x") < 0 || get_doubles(oy, &y, -1, "y") < 0) {
         goto done;
     }
     const Py_ssize_t n = COUNT(x), m = COUNT(y);
-    if (get_doubles(oA, &A, m * n, "A") < 0 || get_doubles(ob, &b, m, "b") < 0 ||
-        get_doubles(oc, &c, n, "c") < 0) {
-        goto done;
-    }
     const int quadratic = oP != Py_None;
-    if (quadratic && get_doubles(oP, &P, n * n, "P") < 0) {
-        goto done;
-    }
-    if (!PyTuple_Check(osoc)) {
-        PyErr_SetString(PyExc_TypeError, "soc must be a tuple of cone sizes");
-        goto done;
-    }
-    cones = PyTuple_GET_SIZE(osoc);
-    if (cones > 64) {
-        sizes = PyMem_Malloc(sizeof(Py_ssize_t) * (size_t)cones);
-        if (sizes == NULL) {
-            PyErr_NoMemory();
-            goto done;
-        }
-    }
-    Py_ssize_t total = zero + nonneg;
-    for (Py_ssize_t k = 0; k < cones; k++) {
-        Py_ssize_t q = PyLong_AsSsize_t(PyTuple_GET_ITEM(osoc, k));
-        if (q == -1 && PyErr_Occurred()) {
-            goto done;
-        }
-        if (q < 1) {
-            PyErr_SetString(PyExc_ValueError, "a second-order cone has at least one row");
-            goto done;
-        }
-        sizes[k] = q;
-        total += q;
-    }
-    if (zero < 0 || nonneg < 0 || total != m) {
-        PyErr_Format(PyExc_ValueError, "the cone has %zd rows, y has %zd", total, m);
-        goto done;
-    }
-
-    work = PyMem_Malloc(sizeof(double) * (size_t)(m + 2 * n + 1));
-    if (work == NULL) {
-        PyErr_NoMemory();
+    if (certify_inputs(oA, ob, oc, oP, osoc, 1, m, n, zero, nonneg, &A, &b, &c, &P, &sizes,
+                       &cones, &work) < 0) {
         goto done;
     }
     double out[5];
@@ -298,9 +319,7 @@ static PyObject *certify(PyObject *self, PyObject *args) {
     result = Py_BuildValue("(ddddd)", out[0], out[1], out[2], out[3], out[4]);
 
 done:
-    if (sizes != sizes_small) {
-        PyMem_Free(sizes);
-    }
+    PyMem_Free(sizes);
     PyMem_Free(work);
     release(&A);
     release(&b);
@@ -347,40 +366,9 @@ static PyObject *certify_many(PyObject *self, PyObject *args) {
         goto done;
     }
     const Py_ssize_t n = COUNT(x) / N, m = COUNT(y) / N;
-    if (get_doubles(oA, &A, N * m * n, "A") < 0 || get_doubles(ob, &b, N * m, "b") < 0 ||
-        get_doubles(oc, &c, N * n, "c") < 0) {
-        goto done;
-    }
     const int quadratic = oP != Py_None;
-    if (quadratic && get_doubles(oP, &P, N * n * n, "P") < 0) {
-        goto done;
-    }
-    if (!PyTuple_Check(osoc)) {
-        PyErr_SetString(PyExc_TypeError, "soc must be a tuple of cone sizes");
-        goto done;
-    }
-    cones = PyTuple_GET_SIZE(osoc);
-    sizes = PyMem_Malloc(sizeof(Py_ssize_t) * (size_t)(cones + 1));
-    work = PyMem_Malloc(sizeof(double) * (size_t)(m + 2 * n + 1));
-    if (sizes == NULL || work == NULL) {
-        PyErr_NoMemory();
-        goto done;
-    }
-    Py_ssize_t total = zero + nonneg;
-    for (Py_ssize_t k = 0; k < cones; k++) {
-        const Py_ssize_t q = PyLong_AsSsize_t(PyTuple_GET_ITEM(osoc, k));
-        if (q == -1 && PyErr_Occurred()) {
-            goto done;
-        }
-        if (q < 1) {
-            PyErr_SetString(PyExc_ValueError, "a second-order cone has at least one row");
-            goto done;
-        }
-        sizes[k] = q;
-        total += q;
-    }
-    if (zero < 0 || nonneg < 0 || total != m) {
-        PyErr_Format(PyExc_ValueError, "the cone has %zd rows, y has %zd", total, m);
+    if (certify_inputs(oA, ob, oc, oP, osoc, N, m, n, zero, nonneg, &A, &b, &c, &P, &sizes,
+                       &cones, &work) < 0) {
         goto done;
     }
     {
@@ -1295,24 +1283,57 @@ fail:
     return NULL;
 }
 
-static PyObject *Gather_call(GatherObject *self, PyObject *args, PyObject *kwds) {
-    PyObject *osources, *otargets;
-    if (kwds != NULL && PyDict_GET_SIZE(kwds) > 0) {
-        PyErr_SetString(PyExc_TypeError, "a Gather takes (sources, targets)");
-        return NULL;
+/* The plan on one instance: the sources' values from row src_row of each source (rows of
+ * src_n[i] values), written into row dst_row of each target (rows of dst_n[j]). */
+static void gather_run(const GatherObject *g, const Buf *src, Py_ssize_t src_row, Buf *dst,
+                       Py_ssize_t dst_row) {
+    const Py_ssize_t *fi = g->from, *ti = g->to;
+    const double *c = g->coef;
+    for (Py_ssize_t r = 0; r < g->runs; r++) {
+        const int si = g->run_src[r], tj = g->run_dst[r];
+        const double *from = DATA(src[si]) + src_row * (Py_ssize_t)g->src_n[si];
+        double *to = (double *)dst[tj].view.buf + dst_row * (Py_ssize_t)g->dst_n[tj];
+        for (Py_ssize_t k = g->run_start[r]; k < g->run_start[r + 1]; k++) {
+            to[ti[k]] = c[k] * from[fi[k]];
+        }
     }
+}
+
+/* A Gather's call or many's arguments (sources, targets) checked and their buffers taken
+ * (*got_s, *got_t of them, for gather_release): -1 with an exception set. */
+static int gather_arguments(const GatherObject *self, PyObject *args, Buf *src, Buf *dst,
+                            Py_ssize_t *got_s, Py_ssize_t *got_t) {
+    PyObject *osources, *otargets;
+    *got_s = *got_t = 0;
     if (!PyArg_ParseTuple(args, "O!O!", &PyTuple_Type, &osources, &PyTuple_Type, &otargets)) {
-        return NULL;
+        return -1;
     }
     if (PyTuple_GET_SIZE(osources) != self->ns || PyTuple_GET_SIZE(otargets) != self->nt) {
         PyErr_Format(PyExc_ValueError, "this gather takes %zd sources and %zd targets",
                      self->ns, self->nt);
+        return -1;
+    }
+    return gather_buffers(osources, otargets, src, dst, got_s, got_t);
+}
+
+static void gather_release(Buf *src, Py_ssize_t got_s, Buf *dst, Py_ssize_t got_t) {
+    for (Py_ssize_t i = 0; i < got_s; i++) {
+        release(&src[i]);
+    }
+    for (Py_ssize_t i = 0; i < got_t; i++) {
+        release(&dst[i]);
+    }
+}
+
+static PyObject *Gather_call(GatherObject *self, PyObject *args, PyObject *kwds) {
+    if (kwds != NULL && PyDict_GET_SIZE(kwds) > 0) {
+        PyErr_SetString(PyExc_TypeError, "a Gather takes (sources, targets)");
         return NULL;
     }
     Buf src[MAX_ARRAYS], dst[MAX_ARRAYS];
     Py_ssize_t got_s = 0, got_t = 0;
     PyObject *result = NULL;
-    if (gather_buffers(osources, otargets, src, dst, &got_s, &got_t) < 0) {
+    if (gather_arguments(self, args, src, dst, &got_s, &got_t) < 0) {
         goto done;
     }
     for (Py_ssize_t i = 0; i < self->ns; i++) {
@@ -1329,25 +1350,12 @@ static PyObject *Gather_call(GatherObject *self, PyObject *args, PyObject *kwds)
             goto done;
         }
     }
-    for (Py_ssize_t r = 0; r < self->runs; r++) {
-        const double *from = DATA(src[self->run_src[r]]);
-        double *to = dst[self->run_dst[r]].view.buf;
-        const Py_ssize_t *fi = self->from, *ti = self->to;
-        const double *c = self->coef;
-        for (Py_ssize_t k = self->run_start[r]; k < self->run_start[r + 1]; k++) {
-            to[ti[k]] = c[k] * from[fi[k]];
-        }
-    }
+    gather_run(self, src, 0, dst, 0);
     Py_INCREF(Py_None);
     result = Py_None;
 
 done:
-    for (Py_ssize_t i = 0; i < got_s; i++) {
-        release(&src[i]);
-    }
-    for (Py_ssize_t i = 0; i < got_t; i++) {
-        release(&dst[i]);
-    }
+    gather_release(src, got_s, dst, got_t);
     return result;
 }
 
@@ -1355,19 +1363,10 @@ done:
  * src_n[i] values and target j N rows of dst_n[j] (C order); row k of each target is
  * written from row k of the sources, only at the plan's entries (the others untouched). */
 static PyObject *Gather_many(GatherObject *self, PyObject *args) {
-    PyObject *osources, *otargets;
-    if (!PyArg_ParseTuple(args, "O!O!", &PyTuple_Type, &osources, &PyTuple_Type, &otargets)) {
-        return NULL;
-    }
-    if (PyTuple_GET_SIZE(osources) != self->ns || PyTuple_GET_SIZE(otargets) != self->nt) {
-        PyErr_Format(PyExc_ValueError, "this gather takes %zd sources and %zd targets",
-                     self->ns, self->nt);
-        return NULL;
-    }
     Buf src[MAX_ARRAYS], dst[MAX_ARRAYS];
     Py_ssize_t got_s = 0, got_t = 0, count = -1;
     PyObject *result = NULL;
-    if (gather_buffers(osources, otargets, src, dst, &got_s, &got_t) < 0) {
+    if (gather_arguments(self, args, src, dst, &got_s, &got_t) < 0) {
         goto done;
     }
     /* the instance count: the same from every array with entries per instance */
@@ -1385,33 +1384,16 @@ static PyObject *Gather_many(GatherObject *self, PyObject *args) {
             count = have / (Py_ssize_t)per;
         }
     }
-    if (count < 0) {
-        count = 0;
-    }
     Py_BEGIN_ALLOW_THREADS
-    for (Py_ssize_t inst = 0; inst < count; inst++) {
-        for (Py_ssize_t r = 0; r < self->runs; r++) {
-            const int si = self->run_src[r], ti = self->run_dst[r];
-            const double *from = DATA(src[si]) + inst * (Py_ssize_t)self->src_n[si];
-            double *to = (double *)dst[ti].view.buf + inst * (Py_ssize_t)self->dst_n[ti];
-            const Py_ssize_t *fi = self->from, *tk = self->to;
-            const double *c = self->coef;
-            for (Py_ssize_t k = self->run_start[r]; k < self->run_start[r + 1]; k++) {
-                to[tk[k]] = c[k] * from[fi[k]];
-            }
-        }
+    for (Py_ssize_t row = 0; row < count; row++) {
+        gather_run(self, src, row, dst, row);
     }
     Py_END_ALLOW_THREADS
     Py_INCREF(Py_None);
     result = Py_None;
 
 done:
-    for (Py_ssize_t i = 0; i < got_s; i++) {
-        release(&src[i]);
-    }
-    for (Py_ssize_t i = 0; i < got_t; i++) {
-        release(&dst[i]);
-    }
+    gather_release(src, got_s, dst, got_t);
     return result;
 }
 
@@ -1568,6 +1550,21 @@ done:
     return result;
 }
 
+/* A kept working set (int64 (n + 2,): n + 1 row codes, then the misses in a row) as the
+ * solver's ints, a code out of range as -1 (no start); and the solver's back into it. */
+static void basis_in(const long long *kept, int *ibasis, Py_ssize_t n, Py_ssize_t m) {
+    for (Py_ssize_t k = 0; k <= n; k++) {
+        ibasis[k] = (kept[k] >= 0 && kept[k] <= m) ? (int)kept[k] : -1;
+    }
+}
+
+static void basis_out(long long *kept, const int *ibasis, Py_ssize_t n, long long misses) {
+    for (Py_ssize_t k = 0; k <= n; k++) {
+        kept[k] = ibasis[0] < 0 ? -1 : ibasis[k];
+    }
+    kept[n + 1] = misses;
+}
+
 /* One instance of lp_solve, with its warm start (ibasis, *misses; NULL: none) and memo
  * (rec; NULL: none): the loop body of lp_solve and of an LPLane's call. */
 static long long solve_instance(const double *A, const double *b, const double *c, int m,
@@ -1694,9 +1691,7 @@ static PyObject *lp_solve(PyObject *self, PyObject *args) {
             goto done;
         }
         const long long *pb0 = basis.buf;
-        for (Py_ssize_t k = 0; k <= n; k++) {  /* out of range: no start */
-            ibasis[k] = (pb0[k] >= 0 && pb0[k] <= m) ? (int)pb0[k] : -1;
-        }
+        basis_in(pb0, ibasis, n, m);
     }
     if (omemo != Py_None) {
         if (get_out(omemo, &memo, 1 + m * n + 2 * (m + n), "memo") < 0) {
@@ -1730,10 +1725,7 @@ static PyObject *lp_solve(PyObject *self, PyObject *args) {
         Py_END_ALLOW_THREADS
         if (ibasis != NULL) {
             long long *pb0 = basis.buf;
-            for (Py_ssize_t k = 0; k <= n; k++) {
-                pb0[k] = ibasis[0] < 0 ? -1 : ibasis[k];
-            }
-            pb0[n + 1] = misses;
+            basis_out(pb0, ibasis, n, misses);
         }
     }
     Py_INCREF(Py_None);
@@ -1874,25 +1866,16 @@ static PyObject *lp_gathered(PyObject *self, PyObject *args) {
     }
     {
         long long *pb0 = basis.buf;
-        for (Py_ssize_t k = 0; k <= n; k++) {  /* out of range: no start */
-            ibasis[k] = (pb0[k] >= 0 && pb0[k] <= m) ? (int)pb0[k] : -1;
-        }
+        basis_in(pb0, ibasis, n, m);
         long long misses = pb0[n + 1] < 0 ? 0 : pb0[n + 1];
         const double *A = DATA(dst[ai[0]]), *b = DATA(dst[ai[1]]), *c = DATA(dst[ai[2]]);
         const double *offset = DATA(dst[ai[3]]);
         double *px = x.buf, *py = y.buf, *pc = cert.buf, *pbo = bout.buf, *pco = cout.buf;
         double *po = off.buf, *rec = memo.buf;
         long long *ps = status.buf, *pi = iters.buf;
-        const double *vec = DATA(src[0]);
         Py_BEGIN_ALLOW_THREADS
         for (Py_ssize_t k = 0; k < N; k++) {
-            const double *from = vec + k * width;
-            for (Py_ssize_t r = 0; r < g->runs; r++) {
-                double *to = (double *)dst[g->run_dst[r]].view.buf;
-                for (Py_ssize_t e = g->run_start[r]; e < g->run_start[r + 1]; e++) {
-                    to[g->to[e]] = g->coef[e] * from[g->from[e]];
-                }
-            }
+            gather_run(g, src, k, dst, 0);
             memcpy(pbo + k * m, b, (size_t)m * sizeof(double));
             memcpy(pco + k * n, c, (size_t)n * sizeof(double));
             po[k] = offset[0];
@@ -1910,10 +1893,7 @@ static PyObject *lp_gathered(PyObject *self, PyObject *args) {
             }
         }
         Py_END_ALLOW_THREADS
-        for (Py_ssize_t k = 0; k <= n; k++) {
-            pb0[k] = ibasis[0] < 0 ? -1 : ibasis[k];
-        }
-        pb0[n + 1] = misses;
+        basis_out(pb0, ibasis, n, misses);
     }
     Py_INCREF(Py_None);
     result = Py_None;
@@ -1928,12 +1908,7 @@ done:
             PyBuffer_Release(views[i]);
         }
     }
-    for (Py_ssize_t i = 0; i < got_s; i++) {
-        release(&src[i]);
-    }
-    for (Py_ssize_t i = 0; i < got_t; i++) {
-        release(&dst[i]);
-    }
+    gather_release(src, got_s, dst, got_t);
     Py_DECREF(sources);
     return result;
 }
@@ -2093,9 +2068,7 @@ static PyObject *LPLane_call(LPLaneObject *self, PyObject *args, PyObject *kwds)
         double *x = v[3].buf, *y = v[4].buf, *rec = v[6].buf, *out = info.buf;
         long long *basis = v[5].buf;
         int *ibasis = self->ibasis;
-        for (Py_ssize_t k = 0; k <= n; k++) {  /* out of range: no start */
-            ibasis[k] = (basis[k] >= 0 && basis[k] <= m) ? (int)basis[k] : -1;
-        }
+        basis_in(basis, ibasis, n, m);
         long long misses = basis[n + 1] < 0 ? 0 : basis[n + 1], iterations = 0, status;
         int certified = -1;
         Py_BEGIN_ALLOW_THREADS
@@ -2107,10 +2080,7 @@ static PyObject *LPLane_call(LPLaneObject *self, PyObject *args, PyObject *kwds)
                                      NULL, 0, self->cwork, out + 1);
         }
         Py_END_ALLOW_THREADS
-        for (Py_ssize_t k = 0; k <= n; k++) {
-            basis[k] = ibasis[0] < 0 ? -1 : ibasis[k];
-        }
-        basis[n + 1] = misses;
+        basis_out(basis, ibasis, n, misses);
         out[0] = certified == 0 ? 1.0 : 0.0;
         out[6] = (double)iterations;
         result = PyLong_FromLongLong(status);

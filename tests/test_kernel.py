@@ -443,6 +443,20 @@ def _compiled() -> object:
     return compiled
 
 
+def _random_plan(rng: np.random.Generator, sizes: list[int], targets_n: list[int],
+                 count: int) -> tuple[np.ndarray, np.ndarray]:
+    """A gather plan of up to ``count`` rows, each target entry written at most once, from
+    random source entries, and its coefficients."""
+    where = [(t, i) for t in range(len(targets_n)) for i in range(targets_n[t])]
+    chosen = rng.choice(len(where), size=min(count, len(where)), replace=False)
+    rows = []
+    for c in chosen:
+        t, i = where[c]
+        s = int(rng.integers(0, len(sizes)))
+        rows.append([s, int(rng.integers(0, sizes[s])), t, i])
+    return np.array(rows, dtype=np.int64), rng.normal(size=len(rows))
+
+
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), count=st.integers(1, 60))
 def test_a_gather_does_what_gather_does(seed: int, count: int) -> None:
@@ -450,18 +464,9 @@ def test_a_gather_does_what_gather_does(seed: int, count: int) -> None:
     writes, entry for entry, from random plans over three sources and two targets."""
     compiled: Any = _compiled()
     rng = np.random.default_rng(seed)
-    sizes = [5, 1, 7]
+    sizes, targets_n = [5, 1, 7], [40, 30]
+    plan, coef = _random_plan(rng, sizes, targets_n, count)
     sources = tuple(rng.normal(size=k) for k in sizes)
-    targets_n = [40, 30]
-    where = [(t, i) for t in range(2) for i in range(targets_n[t])]
-    chosen = rng.choice(len(where), size=min(count, len(where)), replace=False)
-    rows = []
-    for c in chosen:
-        t, i = where[c]
-        s = int(rng.integers(0, 3))
-        rows.append([s, int(rng.integers(0, sizes[s])), t, i])
-    plan = np.array(rows, dtype=np.int64)
-    coef = rng.normal(size=len(rows))
     want = (np.zeros(40), np.zeros(30))
     compiled.gather(sources, np.array(sizes, dtype=np.int64), plan, coef, want)
     got = (np.zeros(40), np.zeros(30))
@@ -479,15 +484,7 @@ def test_gather_many_is_the_gather_instance_by_instance(seed: int, count: int,
     compiled: Any = _compiled()
     rng = np.random.default_rng(seed)
     sizes, targets_n = [5, 1, 7], [40, 30]
-    where = [(t, i) for t in range(2) for i in range(targets_n[t])]
-    chosen = rng.choice(len(where), size=min(count, len(where)), replace=False)
-    rows = []
-    for c in chosen:
-        t, i = where[c]
-        s = int(rng.integers(0, 3))
-        rows.append([s, int(rng.integers(0, sizes[s])), t, i])
-    plan = np.array(rows, dtype=np.int64)
-    coef = rng.normal(size=len(rows))
+    plan, coef = _random_plan(rng, sizes, targets_n, count)
     g = compiled.Gather(sizes, plan, coef, targets_n)
     sources = tuple(rng.normal(size=(instances, k)) for k in sizes)
     before = tuple(rng.normal(size=(instances, k)) for k in targets_n)

@@ -1,11 +1,24 @@
-"""Build of forcedist's one compiled module, ``forcedist._kernel`` (everything else is pyproject.toml).
+"""Build of forcedist's one compiled module, ``forcedist._kernel`` (the rest: pyproject.toml).
 
 The module is optional: where it cannot be built (no C compiler), forcedist runs the
-same checks in numpy (``forcedist.kernel``).
+same checks in numpy (``forcedist.kernel``).  It is built against numpy's headers
+(a build requirement, ``pyproject.toml``) to read the arrays it is handed straight off
+them (``get_view`` in ``forcedist/_kernel.c``); without numpy at build time it takes
+them through the buffer protocol alone, with the same answers.
 """
 
 from setuptools import Extension, setup
 
+try:
+    import numpy
+except ImportError:  # the buffer protocol alone
+    include_dirs: list[str] = []
+    macros: list[tuple[str, str | None]] = []
+else:
+    include_dirs = [numpy.get_include()]
+    macros = [("FD_NUMPY", None)]
+
 setup(ext_modules=[Extension("forcedist._kernel", ["forcedist/_kernel.c", "forcedist/_lp.c"],
-                             depends=["forcedist/_lp.h"],
+                             depends=["forcedist/_lp.h"], include_dirs=include_dirs,
+                             define_macros=macros,
                              extra_compile_args=["-O3", "-std=c11"], optional=True)])

@@ -37,9 +37,11 @@
  * operations where it matters (the results agree to rounding; the tests hold
  * them to it), and all are pure functions of their arguments (a Gather keeps only the
  * plan it checked when it was made).  Arrays come
- * through the buffer protocol: C-contiguous float64 (the callers' arrays are),
- * anything else is a TypeError.  Nothing here imports numpy or keeps state of its own
- * (lp_solve's warm start and memo live in the caller's arrays).
+ * C-contiguous float64 (the callers' arrays are; int64 for plans and states),
+ * anything else is a TypeError: read straight off a numpy array where the module is
+ * built against numpy's headers (FD_NUMPY, setup.py; get_view below), through the buffer
+ * protocol otherwise.  Nothing here keeps state of its own (lp_solve's warm start and
+ * memo live in the caller's arrays).
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -52,6 +54,45 @@
 
 #include "_lp.h"
 
+#ifdef FD_NUMPY
+#define NPY_NO_DEPRECATED_API NPY_1_23_API_VERSION
+#include <numpy/arrayobject.h>
+#endif
+
+/* A buffer of obj, as PyObject_GetBuffer gives it, with a shortcut for what the kernel
+ * is handed on every solve: an exact numpy array of float64 or int64 values in native
+ * order, aligned and C-contiguous (writable when asked) is read off the array itself,
+ * without numpy's buffer export (its format string and cached info: about 0.1 us an
+ * array, a dozen arrays a solve).  The view then holds no reference (view->obj NULL,
+ * which PyBuffer_Release passes over): the caller's reference keeps the array alive
+ * for the call, as it does for every argument.  Anything else goes through the
+ * buffer protocol. */
+static int get_view(PyObject *obj, Py_buffer *view, int flags) {
+#ifdef FD_NUMPY
+    if (PyArray_CheckExact(obj)) {
+        PyArrayObject *a = (PyArrayObject *)obj;
+        const int f = PyArray_FLAGS(a), t = PyArray_TYPE(a);
+        if ((t == NPY_DOUBLE || t == NPY_INT64) && PyArray_ISNOTSWAPPED(a) &&
+            (f & NPY_ARRAY_C_CONTIGUOUS) && (f & NPY_ARRAY_ALIGNED) &&
+            (!(flags & PyBUF_WRITABLE) || (f & NPY_ARRAY_WRITEABLE))) {
+            view->buf = PyArray_DATA(a);
+            view->obj = NULL;
+            view->len = (Py_ssize_t)PyArray_NBYTES(a);
+            view->itemsize = 8;
+            view->readonly = !(f & NPY_ARRAY_WRITEABLE);
+            view->ndim = PyArray_NDIM(a);
+            view->format = t == NPY_DOUBLE ? "d" : "q";
+            view->shape = (Py_ssize_t *)PyArray_DIMS(a);
+            view->strides = (Py_ssize_t *)PyArray_STRIDES(a);
+            view->suboffsets = NULL;
+            view->internal = NULL;
+            return 0;
+        }
+    }
+#endif
+    return PyObject_GetBuffer(obj, view, flags);
+}
+
 /* Entries past this mean a diverged back-end (certify.HUGE). */
 #define HUGE_ENTRY 1e100
 
@@ -62,7 +103,7 @@ typedef struct {
 
 static int get_doubles(PyObject *obj, Buf *buf, Py_ssize_t expected, const char *name) {
     buf->held = 0;
-    if (PyObject_GetBuffer(obj, &buf->view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+    if (get_view(obj, &buf->view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
         return -1;
     }
     buf->held = 1;
@@ -348,7 +389,7 @@ static PyObject *certify_many(PyObject *self, PyObject *args) {
     PyObject *result = NULL;
     double *work = NULL;
     Py_ssize_t *sizes = NULL, cones = 0;
-    if (PyObject_GetBuffer(oout, &out.view,
+    if (get_view(oout, &out.view,
                            PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
         goto done;
     }
@@ -715,7 +756,7 @@ static PyObject *check(PyObject *self, PyObject *args) {
     if (oforces == Py_None) {  /* x[start:] are the forces themselves */
         dof = COUNT(x) - start;
     } else {
-        if (PyObject_GetBuffer(oforces, &forces, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
+        if (get_view(oforces, &forces, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
                                PyBUF_WRITABLE) < 0) {
             goto done;
         }
@@ -842,7 +883,7 @@ static PyObject *friction_rows(PyObject *self, PyObject *args) {
         }
         goto done;
     }
-    if (PyObject_GetBuffer(oout, &out, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+    if (get_view(oout, &out, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
         goto done;
     }
     out_held = 1;
@@ -1001,7 +1042,7 @@ static int gather_buffers(PyObject *osources, PyObject *otargets, Buf *src, Buf 
     for (*got_t = 0; *got_t < nt; (*got_t)++) {
         Buf *t = &dst[*got_t];
         t->held = 0;
-        if (PyObject_GetBuffer(PyTuple_GET_ITEM(otargets, *got_t), &t->view,
+        if (get_view(PyTuple_GET_ITEM(otargets, *got_t), &t->view,
                                PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
             return -1;
         }
@@ -1061,7 +1102,7 @@ static PyObject *gather(PyObject *self, PyObject *args) {
     if (get_doubles(ocoef, &coef, -1, "coef") < 0) {
         goto done;
     }
-    if (PyObject_GetBuffer(osizes, &sizes, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+    if (get_view(osizes, &sizes, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
         goto done;
     }
     sizes_held = 1;
@@ -1076,7 +1117,7 @@ static PyObject *gather(PyObject *self, PyObject *args) {
             goto done;
         }
     }
-    if (PyObject_GetBuffer(oplan, &plan, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+    if (get_view(oplan, &plan, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
         goto done;
     }
     plan_held = 1;
@@ -1232,7 +1273,7 @@ static PyObject *Gather_new(PyTypeObject *type, PyObject *args, PyObject *kwds) 
     if (get_doubles(ocoef, &coef, -1, "coef") < 0) {
         goto fail;
     }
-    if (PyObject_GetBuffer(oplan, &plan, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+    if (get_view(oplan, &plan, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
         goto fail;
     }
     plan_held = 1;
@@ -1435,7 +1476,7 @@ PyDoc_STRVAR(stance_values_doc,
 "sqrt(1 + mus_i^2).  The same operations as the numpy path, in the same order.");
 
 static int get_out(PyObject *obj, Py_buffer *view, Py_ssize_t count, const char *name) {
-    if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+    if (get_view(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
         return -1;
     }
     if (view->format == NULL || strcmp(view->format, "d") != 0 ||
@@ -1661,12 +1702,12 @@ static PyObject *lp_solve(PyObject *self, PyObject *args) {
         goto done;
     }
     hy = 1;
-    if (PyObject_GetBuffer(ostatus, &status, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
+    if (get_view(ostatus, &status, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
                            PyBUF_WRITABLE) < 0) {
         goto done;
     }
     hs = 1;
-    if (PyObject_GetBuffer(oiter, &iters, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
+    if (get_view(oiter, &iters, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
                            PyBUF_WRITABLE) < 0) {
         goto done;
     }
@@ -1676,7 +1717,7 @@ static PyObject *lp_solve(PyObject *self, PyObject *args) {
         goto done;
     }
     if (obasis != Py_None) {
-        if (PyObject_GetBuffer(obasis, &basis, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
+        if (get_view(obasis, &basis, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
                                PyBUF_WRITABLE) < 0) {
             goto done;
         }
@@ -1810,7 +1851,7 @@ static PyObject *lp_gathered(PyObject *self, PyObject *args) {
         goto done;
     }
     for (int i = 0; i < 11; i++) {
-        if (PyObject_GetBuffer(objs[i], views[i], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
+        if (get_view(objs[i], views[i], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
                                (i == 0 ? 0 : PyBUF_WRITABLE)) < 0) {
             goto done;
         }
@@ -1942,7 +1983,7 @@ static void LPLane_dealloc(LPLaneObject *self) {
 /* A held array's buffer with `count` items of 8 bytes (float64, or int64 when `integer`). */
 static int lane_buffer(PyObject *obj, Py_buffer *view, Py_ssize_t count, int integer,
                        const char *name) {
-    if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+    if (get_view(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
         return -1;
     }
     const int ok = integer ? is_int64(view)
@@ -2728,7 +2769,7 @@ static PyObject *daqp_batch(PyObject *self, PyObject *args) {
         if (i == 3 && o[3] == Py_None) {
             continue;
         }
-        if (PyObject_GetBuffer(o[i], &v[i], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
+        if (get_view(o[i], &v[i], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
                                (i >= 4 ? PyBUF_WRITABLE : 0)) < 0) {
             goto done;
         }
@@ -2814,6 +2855,9 @@ static struct PyModuleDef module = {
 };
 
 PyMODINIT_FUNC PyInit__kernel(void) {
+#ifdef FD_NUMPY
+    import_array();
+#endif
     if (PyType_Ready(&GatherType) < 0 || PyType_Ready(&LPLaneType) < 0 ||
         PyType_Ready(&DaqpLaneType) < 0 || PyType_Ready(&ExpressType) < 0) {
         return NULL;
@@ -2849,6 +2893,15 @@ PyMODINIT_FUNC PyInit__kernel(void) {
     Py_INCREF(&ExpressType);
     if (PyModule_AddObject(mod, "Express", (PyObject *)&ExpressType) < 0) {
         Py_DECREF(&ExpressType);
+        Py_DECREF(mod);
+        return NULL;
+    }
+#ifdef FD_NUMPY
+    const long reads_numpy = 1;
+#else
+    const long reads_numpy = 0;
+#endif
+    if (PyModule_AddIntConstant(mod, "READS_NUMPY", reads_numpy) < 0) {
         Py_DECREF(mod);
         return NULL;
     }

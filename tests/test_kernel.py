@@ -909,3 +909,78 @@ def test_the_solves_answer_alike_with_the_kernel_switched_off() -> None:
         assert set(got["status"]) == {"optimal"}, key
         for a, b in zip(got["forces"], on[key]["forces"], strict=True):
             np.testing.assert_allclose(a, b, rtol=0, atol=1e-9 * load, err_msg=key)
+
+
+class _Other(np.ndarray):
+    """An ndarray subclass: the kernel takes it through the buffer protocol, not off the
+    array itself (get_view's shortcut is for exact ndarrays)."""
+
+
+def _through_the_protocol(a: np.ndarray) -> np.ndarray:
+    return a.view(_Other)
+
+
+@pytest.mark.skipif(KERNEL is None, reason="forcedist._kernel is not built")
+def test_the_kernel_reads_numpy_arrays_where_numpy_was_there_to_build_it() -> None:
+    """setup.py builds against numpy's headers (a build requirement in pyproject.toml)."""
+    assert KERNEL is not None
+    assert KERNEL.READS_NUMPY == 1
+
+
+@pytest.mark.skipif(KERNEL is None, reason="forcedist._kernel is not built")
+@settings(derandomize=True, deadline=None, max_examples=30)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_arrays_read_off_numpy_answer_as_through_the_buffer_protocol(seed: int) -> None:
+    """The same certificate, the same LP answer and the same stance values, bitwise,
+    whether the kernel reads the arrays straight off numpy or through the buffer
+    protocol (an ndarray subclass, a memoryview)."""
+    assert KERNEL is not None
+    rng = np.random.default_rng(seed)
+    data = _data(rng, 2, 8, (3,), 5, bool(seed % 2))
+    x, y = rng.normal(0, 1, 5), rng.normal(0, 1, 13)
+    args = (data.dense, data.b, data.c, data.dense_P, x, y)
+    direct = KERNEL.certify(*args, 2, 8, (3,))
+    other = KERNEL.certify(*(None if a is None else _through_the_protocol(a) for a in args),
+                           2, 8, (3,))
+    viewed = KERNEL.certify(*(None if a is None else memoryview(a) for a in args), 2, 8,
+                            (3,))
+    assert direct == other == viewed
+    # the LP solver: its outputs written through either way
+    A = np.vstack([rng.normal(0, 1, (2, 4)), np.eye(4), -np.eye(4)])
+    b = np.concatenate([rng.normal(0, 0.1, 2), np.ones(8)])
+    c = rng.normal(0, 1, 4)
+    got = []
+    for wrap in (np.asarray, _through_the_protocol):
+        out = [np.zeros((1, 4)), np.zeros((1, 10)), np.zeros(1, np.int64), np.zeros(1, np.int64)]
+        wrapped = [wrap(o) for o in out]
+        KERNEL.lp_solve(wrap(A[None].copy()), wrap(b[None].copy()), wrap(c[None].copy()), 10,
+                        4, 2, *wrapped, 0)
+        got.append([np.asarray(o).copy() for o in wrapped])
+    for a, o in zip(*got, strict=True):
+        assert np.array_equal(a, o)
+    assert got[0][2][0] == 0
+
+
+@pytest.mark.skipif(KERNEL is None, reason="forcedist._kernel is not built")
+def test_what_the_shortcut_passes_on_is_refused_as_before() -> None:
+    """Arrays the shortcut does not take (another dtype, byte order, a read-only output,
+    a strided view) go to the buffer protocol and get its errors."""
+    assert KERNEL is not None
+    A, b, c = np.zeros((3, 2)), np.zeros(3), np.zeros(2)
+    x, y = np.zeros(2), np.zeros(3)
+    with pytest.raises(TypeError, match="float64"):
+        KERNEL.certify(A.astype(np.int64), b, c, None, x, y, 1, 2, ())
+    with pytest.raises(TypeError, match="float64"):
+        KERNEL.certify(A.astype(">f8"), b, c, None, x, y, 1, 2, ())
+    with pytest.raises(ValueError, match="contiguous"):
+        KERNEL.certify(np.zeros((3, 4))[:, ::2], b, c, None, x, y, 1, 2, ())
+    frozen = np.zeros((1, 2))
+    frozen.flags.writeable = False
+    with pytest.raises((ValueError, BufferError, TypeError)):
+        KERNEL.lp_solve(np.zeros((1, 3, 2)), np.zeros((1, 3)), np.zeros((1, 2)), 3, 2, 1,
+                        frozen, np.zeros((1, 3)), np.zeros(1, np.int64),
+                        np.zeros(1, np.int64), 0)
+    with pytest.raises(TypeError, match="int64"):
+        KERNEL.lp_solve(np.zeros((1, 3, 2)), np.zeros((1, 3)), np.zeros((1, 2)), 3, 2, 1,
+                        np.zeros((1, 2)), np.zeros((1, 3)), np.zeros(1),
+                        np.zeros(1, np.int64), 0)

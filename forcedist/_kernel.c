@@ -2468,6 +2468,15 @@ typedef struct {
     int kind;             /* check's friction form */
     double scale, loaded;
     PyObject *check_directions;
+    /* the answer it builds itself (answer=, NULL: none): the Solution type, its method,
+     * friction and solver names, the certificate's "certified_by", the objective's power
+     * of the load scale and whether the objective is minimised */
+    PyObject *solution_type, *method, *friction, *route, *certified_by;
+    int power, minimise;
+    /* a verdict's answer (marginal >= 0): stable where the primal proof's margin is above
+     * marginal times the load scale; whether the program minimises (its dual bound) */
+    double marginal;
+    int program_minimise;
 } ExpressObject;
 
 static void Express_dealloc(ExpressObject *self) {
@@ -2479,27 +2488,48 @@ static void Express_dealloc(ExpressObject *self) {
     Py_XDECREF(self->offset);
     Py_XDECREF(self->x);
     Py_XDECREF(self->check_directions);
+    Py_XDECREF(self->solution_type);
+    Py_XDECREF(self->method);
+    Py_XDECREF(self->friction);
+    Py_XDECREF(self->route);
+    Py_XDECREF(self->certified_by);
     PyMem_Free(self->frame_slots);
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
 static PyObject *Express_new(PyTypeObject *type, PyObject *args, PyObject *kwds) {
     PyObject *values, *directions, *lane, *sources, *slots, *info, *offset, *x, *cdir;
+    PyObject *answer = Py_None;
     double mu_scale, tol, scale, loaded;
     Py_ssize_t start;
     int kind;
     static char *kwlist[] = {"values", "directions", "mu_scale", "lane", "sources",
                              "frame_slots", "info", "offset", "tol", "x", "start", "kind",
-                             "scale", "check_directions", "loaded", NULL};
-    if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!OdOO!O!OOdOnidOd", kwlist, &PyTuple_Type,
-                                     &values, &directions, &mu_scale, &lane, &PyTuple_Type,
-                                     &sources, &PyTuple_Type, &slots, &info, &offset, &tol,
-                                     &x, &start, &kind, &scale, &cdir, &loaded)) {
+                             "scale", "check_directions", "loaded", "answer", NULL};
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!OdOO!O!OOdOnidOd|O", kwlist,
+                                     &PyTuple_Type, &values, &directions, &mu_scale, &lane,
+                                     &PyTuple_Type, &sources, &PyTuple_Type, &slots, &info,
+                                     &offset, &tol, &x, &start, &kind, &scale, &cdir, &loaded,
+                                     &answer)) {
         return NULL;
     }
     if (PyTuple_GET_SIZE(values) != 4 || !PyCallable_Check(lane)) {
         PyErr_SetString(PyExc_ValueError, "values must be (G, w, a, b) and lane callable");
         return NULL;
+    }
+    PyObject *spec[5] = {NULL, NULL, NULL, NULL, NULL};
+    int power = 0, minimise = 1, program_minimise = 1;
+    double marginal = -1.0;
+    if (answer != Py_None) {
+        if (!PyArg_ParseTuple(answer, "O!UUUUip|dp", &PyType_Type, &spec[0], &spec[1],
+                              &spec[2], &spec[3], &spec[4], &power, &minimise, &marginal,
+                              &program_minimise)) {
+            return NULL;
+        }
+        if (power < 0 || power > 2) {
+            PyErr_SetString(PyExc_ValueError, "the objective's power must be 0, 1 or 2");
+            return NULL;
+        }
     }
     const Py_ssize_t count = PyTuple_GET_SIZE(slots), ns = PyTuple_GET_SIZE(sources);
     ExpressObject *self = (ExpressObject *)type->tp_alloc(type, 0);
@@ -2543,6 +2573,15 @@ static PyObject *Express_new(PyTypeObject *type, PyObject *args, PyObject *kwds)
     self->kind = kind;
     self->scale = scale;
     self->loaded = loaded;
+    self->solution_type = Py_XNewRef(spec[0]);  /* (all NULL without answer=) */
+    self->method = Py_XNewRef(spec[1]);
+    self->friction = Py_XNewRef(spec[2]);
+    self->route = Py_XNewRef(spec[3]);
+    self->certified_by = Py_XNewRef(spec[4]);
+    self->power = power;
+    self->minimise = minimise;
+    self->marginal = marginal;
+    self->program_minimise = program_minimise;
     Buf probe[3];
     const Py_ssize_t sizes[3] = {7, 1, -1};
     PyObject *arrays[3] = {info, offset, x};
@@ -2575,15 +2614,148 @@ static PyObject *pack(PyObject *const *items, Py_ssize_t n) {
     return t;
 }
 
+static PyObject *solution_fields[13];
+static const char *const solution_names[13] = {
+    "method", "friction", "solver", "status", "forces", "objective", "metrics", "verified",
+    "violations", "solve_time_s", "build_time_s", "extras", "message"};
+#define ANSWER_KEYS 24
+static PyObject *answer_keys[ANSWER_KEYS];
+static const char *const answer_names[ANSWER_KEYS] = {
+    "kind", "optimal", "certified", "primal", "dual", "gap", "tol", "by", "duals", "kkt",
+    "certified_by", "force_N", "length_m", "origin_m", "scale", "cached", "stable",
+    "verdict", "primal", "margin_N", "force_closure", "margin_bounds_N", "verdict_proof",
+    "margin"};
+
+/* A dict of n (key, value) pairs, the values' references stolen (NULL among them: NULL,
+ * every value released). */
+static PyObject *dict_of(PyObject *const *keys, PyObject **values, int n) {
+    PyObject *d = PyDict_New();
+    int ok = d != NULL;
+    for (int i = 0; i < n; i++) {
+        ok = ok && values[i] != NULL && PyDict_SetItem(d, keys[i], values[i]) == 0;
+    }
+    for (int i = 0; i < n; i++) {
+        Py_XDECREF(values[i]);
+    }
+    if (!ok) {
+        Py_XDECREF(d);
+        return NULL;
+    }
+    return d;
+}
+
+/* The express lane's answer, as forcedist.formulations.express.Express.__call__ makes it
+ * from the fused call's results (the same fields in the same order, the same records):
+ * the Solution, built without its __init__ (its fields set in one __dict__, status
+ * "optimal" known valid); Py_None (a new reference) where the forces are not verified or
+ * the objective is not finite (the caller then decides, as the Python lane does); NULL
+ * with an exception set. */
+static PyObject *express_answer(ExpressObject *self, PyObject *checked, PyObject *forces,
+                                PyObject *centroid, const double *r, double optimum,
+                                double force, double length, double elapsed, double lower,
+                                double off) {
+    const int verdict = self->marginal >= 0.0;
+    /* a verdict's objective is 0; its margin (N) the optimum times the load scale */
+    const double objective = verdict ? 0.0 : optimum * pow(force, (double)self->power);
+    const double margin_N = optimum * force;
+    PyObject *verified = PyTuple_GET_ITEM(checked, 0);
+    if (verified != Py_True || !isfinite(objective) ||
+        (verdict && !(lower > self->marginal * force && isfinite(margin_N)))) {
+        Py_RETURN_NONE;
+    }
+    Buf c = {0};
+    if (get_doubles(centroid, &c, 3, "centroid") < 0) {
+        return NULL;
+    }
+    const double *o = DATA(c);
+    PyObject *origin = Py_BuildValue("[ddd]", o[0], o[1], o[2]);
+    release(&c);
+    PyObject **K = answer_keys;
+    PyObject *kkt_values[7] = {Py_NewRef(K[1]), Py_NewRef(Py_True), PyFloat_FromDouble(r[1]),
+                               PyFloat_FromDouble(r[2]), PyFloat_FromDouble(r[3]),
+                               PyFloat_FromDouble(self->tol), Py_NewRef(K[8])};
+    PyObject *kkt_keys[7] = {K[0], K[2], K[3], K[4], K[5], K[6], K[7]};
+    PyObject *kkt = dict_of(kkt_keys, kkt_values, 7);
+    PyObject *scale_values[3] = {PyFloat_FromDouble(force), PyFloat_FromDouble(length),
+                                 origin};
+    PyObject *scale_keys[3] = {K[11], K[12], K[13]};
+    PyObject *scale = dict_of(scale_keys, scale_values, 3);
+    PyObject *extras;
+    if (verdict) {  /* margin_verdict's records of a stable stance, by its primal proof */
+        const double dual_objective = r[5] + off;
+        const double upper = (self->program_minimise ? dual_objective : -dual_objective) *
+                             force;
+        PyObject *extras_values[10] = {
+            kkt, Py_NewRef(self->certified_by), Py_NewRef(K[16]), PyFloat_FromDouble(margin_N),
+            Py_NewRef(Py_False), Py_BuildValue("[dd]", lower, upper), Py_NewRef(K[18]),
+            PyFloat_FromDouble(margin_N / force), scale, Py_NewRef(Py_True)};
+        PyObject *extras_keys[10] = {K[9], K[10], K[17], K[19], K[20], K[21], K[22], K[23],
+                                     K[14], K[15]};
+        extras = dict_of(extras_keys, extras_values, 10);
+    } else {
+        PyObject *extras_values[4] = {kkt, Py_NewRef(self->certified_by), scale,
+                                      Py_NewRef(Py_True)};
+        PyObject *extras_keys[4] = {K[9], K[10], K[14], K[15]};
+        extras = dict_of(extras_keys, extras_values, 4);
+    }
+    if (extras == NULL) {
+        return NULL;
+    }
+    PyTypeObject *type = (PyTypeObject *)self->solution_type;
+    PyObject *fields = PyDict_New();
+    PyObject *empty = PyTuple_New(0);
+    PyObject *sol = empty != NULL ? type->tp_new(type, empty, NULL) : NULL;
+    Py_XDECREF(empty);
+    if (fields == NULL || sol == NULL) {
+        Py_XDECREF(fields);
+        Py_XDECREF(sol);
+        Py_DECREF(extras);
+        return NULL;
+    }
+    /* Solution's fields, in their order */
+    PyObject *items[13][2] = {
+        {solution_fields[0], self->method}, {solution_fields[1], self->friction},
+        {solution_fields[2], self->route}, {solution_fields[3], K[1]},
+        {solution_fields[4], forces}, {solution_fields[5], NULL},
+        {solution_fields[6], PyTuple_GET_ITEM(checked, 2)}, {solution_fields[7], Py_True},
+        {solution_fields[8], PyTuple_GET_ITEM(checked, 1)}, {solution_fields[9], NULL},
+        {solution_fields[10], NULL}, {solution_fields[11], extras},
+        {solution_fields[12], Py_None}};
+    PyObject *numbers[3] = {PyFloat_FromDouble(objective), PyFloat_FromDouble(elapsed),
+                            PyFloat_FromDouble(0.0)};
+    items[5][1] = numbers[0];
+    items[9][1] = numbers[1];
+    items[10][1] = numbers[2];
+    int ok = numbers[0] != NULL && numbers[1] != NULL && numbers[2] != NULL;
+    for (int i = 0; i < 13 && ok; i++) {
+        ok = PyDict_SetItem(fields, items[i][0], items[i][1]) == 0;
+    }
+    for (int i = 0; i < 3; i++) {
+        Py_XDECREF(numbers[i]);
+    }
+    Py_DECREF(extras);
+    if (ok) {
+        ok = PyObject_GenericSetDict(sol, fields, NULL) == 0;
+    }
+    Py_DECREF(fields);
+    if (!ok) {
+        Py_DECREF(sol);
+        return NULL;
+    }
+    return sol;
+}
+
 static PyObject *Express_call(ExpressObject *self, PyObject *args, PyObject *kwds) {
-    PyObject *moment_rows, *wrench, *axes, *normals, *mus, *V, *forces;
+    PyObject *moment_rows, *wrench, *axes, *normals, *mus, *V, *forces, *centroid = Py_None;
+    PyObject *grasp_pinv = Py_None;
     double size, force, residual_tol, force_tol;
     if (kwds != NULL && PyDict_GET_SIZE(kwds) > 0) {
         PyErr_SetString(PyExc_TypeError, "an Express takes positional arguments");
         return NULL;
     }
-    if (!PyArg_ParseTuple(args, "OdOdOOOOOdd", &moment_rows, &size, &wrench, &force, &axes,
-                          &normals, &mus, &V, &forces, &residual_tol, &force_tol)) {
+    if (!PyArg_ParseTuple(args, "OdOdOOOOOdd|OO", &moment_rows, &size, &wrench, &force, &axes,
+                          &normals, &mus, &V, &forces, &residual_tol, &force_tol, &centroid,
+                          &grasp_pinv)) {
         return NULL;
     }
     const double length = size < 1e-12 ? 1e-12 : size;
@@ -2702,6 +2874,43 @@ static PyObject *Express_call(ExpressObject *self, PyObject *args, PyObject *kwd
         if (checked == NULL) {
             goto done;
         }
+    }
+    if (self->solution_type != NULL && centroid != Py_None && checked != Py_None) {
+        const double optimum = self->minimise ? r[4] + off : -(r[4] + off);
+        double lower = NAN;
+        if (self->marginal >= 0.0) {  /* a verdict: the primal proof's margin first */
+            if (grasp_pinv == Py_None) {
+                PyErr_SetString(PyExc_TypeError, "a verdict's answer needs grasp_pinv");
+                Py_DECREF(checked);
+                goto done;
+            }
+            PyObject *kd = PyLong_FromLong(self->kind), *sc = PyFloat_FromDouble(self->scale);
+            PyObject *items4[8] = {V, forces, wrench, grasp_pinv, mus, kd, sc,
+                                   self->check_directions};
+            call = kd != NULL && sc != NULL ? pack(items4, 8) : NULL;
+            Py_XDECREF(kd);
+            Py_XDECREF(sc);
+            PyObject *proof = call != NULL ? margin(NULL, call) : NULL;
+            Py_CLEAR(call);
+            if (proof == NULL) {
+                Py_DECREF(checked);
+                goto done;
+            }
+            lower = PyFloat_AsDouble(PyTuple_GET_ITEM(proof, 0));
+            Py_DECREF(proof);
+            if (lower == -1.0 && PyErr_Occurred()) {
+                Py_DECREF(checked);
+                goto done;
+            }
+        }
+        result = express_answer(self, checked, forces, centroid, r, optimum, force, length,
+                                elapsed, lower, off);
+        if (result != Py_None) {  /* the Solution, or NULL with the exception set */
+            Py_DECREF(checked);
+            goto done;
+        }
+        Py_DECREF(result);  /* not verified or not finite: the caller decides */
+        result = NULL;
     }
     result = Py_BuildValue("(ddddddN)", r[1], r[2], r[3], r[4] + off, r[5] + off, elapsed,
                            checked);
@@ -2854,6 +3063,17 @@ static struct PyModuleDef module = {
     methods, NULL, NULL, NULL, NULL,
 };
 
+/* The records' keys, interned once (-1 with the exception set). */
+static int intern_all(const char *const *names, PyObject **out, int count) {
+    for (int i = 0; i < count; i++) {
+        out[i] = PyUnicode_InternFromString(names[i]);
+        if (out[i] == NULL) {
+            return -1;
+        }
+    }
+    return 0;
+}
+
 PyMODINIT_FUNC PyInit__kernel(void) {
 #ifdef FD_NUMPY
     import_array();
@@ -2862,11 +3082,10 @@ PyMODINIT_FUNC PyInit__kernel(void) {
         PyType_Ready(&DaqpLaneType) < 0 || PyType_Ready(&ExpressType) < 0) {
         return NULL;
     }
-    for (int i = 0; i < 9; i++) {
-        check_keys[i] = PyUnicode_InternFromString(check_names[i]);
-        if (check_keys[i] == NULL) {
-            return NULL;
-        }
+    if (intern_all(check_names, check_keys, 9) < 0 ||
+        intern_all(answer_names, answer_keys, ANSWER_KEYS) < 0 ||
+        intern_all(solution_names, solution_fields, 13) < 0) {
+        return NULL;
     }
     PyObject *mod = PyModule_Create(&module);
     if (mod == NULL) {

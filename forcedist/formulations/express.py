@@ -18,11 +18,13 @@ sliced and scaled and their verification (``_kernel.check``:
 :func:`forcedist.model.solution.verify`'s compiled checks and verdict, in one call), and
 the :class:`Solution` with the records the short path keeps.  Where the main step has a
 lane, its first three calls are one (``_kernel.Express``, :attr:`Express.fused`: the same
-functions called one after another in C).  It is made only where that is the whole
-short path: a formulation whose short path and parameters are the base's, no
-normal-force limits or linear
-constraints, dense data for the certificate, and the route's session (after a first
-solve).  Anything it cannot
+functions called one after another in C), and without a tie-break that call builds the
+answer too (:meth:`Express.answer_spec`: the records and the :class:`Solution` that
+:meth:`Express.__call__` makes, field by field; the verdict's lane's for a stable stance),
+or gives back its results for the steps here to decide where it builds none.  It is
+made only where that is the whole short path: a formulation whose short path and
+parameters are the base's, no normal-force limits or linear constraints, dense data for
+the certificate, and the route's session (after a first solve).  Anything it cannot
 certify or verify gives ``None``, and the short path (then the general one) decides.
 The tests hold its answers to the short path's, field by field.
 """
@@ -216,6 +218,10 @@ class Express:
         #: the first step's calls fused (``_kernel.Express``: the stance's values, the main
         #: step's lane and the check, one call), where the main step has a lane
         self.fused: Any = None
+        #: whether the fused call builds the whole answer (:meth:`answer_spec`): its
+        #: Solution from the kernel, made as :meth:`__call__` makes it
+        answer = self.answer_spec(hot, main, tie)
+        self.answers = answer is not None
         compiled = kernel.compiled
         if compiled is not None and main.lane is not None and main.bound_slot < 0:
             try:
@@ -223,9 +229,21 @@ class Express:
                     (self.G, self.w, self.a, self.b), self.directions, float(self.mu_scale),
                     main.lane, tuple(main.sources), tuple(main.frame_slots), main.info,
                     main.native._offset, float(main.tol), main.session.x, main.start,
-                    form[0], float(form[1]), form[2], LOADED_FRACTION)
+                    form[0], float(form[1]), form[2], LOADED_FRACTION, answer=answer)
             except (TypeError, ValueError, BufferError):
                 self.fused = None
+        if self.fused is None:
+            self.answers = False
+
+    def answer_spec(self, hot: Hot, main: Step, tie: Step | None) -> tuple[Any, ...] | None:
+        """What the fused call needs to build the answer itself (``_kernel.Express``'s
+        ``answer``): the Solution type, the names, the certificate's record, the
+        objective's power of the load scale and the main step's sense; ``None`` where the
+        answer takes more than the main step (a tie-break) or is another lane's."""
+        if tie is not None or type(self).__call__ is not Express.__call__:
+            return None
+        return (Solution, self.name, self.friction_name, self.route, self.certified_by,
+                self.power, main.minimise)
 
     @staticmethod
     def takes(formulation: ConvexFormulation) -> bool:
@@ -329,17 +347,43 @@ class Express:
             return F, L, frames, found, verdict
         if stance.n != self.n:
             return None
-        F = stance.load_scale
         forces = np.empty((self.n, 3)) if checked else None
-        axes = stance.axes
         try:
-            got = fused(stance.moment_rows, stance.size, stance.centroid_wrench, F, axes,
-                        stance.normals, stance.mus, stance.verification_matrix, forces,
-                        tolerances.residual, tolerances.force)
+            got = fused(stance.moment_rows, stance.size, stance.centroid_wrench,
+                        stance.load_scale, stance.axes, stance.normals, stance.mus,
+                        stance.verification_matrix, forces, tolerances.residual,
+                        tolerances.force)
         except (TypeError, ValueError, BufferError):
             return None
+        return None if got is None else self.unpacked(stance, got, forces)
+
+    def answered(self, stance: Stance, tolerances: Tolerances, *more: Any
+                 ) -> tuple[Solution | None, Any]:
+        """The fused call asked for the answer (:attr:`answers`; ``more``: the stance's
+        arrays the lane's answer reads besides the first step's): (its Solution, None);
+        (None, :meth:`first`'s tuple) where it built none (the lane then decides, from the
+        same results); (None, None) where :meth:`first` gives none."""
+        if stance.n != self.n:
+            return None, None
+        forces = np.empty((self.n, 3))
+        try:
+            got = self.fused(stance.moment_rows, stance.size, stance.centroid_wrench,
+                             stance.load_scale, stance.axes, stance.normals, stance.mus,
+                             stance.verification_matrix, forces, tolerances.residual,
+                             tolerances.force, *more)
+        except (TypeError, ValueError, BufferError):
+            return None, None
         if got is None:
-            return None
+            return None, None
+        if got.__class__ is Solution:
+            self.main.x = self.main.session.x
+            return got, None
+        return None, self.unpacked(stance, got, forces)
+
+    def unpacked(self, stance: Stance, got: tuple[Any, ...], forces: Any
+                 ) -> tuple[float, float, Any, tuple[float, float, float, float, float, float],
+                            tuple[bool, dict[str, float], dict[str, float | None], Any] | None]:
+        """:meth:`first`'s answer from the fused call's tuple (and the forces it wrote)."""
         primal, dual, gap, pobj, dobj, elapsed, verdict = got
         main = self.main
         main.x = main.session.x
@@ -348,9 +392,9 @@ class Express:
             L = 1e-12
         found = (primal, dual, gap, pobj if main.minimise else -pobj, dobj, elapsed)
         if verdict is None:
-            return F, L, axes, found, None
+            return stance.load_scale, L, stance.axes, found, None
         verified, violations, metrics = verdict
-        return F, L, axes, found, (verified, violations, metrics, forces)
+        return stance.load_scale, L, stance.axes, found, (verified, violations, metrics, forces)
 
     def tie_break(self, frames: Any, optimum: float, extras: dict[str, Any]) -> bool:
         """The tie-break's certified answer (its step's x), recorded in ``extras``; False
@@ -383,7 +427,13 @@ class Express:
         return verified, violations, metrics, forces
 
     def __call__(self, stance: Stance, tolerances: Tolerances) -> Solution | None:
-        begun = self.first(stance, tolerances, self.tie is None)
+        begun: Any
+        if self.answers and self.fused is not None:  # the kernel's Solution, where all holds
+            answer, begun = self.answered(stance, tolerances, stance.centroid)
+            if answer is not None:
+                return answer
+        else:
+            begun = self.first(stance, tolerances, self.tie is None)
         if begun is None:
             return None
         F, L, frames, found, checked = begun

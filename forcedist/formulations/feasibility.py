@@ -121,10 +121,26 @@ class VerdictExpress(Express):
         self.margin = bool(hot.opts.get("margin"))
         self.program_minimise = hot.built.program().minimise
 
+    def answer_spec(self, hot: Hot, main: Any, tie: Any) -> tuple[Any, ...] | None:
+        """The base's, with what the kernel needs to decide a stable stance itself
+        (:data:`MARGINAL_TOL`, the program's sense for the dual bound): an unstable or
+        marginal stance, or a tie-break, is decided here."""
+        if tie is not None:
+            return None
+        return (Solution, self.name, self.friction_name, self.route, self.certified_by,
+                self.power, main.minimise, MARGINAL_TOL, hot.built.program().minimise)
+
     def __call__(self, stance: Stance, tolerances: Tolerances) -> Solution | None:
         compiled = kernel.compiled
         assert compiled is not None
-        begun = self.first(stance, tolerances, True)
+        begun: Any
+        if self.answers and self.fused is not None:  # a stable stance's Solution, the kernel's
+            answer, begun = self.answered(stance, tolerances, stance.centroid,
+                                          stance.grasp_pinv)
+            if answer is not None:
+                return answer
+        else:
+            begun = self.first(stance, tolerances, True)
         if begun is None:
             return None
         F, L, frames, found, checked = begun

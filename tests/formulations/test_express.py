@@ -270,3 +270,64 @@ def test_the_fused_call_gives_way_where_its_parts_do() -> None:
         wrong[k] = bad
         with pytest.raises(error):
             compiled.Express(*wrong)
+
+
+@pytest.mark.parametrize(("method", "friction", "options"), [
+    TAKEN[0], TAKEN[2], TAKEN[6], ("feasibility", "pyramid", {"tie_break": False}),
+    ("feasibility", "pyramid", {"margin": True, "tie_break": False})])
+def test_the_kernel_builds_the_answer_the_lane_builds(method: str, friction: str,
+                                                       options: dict[str, object]) -> None:
+    """Without a tie-break the fused call builds the Solution itself (``answer=``; the
+    verdict's for a stable stance): the
+    same fields, records and forces as the lane's Python steps on the fused call's tuple,
+    a Solution like any other (frozen, pickled, its properties); and where the forces are
+    not verified it builds none and the lane decides as before (no answer)."""
+    import dataclasses
+    import pickle
+
+    from forcedist.model.solution import Tolerances
+
+    _warm(method, friction, options)
+    for seed in range(40, 44):
+        stance = hexapod(seed)
+        express = _hot(stance, method, friction, options).express  # type: ignore[attr-defined]
+        assert isinstance(express, Express) and express.answers and express.fused is not None
+        got = express(stance, DEFAULT_TOLERANCES)
+        express.answers = False
+        try:
+            want = express(stance, DEFAULT_TOLERANCES)
+            strict = Tolerances(residual=1e-300, force=1e-300)
+            assert express(stance, strict) is None
+        finally:
+            express.answers = True
+        assert express(stance, strict) is None  # not verified: none built, the lane decides
+        assert got is not None and want is not None and type(got) is forcedist.Solution
+        assert _fields(got) == _fields(want)
+        np.testing.assert_array_equal(got.forces, want.forces)
+        assert got.ok and got.solve_time_s > 0.0 and got.build_time_s == 0.0
+        assert [f.name for f in dataclasses.fields(got)] == list(vars(got))
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            got.status = "error"  # type: ignore[misc]
+        again = pickle.loads(pickle.dumps(got))
+        assert _fields(again) == _fields(got)
+
+
+def test_the_kernels_answer_checks_what_it_is_made_with() -> None:
+    from forcedist.kernel import compiled
+
+    options = {"norm": "inf", "tie_break": False}
+    _warm("min-max-force", "pyramid", options)
+    stance = hexapod(30)
+    express = _hot(stance, "min-max-force", "pyramid", options).express  # type: ignore[attr-defined]
+    assert isinstance(express, Express) and compiled is not None
+    main = express.main
+    args = [(express.G, express.w, express.a, express.b), express.directions,
+            float(express.mu_scale), main.lane, tuple(main.sources), tuple(main.frame_slots),
+            main.info, main.native._offset, float(main.tol), main.session.x, main.start,
+            express.form[0], float(express.form[1]), express.form[2], 0.05]
+    good = (forcedist.Solution, "m", "f", "r", "c", 1, True)
+    compiled.Express(*args, answer=good)
+    for bad, error in [(good[:6], TypeError), (("not a type", *good[1:]), TypeError),
+                       ((*good[:5], 3, True), ValueError), ((*good[:1], 1, *good[2:]), TypeError)]:
+        with pytest.raises(error):
+            compiled.Express(*args, answer=bad)

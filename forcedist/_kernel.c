@@ -731,6 +731,11 @@ PyDoc_STRVAR(check_doc,
 "max(size, 1e-12) (N m), verified when both are within residual_tol and the friction and\n"
 "limit violations within force_tol * load.  Returns the verdict and verify's two dicts.");
 
+static PyObject *check_impl(PyObject *oV, PyObject *ox, Py_ssize_t start, double unit,
+                            PyObject *oforces, PyObject *ow, PyObject *omu, int kind,
+                            double scale, PyObject *odir, double floor_, PyObject *olim,
+                            double load, double size, double residual_tol, double force_tol);
+
 static PyObject *check(PyObject *self, PyObject *args) {
     PyObject *oV, *ox, *oforces, *ow, *omu, *odir, *olim;
     Py_ssize_t start;
@@ -741,6 +746,15 @@ static PyObject *check(PyObject *self, PyObject *args) {
                           &residual_tol, &force_tol)) {
         return NULL;
     }
+    return check_impl(oV, ox, start, unit, oforces, ow, omu, kind, scale, odir, floor_, olim,
+                      load, size, residual_tol, force_tol);
+}
+
+/* check on its arguments as C values (also Express's last step). */
+static PyObject *check_impl(PyObject *oV, PyObject *ox, Py_ssize_t start, double unit,
+                            PyObject *oforces, PyObject *ow, PyObject *omu, int kind,
+                            double scale, PyObject *odir, double floor_, PyObject *olim,
+                            double load, double size, double residual_tol, double force_tol) {
     Buf V = {0}, x = {0}, w = {0}, mu = {0}, dir = {0}, lim = {0};
     Py_buffer forces;
     int forces_held = 0;
@@ -916,6 +930,9 @@ PyDoc_STRVAR(margin_doc,
 "planes, mu' = scale mu; 1: the cone's distance inside its surface) and the absolute norms\n"
 "of q''s force and moment residuals.");
 
+static PyObject *margin_impl(PyObject *oV, PyObject *oq, PyObject *ow, PyObject *oG,
+                             PyObject *omu, int kind, double scale, PyObject *odir);
+
 static PyObject *margin(PyObject *self, PyObject *args) {
     PyObject *oV, *oq, *ow, *oG, *omu, *odir;
     int kind;
@@ -923,6 +940,12 @@ static PyObject *margin(PyObject *self, PyObject *args) {
     if (!PyArg_ParseTuple(args, "OOOOOidO", &oV, &oq, &ow, &oG, &omu, &kind, &scale, &odir)) {
         return NULL;
     }
+    return margin_impl(oV, oq, ow, oG, omu, kind, scale, odir);
+}
+
+/* margin on its arguments as C values (also a verdict's answer in Express). */
+static PyObject *margin_impl(PyObject *oV, PyObject *oq, PyObject *ow, PyObject *oG,
+                             PyObject *omu, int kind, double scale, PyObject *odir) {
     Buf V = {0}, q = {0}, w = {0}, G = {0}, mu = {0}, dir = {0};
     PyObject *result = NULL;
     double *work = NULL;
@@ -1488,6 +1511,11 @@ static int get_out(PyObject *obj, Py_buffer *view, Py_ssize_t count, const char 
     return 0;
 }
 
+static PyObject *stance_values_impl(PyObject *oG, PyObject *ow, PyObject *oa, PyObject *ob,
+                                    PyObject *omr, double length, PyObject *owr, double force,
+                                    PyObject *odir, PyObject *oaxes, PyObject *onorm,
+                                    PyObject *omu, double scale);
+
 static PyObject *stance_values(PyObject *self, PyObject *args) {
     PyObject *oG, *ow, *oa, *ob, *omr, *owr, *odir, *oaxes, *onorm, *omu;
     double length, force, scale;
@@ -1495,6 +1523,15 @@ static PyObject *stance_values(PyObject *self, PyObject *args) {
                           &force, &odir, &oaxes, &onorm, &omu, &scale)) {
         return NULL;
     }
+    return stance_values_impl(oG, ow, oa, ob, omr, length, owr, force, odir, oaxes, onorm,
+                              omu, scale);
+}
+
+/* stance_values on its arguments as C values (also Express's first step). */
+static PyObject *stance_values_impl(PyObject *oG, PyObject *ow, PyObject *oa, PyObject *ob,
+                                    PyObject *omr, double length, PyObject *owr, double force,
+                                    PyObject *odir, PyObject *oaxes, PyObject *onorm,
+                                    PyObject *omu, double scale) {
     Buf mr = {0}, wr = {0}, dir = {0}, axes = {0}, normals = {0}, mu = {0};
     Py_buffer G, w, a, b;
     int held = 0;  /* how many of G, w, a, b are held */
@@ -2766,25 +2803,8 @@ static PyObject *Express_call(ExpressObject *self, PyObject *args, PyObject *kwd
         for (Py_ssize_t i = 0; i < 4; i++) {
             v[i] = PyTuple_GET_ITEM(self->values, i);
         }
-        PyObject *l = PyFloat_FromDouble(length), *f = PyFloat_FromDouble(force),
-                 *s = PyFloat_FromDouble(self->mu_scale);
-        if (l == NULL || f == NULL || s == NULL) {
-            Py_XDECREF(l);
-            Py_XDECREF(f);
-            Py_XDECREF(s);
-            return NULL;
-        }
-        PyObject *items[13] = {v[0], v[1], v[2], v[3], moment_rows, l, wrench, f,
-                               self->directions, axes, normals, mus, s};
-        call = pack(items, 13);
-        Py_DECREF(l);
-        Py_DECREF(f);
-        Py_DECREF(s);
-        if (call == NULL) {
-            return NULL;
-        }
-        got = stance_values(NULL, call);
-        Py_CLEAR(call);
+        got = stance_values_impl(v[0], v[1], v[2], v[3], moment_rows, length, wrench, force,
+                                 self->directions, axes, normals, mus, self->mu_scale);
         if (got == NULL) {
             return NULL;
         }
@@ -2850,27 +2870,9 @@ static PyObject *Express_call(ExpressObject *self, PyObject *args, PyObject *kwd
         Py_INCREF(Py_None);
         checked = Py_None;
     } else {
-        PyObject *st = PyLong_FromSsize_t(self->start), *f = PyFloat_FromDouble(force),
-                 *kd = PyLong_FromLong(self->kind), *sc = PyFloat_FromDouble(self->scale),
-                 *fl = PyFloat_FromDouble(self->loaded * force),
-                 *L = PyFloat_FromDouble(length), *rt = PyFloat_FromDouble(residual_tol),
-                 *ft = PyFloat_FromDouble(force_tol);
-        if (st == NULL || f == NULL || kd == NULL || sc == NULL || fl == NULL || L == NULL ||
-            rt == NULL || ft == NULL) {
-            Py_XDECREF(st); Py_XDECREF(f); Py_XDECREF(kd); Py_XDECREF(sc);
-            Py_XDECREF(fl); Py_XDECREF(L); Py_XDECREF(rt); Py_XDECREF(ft);
-            goto done;
-        }
-        PyObject *items3[16] = {V, self->x, st, f, forces, wrench, mus, kd, sc,
-                                self->check_directions, fl, Py_None, f, L, rt, ft};
-        call = pack(items3, 16);
-        Py_DECREF(st); Py_DECREF(f); Py_DECREF(kd); Py_DECREF(sc);
-        Py_DECREF(fl); Py_DECREF(L); Py_DECREF(rt); Py_DECREF(ft);
-        if (call == NULL) {
-            goto done;
-        }
-        checked = check(NULL, call);
-        Py_CLEAR(call);
+        checked = check_impl(V, self->x, self->start, force, forces, wrench, mus, self->kind,
+                             self->scale, self->check_directions, self->loaded * force,
+                             Py_None, force, length, residual_tol, force_tol);
         if (checked == NULL) {
             goto done;
         }
@@ -2884,14 +2886,8 @@ static PyObject *Express_call(ExpressObject *self, PyObject *args, PyObject *kwd
                 Py_DECREF(checked);
                 goto done;
             }
-            PyObject *kd = PyLong_FromLong(self->kind), *sc = PyFloat_FromDouble(self->scale);
-            PyObject *items4[8] = {V, forces, wrench, grasp_pinv, mus, kd, sc,
-                                   self->check_directions};
-            call = kd != NULL && sc != NULL ? pack(items4, 8) : NULL;
-            Py_XDECREF(kd);
-            Py_XDECREF(sc);
-            PyObject *proof = call != NULL ? margin(NULL, call) : NULL;
-            Py_CLEAR(call);
+            PyObject *proof = margin_impl(V, forces, wrench, grasp_pinv, mus, self->kind,
+                                          self->scale, self->check_directions);
             if (proof == NULL) {
                 Py_DECREF(checked);
                 goto done;

@@ -38,6 +38,45 @@ log = logging.getLogger(__name__)
 VIOLATION_NAMES = ("friction", "normal_limits", "linear_constraints")
 
 
+#: A call's arguments checked once (:func:`checked_call`): (method, friction as given,
+#: solver, the options' names) -> (formulation, friction model).  At most
+#: :data:`CHECKED_CALLS` kept (then forgotten, and checked again).
+_CHECKED: dict[tuple[Any, ...], tuple[Formulation, FrictionModel]] = {}
+CHECKED_CALLS = 256
+
+
+def checked_call(method: str, friction: str | FrictionModel | None, solver: str | None,
+                 options: dict[str, Any]) -> tuple[Formulation, FrictionModel]:
+    """The formulation and friction model of a call, its arguments checked (the method,
+    a solver only for an optimiser, the friction model, the options' names): what every
+    solve and solve_many asks first, found by one lookup when the same arguments came
+    before (a registered name and a friction model stay what they are).
+
+    Raises
+    ------
+    InputError
+        As :func:`solve` says.
+    """
+    try:
+        key = (method, friction, solver, *options)
+        known = _CHECKED.get(key)
+    except TypeError:  # an unhashable argument (a friction model's): checked each time
+        key, known = None, None
+    if known is not None:
+        return known
+    formulation = get_formulation(method)
+    if solver is not None and not formulation.optimiser:
+        raise InputError(f"method {method!r} is closed-form: it takes no solver "
+                         f"(got solver={solver!r}; leave it out)")
+    model = get_friction(friction)
+    formulation.check_options(options)
+    if key is not None:
+        if len(_CHECKED) >= CHECKED_CALLS:
+            _CHECKED.clear()
+        _CHECKED[key] = (formulation, model)
+    return formulation, model
+
+
 def solve(
     stance: Stance,
     method: str,
@@ -80,12 +119,7 @@ def solve(
     """
     if not isinstance(stance, Stance):
         raise InputError(f"stance must be a forcedist.Stance, got {type(stance).__name__}")
-    formulation = get_formulation(method)
-    if solver is not None and not formulation.optimiser:
-        raise InputError(f"method {method!r} is closed-form: it takes no solver "
-                         f"(got solver={solver!r}; leave it out)")
-    model = get_friction(friction)
-    formulation.check_options(options)
+    formulation, model = checked_call(method, friction, solver, options)
     tol = tolerances or DEFAULT_TOLERANCES
     fast = formulation.fast_solve(stance, model, solver, options, tol)
     if fast is not None:  # a certified, verified answer by the short path
@@ -138,12 +172,7 @@ def solve_many(
         As :func:`solve` (an unknown method, friction model, solver or option; a
         solver for a closed form), before any stance is solved.
     """
-    formulation = get_formulation(method)
-    if solver is not None and not formulation.optimiser:
-        raise InputError(f"method {method!r} is closed-form: it takes no solver "
-                         f"(got solver={solver!r}; leave it out)")
-    model = get_friction(friction)
-    formulation.check_options(options)
+    formulation, model = checked_call(method, friction, solver, options)
     tol = tolerances or DEFAULT_TOLERANCES
     group_of_stances = not isinstance(stances, StanceBatch)
     batch_from = _batch_from(formulation, model, options) if formulation.optimiser else 0

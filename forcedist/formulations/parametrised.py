@@ -353,8 +353,10 @@ class ConvexFormulation(Formulation):
         route, while the short path answers often enough there to pay
         (:data:`SHORT_PATH_MISSES`; its answer, when it gives one, is the general
         path's, so whether it runs changes no answer)."""
-        key = hot_key(stance, friction, solver, options)
-        hot = self._hot.get(key) if key is not None else None
+        try:  # (hot_key's key, hashed once)
+            hot = self._hot.get((friction.name, solver, stance.structure_key, *options.items()))
+        except TypeError:  # unhashable options: no memo
+            return None
         if hot is None or hot.main is None or hot.misses > SHORT_PATH_MISSES + hot.hits // 3:
             return None
         express = hot.express

@@ -242,9 +242,13 @@ def solve_many(
 #: 271/241, 244/239, 224/236; at 2 stances 420-480 against 35-115.  After the simplex's
 #: batch became one kernel call (lp_gathered), on a loaded machine (two runs): LP (c)
 #: 106-109/91-99 at 32, 94-95/86-95 at 48, 83-86/86-91 at 64, 79-85/88 at 80; the verdict
-#: 77-84/60-61, 65-68/58, 54-58/54-57, 52-54/57.  Closed forms are batches at any size
-#: (vectorised: 6-8 us a stance at 100 against 20-350 one by one).
-BATCH_FROM: dict[str, int] = {"LP": 64, "QP": 48, "SOCP": 32}
+#: 77-84/60-61, 65-68/58, 54-58/54-57, 52-54/57.  After the express lane's kernel answers
+#: made one by one cheaper (medians of four interleaved passes, a quieter machine): LP (c)
+#: 46.2/38.5 at 48, 42.8/39.1 at 64, 39.9/41.4 at 96, 36.1/38.9 at 128; the verdict
+#: 35.6/25.8, 29.5/25.3, 24.5/23.2, 22.8/24.8; the QP 23.8/18.5, 20.6/17.9, 16.8/17.5,
+#: 15.9/18.5.  Closed forms are batches at any size (vectorised: 6-8 us a stance at 100
+#: against 20-350 one by one).
+BATCH_FROM: dict[str, int] = {"LP": 96, "QP": 80, "SOCP": 32}
 
 #: :data:`BATCH_FROM` for a :class:`StanceBatch`, whose stances go one by one as views of
 #: its arrays (each view computes what the express lane reads that the batch has not, the

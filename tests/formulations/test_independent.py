@@ -89,12 +89,13 @@ STANCES = [quadruped(0), quadruped(1, lateral=0.3), unstable_quadruped(2), hexap
 @pytest.mark.parametrize("stance", STANCES, ids=lambda s: f"n{s.n}-{s.load:.0f}N")
 def test_min_max_force_pyramid_against_linprog(stance: Stance) -> None:
     expected = linprog_min_max_force(stance)
-    sol = forcedist.solve(stance, "min-max-force", friction="pyramid", solver="clarabel")
-    if expected is None:
-        assert sol.status == "infeasible"
-    else:
-        assert sol.status == "optimal"
-        assert sol.objective == pytest.approx(expected, rel=1e-6)
+    for solver in ("clarabel", None):  # cvxpy's route, and the default (forcedist's simplex)
+        sol = forcedist.solve(stance, "min-max-force", friction="pyramid", solver=solver)
+        if expected is None:
+            assert sol.status == "infeasible"
+        else:
+            assert sol.status == "optimal"
+            assert sol.objective == pytest.approx(expected, rel=1e-6)
 
 
 @pytest.mark.parametrize("stance", STANCES, ids=lambda s: f"n{s.n}-{s.load:.0f}N")

@@ -194,9 +194,16 @@ def test_a_diverged_answer_is_inaccurate_with_its_reason() -> None:
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        outcome = solve_data(Diverged(good.x * 1e200, good.y), data)  # type: ignore[arg-type]
+        # a diverged x with no working set in its dual: nothing to certify it with
+        outcome = solve_data(Diverged(good.x * 1e200, good.y * 0.0), data)  # type: ignore[arg-type]
         assert outcome.status == "inaccurate"
         assert outcome.message is not None and "certif" in outcome.message
+        # a diverged x with a right dual: the pair is made again on the dual's working
+        # set, and that pair certified (not the back-end's)
+        outcome = solve_data(Diverged(good.x * 1e200, good.y), data)  # type: ignore[arg-type]
+        assert outcome.status == "optimal" and outcome.certificate is not None
+        assert outcome.certificate.by == "working set"
+        assert np.abs(outcome.answer.x - good.x).max() <= 1e-6 * (1 + np.abs(good.x).max())
         # a right x with a diverged dual: forcedist recomputes the dual from x and certifies
         outcome = solve_data(Diverged(good.x, good.y * 1e200), data)  # type: ignore[arg-type]
         assert outcome.status == "optimal" and outcome.certificate is not None

@@ -15,6 +15,7 @@ from formulations.fcases import hexapod, optimisers, quadruped, tolerance, unsta
 
 import forcedist
 from forcedist import get_formulation, get_friction
+from forcedist.bench.stances import perturbed
 from forcedist.formulations.convex import Scaling
 from forcedist.solvers import capable_solvers
 
@@ -139,3 +140,28 @@ def test_every_optimal_objective_is_its_forces_own_and_they_agree(method: str,
             if spread > (BRACKET_AGREEMENT if method == "min-friction-angle" else AGREEMENT):
                 failures.append((key, "spread", spread, values))
     assert not failures
+
+
+@pytest.mark.parametrize("norm", ["inf", "1", "2"])
+def test_min_max_forces_tie_break_is_the_generic_one(norm: str,
+                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    """min-max-force's tie-break program (the forces alone, each at most the bound) gives
+    the forces of the base's (t kept beside the bound) on every stance: the same strictly
+    convex problem in the forces, declared without t."""
+    from forcedist.formulations.min_max_force import MinMaxForce
+    from forcedist.formulations.parametrised import ConvexFormulation
+
+    formulation = get_formulation("min-max-force")
+    stances = [STANCES["hexapod-6"], *perturbed(STANCES["hexapod-6"], 4, seed=3)]
+    ours = [forcedist.solve(s, "min-max-force", norm=norm, tie_break=True) for s in stances]
+    formulation.clear_cache()
+    monkeypatch.setattr(MinMaxForce, "tie_program", ConvexFormulation.tie_program)
+    try:
+        base = [forcedist.solve(s, "min-max-force", norm=norm, tie_break=True) for s in stances]
+    finally:
+        formulation.clear_cache()
+    for s, a, b in zip(stances, ours, base, strict=True):
+        assert a.status == b.status == "optimal"
+        assert a.extras["tie_break"]["status"] == b.extras["tie_break"]["status"] == "optimal"
+        assert a.objective == pytest.approx(b.objective, rel=1e-9)
+        np.testing.assert_allclose(a.forces, b.forces, atol=1e-5 * s.load)

@@ -211,16 +211,18 @@ def test_a_diverged_answer_is_inaccurate_with_its_reason() -> None:
 
 
 def test_daqp_takes_proximal_iterations_on_a_semidefinite_qp() -> None:
-    """The tie-break QP (P = 2 I on the forces, 0 on the epigraph variables) gets DAQP's
-    proximal-point iterations (SEMIDEFINITE_PROX) unless the options set eps_prox; a
-    positive-definite QP does not.  With them DAQP's answers on 20 perturbed six-contact
-    stances are all certified (without, 5-6 of 60 cycled or fell short of the gap)."""
+    """A tie-break QP with epigraph variables (min-sum-force's: P = 2 I on the forces, 0
+    on each contact's norm) gets DAQP's proximal-point iterations (SEMIDEFINITE_PROX)
+    unless the options set eps_prox; a positive-definite QP does not (min-norm-friction,
+    and min-max-force's tie-break, declared over the forces alone).  With them DAQP's
+    answers on 20 perturbed six-contact stances are all certified (on LP (c)'s tie-break
+    with t kept, without them 5-6 of 60 cycled or fell short of the gap)."""
     from forcedist.bench.stances import asv_six, perturbed
     from forcedist.formulations.parametrised import Ask, tie_bound
     from forcedist.solvers.native import solve_data
     from forcedist.solvers.native.daqp_ import SEMIDEFINITE_PROX, DaqpSession
 
-    formulation = get_formulation("min-max-force")
+    formulation = get_formulation("min-sum-force")
     assert isinstance(formulation, ConvexFormulation)
     model = get_friction("pyramid")
     opts, _ = formulation.resolved(model, {"norm": "inf", "tie_break": True})
@@ -251,6 +253,18 @@ def test_daqp_takes_proximal_iterations_on_a_semidefinite_qp() -> None:
     program = built.program()
     assert program.compiled is not None
     session = DaqpSession(program.native_data(), {})
+    assert not session.semidefinite and "eps_prox" not in session.settings
+    lp = get_formulation("min-max-force")
+    assert isinstance(lp, ConvexFormulation)
+    lopts, _ = lp.resolved(model, {"norm": "inf", "tie_break": True})
+    built, _ = lp.built_for(stance, model, lopts)
+    built.sp.set_stance(stance, Scaling.of(stance))
+    run = lp._solve(built.program(), Ask(None, stance.n), "LP", lopts, {})
+    assert run.objective is not None
+    tie = lp.tie_program(built)
+    built.sp.assign(built.extra["objective_bound"], np.array(tie_bound(built, run.objective)))
+    assert tie.compiled is not None
+    session = DaqpSession(tie.native_data(), {})
     assert not session.semidefinite and "eps_prox" not in session.settings
 
 

@@ -37,7 +37,8 @@ from forcedist.solvers.native.session import BIG, Answer, DenseP, LinearForm, Se
 
 #: DAQP's proximal-point parameter for a QP with a semidefinite P (unless the options set
 #: one): its iterations converge to the QP's own optimum.  On the tie-break QPs of LP (c)
-#: (P = 2 I on the forces, 0 on the epigraph variables; 60 perturbed six-contact stances)
+#: as they were declared then, with t (P = 2 I on the forces, 0 on the epigraph variables;
+#: 60 perturbed six-contact stances; min-max-force's tie-break is now over the forces alone)
 #: DAQP without it cycled or stopped short on 5-6 (certified elsewhere: Clarabel, about
 #: 570 us), with 0.1 on none, and the certified solve took 67-68 against 117-124 us
 #: (1e-3: 81-113 us, 1e-2: 111, 1: 75; measured 2026-12-18).

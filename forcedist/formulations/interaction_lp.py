@@ -33,7 +33,7 @@ from forcedist.formulations.equilibrating import equilibrating_forces
 from forcedist.formulations.parametrised import (
     Built,
     NormedFormulation,
-    component_norm,
+    norm_at_most,
 )
 from forcedist.model.friction import FrictionModel
 from forcedist.model.stance import Stance
@@ -55,14 +55,20 @@ class InteractionLP(NormedFormulation):
         q_e = cp.Parameter(3 * sp.n, name="q_e")
         zeta_e = cp.Parameter(3 * sp.n, name="zeta_e")
         t = cp.Variable(name="t")
-        bounds = []
-        for i in range(sp.n):
-            block = slice(3 * i, 3 * i + 3)
-            q_h = sp.force(i) - q_e[block]
-            bounds.append(component_norm(sp.zeta(i) - zeta_e[block], q_h, opts["norm"]) <= t)
-        problem = cp.Problem(cp.Minimize(t), [*sp.constraints(), *bounds])
+        norm = opts["norm"]
+
+        def interactions_at_most(bound: cp.Expression) -> list[cp.Constraint]:
+            out = list(sp.constraints())
+            for i in range(sp.n):
+                block = slice(3 * i, 3 * i + 3)
+                q_h = sp.force(i) - q_e[block]
+                out += norm_at_most(sp.zeta(i) - zeta_e[block], q_h, norm, bound)
+            return out
+
+        problem = cp.Problem(cp.Minimize(t), interactions_at_most(t))
         return Built(sp, problem, t, minimise=True, build_time_s=0.0,
-                     extra={"q_e": q_e, "zeta_e": zeta_e})
+                     extra={"q_e": q_e, "zeta_e": zeta_e,
+                            "tie_constraints": interactions_at_most})
 
     def set_parameters(self, built: Built, stance: Stance, scale: Scaling,
                        opts: dict[str, Any]) -> None:

@@ -18,12 +18,7 @@ from numpy.typing import NDArray
 
 from forcedist.formulations.base import register
 from forcedist.formulations.convex import StanceProblem
-from forcedist.formulations.parametrised import (
-    Built,
-    NormedFormulation,
-    component_norm,
-)
-from forcedist.formulations.program import Program
+from forcedist.formulations.parametrised import Built, NormedFormulation, norm_at_most
 from forcedist.model.friction import FrictionModel
 from forcedist.model.stance import Stance
 
@@ -39,39 +34,15 @@ class MinMaxForce(NormedFormulation):
 
     def declare(self, sp: StanceProblem, opts: dict[str, Any]) -> Built:
         t = cp.Variable(name="t")
-        problem = cp.Problem(cp.Minimize(t), [*sp.constraints(),
-                                              *self.bounds(sp, opts["norm"], t)])
+        norm = opts["norm"]
+
+        def forces_at_most(bound: cp.Expression) -> list[cp.Constraint]:
+            return [*sp.constraints(), *(c for i in range(sp.n) for c in norm_at_most(
+                sp.zeta(i), sp.force(i), norm, bound))]
+
+        problem = cp.Problem(cp.Minimize(t), forces_at_most(t))
         return Built(sp, problem, t, minimise=True, build_time_s=0.0,
-                     extra={"norm": opts["norm"]})
-
-    @staticmethod
-    def bounds(sp: StanceProblem, norm: str, t: cp.Expression) -> list[cp.Constraint]:
-        """Every contact's force, measured by ``norm``, at most t.
-
-        With norm inf, max_i ||zeta_i||_inf <= t is declared as the components' own
-        bounds, -t <= zeta_ij <= t: the same constraint without the epigraph variable of
-        each contact's norm that cvxpy would add beside t (LP (c) on six contacts: 66 rows
-        and 19 columns against 72 and 25; forcedist's simplex 38 % faster cold, 27 % warm).
-        """
-        if norm == "inf":
-            return [c for i in range(sp.n) for c in (sp.zeta(i) <= t, -sp.zeta(i) <= t)]
-        return [component_norm(sp.zeta(i), sp.force(i), norm) <= t for i in range(sp.n)]
-
-    def tie_program(self, built: Built) -> Program:
-        """The tie-break over the forces alone: min ||q||^2 with every contact's force at
-        most the bound.  The base's program keeps t beside the bound (t <= bound and the
-        forces at most t); the bounds only loosen as t grows, so the forces it allows are
-        these, and its optimum is this one.  Without t the objective is strictly convex in
-        every variable of norm inf's QP (DAQP then takes no proximal iterations)."""
-        program = built.programs.get("tie_break")
-        if program is None:
-            bound = cp.Parameter(name="objective_bound")
-            sp = built.sp
-            tie = cp.Problem(cp.Minimize(cp.sum_squares(sp.q)),
-                             [*sp.constraints(), *self.bounds(sp, built.extra["norm"], bound)])
-            built.extra["objective_bound"] = bound
-            program = built.program("tie_break", tie)
-        return program
+                     extra={"tie_constraints": forces_at_most})
 
     def evaluate(self, stance: Stance, friction: FrictionModel, forces: NDArray[np.float64],
                  **options: Any) -> float:

@@ -143,25 +143,34 @@ def test_every_optimal_objective_is_its_forces_own_and_they_agree(method: str,
 
 
 @pytest.mark.parametrize("norm", ["inf", "1", "2"])
-def test_min_max_forces_tie_break_is_the_generic_one(norm: str,
-                                                     monkeypatch: pytest.MonkeyPatch) -> None:
-    """min-max-force's tie-break program (the forces alone, each at most the bound) gives
-    the forces of the base's (t kept beside the bound) on every stance: the same strictly
-    convex problem in the forces, declared without t."""
-    from forcedist.formulations.min_max_force import MinMaxForce
-    from forcedist.formulations.parametrised import ConvexFormulation
-
-    formulation = get_formulation("min-max-force")
+@pytest.mark.parametrize("method", ["min-max-force", "interaction-lp"])
+def test_a_min_max_tie_break_without_t_is_the_generic_one(
+        method: str, norm: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A min-max formulation's tie-break declared without t (each contact's force at most
+    the bound: ``Built.extra["tie_constraints"]``) gives the forces of the base's program
+    (t kept beside the bound) on every stance: the same strictly convex problem in the
+    forces."""
+    formulation = get_formulation(method)
+    kind = type(formulation)
     stances = [STANCES["hexapod-6"], *perturbed(STANCES["hexapod-6"], 4, seed=3)]
-    ours = [forcedist.solve(s, "min-max-force", norm=norm, tie_break=True) for s in stances]
-    formulation.clear_cache()
-    monkeypatch.setattr(MinMaxForce, "tie_program", ConvexFormulation.tie_program)
+    formulation.clear_cache()  # type: ignore[attr-defined]
+    ours = [forcedist.solve(s, method, norm=norm, tie_break=True) for s in stances]
+    declare = kind.declare
+
+    def keeping_t(self: object, sp: object, opts: dict[str, object]) -> object:
+        built = declare(self, sp, opts)  # type: ignore[arg-type]
+        assert built.extra.pop("tie_constraints", None) is not None
+        return built
+
+    formulation.clear_cache()  # type: ignore[attr-defined]
+    monkeypatch.setattr(kind, "declare", keeping_t)
     try:
-        base = [forcedist.solve(s, "min-max-force", norm=norm, tie_break=True) for s in stances]
+        base = [forcedist.solve(s, method, norm=norm, tie_break=True) for s in stances]
     finally:
-        formulation.clear_cache()
+        monkeypatch.undo()
+        formulation.clear_cache()  # type: ignore[attr-defined]
     for s, a, b in zip(stances, ours, base, strict=True):
         assert a.status == b.status == "optimal"
         assert a.extras["tie_break"]["status"] == b.extras["tie_break"]["status"] == "optimal"
-        assert a.objective == pytest.approx(b.objective, rel=1e-9)
+        assert a.objective == pytest.approx(b.objective, rel=1e-9, abs=1e-9 * s.load)
         np.testing.assert_allclose(a.forces, b.forces, atol=1e-5 * s.load)

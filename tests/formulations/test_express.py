@@ -118,7 +118,12 @@ def test_the_lane_agrees_with_a_fresh_solve(method: str, friction: str,
     # the optimum may be a face, not a vertex: compare what every optimum shares
     assert got.metrics["max_force"] == pytest.approx(want.metrics["max_force"], rel=1e-7)
     if method == "min-max-force" and friction == "pyramid":
-        np.testing.assert_allclose(np.abs(got.forces).max(), np.abs(want.forces).max(),
+        # the largest foot-frame component (the objective; the world frame's largest is
+        # not the same on every optimum)
+        def largest(forces: np.ndarray) -> float:
+            return float(np.abs(np.einsum("nij,nj->ni", stance.axes, forces)).max())
+
+        np.testing.assert_allclose(largest(got.forces), largest(want.forces),
                                    rtol=1e-7, atol=1e-7 * scale)
 
 

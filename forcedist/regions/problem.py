@@ -173,7 +173,7 @@ class Oracle:
 def route_for(problem_class: str, contacts: int) -> str:
     """The default route of a region's problem (:data:`ROUTES`)."""
     for bound, name in ROUTES[problem_class]:
-        found = installed_or_fallback(name) if contacts <= bound else None
+        found = installed_or_fallback(name, contacts) if contacts <= bound else None
         if found is not None:
             return found
     return default_solver(problem_class, contacts)

@@ -22,13 +22,15 @@ def default_for(name: str) -> list[str]:
     for cls in PROBLEM_CLASSES:
         lower: float = 0
         for bound, route in DEFAULTS[cls]:
-            stands_in = FALLBACK.get(route) == name
+            stand_in, up_to = FALLBACK.get(route, (None, math.inf))
+            stands_in = stand_in == name
             if route == name or stands_in:
-                if math.isinf(bound):
+                shown = min(bound, up_to) if stands_in else bound
+                if math.isinf(shown):
                     where = f"beyond {lower:g} contacts" if lower else ""
                 else:
-                    where = (f"{lower + 1:g}-{bound:g} contacts" if lower else
-                             f"up to {bound:g} contacts")
+                    where = (f"{lower + 1:g}-{shown:g} contacts" if lower else
+                             f"up to {shown:g} contacts")
                 if stands_in:
                     where = (f"{where}, " if where else "") + f"where {route} is not installed"
                 out.append(f"{cls} ({where})" if where else cls)

@@ -173,7 +173,15 @@ _ROUTES: dict[str, Route] = {}
 #:   3529 / 3942-4536 / 10760-11244 (ranges: three runs at 4, 8, 16, 32, 64, one between):
 #:   the simplex up to 20 contacts (a toss-up with DAQP at 4 and 8, where its direct call
 #:   is 30-40 % faster than DAQP's), Clarabel beyond; DAQP in its place where the kernel
-#:   is not built.
+#:   is not built.  Measured again after LP (c)'s declaration lost its epigraph variables
+#:   (66 x 19 on six contacts) and the kernel's express answers (one run, two rounds of 20
+#:   ring stances, a quiet machine where DAQP's direct call on the six-contact LP took
+#:   43 us, 2026-12-22): the simplex 219 / 262 / 702 / 1106 / 1270 / 1750 / 2213 / 2703 /
+#:   4804-4922 at 20 / 24 / 32 / 40 / 48 / 52 / 56 / 60 / 64 contacts, Clarabel 1286 /
+#:   1085 / 1537 / 2038 / 2428 / 2743 / 2946 / 3282 / 3219-3273, DAQP 592 / 892 / 2017 /
+#:   3871 / 6677 / 8574 / 10597 / 12208 / 14126-14264: the simplex up to 60 contacts,
+#:   Clarabel beyond (at 64 the simplex's inverse, 194 x 194, no longer fits the core's
+#:   cache); DAQP stands in for the simplex only up to 20 (:data:`FALLBACK`).
 #:   (2026-12-15, before the simplex: DAQP up to 16, a toss-up with Clarabel there.)
 #:   HiGHS had the default beyond 16 on figures in which its kept basis re-solved the
 #:   stance just solved (``forcedist.bench.growth``);
@@ -182,13 +190,15 @@ _ROUTES: dict[str, Route] = {}
 #:   2026-12-15);
 #: - SOCP: Clarabel, the one native route that takes cones.
 DEFAULTS: dict[str, tuple[tuple[float, str], ...]] = {
-    "LP": ((20, "native:simplex"), (math.inf, "native:clarabel")),
+    "LP": ((60, "native:simplex"), (math.inf, "native:clarabel")),
     "QP": ((64, "native:daqp"),),
     "SOCP": (),
 }
 
-#: A default's stand-in where it is not installed (forcedist's simplex needs the kernel).
-FALLBACK = {"native:simplex": "native:daqp"}
+#: A default's stand-in where it is not installed, and up to how many contacts it stands
+#: in (forcedist's simplex needs the kernel; beyond 20 contacts DAQP is slower than the
+#: next default, Clarabel: 2017 against 1537 us at 32, :data:`DEFAULTS`).
+FALLBACK: dict[str, tuple[str, float]] = {"native:simplex": ("native:daqp", 20)}
 
 #: The reliable route per class: the default beyond the crossovers, the route that
 #: answers when a default's answer cannot be certified, and the first confirmer.
@@ -263,16 +273,18 @@ def default_solver(problem_class: str, contacts: int | None = None) -> str:
         )
     if contacts is not None:
         for bound, name in DEFAULTS[problem_class]:
-            found = installed_or_fallback(name) if contacts <= bound else None
+            found = installed_or_fallback(name, contacts) if contacts <= bound else None
             if found is not None:
                 return found
     return RELIABLE[problem_class]
 
 
-def installed_or_fallback(name: str) -> str | None:
-    """Route ``name`` where it is installed, else its :data:`FALLBACK` where that is,
-    else ``None``: how a table of default routes gives way."""
-    for candidate in (name, FALLBACK.get(name)):
+def installed_or_fallback(name: str, contacts: int | None = None) -> str | None:
+    """Route ``name`` where it is installed, else its :data:`FALLBACK` where that is (and
+    ``contacts`` is within the stand-in's bound), else ``None``: how a table of default
+    routes gives way."""
+    stand_in, bound = FALLBACK.get(name, (None, math.inf))
+    for candidate in (name, stand_in if contacts is None or contacts <= bound else None):
         route = _ROUTES.get(candidate) if candidate else None
         if route is not None and route.installed:
             return route.name

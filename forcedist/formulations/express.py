@@ -363,10 +363,8 @@ class Express:
         arrays the lane's answer reads besides the first step's): (its Solution, None);
         (None, :meth:`first`'s tuple) where it built none (the lane then decides, from the
         same results); (None, None) where :meth:`first` gives none."""
-        if stance.n != self.n:
-            return None, None
         forces = np.empty((self.n, 3))
-        try:
+        try:  # (a stance of another size: the kernel's size checks raise ValueError)
             got = self.fused(stance.moment_rows, stance.size, stance.centroid_wrench,
                              stance.load_scale, stance.axes, stance.normals, stance.mus,
                              stance.verification_matrix, forces, tolerances.residual,
@@ -376,7 +374,6 @@ class Express:
         if got is None:
             return None, None
         if got.__class__ is Solution:
-            self.main.x = self.main.session.x
             return got, None
         return None, self.unpacked(stance, got, forces)
 

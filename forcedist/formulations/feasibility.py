@@ -131,8 +131,6 @@ class VerdictExpress(Express):
                 self.power, main.minimise, MARGINAL_TOL, hot.built.program().minimise)
 
     def __call__(self, stance: Stance, tolerances: Tolerances) -> Solution | None:
-        compiled = kernel.compiled
-        assert compiled is not None
         begun: Any
         if self.answers and self.fused is not None:  # a stable stance's Solution, the kernel's
             answer, begun = self.answered(stance, tolerances, stance.centroid,
@@ -143,6 +141,8 @@ class VerdictExpress(Express):
             begun = self.first(stance, tolerances, True)
         if begun is None:
             return None
+        compiled = kernel.compiled
+        assert compiled is not None
         F, L, frames, found, checked = begun
         assert checked is not None
         main = self.main

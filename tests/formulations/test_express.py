@@ -267,6 +267,7 @@ def test_the_fused_call_gives_way_where_its_parts_do() -> None:
             np.empty((6, 3)), 1e-6, 1e-6)
     assert strict(*call) is None  # tol -1: nothing is certified
     assert express.first(hexapod(1, n=4), DEFAULT_TOLERANCES, True) is None  # 4 contacts
+    assert express.answers and express(hexapod(1, n=4), DEFAULT_TOLERANCES) is None
     with pytest.raises(TypeError):
         strict(*call[:5], call[5].astype(np.float32), *call[6:])
     for k, bad, error in [(0, (express.G,), ValueError), (3, None, ValueError),

@@ -449,8 +449,9 @@ def test_daqp_takes_a_batch_in_one_call(monkeypatch: pytest.MonkeyPatch, method:
     the forces bitwise where DAQP has the last word, else to 1e-9 of the load)."""
     from forcedist.solvers.native import daqp_
 
-    if daqp_.c_entry() is None:
-        pytest.skip("no DAQP entry here (see daqp_.C_API_VERSIONS)")
+    if daqp_.c_path() is None:
+        pytest.skip("no kernel (FORCEDIST_KERNEL=0) or no DAQP entry here "
+                    "(see daqp_.C_API_VERSIONS): DAQP's batch call is the kernel's")
     stances = [hexapod(seed=70 + k) for k in range(12)]
     forcedist.solve_many(stances[:2], method, **options)  # the structure compiled
     calls: list[int] = []

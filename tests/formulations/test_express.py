@@ -17,12 +17,17 @@ from hypothesis import strategies as st
 from stances import WEIGHT, hexapod, stances
 
 import forcedist
+import forcedist.kernel as kernel
 from forcedist import Stance, get_formulation
 from forcedist.formulations.express import Express
 from forcedist.formulations.feasibility import VerdictExpress
 from forcedist.formulations.parametrised import ConvexFormulation, hot_key
 from forcedist.model.friction import get_friction
 from forcedist.model.solution import DEFAULT_TOLERANCES
+
+#: the express lane is the compiled kernel's (forcedist.kernel): none where it is off
+pytestmark = pytest.mark.skipif(kernel.compiled is None,
+                                reason="the kernel is not built or switched off")
 
 #: (method, friction, options) the express lane takes: LPs on the simplex (with the
 #: tie-break's QP on DAQP), a QP on DAQP, the cone's SOCP on Clarabel

@@ -11,6 +11,7 @@ inside and outside friction, limits and linear constraints.
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -116,6 +117,8 @@ def _straightforward(stance: Stance, forces: np.ndarray, friction: FrictionModel
 def checks(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
     """verify through the compiled kernel, then through numpy (the kernel switched off)."""
     if request.param == "kernel":
+        if os.environ.get(kernel.ENVIRONMENT, "1").strip() == "0":
+            pytest.skip(f"{kernel.ENVIRONMENT}=0: the numpy checks were asked for")
         assert kernel.compiled is not None, "forcedist._kernel is not built"
     else:
         monkeypatch.setattr(kernel, "compiled", None)

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+import forcedist.kernel as kernel
 from forcedist import Stance, get_formulation
 from forcedist.formulations.convex import Scaling
 from forcedist.formulations.parametrised import ConvexFormulation
@@ -312,6 +313,7 @@ def test_daqp_solves_small_strictly_convex_qps_without_equality_elimination(n: i
     assert "eq_reduction" not in DaqpSession(program.native_data(), {}).settings
 
 
+@pytest.mark.skipif(kernel.compiled is None, reason="the kernel is not built or switched off")
 @pytest.mark.parametrize(("method", "friction", "options", "limits"), [
     ("min-max-force", "pyramid", {"norm": "inf"}, False),
     ("min-norm-friction", "pyramid", {}, True),      # a QP: P's values and its dense copy
@@ -365,6 +367,7 @@ def test_gather_from_the_values_equals_the_map_of_their_vector(
     assert native.data_of(values) is None
 
 
+@pytest.mark.skipif(kernel.compiled is None, reason="the kernel is not built or switched off")
 def test_gather_refuses_a_bad_plan() -> None:
     import forcedist.kernel as kernel
 
@@ -399,6 +402,7 @@ def test_gather_refuses_a_bad_plan() -> None:
         assert sys.getrefcount(single) == before
 
 
+@pytest.mark.skipif(kernel.compiled is None, reason="the kernel is not built or switched off")
 def test_daqp_lane_answers_as_daqp_solve(monkeypatch: pytest.MonkeyPatch) -> None:
     """forcedist.solve on native:daqp through the DAQP lane (the kernel's call of DAQP's C
     entry point) gives the forces, objective and certificate of the same solves through

@@ -297,6 +297,19 @@ static int cone_sizes(PyObject *osoc, Py_ssize_t zero, Py_ssize_t nonneg, Py_ssi
 /* certify's and certify_many's data for N instances of (m, n): A, b, c (and P unless
  * oP is None) as float64 buffers of N rows, the cones' sizes (cone_sizes) and a work
  * array of m + 2n + 1 doubles (PyMem_Free both): -1 with an exception set. */
+/* What certify_inputs (and the x and y beside them) hold, released. */
+static void certify_release(Buf *A, Buf *b, Buf *c, Buf *P, Buf *x, Buf *y,
+                            Py_ssize_t *sizes, double *work) {
+    PyMem_Free(sizes);
+    PyMem_Free(work);
+    release(A);
+    release(b);
+    release(c);
+    release(P);
+    release(x);
+    release(y);
+}
+
 static int certify_inputs(PyObject *oA, PyObject *ob, PyObject *oc, PyObject *oP,
                           PyObject *osoc, Py_ssize_t N, Py_ssize_t m, Py_ssize_t n,
                           Py_ssize_t zero, Py_ssize_t nonneg, Buf *A, Buf *b, Buf *c, Buf *P,
@@ -360,14 +373,7 @@ static PyObject *certify(PyObject *self, PyObject *args) {
     result = Py_BuildValue("(ddddd)", out[0], out[1], out[2], out[3], out[4]);
 
 done:
-    PyMem_Free(sizes);
-    PyMem_Free(work);
-    release(&A);
-    release(&b);
-    release(&c);
-    release(&P);
-    release(&x);
-    release(&y);
+    certify_release(&A, &b, &c, &P, &x, &y, sizes, work);
     return result;
 }
 
@@ -390,7 +396,7 @@ static PyObject *certify_many(PyObject *self, PyObject *args) {
     double *work = NULL;
     Py_ssize_t *sizes = NULL, cones = 0;
     if (get_view(oout, &out.view,
-                           PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+                 PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
         goto done;
     }
     out.held = 1;
@@ -436,14 +442,7 @@ static PyObject *certify_many(PyObject *self, PyObject *args) {
     result = Py_None;
 
 done:
-    PyMem_Free(sizes);
-    PyMem_Free(work);
-    release(&A);
-    release(&b);
-    release(&c);
-    release(&P);
-    release(&x);
-    release(&y);
+    certify_release(&A, &b, &c, &P, &x, &y, sizes, work);
     release(&out);
     return result;
 }
@@ -771,7 +770,7 @@ static PyObject *check_impl(PyObject *oV, PyObject *ox, Py_ssize_t start, double
         dof = COUNT(x) - start;
     } else {
         if (get_view(oforces, &forces, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
-                               PyBUF_WRITABLE) < 0) {
+                     PyBUF_WRITABLE) < 0) {
             goto done;
         }
         forces_held = 1;
@@ -1066,7 +1065,7 @@ static int gather_buffers(PyObject *osources, PyObject *otargets, Buf *src, Buf 
         Buf *t = &dst[*got_t];
         t->held = 0;
         if (get_view(PyTuple_GET_ITEM(otargets, *got_t), &t->view,
-                               PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+                     PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
             return -1;
         }
         t->held = 1;
@@ -1740,12 +1739,12 @@ static PyObject *lp_solve(PyObject *self, PyObject *args) {
     }
     hy = 1;
     if (get_view(ostatus, &status, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
-                           PyBUF_WRITABLE) < 0) {
+                 PyBUF_WRITABLE) < 0) {
         goto done;
     }
     hs = 1;
     if (get_view(oiter, &iters, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
-                           PyBUF_WRITABLE) < 0) {
+                 PyBUF_WRITABLE) < 0) {
         goto done;
     }
     hi = 1;
@@ -1755,7 +1754,7 @@ static PyObject *lp_solve(PyObject *self, PyObject *args) {
     }
     if (obasis != Py_None) {
         if (get_view(obasis, &basis, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
-                               PyBUF_WRITABLE) < 0) {
+                     PyBUF_WRITABLE) < 0) {
             goto done;
         }
         hb = 1;
@@ -1889,7 +1888,7 @@ static PyObject *lp_gathered(PyObject *self, PyObject *args) {
     }
     for (int i = 0; i < 11; i++) {
         if (get_view(objs[i], views[i], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
-                               (i == 0 ? 0 : PyBUF_WRITABLE)) < 0) {
+                     (i == 0 ? 0 : PyBUF_WRITABLE)) < 0) {
             goto done;
         }
         h[i] = 1;
@@ -2975,7 +2974,7 @@ static PyObject *daqp_batch(PyObject *self, PyObject *args) {
             continue;
         }
         if (get_view(o[i], &v[i], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
-                               (i >= 4 ? PyBUF_WRITABLE : 0)) < 0) {
+                     (i >= 4 ? PyBUF_WRITABLE : 0)) < 0) {
             goto done;
         }
         held[i] = 1;

@@ -18,6 +18,10 @@ def stance_values(G: Any, w: Any, a: Any, b: Any, moment_rows: Any, length: floa
 def lp_solve(A: Any, b: Any, c: Any, m: int, n: int, zero: int, x: Any, y: Any, status: Any,
              iterations: Any, max_iterations: int, basis: Any = ..., memo: Any = ...) -> None: ...
 
+def lp_gathered(gather: Gather, targets: tuple[Any, ...], at: Any, vectors: Any, m: int,
+                n: int, zero: int, x: Any, y: Any, status: Any, iterations: Any,
+                max_iterations: int, basis: Any, memo: Any, cert: Any, b_out: Any,
+                c_out: Any, offset_out: Any) -> None: ...
 def daqp_batch(quadprog: int, defaults: int, settings: dict[str, Any], A: Any, b: Any, c: Any,
                P: Any, zero: int, x: Any, y: Any, flags: Any, iterations: Any) -> None: ...
 
@@ -42,15 +46,16 @@ class Express:
     def __init__(self, values: tuple[Any, Any, Any, Any], directions: Any, mu_scale: float,
                  lane: Any, sources: tuple[Any, ...], frame_slots: tuple[int, ...], info: Any,
                  offset: Any, tol: float, x: Any, start: int, kind: int, scale: float,
-                 check_directions: Any, loaded: float) -> None: ...
+                 check_directions: Any, loaded: float,
+                 answer: tuple[Any, ...] | None = None) -> None: ...
     def __call__(self, moment_rows: Any, size: float, wrench: Any, force: float, axes: Any,
                  normals: Any, mus: Any, V: Any, forces: Any, residual_tol: float,
-                 force_tol: float
-                 ) -> tuple[float, float, float, float, float, float,
-                            tuple[bool, dict[str, float], dict[str, float | None]] | None
-                            ] | None: ...
+                 force_tol: float, centroid: Any = None, grasp_pinv: Any = None
+                 ) -> Any: ...
 
 def check(V: Any, x: Any, start: int, unit: float, forces: Any, wrench: Any, mus: Any,
           kind: int, scale: float, directions: Any, floor: float, limits: Any, load: float,
           size: float, residual_tol: float, force_tol: float
           ) -> tuple[bool, dict[str, float], dict[str, float | None]]: ...
+
+READS_NUMPY: int

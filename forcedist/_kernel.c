@@ -51,6 +51,9 @@
 #include <stdint.h>
 #include <string.h>
 #include <time.h>
+#ifdef FD_THREADS
+#include <pthread.h>
+#endif
 
 #include "_lp.h"
 
@@ -1836,9 +1839,85 @@ done:
     return result;
 }
 
+/* lp_gathered's instances lo..hi-1 on one thread: its own workspace, working set and
+ * targets (the first chunk's are the caller's, with the memo). */
+typedef struct {
+    const GatherObject *g;
+    const Buf *src;
+    Buf dst[MAX_ARRAYS];
+    Py_ssize_t lo, hi, m, n, zero;
+    long long at[4];
+    int max_iterations;
+    double *work, *cwork, *rec;
+    int *iwork, *ibasis;
+    long long misses;
+    double *x, *y, *cert, *b_out, *c_out, *off;
+    long long *status, *iterations;
+} gathered_chunk;
+
+/* Instances per thread below which lp_gathered adds no thread, and its most threads. */
+#define GATHERED_CHUNK 16
+#define GATHERED_THREADS 64
+
+static void *gathered_chunk_run(void *arg) {
+    gathered_chunk *ch = arg;
+    const Py_ssize_t m = ch->m, n = ch->n, zero = ch->zero;
+    const double *A = DATA(ch->dst[ch->at[0]]), *b = DATA(ch->dst[ch->at[1]]);
+    const double *c = DATA(ch->dst[ch->at[2]]), *offset = DATA(ch->dst[ch->at[3]]);
+    for (Py_ssize_t k = ch->lo; k < ch->hi; k++) {
+        gather_run(ch->g, ch->src, k, ch->dst, 0);
+        memcpy(ch->b_out + k * m, b, (size_t)m * sizeof(double));
+        memcpy(ch->c_out + k * n, c, (size_t)n * sizeof(double));
+        ch->off[k] = offset[0];
+        double *xk = ch->x + k * n, *yk = ch->y + k * m, *ck = ch->cert + 6 * k;
+        ch->status[k] = solve_instance(A, b, c, (int)m, (int)n, (int)zero, xk, yk,
+                                       ch->max_iterations, &ch->iterations[k], ch->work,
+                                       ch->iwork, ch->ibasis, &ch->misses, ch->rec);
+        if (ch->status[k] == 0 && certify_core(A, b, c, NULL, xk, yk, m, n, zero, m - zero,
+                                               NULL, 0, ch->cwork, ck + 1) == 0) {
+            ck[0] = 1.0;
+        } else {
+            ck[0] = 0.0;
+            for (int q = 1; q < 6; q++) {
+                ck[q] = NAN;
+            }
+        }
+    }
+    return NULL;
+}
+
+/* The chunks run, the first on this thread and each other on a thread of its own (one
+ * after another on this thread where threads are not at hand or one fails to start):
+ * how many threads ran. */
+static int gathered_run(gathered_chunk *chunks, int count) {
+#ifdef FD_THREADS
+    pthread_t ids[GATHERED_THREADS];
+    int started[GATHERED_THREADS] = {0};
+    for (int t = 1; t < count; t++) {
+        started[t] = pthread_create(&ids[t], NULL, gathered_chunk_run, &chunks[t]) == 0;
+    }
+    gathered_chunk_run(&chunks[0]);
+    int ran = 1;
+    for (int t = 1; t < count; t++) {
+        if (started[t]) {
+            pthread_join(ids[t], NULL);
+            ran++;
+        } else {
+            gathered_chunk_run(&chunks[t]);
+        }
+    }
+    return ran;
+#else
+    for (int t = 0; t < count; t++) {
+        gathered_chunk_run(&chunks[t]);
+    }
+    return 1;
+#endif
+}
+
 PyDoc_STRVAR(lp_gathered_doc,
 "lp_gathered(gather, targets, at, vectors, m, n, zero, x, y, status, iterations,\n"
-"            max_iterations, basis, memo, cert, b_out, c_out, offset_out) -> None\n\n"
+"            max_iterations, basis, memo, cert, b_out, c_out, offset_out, threads=1) -> None\n\n"
 "lp_solve on N instances whose data a Gather makes from their parameter vectors, each\n"
 "instance's made in the single instance's targets just before it is solved and\n"
 "certified there (no (N, m, n) array): gather from vectors[k] (N rows of the gather's\n"
@@ -1846,16 +1925,21 @@ PyDoc_STRVAR(lp_gathered_doc,
 "dense A, b, c and the offset) are the instance's data; then lp_solve's loop body with\n"
 "the warm start basis and the memo (as lp_solve's), and on an optimum certify's checks\n"
 "into cert (N, 6) ([1 when computed, primal, dual, gap, pobj, dobj]; 0 and NaN\n"
-"otherwise); b, c and the offset copied out (N, m), (N, n), (N,).");
+"otherwise); b, c and the offset copied out (N, m), (N, n), (N,).  threads > 1: the\n"
+"instances split in that many runs of consecutive ones (at most one per 16 instances),\n"
+"each on a thread of its own with its own warm start (from the kept working set) and\n"
+"copies of the targets; after it, as after one pass, the targets hold the last\n"
+"instance's data and basis and memo its optimum.  The GIL is released while it solves.");
 
 static PyObject *lp_gathered(PyObject *self, PyObject *args) {
     PyObject *ogather, *otargets, *oat, *ovec, *ox, *oy, *ostatus, *oiter, *obasis, *omemo;
     PyObject *ocert, *obout, *ocout, *ooff;
     Py_ssize_t m, n, zero;
-    int max_iterations;
-    if (!PyArg_ParseTuple(args, "O!O!OOnnnOOOOiOOOOOO", &GatherType, &ogather, &PyTuple_Type,
+    int max_iterations, threads = 1;
+    if (!PyArg_ParseTuple(args, "O!O!OOnnnOOOOiOOOOOO|i", &GatherType, &ogather, &PyTuple_Type,
                           &otargets, &oat, &ovec, &m, &n, &zero, &ox, &oy, &ostatus, &oiter,
-                          &max_iterations, &obasis, &omemo, &ocert, &obout, &ocout, &ooff)) {
+                          &max_iterations, &obasis, &omemo, &ocert, &obout, &ocout, &ooff,
+                          &threads)) {
         return NULL;
     }
     GatherObject *g = (GatherObject *)ogather;
@@ -1881,8 +1965,9 @@ static PyObject *lp_gathered(PyObject *self, PyObject *args) {
     PyObject *objs[11] = {oat, ox, oy, ostatus, oiter, obasis, omemo, ocert, obout, ocout,
                           ooff};
     PyObject *result = NULL;
-    double *work = NULL, *cwork = NULL;
-    int *iwork = NULL, *ibasis = NULL;
+    double *work = NULL;
+    int *iwork = NULL;
+    gathered_chunk *chunks = NULL;
     if (gather_buffers(sources, otargets, src, dst, &got_s, &got_t) < 0) {
         goto done;
     }
@@ -1931,55 +2016,111 @@ static PyObject *lp_gathered(PyObject *self, PyObject *args) {
             goto done;
         }
     }
-    size_t nd, ni;
+    if (threads < 1) {
+        threads = 1;
+    }
+    if (threads > N / GATHERED_CHUNK) {  /* a thread is worth its start on enough instances */
+        threads = N / GATHERED_CHUNK > 1 ? (int)(N / GATHERED_CHUNK) : 1;
+    }
+    if (threads > GATHERED_THREADS) {
+        threads = GATHERED_THREADS;
+    }
+    size_t nd, ni, extra = 0;
     lp_workspace((int)m, (int)n, &nd, &ni);
-    work = PyMem_RawMalloc(nd * sizeof(double) + 8);
-    cwork = PyMem_RawMalloc((size_t)(m + 2 * n + 1) * sizeof(double));
-    iwork = PyMem_RawMalloc(ni * sizeof(int) + 8);
-    ibasis = PyMem_RawMalloc((size_t)(n + 1) * sizeof(int));
-    if (work == NULL || cwork == NULL || iwork == NULL || ibasis == NULL) {
+    for (Py_ssize_t j = 0; j < g->nt; j++) {
+        extra += (size_t)g->dst_n[j];
+    }
+    const size_t per_d = nd + (size_t)(m + 2 * n + 1) + extra + 8;
+    const size_t per_i = ni + (size_t)(n + 1) + 8;
+    work = PyMem_RawMalloc((size_t)threads * per_d * sizeof(double));
+    iwork = PyMem_RawMalloc((size_t)threads * per_i * sizeof(int));
+    chunks = PyMem_RawMalloc((size_t)threads * sizeof(gathered_chunk));
+    if (work == NULL || iwork == NULL || chunks == NULL) {
         PyErr_NoMemory();
         goto done;
     }
     {
         long long *pb0 = basis.buf;
-        basis_in(pb0, ibasis, n, m);
-        long long misses = pb0[n + 1] < 0 ? 0 : pb0[n + 1];
-        const double *A = DATA(dst[ai[0]]), *b = DATA(dst[ai[1]]), *c = DATA(dst[ai[2]]);
-        const double *offset = DATA(dst[ai[3]]);
-        double *px = x.buf, *py = y.buf, *pc = cert.buf, *pbo = bout.buf, *pco = cout.buf;
-        double *po = off.buf, *rec = memo.buf;
-        long long *ps = status.buf, *pi = iters.buf;
-        Py_BEGIN_ALLOW_THREADS
-        for (Py_ssize_t k = 0; k < N; k++) {
-            gather_run(g, src, k, dst, 0);
-            memcpy(pbo + k * m, b, (size_t)m * sizeof(double));
-            memcpy(pco + k * n, c, (size_t)n * sizeof(double));
-            po[k] = offset[0];
-            double *xk = px + k * n, *yk = py + k * m, *ck = pc + 6 * k;
-            ps[k] = solve_instance(A, b, c, (int)m, (int)n, (int)zero, xk, yk, max_iterations,
-                                   &pi[k], work, iwork, ibasis, &misses, rec);
-            if (ps[k] == 0 && certify_core(A, b, c, NULL, xk, yk, m, n, zero, m - zero, NULL, 0,
-                                           cwork, ck + 1) == 0) {
-                ck[0] = 1.0;
-            } else {
-                ck[0] = 0.0;
-                for (int q = 1; q < 6; q++) {
-                    ck[q] = NAN;
+        const long long misses = pb0[n + 1] < 0 ? 0 : pb0[n + 1];
+        for (int t = 0; t < threads; t++) {
+            gathered_chunk *ch = &chunks[t];
+            double *wt = work + (size_t)t * per_d;
+            int *it = iwork + (size_t)t * per_i;
+            ch->g = g;
+            ch->src = src;
+            ch->lo = N * t / threads;
+            ch->hi = N * (t + 1) / threads;
+            ch->m = m;
+            ch->n = n;
+            ch->zero = zero;
+            ch->max_iterations = max_iterations;
+            ch->work = wt;
+            ch->cwork = wt + nd;
+            ch->iwork = it;
+            ch->ibasis = it + ni;
+            basis_in(pb0, ch->ibasis, n, m);
+            ch->misses = misses;
+            /* the first chunk works in the targets themselves (with the memo); the others
+             * in copies of them (what the gather does not write stays as it is there) */
+            ch->rec = t == 0 ? memo.buf : NULL;
+            double *copy = wt + nd + (size_t)(m + 2 * n + 1);
+            for (Py_ssize_t j = 0; j < g->nt; j++) {
+                ch->dst[j] = dst[j];
+                if (t > 0) {
+                    memcpy(copy, dst[j].view.buf, (size_t)g->dst_n[j] * sizeof(double));
+                    ch->dst[j].view.buf = copy;
+                    copy += g->dst_n[j];
                 }
             }
+            for (int k = 0; k < 4; k++) {
+                ch->at[k] = ai[k];
+            }
+            ch->x = x.buf;
+            ch->y = y.buf;
+            ch->cert = cert.buf;
+            ch->b_out = bout.buf;
+            ch->c_out = cout.buf;
+            ch->off = off.buf;
+            ch->status = status.buf;
+            ch->iterations = iters.buf;
         }
+        int started = 1;
+        Py_BEGIN_ALLOW_THREADS
+        started = gathered_run(chunks, threads);
         Py_END_ALLOW_THREADS
-        basis_out(pb0, ibasis, n, misses);
+        (void)started;
+        /* as after one pass: the targets hold the last instance, the kept working set and
+         * the memo the last optimum's */
+        gathered_chunk *last = &chunks[threads - 1];
+        basis_out(pb0, last->ibasis, n, last->misses);
+        if (threads > 1) {
+            for (Py_ssize_t j = 0; j < g->nt; j++) {
+                memcpy(dst[j].view.buf, last->dst[j].view.buf,
+                       (size_t)g->dst_n[j] * sizeof(double));
+            }
+            const Py_ssize_t k = N - 1;
+            double *rec = memo.buf;
+            const long long *ps = status.buf;
+            if (last->hi > last->lo && ps[k] == 0) {
+                const size_t mn = (size_t)m * (size_t)n;
+                rec[0] = 1.0;
+                memcpy(rec + 1, DATA(dst[ai[0]]), mn * sizeof(double));
+                memcpy(rec + 1 + mn, DATA(dst[ai[1]]), (size_t)m * sizeof(double));
+                memcpy(rec + 1 + mn + m, DATA(dst[ai[2]]), (size_t)n * sizeof(double));
+                memcpy(rec + 1 + mn + m + n, (double *)x.buf + k * n,
+                       (size_t)n * sizeof(double));
+                memcpy(rec + 1 + mn + m + 2 * n, (double *)y.buf + k * m,
+                       (size_t)m * sizeof(double));
+            }
+        }
     }
     Py_INCREF(Py_None);
     result = Py_None;
 
 done:
     PyMem_RawFree(work);
-    PyMem_RawFree(cwork);
     PyMem_RawFree(iwork);
-    PyMem_RawFree(ibasis);
+    PyMem_RawFree(chunks);
     for (int i = 0; i < 11; i++) {
         if (h[i]) {
             PyBuffer_Release(views[i]);

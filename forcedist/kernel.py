@@ -13,6 +13,9 @@ forcedist's.
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from types import ModuleType
 
 #: Set to ``0`` to run the numpy checks even where the kernel is built.
@@ -31,3 +34,39 @@ def _load() -> ModuleType | None:
 
 #: ``forcedist._kernel``, or ``None`` (see the module docstring).
 compiled: ModuleType | None = _load()
+
+#: Set to a count of threads for the kernel's batches (``solve_many``'s simplex groups);
+#: unset: the cores this process may run on.
+THREADS_ENVIRONMENT = "FORCEDIST_THREADS"
+
+_threads: ContextVar[int | None] = ContextVar("forcedist_threads", default=None)
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not on every platform
+        return os.cpu_count() or 1
+
+
+def threads() -> int:
+    """The threads a kernel batch may use here: :func:`using_threads`'s count, else
+    ``FORCEDIST_THREADS``, else the cores this process may run on (at least 1)."""
+    chosen = _threads.get()
+    if chosen is not None:
+        return chosen
+    given = os.environ.get(THREADS_ENVIRONMENT, "").strip()
+    if given.isdigit() and int(given) > 0:
+        return int(given)
+    return max(_cores(), 1)
+
+
+@contextmanager
+def using_threads(count: int | None) -> Iterator[None]:
+    """Kernel batches inside the block use ``count`` threads (``None``: :func:`threads`'s
+    default)."""
+    token = _threads.set(count)
+    try:
+        yield
+    finally:
+        _threads.reset(token)

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+import forcedist.kernel as kernel
 from forcedist.errors import InputError, SolverError, StanceError
 from forcedist.formulations.base import (
     ROUTE_DTYPE,
@@ -141,6 +142,7 @@ def solve_many(
     friction: str | FrictionModel | None = None,
     solver: str | None = None,
     tolerances: Tolerances | None = None,
+    threads: int | None = None,
     **options: Any,
 ) -> Solutions:
     """Solve many stances with one method: the answers of :func:`solve`, as arrays.
@@ -160,6 +162,13 @@ def solve_many(
     status ``error`` and the reason in ``messages``; bad options raise before
     anything is solved.
 
+    ``threads``: how many threads forcedist's simplex may split a batch over (runs of
+    consecutive stances, at least 16 a thread, each warm-started on its own); ``None``:
+    ``FORCEDIST_THREADS``, else the cores this process may run on
+    (:func:`forcedist.kernel.threads`).  The answers are certified either way; where
+    an LP's optimum is not unique, the vertex reported may depend on the split (its
+    objective does not).
+
     Returns
     -------
     Solutions
@@ -172,6 +181,17 @@ def solve_many(
         As :func:`solve` (an unknown method, friction model, solver or option; a
         solver for a closed form), before any stance is solved.
     """
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
+                                or threads < 1):
+        raise InputError(f"threads must be a positive int or None, got {threads!r}")
+    with kernel.using_threads(threads):
+        return _solve_many(stances, method, friction, solver, tolerances, options)
+
+
+def _solve_many(stances: Sequence[Stance] | StanceBatch, method: str,
+                friction: str | FrictionModel | None, solver: str | None,
+                tolerances: Tolerances | None, options: dict[str, Any]) -> Solutions:
+    """:func:`solve_many` with its threads set."""
     formulation, model = checked_call(method, friction, solver, options)
     tol = tolerances or DEFAULT_TOLERANCES
     group_of_stances = not isinstance(stances, StanceBatch)

@@ -617,6 +617,40 @@ def test_lp_gathered_checks_its_arguments() -> None:
                              np.zeros(2), 1, 1, 0, *([None] * 4), 0, *([None] * 6))
 
 
+@pytest.mark.parametrize("threads", [1, 2, 3, 4, 50])
+def test_lp_gathered_on_threads_solves_each_instance_and_ends_as_one_pass(threads: int
+                                                                          ) -> None:
+    """N = 70 instances of min -x s.t. a x <= b (a, b from each vector; c = -1 kept in
+    its target): x = b / a and y = 1 / a, hand-worked, whatever the threads (at most one
+    per 16 instances: 50 asked gives 4); after the call the targets hold the last
+    instance's data and the memo its optimum, as after one pass."""
+    compiled: Any = _compiled()
+    g = compiled.Gather([2], np.array([[0, 0, 0, 0], [0, 1, 1, 0]], dtype=np.int64),
+                        np.ones(2), [1, 1, 1, 1])
+    N, m, n = 70, 1, 1
+    rng = np.random.default_rng(threads)
+    vectors = np.column_stack([rng.uniform(0.5, 2.0, N), rng.uniform(-3.0, 3.0, N)])
+    targets = (np.zeros(1), np.zeros(1), np.array([-1.0]), np.array([0.25]))
+    x, y = np.zeros((N, n)), np.zeros((N, m))
+    status, iterations = np.zeros(N, dtype=np.int64), np.zeros(N, dtype=np.int64)
+    basis, memo = np.full(n + 2, -1, dtype=np.int64), np.zeros(1 + m * n + 2 * (m + n))
+    cert, b_out, c_out, off = np.zeros((N, 6)), np.zeros((N, m)), np.zeros((N, n)), np.zeros(N)
+    compiled.lp_gathered(g, targets, np.array([0, 1, 2, 3], dtype=np.int64), vectors, m, n,
+                         0, x, y, status, iterations, 0, basis, memo, cert, b_out, c_out,
+                         off, threads)
+    assert status.tolist() == [0] * N
+    np.testing.assert_allclose(x[:, 0], vectors[:, 1] / vectors[:, 0], rtol=1e-14)
+    np.testing.assert_allclose(y[:, 0], 1.0 / vectors[:, 0], rtol=1e-14)
+    assert (cert[:, 0] == 1.0).all()
+    np.testing.assert_array_equal(b_out[:, 0], vectors[:, 1])
+    assert (c_out == -1.0).all() and (off == 0.25).all()
+    assert targets[0][0] == vectors[-1, 0] and targets[1][0] == vectors[-1, 1]
+    assert memo[0] == 1.0
+    np.testing.assert_array_equal(memo[1:], [vectors[-1, 0], vectors[-1, 1], -1.0,
+                                             x[-1, 0], y[-1, 0]])
+    assert basis[0] >= 0
+
+
 def test_a_lane_checks_its_arrays() -> None:
     compiled: Any = _compiled()
     gather = compiled.Gather([1], np.array([[0, 0, 0, 0]], dtype=np.int64), np.ones(1), [6])

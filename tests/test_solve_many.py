@@ -539,7 +539,7 @@ def test_the_gathered_simplex_batch_is_the_dense_batch(method: str, options: dic
     batch = StanceBatch.from_stances(stances)
     formulation = sys.modules["forcedist.formulations.base"].get_formulation(method)
     formulation.cold_start()
-    gathered = forcedist.solve_many(batch, method, **options)
+    gathered = forcedist.solve_many(batch, method, threads=1, **options)
     assert any("certified with its batch" in str(e.get("certified_by"))
                for e in gathered.extras if e)
     original = simplex_.SimplexSession.solve_gathered
@@ -554,3 +554,57 @@ def test_the_gathered_simplex_batch_is_the_dense_batch(method: str, options: dic
     np.testing.assert_array_equal(gathered.objective, dense.objective)
     assert [e.get("certified_by") if e else None for e in gathered.extras] == [
         e.get("certified_by") if e else None for e in dense.extras]
+
+
+@pytest.mark.parametrize(("method", "options"), [
+    ("min-max-force", {"norm": "inf", "tie_break": False}),
+    ("min-max-force", {"norm": "inf", "tie_break": True}),
+    ("feasibility", {"tie_break": False}),
+])
+def test_a_simplex_batch_on_threads_is_the_batch_on_one(method: str, options: dict) -> None:
+    """The gathered simplex batch split over threads (runs of consecutive stances, each
+    warm-started on its own) gives the one-thread batch's statuses and certificates, its
+    objectives to 1e-9 of the load and, where the optimum is unique (the tie-break's
+    forces, the verdict's margin), its answers to 1e-7 of the load; after either, solve
+    on the last stance (the kept sessions' warm starts as the threads left them) gets
+    the batch's last objective."""
+    import sys
+
+    from forcedist.bench.stances import asv_six, perturbed
+    from forcedist.model.stance_batch import StanceBatch
+
+    stances = perturbed(asv_six(), 120, seed=5)
+    if method == "feasibility":
+        from forcedist.bench.solve import gravity_only
+
+        stances = [gravity_only(s) for s in stances]
+    batch = StanceBatch.from_stances(stances)
+    formulation = sys.modules["forcedist.formulations.base"].get_formulation(method)
+    scale = float(np.abs(stances[0].wrench).max())
+    answers = {}
+    for threads in (1, 2, 3):
+        formulation.cold_start()
+        got = forcedist.solve_many(batch, method, threads=threads, **options)
+        assert any("certified with its batch" in str(e.get("certified_by"))
+                   for e in got.extras if e)
+        answers[threads] = got
+        last = forcedist.solve(stances[-1], method, **options)
+        assert last.status == got.status[-1]
+        np.testing.assert_allclose(last.objective, got.objective[-1], rtol=0,
+                                   atol=1e-9 * scale)
+    one = answers[1]
+    assert (one.status == "optimal").sum() > 100
+    for threads in (2, 3):
+        other = answers[threads]
+        assert other.status.tolist() == one.status.tolist()
+        assert other.verified.tolist() == one.verified.tolist()
+        np.testing.assert_allclose(other.objective, one.objective, rtol=0,
+                                   atol=1e-9 * scale)
+        if options.get("tie_break") or method == "feasibility":
+            np.testing.assert_allclose(other.forces, one.forces, rtol=0, atol=1e-7 * scale)
+
+
+def test_threads_must_be_a_positive_count() -> None:
+    for bad in (0, -1, 1.5, True, "2"):
+        with pytest.raises(InputError, match="threads"):
+            forcedist.solve_many([hexapod()], "min-max-force", threads=bad)

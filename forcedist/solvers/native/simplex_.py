@@ -149,7 +149,7 @@ class SimplexSession(Session):
                                  np.ascontiguousarray(vectors, dtype=float), m, n,
                                  self.form.zero, x, y, status, iterations,
                                  self.max_iterations, self.basis, self.memo, cert, b, c,
-                                 offset)
+                                 offset, kernel.threads())
         except (TypeError, ValueError, BufferError):
             return None
         return GatheredLP(status == 0, x, y, cert, b, c, offset)

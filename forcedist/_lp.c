@@ -46,6 +46,16 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* The dense loops (the inverse's updates and products) also built for AVX2, chosen when
+ * the module loads (GCC's function multiversioning, x86-64 Linux): the same arithmetic
+ * in wider registers, no fused multiply-adds (ISO C's default: no contraction), so the
+ * same answers bitwise; measured 6 % off a warm six-contact LP (c). */
+#if defined(__GNUC__) && defined(__x86_64__) && defined(__linux__) && !defined(__clang__)
+#define WIDE __attribute__((target_clones("avx2", "default")))
+#else
+#define WIDE
+#endif
+
 #define BLAND_AFTER 40
 #define REFACTOR_EVERY 64
 #define PHASE_ONE_DONE 10
@@ -107,7 +117,7 @@ static void fill_row(const lp_t *p, int q, double *out) {
 }
 
 /* out = w_q' Winv */
-static void row_winv(const lp_t *p, int q, double *out) {
+WIDE static void row_winv(const lp_t *p, int q, double *out) {
     const int nv = p->nv, n = p->n;
     const double *W = p->Winv;
     if (q < p->m) {
@@ -151,7 +161,7 @@ static double rhs_of(const lp_t *p, int q) {
  * from the other rows, the column then holding the inverse's (nv^3 multiply-adds against
  * 1.5 nv^3 for M and an identity side by side); the row interchanges are undone on the
  * columns at the end.  -1 when M is singular. */
-static int gj_invert(const double *M, double *W, int nv) {
+WIDE static int gj_invert(const double *M, double *W, int nv) {
     int small[256];
     int *piv = nv <= 256 ? small : malloc((size_t)nv * sizeof(int));
     if (piv == NULL) {
@@ -272,7 +282,7 @@ static int initial_inverse(lp_t *p, int nb, const int *bcol) {
 }
 
 /* x = W^-1 rhs with one step of refinement, then the slacks. */
-static void recompute(lp_t *p) {
+WIDE static void recompute(lp_t *p) {
     const int nv = p->nv;
     const double *W = p->Winv;
     double *x = p->x, *r = p->rhs, *u = p->u;
@@ -306,7 +316,7 @@ static void recompute(lp_t *p) {
 }
 
 /* lam -= Winv' v (v's zero entries skipped: g is often a unit vector). */
-static void sub_winv_t(const lp_t *p, const double *v, double *lam) {
+WIDE static void sub_winv_t(const lp_t *p, const double *v, double *lam) {
     const int nv = p->nv;
     for (int i = 0; i < nv; i++) {
         const double vi = v[i];
@@ -345,7 +355,7 @@ static void multipliers(lp_t *p, int refine) {
 }
 
 /* Replace W's row r by row q (w_q' d != 0 along the edge taken). */
-static void replace(lp_t *p, int r, int q) {
+WIDE static void replace(lp_t *p, int r, int q) {
     const int nv = p->nv;
     double *W = p->Winv, *u = p->u, *v = p->v;
     row_winv(p, q, v);

@@ -63,8 +63,10 @@ def threads() -> int:
 
 @contextmanager
 def using_threads(count: int | None) -> Iterator[None]:
-    """Kernel batches inside the block use ``count`` threads (``None``: :func:`threads`'s
-    default)."""
+    """Kernel batches inside the block use ``count`` threads (``None``: as outside it)."""
+    if count is None:
+        yield
+        return
     token = _threads.set(count)
     try:
         yield

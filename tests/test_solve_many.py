@@ -608,3 +608,72 @@ def test_threads_must_be_a_positive_count() -> None:
     for bad in (0, -1, 1.5, True, "2"):
         with pytest.raises(InputError, match="threads"):
             forcedist.solve_many([hexapod()], "min-max-force", threads=bad)
+
+
+def test_lazy_extras_rows() -> None:
+    """LazyExtras: rows None until set, a put's rows made by its maker from their place,
+    a later set overriding; slices, negative indices, and pickling as the list."""
+    import pickle
+
+    from forcedist.model.batch import LazyExtras
+
+    extras = LazyExtras(5)
+    assert list(extras) == [None] * 5
+    extras.put(np.array([1, 3, 4]), lambda k: {"k": k})
+    extras[0] = {"given": True}
+    assert list(extras) == [{"given": True}, {"k": 0}, None, {"k": 1}, {"k": 2}]
+    extras[3] = None
+    assert extras[-1] == {"k": 2} and extras[1:4] == [{"k": 0}, None, None]
+    assert extras[1] is not extras[1]  # a fresh dict at each read
+    with pytest.raises(IndexError):
+        extras[5]
+    extras.put(np.array([2]), _Maker())
+    assert pickle.loads(pickle.dumps(extras)) == list(extras)
+
+
+class _Maker:
+    def __call__(self, k: int) -> dict:
+        return {"made": k}
+
+
+@pytest.mark.parametrize(("method", "options"), [
+    ("min-max-force", {"norm": "inf", "tie_break": True}),
+    ("feasibility", {"tie_break": False}),
+])
+def test_a_batchs_extras_are_the_one_by_one_extras(method: str, options: dict) -> None:
+    """The extras of an optimiser's batch (made when read) hold what solve's hold for the
+    same stance: the certificate's source (a batch's), the scale (1e-12 relative), the
+    cache flag, the tie-break's route, the verdict's words and margins (1e-6 of the load);
+    the Solutions pickle with them."""
+    import pickle
+
+    from forcedist.bench.stances import asv_six, perturbed
+
+    stances = perturbed(asv_six(), 100, seed=2)
+    if method == "feasibility":
+        from forcedist.bench.solve import gravity_only
+
+        stances = [gravity_only(s) for s in stances]
+    many = forcedist.solve_many(stances, method, **options)
+    batch_rows = [i for i, e in enumerate(many.extras)
+                  if e and "certified with its batch" in e["certified_by"]]
+    assert len(batch_rows) > 80
+    scale = stances[0].load_scale
+    for i in batch_rows[::7]:
+        ours, theirs = many[i].extras, forcedist.solve(stances[i], method, **options).extras
+        assert ours["cached"] is True
+        assert ours["certified_by"].startswith(many.solver[i] + " (")
+        for key in ("force_N", "length_m", "origin_m"):
+            np.testing.assert_allclose(ours["scale"][key], theirs["scale"][key], rtol=1e-12)
+        if options.get("tie_break"):
+            assert ours["tie_break"]["status"] == "optimal"
+            assert ours["tie_break"]["solver"] == theirs["tie_break"]["solver"]
+        if method == "feasibility":
+            for key in ("verdict", "force_closure", "verdict_proof"):
+                assert ours[key] == theirs[key]
+            np.testing.assert_allclose(ours["margin_N"], theirs["margin_N"], rtol=0,
+                                       atol=1e-6 * scale)
+            np.testing.assert_allclose(ours["margin"] * ours["scale"]["force_N"],
+                                       ours["margin_N"], rtol=1e-12)
+    again = pickle.loads(pickle.dumps(many))
+    assert list(again.extras) == list(many.extras)

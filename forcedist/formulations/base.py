@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from forcedist.errors import OptionError, UnknownMethodError
+from forcedist.model.batch import LazyExtras
 from forcedist.model.friction import FrictionModel
 from forcedist.model.solution import Solution, Tolerances
 from forcedist.model.stance import Stance
@@ -216,7 +217,7 @@ class BatchResult:
     solver: NDArray[np.str_]
     solve_time_s: NDArray[np.float64]
     build_time_s: NDArray[np.float64]
-    extras: list[dict[str, Any] | None]
+    extras: list[dict[str, Any] | None] | LazyExtras
     messages: list[str | None]
     #: The same forces as (3, n, N) components, when the method computed them so.
     forces_c: NDArray[np.float64] | None = None
@@ -226,7 +227,7 @@ class BatchResult:
         """Every stance ``error`` with NaN forces, no extras (``None``) and no message."""
         return cls(np.full(count, "error", dtype=STATUS_DTYPE), np.full((count, n, 3), np.nan),
                    np.full(count, np.nan), np.full(count, "", dtype=ROUTE_DTYPE),
-                   np.zeros(count), np.zeros(count), [None] * count, [None] * count)
+                   np.zeros(count), np.zeros(count), LazyExtras(count), [None] * count)
 
     @classmethod
     def closed_form(cls, forces_c: NDArray[np.float64], good: NDArray[np.bool_] | None,

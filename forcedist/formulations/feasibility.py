@@ -195,6 +195,23 @@ class VerdictExpress(Express):
                         metrics, True, violations, elapsed, 0.0, extras, None)
 
 
+class VerdictRecords:
+    """``MarginVerdict(...).to_extras()`` of a batch's decided rows, row k's made by
+    ``records(k)`` (:class:`forcedist.formulations.parametrised.BatchRecords` merges
+    them in when the row's extras are read)."""
+
+    def __init__(self, stable: bool, lower: NDArray[np.float64], upper: NDArray[np.float64],
+                 margin_N: NDArray[np.float64], F: NDArray[np.float64]) -> None:
+        self.word, self.proof = ("stable", "primal") if stable else ("unstable", "dual")
+        self.lower, self.upper, self.margin_N, self.F = lower, upper, margin_N, F
+
+    def __call__(self, k: int) -> dict[str, Any]:
+        value = float(self.margin_N[k])
+        return {"verdict": self.word, "margin_N": value, "force_closure": False,
+                "margin_bounds_N": [float(self.lower[k]), float(self.upper[k])],
+                "verdict_proof": self.proof, "margin": value / float(self.F[k])}
+
+
 @register
 class Feasibility(MarginFormulation):
     """Stability verdict by signed margin: any force set that balances the load (method e)."""
@@ -323,15 +340,8 @@ class Feasibility(MarginFormulation):
             if is_stable:
                 out.forces[rows] = forces[rows]
                 out.objective[rows] = 0.0
-            # MarginVerdict(...).to_extras() of each, written out (this runs per stance)
-            word, proof = ("stable", "primal") if is_stable else ("unstable", "dual")
-            records = [{"verdict": word, "margin_N": value, "force_closure": False,
-                        "margin_bounds_N": [low, up], "verdict_proof": proof,
-                        "margin": value / unit}
-                       for low, up, value, unit in zip(lower[rows].tolist(),
-                                                       upper[rows].tolist(),
-                                                       margin_N[rows].tolist(),
-                                                       F[rows].tolist(), strict=True)]
+            records = VerdictRecords(is_stable, lower[rows], upper[rows], margin_N[rows],
+                                     F[rows])
             self.batch_records(batch, out, rows, route, route_of_tie, elapsed, first.by[rows],
                                records)
         return decided

@@ -34,6 +34,7 @@ import math
 import time
 from abc import abstractmethod
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -47,6 +48,7 @@ from forcedist.formulations.batched import BatchAnswer, solve_program_batch
 from forcedist.formulations.convex import Scaling, StanceProblem, Structure
 from forcedist.formulations.express import TIE_BREAK_TOL, Express, bound_of
 from forcedist.formulations.program import HotRoute, Program, Run
+from forcedist.model.batch import LazyExtras
 from forcedist.model.frames import to_foot_components
 from forcedist.model.friction import FrictionModel
 from forcedist.model.solution import Solution, Tolerances, verify
@@ -167,6 +169,31 @@ class Ask:
     def route(self, problem_class: str) -> str:
         """The route to try first for ``problem_class``."""
         return self.solver or default_solver(problem_class, self.contacts)
+
+
+class BatchRecords:
+    """The extras of a batch's certified rows, row k's made by ``records(k)`` as the
+    one-by-one path makes them: where its dual came from, its scale, the cache flag,
+    the tie-break's record and the formulation's own (``extra(k)``)."""
+
+    def __init__(self, route: str, tie_route: str | None, by: NDArray[Any],
+                 F: NDArray[np.float64], L: NDArray[np.float64], origin: NDArray[np.float64],
+                 extra: Callable[[int], dict[str, Any]] | None = None) -> None:
+        self.route, self.tie_route, self.by = route, tie_route, by
+        self.F, self.L, self.origin, self.extra = F, L, origin, extra
+
+    def __call__(self, k: int) -> dict[str, Any]:
+        extras: dict[str, Any] = {
+            "certified_by": f"{self.route} ({self.by[k]}, certified with its batch)",
+            "scale": {"force_N": float(self.F[k]), "length_m": float(self.L[k]),
+                      "origin_m": self.origin[k].tolist()},
+            "cached": True}
+        if self.tie_route is not None:
+            extras["tie_break"] = {"status": "optimal", "solver": self.tie_route,
+                                   "solve_time_s": 0.0}
+        if self.extra is not None:
+            extras.update(self.extra(k))
+        return extras
 
 
 class ConvexFormulation(Formulation):
@@ -629,29 +656,21 @@ class ConvexFormulation(Formulation):
     @staticmethod
     def batch_records(batch: StanceBatch, out: BatchResult, rows: NDArray[np.int64],
                       route: str, tie_route: str | None, elapsed: float, by: NDArray[Any],
-                      extra: list[dict[str, Any]] | None = None) -> None:
+                      extra: Callable[[int], dict[str, Any]] | None = None) -> None:
         """The route, time and extras of the batch's stances ``rows``: ``by`` where each
         row's certified dual came from (:attr:`BatchAnswer.by`, indexed by ``rows``),
-        ``extra`` each row's own records, merged in."""
+        ``extra(k)`` the k-th row's own records, merged in (the extras made when read:
+        :class:`BatchRecords`)."""
         out.solver[rows] = route
         out.solve_time_s[rows] = elapsed
-        index = rows.tolist()
-        F_list, lengths, origins = (batch.load_scale[rows].tolist(), batch.size[rows].tolist(),
-                                    batch.centroid[rows].tolist())
-        names = {b: f"{route} ({b}, certified with its batch)" for b in set(by.tolist())}
-        tie = None if tie_route is None else {"status": "optimal", "solver": tie_route,
-                                              "solve_time_s": 0.0}
+        records = BatchRecords(route, tie_route, by, batch.load_scale[rows],
+                               batch.size[rows], batch.centroid[rows], extra)
         target = out.extras
-        for k, (i, b, F, L, origin) in enumerate(zip(index, by.tolist(), F_list, lengths,
-                                                     origins, strict=True)):
-            extras: dict[str, Any] = {
-                "certified_by": names[b],
-                "scale": {"force_N": F, "length_m": L, "origin_m": origin}, "cached": True}
-            if tie is not None:
-                extras["tie_break"] = dict(tie)
-            if extra is not None:
-                extras.update(extra[k])
-            target[i] = extras
+        if isinstance(target, LazyExtras):
+            target.put(rows, records)
+            return
+        for k, i in enumerate(rows.tolist()):
+            target[i] = records(k)
 
     def _solve(self, program: Program, ask: Ask, problem_class: str, opts: dict[str, Any],
                settings: dict[str, Any]) -> Run:

@@ -11,7 +11,7 @@ one tidy row per stance.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, overload
 
@@ -49,6 +49,52 @@ class ExtrasColumns(Sequence[dict[str, Any] | None]):
             return None
         return {k: (v[index].tolist() if v.ndim > 1 else float(v[index]))
                 for k, v in self.columns.items()}
+
+
+class LazyExtras(Sequence[dict[str, Any] | None]):
+    """Per-stance extras of a batch, each made when it is asked for (a batch's records
+    were some 4 us a stance made up front).
+
+    Rows are ``None`` until set: one at a time (``extras[i] = {...}``), or many at once
+    by :meth:`put`, whose maker makes the dict of each when it is read (a fresh dict
+    each time).  Pickled, it becomes the list of its dicts.
+    """
+
+    def __init__(self, count: int) -> None:
+        self._given: list[dict[str, Any] | None] = [None] * count
+        self._maker = np.full(count, -1, dtype=np.int64)
+        self._at = np.zeros(count, dtype=np.int64)
+        self._makers: list[Callable[[int], dict[str, Any]]] = []
+
+    def __len__(self) -> int:
+        return len(self._given)
+
+    def put(self, rows: NDArray[np.int64], make: Callable[[int], dict[str, Any]]) -> None:
+        """Rows ``rows`` are ``make(k)``, k the place of each in ``rows``."""
+        self._maker[rows] = len(self._makers)
+        self._at[rows] = np.arange(len(rows))
+        self._makers.append(make)
+
+    @overload
+    def __getitem__(self, index: int) -> dict[str, Any] | None: ...
+
+    @overload
+    def __getitem__(self, index: slice) -> list[dict[str, Any] | None]: ...
+
+    def __getitem__(self, index: Any) -> Any:
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(len(self)))]
+        j = int(self._maker[index])
+        if j < 0:
+            return self._given[index]
+        return self._makers[j](int(self._at[index]))
+
+    def __setitem__(self, index: int, value: dict[str, Any] | None) -> None:
+        self._given[index] = value
+        self._maker[index] = -1
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (list, (list(self),))
 
 
 @dataclass(frozen=True, eq=False)

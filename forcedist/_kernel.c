@@ -1916,12 +1916,13 @@ static int gathered_run(gathered_chunk *chunks, int count) {
 }
 
 PyDoc_STRVAR(lp_gathered_doc,
-"lp_gathered(gather, targets, at, vectors, m, n, zero, x, y, status, iterations,\n"
+"lp_gathered(gather, targets, at, sources, m, n, zero, x, y, status, iterations,\n"
 "            max_iterations, basis, memo, cert, b_out, c_out, offset_out, threads=1) -> None\n\n"
-"lp_solve on N instances whose data a Gather makes from their parameter vectors, each\n"
+"lp_solve on N instances whose data a Gather makes from their sources, each\n"
 "instance's made in the single instance's targets just before it is solved and\n"
-"certified there (no (N, m, n) array): gather from vectors[k] (N rows of the gather's\n"
-"one source) into targets, whose entries at (the int64 (4,) positions in targets of the\n"
+"certified there (no (N, m, n) array): gather from row k of each source (sources: a\n"
+"tuple of N rows of each of the gather's sources, or one array of N rows for a gather of\n"
+"one source, such as the parameter vectors) into targets, whose entries at (the int64 (4,) positions in targets of the\n"
 "dense A, b, c and the offset) are the instance's data; then lp_solve's loop body with\n"
 "the warm start basis and the memo (as lp_solve's), and on an optimum certify's checks\n"
 "into cert (N, 6) ([1 when computed, primal, dual, gap, pobj, dobj]; 0 and NaN\n"
@@ -1947,12 +1948,14 @@ static PyObject *lp_gathered(PyObject *self, PyObject *args) {
         PyErr_SetString(PyExc_ValueError, "need 0 <= zero <= m and sizes below 2**20");
         return NULL;
     }
-    if (g->ns != 1 || PyTuple_GET_SIZE(otargets) != g->nt) {
-        PyErr_SetString(PyExc_ValueError, "the gather must take one source (the vector) and "
-                        "these targets");
+    /* the sources: a tuple of the gather's (N rows each), or the one array of N rows */
+    const Py_ssize_t given = PyTuple_Check(ovec) ? PyTuple_GET_SIZE(ovec) : 1;
+    if (g->ns != given || PyTuple_GET_SIZE(otargets) != g->nt) {
+        PyErr_Format(PyExc_ValueError, "the gather takes %zd sources and %zd targets, "
+                     "given %zd and %zd", g->ns, g->nt, given, PyTuple_GET_SIZE(otargets));
         return NULL;
     }
-    PyObject *sources = PyTuple_Pack(1, ovec);
+    PyObject *sources = PyTuple_Check(ovec) ? (Py_INCREF(ovec), ovec) : PyTuple_Pack(1, ovec);
     if (sources == NULL) {
         return NULL;
     }
@@ -1980,9 +1983,12 @@ static PyObject *lp_gathered(PyObject *self, PyObject *args) {
     }
     const Py_ssize_t width = (Py_ssize_t)g->src_n[0];
     const Py_ssize_t N = width > 0 ? COUNT(src[0]) / width : 0;
-    if (width <= 0 || COUNT(src[0]) != N * width) {
-        PyErr_SetString(PyExc_ValueError, "vectors must be N rows of the gather's source");
-        goto done;
+    for (Py_ssize_t i = 0; i < g->ns; i++) {
+        if (g->src_n[i] <= 0 || COUNT(src[i]) != N * (Py_ssize_t)g->src_n[i]) {
+            PyErr_SetString(PyExc_ValueError, "the sources must be N rows of the gather's "
+                            "sources each");
+            goto done;
+        }
     }
     for (Py_ssize_t j = 0; j < g->nt; j++) {
         if (COUNT(dst[j]) != g->dst_n[j]) {

@@ -204,26 +204,28 @@ def _solve_many(stances: Sequence[Stance] | StanceBatch, method: str,
         stances = list(stances)
         # one batch per shape: the contact count and which contacts have a normal-force
         # limit; stances with linear constraints one by one (one pass: this is per stance)
+        if not all(isinstance(stance, Stance) for stance in stances):
+            i, bad = next((i, s) for i, s in enumerate(stances) if not isinstance(s, Stance))
+            raise InputError(f"stances[{i}] must be a forcedist.Stance, "
+                             f"got {type(bad).__name__}")
+        keys = [(len(s.contacts), s.linear_constraints is None, s.limited) for s in stances]
         keyed: dict[tuple[int, bool, tuple[int, ...]], list[int]] = {}
-        sizes: list[int] = []
-        for i, stance in enumerate(stances):
-            if not isinstance(stance, Stance):
-                raise InputError(f"stances[{i}] must be a forcedist.Stance, "
-                                 f"got {type(stance).__name__}")
-            n = len(stance.contacts)
-            sizes.append(n)
-            key = (n, stance.linear_constraints is None, stance.limited)
-            rows_of = keyed.get(key)
-            if rows_of is None:
-                keyed[key] = [i]
-            else:
-                rows_of.append(i)
+        if keys and keys.count(keys[0]) == len(keys):  # one shape (compared in C)
+            keyed[keys[0]] = list(range(len(keys)))
+        else:
+            for i, key in enumerate(keys):
+                rows_of = keyed.get(key)
+                if rows_of is None:
+                    keyed[key] = [i]
+                else:
+                    rows_of.append(i)
+        sizes = [key[0] for key in keys]
         groups = []
         for (_, plain, _), rows in keyed.items():
             members = [stances[i] for i in rows]
             batched = plain and (not formulation.optimiser or len(rows) >= batch_from)
             groups.append((np.asarray(rows, dtype=np.int64),
-                           StanceBatch.from_stances(members) if batched else members))
+                           StanceBatch.stacked(members) if batched else members))
         counts = np.asarray(sizes, dtype=np.int64)
     out = _Collector(formulation.name, model.name, counts)
     for idx, group in groups:

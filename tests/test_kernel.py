@@ -611,31 +611,46 @@ def test_lp_gathered_checks_its_arguments() -> None:
         call(at=np.array([0, 1, 2], dtype=np.int64))
     with pytest.raises(ValueError, match="float64 with 12 values"):
         call(cert=np.zeros((N, 5)))
-    with pytest.raises(ValueError, match="one source"):
+    with pytest.raises(ValueError, match="takes 2 sources"):
         compiled.lp_gathered(compiled.Gather([1, 1], np.zeros((0, 4), dtype=np.int64),
                                              np.zeros(0), [1]), (np.zeros(1),), at,
                              np.zeros(2), 1, 1, 0, *([None] * 4), 0, *([None] * 6))
 
 
-@pytest.mark.parametrize("threads", [1, 2, 3, 4, 50])
-def test_lp_gathered_on_threads_solves_each_instance_and_ends_as_one_pass(threads: int
-                                                                          ) -> None:
-    """N = 70 instances of min -x s.t. a x <= b (a, b from each vector; c = -1 kept in
-    its target): x = b / a and y = 1 / a, hand-worked, whatever the threads (at most one
-    per 16 instances: 50 asked gives 4); after the call the targets hold the last
-    instance's data and the memo its optimum, as after one pass."""
+@pytest.mark.parametrize(("threads", "two_sources"), [(1, False), (2, False), (3, False),
+                                                    (4, False), (50, False), (1, True),
+                                                    (2, True)])
+def test_lp_gathered_on_threads_solves_each_instance_and_ends_as_one_pass(
+        threads: int, two_sources: bool) -> None:
+    """N = 70 instances of min -x s.t. a x <= b (a, b from each vector, or from two
+    sources of N rows; c = -1 kept in its target): x = b / a and y = 1 / a, hand-worked,
+    whatever the threads (at most one per 16 instances: 50 asked gives 4); after the
+    call the targets hold the last instance's data and the memo its optimum, as after
+    one pass."""
     compiled: Any = _compiled()
-    g = compiled.Gather([2], np.array([[0, 0, 0, 0], [0, 1, 1, 0]], dtype=np.int64),
-                        np.ones(2), [1, 1, 1, 1])
+    plan = (np.array([[0, 0, 0, 0], [1, 0, 1, 0]], dtype=np.int64) if two_sources
+            else np.array([[0, 0, 0, 0], [0, 1, 1, 0]], dtype=np.int64))
+    g = compiled.Gather([1, 1] if two_sources else [2], plan, np.ones(2), [1, 1, 1, 1])
     N, m, n = 70, 1, 1
     rng = np.random.default_rng(threads)
     vectors = np.column_stack([rng.uniform(0.5, 2.0, N), rng.uniform(-3.0, 3.0, N)])
+    given: Any = ((np.ascontiguousarray(vectors[:, 0]), np.ascontiguousarray(vectors[:, 1]))
+                  if two_sources else vectors)
+    if two_sources:
+        with pytest.raises(ValueError, match="N rows"):
+            compiled.lp_gathered(g, (np.zeros(1),) * 4, np.array([0, 1, 2, 3], dtype=np.int64),
+                                 (given[0], given[1][:-1]), m, n, 0, np.zeros((N, n)),
+                                 np.zeros((N, m)), np.zeros(N, dtype=np.int64),
+                                 np.zeros(N, dtype=np.int64), 0,
+                                 np.full(n + 2, -1, dtype=np.int64),
+                                 np.zeros(1 + m * n + 2 * (m + n)), np.zeros((N, 6)),
+                                 np.zeros((N, m)), np.zeros((N, n)), np.zeros(N))
     targets = (np.zeros(1), np.zeros(1), np.array([-1.0]), np.array([0.25]))
     x, y = np.zeros((N, n)), np.zeros((N, m))
     status, iterations = np.zeros(N, dtype=np.int64), np.zeros(N, dtype=np.int64)
     basis, memo = np.full(n + 2, -1, dtype=np.int64), np.zeros(1 + m * n + 2 * (m + n))
     cert, b_out, c_out, off = np.zeros((N, 6)), np.zeros((N, m)), np.zeros((N, n)), np.zeros(N)
-    compiled.lp_gathered(g, targets, np.array([0, 1, 2, 3], dtype=np.int64), vectors, m, n,
+    compiled.lp_gathered(g, targets, np.array([0, 1, 2, 3], dtype=np.int64), given, m, n,
                          0, x, y, status, iterations, 0, basis, memo, cert, b_out, c_out,
                          off, threads)
     assert status.tolist() == [0] * N

@@ -543,7 +543,7 @@ def test_the_gathered_simplex_batch_is_the_dense_batch(method: str, options: dic
     assert any("certified with its batch" in str(e.get("certified_by"))
                for e in gathered.extras if e)
     original = simplex_.SimplexSession.solve_gathered
-    simplex_.SimplexSession.solve_gathered = lambda self, native, vectors: None  # type: ignore
+    simplex_.SimplexSession.solve_gathered = lambda self, native, sources: None  # type: ignore
     try:
         formulation.cold_start()
         dense = forcedist.solve_many(batch, method, **options)

@@ -28,10 +28,12 @@ a simplex solve.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+import forcedist.kernel as kernel
 from forcedist.formulations.program import Program, route_settings
 from forcedist.solvers import get_route
 from forcedist.solvers.native import rescue
@@ -78,6 +80,20 @@ def parameter_vectors(program: Program, values: dict[int, NDArray[np.float64]],
     return vectors
 
 
+def gather_sources(native: Any, values: dict[int, NDArray[np.float64]], count: int
+                   ) -> tuple[NDArray[np.float64], ...] | None:
+    """The sources of the problem's compiled gather from the parameters' own values
+    (:meth:`NativeProblem.sources`, N rows each): every parameter's (N, *shape) values,
+    each stance's C-ordered, then N ones (the constant); ``None`` without a gather plan.
+    The gather then reads no (N, width) parameter vectors (1.4 us a stance to make)."""
+    plan = native.gather_plan() if kernel.compiled is not None else None
+    if plan is None:
+        return None
+    sources = [np.ascontiguousarray(values[pid], dtype=float).reshape(count, -1)
+               for pid in plan.ids]
+    return (*sources, np.ones(count))
+
+
 def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]],
                         route: str, problem_class: str, profile: str, count: int
                         ) -> BatchAnswer | None:
@@ -100,7 +116,14 @@ def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]]
     if entry is None:
         return None
     native = entry.native
-    vectors = parameter_vectors(program, values, count)
+    made: list[NDArray[np.float64]] = []
+
+    def vectors() -> NDArray[np.float64]:
+        """The (N, width) parameter vectors, made when a path needs them."""
+        if not made:
+            made.append(parameter_vectors(program, values, count))
+        return made[0]
+
     key, options, tol = route_settings(route, profile, {})
     m, n = native.m, native.n
     x, y = np.full((count, n), np.nan), np.zeros((count, m))
@@ -108,9 +131,13 @@ def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]]
     data: BatchData | None = None
     certificate: BatchCertificate | None = None
     try:
-        session = entry.session(key, native.data(vectors[0]), options)
+        first = (None if key in entry.sessions else native.data(
+            parameter_vectors(program, {pid: v[:1] for pid, v in values.items()}, 1)[0]))
+        session = entry.session(key, first, options)
         gathered = getattr(session, "solve_gathered", None)
-        got = (gathered(native, vectors) if gathered is not None and native.dims.linear
+        sources = (gather_sources(native, values, count)
+                   if gathered is not None and native.dims.linear else None)
+        got = (gathered(native, sources) if gathered is not None and sources is not None
                else None)
         if got is not None:  # forcedist's simplex: made, solved and certified in one call
             claimed, y = got.claimed, got.y
@@ -118,7 +145,7 @@ def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]]
             data = BatchData(None, got.b, got.c, got.offset, None, native.dims)
             certificate = certificate_from(got.certificate, got.offset, tol)
         else:
-            data = batch_data(native, vectors)
+            data = batch_data(native, vectors())
             assert data.A is not None
             whole = (session.solve_batch(data.A, data.b, data.c, data.P) if data.dims.linear
                      else None)
@@ -127,7 +154,7 @@ def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]]
                 x = np.where(claimed[:, None], x, np.nan)
             else:
                 for i in range(count):
-                    answer = session.solve(native.data(vectors[i]))
+                    answer = session.solve(native.data(vectors()[i]))
                     if (answer.status == "optimal" and answer.x is not None
                             and answer.y is not None):
                         x[i], y[i], claimed[i] = answer.x, answer.y, True
@@ -136,13 +163,13 @@ def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]]
         certificate = None
     if certificate is None:
         if data is None or data.A is None:
-            data = batch_data(native, vectors)
+            data = batch_data(native, vectors())
         with np.errstate(all="ignore"):
             certificate = certify_batch(data, x, y, tol)
     done = claimed & certificate.certified
     by = np.full(count, "duals", dtype=object)
     for i in np.flatnonzero(claimed & ~done).tolist():  # certified another way, as alone
-        cert, x_i, y_i = rescue(native.data(vectors[i]), x[i].copy(), y[i].copy(), None, tol)
+        cert, x_i, y_i = rescue(native.data(vectors()[i]), x[i].copy(), y[i].copy(), None, tol)
         if cert is not None and cert.certified:
             x[i], y[i], done[i], by[i] = x_i, y_i, True, cert.by
             certificate.take(i, cert)

@@ -164,15 +164,27 @@ class StanceBatch:
             if s.linear_constraints is not None:
                 raise StanceError(f"stance {i} has linear constraints: "
                                   "solve it on its own (forcedist.solve_many does)")
-        batch = cls.__new__(cls)  # the stances are valid already: stack, do not re-check
-        # np.array stacks same-shape arrays in C (np.stack checks each in Python)
+        return cls.stacked(stances)
+
+    @classmethod
+    def stacked(cls, stances: Sequence[Stance]) -> StanceBatch:
+        """:meth:`from_stances` without its checks, for stances known to share one contact
+        count and to have no linear constraints (:func:`forcedist.solve_many` groups them
+        so); the stances are valid already, so nothing is re-checked."""
+        batch = cls.__new__(cls)
+        count, n = len(stances), stances[0].n
+        # np.concatenate joins the arrays in one C loop (np.array of a list of arrays
+        # looks at each one's shape first: 0.40 against 0.15 us an array)
         arrays = {
-            "positions": np.array([s.positions for s in stances], dtype=float),
-            "normals": np.array([s.normals for s in stances], dtype=float),
-            "mus": np.array([s.mus for s in stances], dtype=float),
+            "positions": np.concatenate([s.positions for s in stances],
+                                        dtype=float).reshape(count, n, 3),
+            "normals": np.concatenate([s.normals for s in stances],
+                                      dtype=float).reshape(count, n, 3),
+            "mus": np.concatenate([s.mus for s in stances], dtype=float).reshape(count, n),
             "wrenches": np.array([s.wrench for s in stances], dtype=float),
         }
-        limits = (np.array([s.max_normal_forces for s in stances], dtype=float)
+        limits = (np.concatenate([s.max_normal_forces for s in stances],
+                                 dtype=float).reshape(count, n)
                   if any(s.has_limits for s in stances) else None)
         if limits is not None:
             arrays["max_normal_forces"] = limits

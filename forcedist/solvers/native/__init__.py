@@ -203,10 +203,13 @@ class Compiled:
     sessions: dict[str, Session] = field(default_factory=dict)
     options: dict[str, dict[str, Any]] = field(default_factory=dict)
 
-    def session(self, key: str, data: ConicData, options: dict[str, Any]) -> Session:
-        """The kept session of back-end ``key`` (made now when missing), with ``options``."""
+    def session(self, key: str, data: ConicData | None, options: dict[str, Any]) -> Session:
+        """The kept session of back-end ``key`` (made now when missing, from ``data``: it
+        may be ``None`` only when the session is kept), with ``options``."""
         session = self.sessions.get(key)
         if session is None:
+            if data is None:
+                raise ValueError(f"no kept {key} session: a new one needs the problem's data")
             session = self.sessions[key] = SESSIONS[key](data, options)
             self.options[key] = options
         elif self.options.get(key) is not options and self.options.get(key) != options:

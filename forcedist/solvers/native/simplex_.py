@@ -121,21 +121,23 @@ class SimplexSession(Session):
                       self.max_iterations, self.basis, self.memo)
         return status == 0, x, y
 
-    def solve_gathered(self, native: Any, vectors: NDArray[np.float64]
+    def solve_gathered(self, native: Any, sources: tuple[NDArray[np.float64], ...]
                        ) -> GatheredLP | None:
-        """Every instance of the parameter vectors (N, width) in one kernel call
-        (``_kernel.lp_gathered``): each instance's data made by the compiled gather in the
-        problem's own arrays, solved there from the last optimum's working set (the
+        """Every instance of the gather's sources (N rows each: the parameters' values then
+        the constant, :func:`forcedist.formulations.batched.gather_sources`) in one kernel
+        call (``_kernel.lp_gathered``): each instance's data made by the compiled gather in
+        the problem's own arrays, solved there from the last optimum's working set (the
         session's warm start and memo, as :meth:`solve_batch`) and certified, with no dense
-        batch formed; ``None`` without the kernel or a gather plan of a linear problem with
-        a dense A (the caller then forms the batch)."""
+        batch formed; the instances split over :func:`forcedist.kernel.threads` threads.
+        ``None`` without the kernel or a gather plan of a linear problem with a dense A
+        (the caller then forms the batch)."""
         compiled = kernel.compiled
         plan = native.gather_plan() if compiled is not None else None
         if (plan is None or "dense" not in plan.roles or "P" in plan.roles
                 or (native.m, native.n) != (self.m, self.n)):
             return None
         assert compiled is not None
-        count = vectors.shape[0]
+        count = len(sources[-1])
         m, n = self.m, self.n
         at = np.array([plan.roles.index(r) for r in ("dense", "b", "c", "offset")],
                       dtype=np.int64)
@@ -145,8 +147,7 @@ class SimplexSession(Session):
         cert, b, c, offset = (np.empty((count, 6)), np.empty((count, m)),
                               np.empty((count, n)), np.empty(count))
         try:
-            compiled.lp_gathered(plan.from_vector, plan.targets, at,
-                                 np.ascontiguousarray(vectors, dtype=float), m, n,
+            compiled.lp_gathered(plan.from_values, plan.targets, at, sources, m, n,
                                  self.form.zero, x, y, status, iterations,
                                  self.max_iterations, self.basis, self.memo, cert, b, c,
                                  offset, kernel.threads())

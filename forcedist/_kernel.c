@@ -1645,12 +1645,54 @@ static void basis_out(long long *kept, const int *ibasis, Py_ssize_t n, long lon
     kept[n + 1] = misses;
 }
 
+/* The entries of a gather's dense target (m, n) that may be nonzero: those the gather
+ * writes and those nonzero now (the rest stay zero), as lp_solve_dense's pattern (m + 1
+ * row starts, then the columns in order); NULL when out of memory (every entry is then
+ * read).  PyMem_RawFree it. */
+static int *dense_pattern(const GatherObject *g, Py_ssize_t target, const double *A,
+                          Py_ssize_t m, Py_ssize_t n) {
+    const size_t mn = (size_t)m * (size_t)n;
+    unsigned char *mark = PyMem_RawCalloc(mn > 0 ? mn : 1, 1);
+    if (mark == NULL) {
+        return NULL;
+    }
+    size_t count = 0;
+    for (size_t k = 0; k < mn; k++) {
+        mark[k] = A[k] != 0.0;
+    }
+    for (Py_ssize_t r = 0; r < g->runs; r++) {
+        if (g->run_dst[r] == target) {
+            for (Py_ssize_t k = g->run_start[r]; k < g->run_start[r + 1]; k++) {
+                mark[g->to[k]] = 1;
+            }
+        }
+    }
+    for (size_t k = 0; k < mn; k++) {
+        count += mark[k];
+    }
+    int *pattern = PyMem_RawMalloc(((size_t)m + 1 + count) * sizeof(int));
+    if (pattern != NULL) {
+        int *col = pattern + m + 1, at = 0;
+        for (Py_ssize_t q = 0; q < m; q++) {
+            pattern[q] = at;
+            for (Py_ssize_t j = 0; j < n; j++) {
+                if (mark[(size_t)q * n + j]) {
+                    col[at++] = (int)j;
+                }
+            }
+        }
+        pattern[m] = at;
+    }
+    PyMem_RawFree(mark);
+    return pattern;
+}
+
 /* One instance of lp_solve, with its warm start (ibasis, *misses; NULL: none) and memo
  * (rec; NULL: none): the loop body of lp_solve and of an LPLane's call. */
 static long long solve_instance(const double *A, const double *b, const double *c, int m,
                                 int n, int zero, double *x, double *y, int max_iterations,
                                 long long *iterations, double *work, int *iwork, int *ibasis,
-                                long long *misses, double *rec) {
+                                long long *misses, double *rec, const int *pattern) {
     const size_t mn = (size_t)m * (size_t)n, bytes_A = mn * sizeof(double);
     if (rec != NULL && rec[0] == 1.0 && memcmp(rec + 1, A, bytes_A) == 0 &&
         memcmp(rec + 1 + mn, b, (size_t)m * sizeof(double)) == 0 &&
@@ -1666,7 +1708,7 @@ static long long solve_instance(const double *A, const double *b, const double *
     }
     const int had = ibasis != NULL && ibasis[0] >= 0;
     const long long status = lp_solve_dense(A, b, c, m, n, zero, x, y, max_iterations, &it,
-                                            work, iwork, ibasis, &warmed);
+                                            work, iwork, ibasis, &warmed, pattern);
     *iterations = it;
     if (ibasis != NULL) {
         *misses = warmed ? 0 : *misses + (had || *misses > 0);
@@ -1800,7 +1842,7 @@ static PyObject *lp_solve(PyObject *self, PyObject *args) {
         for (Py_ssize_t k = 0; k < N; k++) {
             ps[k] = solve_instance(pA + k * m * n, pb + k * m, pc + k * n, (int)m, (int)n,
                                    (int)zero, px + k * n, py + k * m, max_iterations, &pi[k],
-                                   work, iwork, ibasis, &misses, rec);
+                                   work, iwork, ibasis, &misses, rec, NULL);
         }
         Py_END_ALLOW_THREADS
         if (ibasis != NULL) {
@@ -1850,6 +1892,7 @@ typedef struct {
     int max_iterations;
     double *work, *cwork, *rec;
     int *iwork, *ibasis;
+    const int *pattern;
     long long misses;
     double *x, *y, *cert, *b_out, *c_out, *off;
     long long *status, *iterations;
@@ -1872,7 +1915,8 @@ static void *gathered_chunk_run(void *arg) {
         double *xk = ch->x + k * n, *yk = ch->y + k * m, *ck = ch->cert + 6 * k;
         ch->status[k] = solve_instance(A, b, c, (int)m, (int)n, (int)zero, xk, yk,
                                        ch->max_iterations, &ch->iterations[k], ch->work,
-                                       ch->iwork, ch->ibasis, &ch->misses, ch->rec);
+                                       ch->iwork, ch->ibasis, &ch->misses, ch->rec,
+                                       ch->pattern);
         if (ch->status[k] == 0 && certify_core(A, b, c, NULL, xk, yk, m, n, zero, m - zero,
                                                NULL, 0, ch->cwork, ck + 1) == 0) {
             ck[0] = 1.0;
@@ -1969,7 +2013,7 @@ static PyObject *lp_gathered(PyObject *self, PyObject *args) {
                           ooff};
     PyObject *result = NULL;
     double *work = NULL;
-    int *iwork = NULL;
+    int *iwork = NULL, *pattern = NULL;
     gathered_chunk *chunks = NULL;
     if (gather_buffers(sources, otargets, src, dst, &got_s, &got_t) < 0) {
         goto done;
@@ -2045,6 +2089,7 @@ static PyObject *lp_gathered(PyObject *self, PyObject *args) {
         PyErr_NoMemory();
         goto done;
     }
+    pattern = dense_pattern(g, (Py_ssize_t)ai[0], DATA(dst[ai[0]]), m, n);
     {
         long long *pb0 = basis.buf;
         const long long misses = pb0[n + 1] < 0 ? 0 : pb0[n + 1];
@@ -2064,6 +2109,7 @@ static PyObject *lp_gathered(PyObject *self, PyObject *args) {
             ch->cwork = wt + nd;
             ch->iwork = it;
             ch->ibasis = it + ni;
+            ch->pattern = pattern;
             basis_in(pb0, ch->ibasis, n, m);
             ch->misses = misses;
             /* the first chunk works in the targets themselves (with the memo); the others
@@ -2127,6 +2173,7 @@ done:
     PyMem_RawFree(work);
     PyMem_RawFree(iwork);
     PyMem_RawFree(chunks);
+    PyMem_RawFree(pattern);
     for (int i = 0; i < 11; i++) {
         if (h[i]) {
             PyBuffer_Release(views[i]);
@@ -2148,6 +2195,7 @@ typedef struct {
     int max_iterations;
     double *work, *cwork;
     int *iwork, *ibasis;
+    int *pattern;          /* A's entries that may be nonzero (dense_pattern), or NULL */
 } LPLaneObject;
 
 static void LPLane_dealloc(LPLaneObject *self) {
@@ -2160,6 +2208,7 @@ static void LPLane_dealloc(LPLaneObject *self) {
     PyMem_Free(self->cwork);
     PyMem_Free(self->iwork);
     PyMem_Free(self->ibasis);
+    PyMem_RawFree(self->pattern);
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
@@ -2241,6 +2290,19 @@ static PyObject *LPLane_new(PyTypeObject *type, PyObject *args, PyObject *kwds) 
         Py_DECREF(self);
         return PyErr_NoMemory();
     }
+    /* A's pattern, when A is one of the gather's targets (the same array) */
+    for (Py_ssize_t j = 0; j < PyTuple_GET_SIZE(otargets); j++) {
+        if (PyTuple_GET_ITEM(otargets, j) == o[0]) {
+            Py_buffer view;
+            if (lane_buffer(o[0], &view, m * n, 0, "A") < 0) {
+                Py_DECREF(self);
+                return NULL;
+            }
+            self->pattern = dense_pattern(self->gather, j, view.buf, m, n);
+            PyBuffer_Release(&view);
+            break;
+        }
+    }
     return (PyObject *)self;
 }
 
@@ -2298,7 +2360,7 @@ static PyObject *LPLane_call(LPLaneObject *self, PyObject *args, PyObject *kwds)
         Py_BEGIN_ALLOW_THREADS
         status = solve_instance(A, b, c, (int)m, (int)n, (int)self->zero, x, y,
                                 self->max_iterations, &iterations, self->work, self->iwork,
-                                ibasis, &misses, rec);
+                                ibasis, &misses, rec, self->pattern);
         if (status == 0) {
             certified = certify_core(A, b, c, NULL, x, y, m, n, self->zero, m - self->zero,
                                      NULL, 0, self->cwork, out + 1);

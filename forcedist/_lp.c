@@ -34,7 +34,8 @@
  * largest pivot among the nearly blocking rows, none below 1e-9 of the edge's
  * largest entry; a row is never left violated by more than the relaxation), the
  * rank-one update.  A's rows are kept compressed (force distribution's rows have
- * three or four nonzeros).  The answer's x and multipliers get one step of iterative
+ * three or four nonzeros), read through the pattern of the entries that may be nonzero
+ * where the caller knows it (the compiled gather's: lp_gathered, LPLane).  The answer's x and multipliers get one step of iterative
  * refinement on W.
  *
  * Nothing here is trusted downstream: forcedist certifies the pair (primal,
@@ -853,7 +854,7 @@ static int finish(lp_t *p, double *x_out, double *y_out, int *iterations,
 
 int lp_solve_dense(const double *A, const double *b, const double *c, int m, int n, int me,
                    double *x_out, double *y_out, int max_iterations, int *iterations,
-                   double *work, int *iwork, int *basis, int *warmed) {
+                   double *work, int *iwork, int *basis, int *warmed, const int *pattern) {
     lp_t p;
     const int nv = n + 1;
     const size_t vv = (size_t)nv * nv;
@@ -897,7 +898,12 @@ int lp_solve_dense(const double *A, const double *b, const double *c, int m, int
     for (int q = 0; q < m; q++) {
         rowptr[q] = nnz;
         double rn = q >= me ? 1.0 : 0.0;
-        for (int j = 0; j < n; j++) {
+        /* the row's entries that may be nonzero (the pattern's, in column order), else all */
+        const int k0 = pattern != NULL ? pattern[q] : 0;
+        const int k1 = pattern != NULL ? pattern[q + 1] : n;
+        const int *pcol = pattern != NULL ? pattern + m + 1 : NULL;
+        for (int k = k0; k < k1; k++) {
+            const int j = pcol != NULL ? pcol[k] : k;
             const double a = A[(size_t)q * n + j];
             if (!isfinite(a)) {
                 return LP_NUMERICAL;

@@ -25,9 +25,11 @@ void lp_workspace(int m, int n, size_t *doubles, size_t *ints);
  * is regular here: from its vertex when feasible, else after a dual phase to a feasible
  * vertex, else the cold start); on exit the optimum's working set,
  * or basis[0] = -1 when the status is not LP_OPTIMAL.  *warmed (when not NULL) says
- * whether the solve started from `basis`. */
+ * whether the solve started from `basis`.  `pattern` (or NULL: every entry is read): the
+ * entries of A that may be nonzero, as compressed rows (m + 1 row starts, then the
+ * columns, increasing within each row); A is zero everywhere else. */
 int lp_solve_dense(const double *A, const double *b, const double *c, int m, int n, int me,
                    double *x, double *y, int max_iterations, int *iterations, double *work,
-                   int *iwork, int *basis, int *warmed);
+                   int *iwork, int *basis, int *warmed, const int *pattern);
 
 #endif

@@ -666,6 +666,32 @@ def test_lp_gathered_on_threads_solves_each_instance_and_ends_as_one_pass(
     assert basis[0] >= 0
 
 
+@pytest.mark.parametrize("threads", [1, 2])
+def test_lp_gathered_reads_the_constant_entries_of_a(threads: int) -> None:
+    """The simplex reads A through the entries the gather writes and those nonzero when
+    the call starts (its pattern): min x s.t. a x <= b (a, b gathered), -x <= 5 (A's -1 and
+    b's 5 constant in the targets) has x = -5 and y = (0, 1), hand-worked (a >= 0.7 and
+    b >= -3 keep the first row slack); a pattern without the constant row would leave it
+    0 x <= 5 and the LP unbounded."""
+    compiled: Any = _compiled()
+    # vector (a, b) -> A[0, 0] (dense target 0, entry 0) and b[0] (target 1, entry 0)
+    g = compiled.Gather([2], np.array([[0, 0, 0, 0], [0, 1, 1, 0]], dtype=np.int64),
+                        np.ones(2), [2, 2, 1, 1])
+    N, m, n = 40, 2, 1
+    rng = np.random.default_rng(3)
+    vectors = np.column_stack([rng.uniform(0.7, 2.0, N), rng.uniform(-3.0, 3.0, N)])
+    targets = (np.array([0.0, -1.0]), np.array([0.0, 5.0]), np.array([1.0]), np.zeros(1))
+    x, y = np.zeros((N, n)), np.zeros((N, m))
+    status, iterations = np.zeros(N, dtype=np.int64), np.zeros(N, dtype=np.int64)
+    compiled.lp_gathered(g, targets, np.array([0, 1, 2, 3], dtype=np.int64), vectors, m, n,
+                         0, x, y, status, iterations, 0, np.full(n + 2, -1, dtype=np.int64),
+                         np.zeros(1 + m * n + 2 * (m + n)), np.zeros((N, 6)),
+                         np.zeros((N, m)), np.zeros((N, n)), np.zeros(N), threads)
+    assert status.tolist() == [0] * N
+    np.testing.assert_allclose(x[:, 0], -5.0, rtol=1e-14)
+    np.testing.assert_allclose(y, np.tile([0.0, 1.0], (N, 1)), atol=1e-14)
+
+
 def test_a_lane_checks_its_arrays() -> None:
     compiled: Any = _compiled()
     gather = compiled.Gather([1], np.array([[0, 0, 0, 0]], dtype=np.int64), np.ones(1), [6])

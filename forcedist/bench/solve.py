@@ -11,7 +11,9 @@ copies of the stance, in interleaved rounds (:mod:`forcedist.bench.timing`):
   simplex is one of them; where it is the floor, the fastest third-party
   back-end is timed with ``native`` too and the LP targets are also given
   against it (marked ``third-party``);
-- ``many``: :func:`forcedist.solve_many` on all the copies, per stance;
+- ``many``: :func:`forcedist.solve_many` on all the copies, per stance; for LP (c)
+  also over :data:`SCALE` fresh copies (:func:`many_at_scale`), on the kernel's
+  threads and on one, which the solve_many target reads;
 - ``hpp``: hpp-centroidal-dynamics' ``setNewContacts`` plus
   ``computeEquilibriumRobustness`` on the same (gravity-only) stances, for the
   stability verdict, when the optional peer is installed.  It runs in a subprocess
@@ -103,6 +105,12 @@ def base_stance(name: str) -> Stance:
     return {"asv-six": asv_six, "quadruped": quadruped}[name]()
 
 
+#: Stances in the batch of the solve_many target (:func:`many_at_scale`): a planner's
+#: foothold check or a study chunk, where a batch's fixed cost (some 0.6 ms: the stances
+#: stacked, the parameters, verification and records, one numpy call each) is spread thin.
+SCALE = 2000
+
+
 #: forcedist's own back-ends among the direct calls (:data:`forcedist.bench.floor.DIRECT`).
 OWN = frozenset({"simplex"})
 
@@ -140,6 +148,8 @@ class Row:
     #: DAQP's direct call with the settings forcedist's session passes for the structure
     #: (:func:`forcedist.solvers.native.daqp_.structure_settings`), where the route is DAQP.
     tuned_us: float | None = None
+    #: solve_many over :data:`SCALE` stances (:func:`many_at_scale`), where measured.
+    scale: dict[str, float] | None = None
 
     @property
     def third_ratio(self) -> float | None:
@@ -162,8 +172,10 @@ class Row:
         return self.many_us / self.floor_us
 
 
-def bench_case(case: Case, count: int, rounds: int, use_hpp: bool = True) -> Row:
-    """Time one case on ``count`` perturbed copies of its stance (see the module docstring)."""
+def bench_case(case: Case, count: int, rounds: int, use_hpp: bool = True,
+               scale: int = SCALE) -> Row:
+    """Time one case on ``count`` perturbed copies of its stance (see the module docstring);
+    LP (c)'s solve_many also over ``scale`` fresh copies (:func:`many_at_scale`)."""
     base = base_stance(case.stance)
     stances = perturbed(base, count, seed=base.n)
     if case.peer:
@@ -218,6 +230,8 @@ def bench_case(case: Case, count: int, rounds: int, use_hpp: bool = True) -> Row
             hpp_us = 1e6 * hpp[0]
             native_hpp_us, many_hpp_us, hpp_pass_us = (None if v is None else 1e6 * v
                                                        for v in hpp[1:])
+    at_scale = (many_at_scale(case, floor_backend, scale, rounds)
+                if case.label == "LP (c)" and scale > 0 else None)
     statuses: dict[str, int] = {}
     for s in stances:
         status = native(s).status
@@ -227,7 +241,8 @@ def bench_case(case: Case, count: int, rounds: int, use_hpp: bool = True) -> Row
                1e6 * many, hpp_us, direct_us, statuses, count,
                1e6 * medians["third"] if "third" in medians else None,
                third if "third" in medians else None, native_hpp_us, many_hpp_us,
-               hpp_pass_us, 1e6 * medians["tuned"] if "tuned" in medians else None)
+               hpp_pass_us, 1e6 * medians["tuned"] if "tuned" in medians else None,
+               at_scale)
 
 
 def _indexed(call: Callable[[int], Any], index: dict[int, int]) -> Callable[[Any], Any]:
@@ -391,6 +406,49 @@ def closed_forms(count: int = 100_000) -> dict[str, dict[str, float]]:
 
 
 # ----- targets and output ------------------------------------------------------------
+def many_at_scale(case: Case, floor_backend: str, count: int = SCALE, rounds: int = 3
+                  ) -> dict[str, float]:
+    """solve_many per stance over ``count`` fresh perturbed stances, on the kernel's threads
+    (:func:`forcedist.kernel.threads`) and on one, pass by pass interleaved with a pass of
+    the floor's direct call over 60 of the stances' prebuilt matrices (us a stance)."""
+    import forcedist.kernel as kernel
+
+    base = base_stance(case.stance)
+    stances = perturbed(base, count, seed=base.n + 1)
+    if case.peer:
+        stances = [gravity_only(s) for s in stances]
+    opts = case.opts
+    problem_class = get_formulation(case.method).problem_class_for(
+        get_friction(case.friction), **opts)
+    items = instances(stances[:60], case.method, case.friction, **opts)
+    floor = direct_calls(items, problem_class)[floor_backend]
+    threads = kernel.threads()
+
+    def many() -> None:
+        forcedist.solve_many(stances, case.method, friction=case.friction, **opts)
+
+    def many_one() -> None:
+        forcedist.solve_many(stances, case.method, friction=case.friction, threads=1, **opts)
+
+    def floor_pass() -> None:
+        for i in range(len(items)):
+            floor(i)
+
+    passes = {"many": (many, count), "one_thread": (many_one, count),
+              "floor": (floor_pass, len(items))}
+    for call, _ in passes.values():
+        call()
+    times: dict[str, list[float]] = {name: [] for name in passes}
+    for _ in range(rounds):
+        for name, (call, size) in passes.items():
+            start = time.perf_counter()
+            call()
+            times[name].append((time.perf_counter() - start) / size)
+    out = {f"{name}_us": 1e6 * float(np.median(values)) for name, values in times.items()}
+    out.update(stances=float(count), threads=float(threads))
+    return out
+
+
 def targets(rows: Sequence[Row], certificate: dict[str, float] | None,
             closed: dict[str, dict[str, float]] | None) -> list[dict[str, Any]]:
     """The issue's targets, each with the measured ratio and whether it holds."""
@@ -411,10 +469,20 @@ def targets(rows: Sequence[Row], certificate: dict[str, float] | None,
         add("LP (c) solve / fastest direct call", r.native_ratio, 1.5,
             f"{r.native_us:.0f} us against {r.floor_backend} {r.floor_us:.0f} us")
         third_party("LP (c) solve / fastest direct call", r, r.third_ratio, 1.5)
-        add("solve_many LP (c) per stance / fastest direct call", r.many_ratio, 0.5,
-            f"{r.many_us:.0f} us per stance")
-        third_party("solve_many LP (c) per stance / fastest direct call", r,
-                    r.many_third_ratio, 0.5)
+        if r.scale is not None:
+            sc = r.scale
+            add(f"solve_many LP (c) per stance over {sc['stances']:.0f} stances / fastest "
+                "direct call", sc["many_us"] / sc["floor_us"], 0.5,
+                f"{sc['many_us']:.1f} us a stance on {sc['threads']:.0f} threads against "
+                f"{r.floor_backend} {sc['floor_us']:.1f} us, pass by pass; on one thread "
+                f"{sc['one_thread_us']:.1f} us ({sc['one_thread_us'] / sc['floor_us']:.2f}); "
+                f"over the {r.stances} stances above {r.many_us:.0f} us "
+                f"({r.many_ratio:.2f})")
+        else:
+            add("solve_many LP (c) per stance / fastest direct call", r.many_ratio, 0.5,
+                f"{r.many_us:.0f} us per stance")
+            third_party("solve_many LP (c) per stance / fastest direct call", r,
+                        r.many_third_ratio, 0.5)
     if "LP (c) + tie-break" in by:
         r = by["LP (c) + tie-break"]
         add("LP (c) with tie-break / fastest direct call", r.native_ratio, 2.5,

@@ -67,10 +67,16 @@ def test_bench_case_rows_and_targets() -> None:
     assert row.statuses == {"optimal": 4} and row.floor_backend in row.direct_us
     assert row.native_ratio == row.native_us / row.floor_us
     assert bsolve.format_row(row).startswith("QP")
-    lp = bsolve.bench_case(bsolve.CASES[0], count=3, rounds=1, use_hpp=False)
+    lp = bsolve.bench_case(bsolve.CASES[0], count=3, rounds=1, use_hpp=False, scale=40)
     results = bsolve.targets([lp, row], None, None)
     names = [t["target"] for t in results]
     assert "LP (c) solve / fastest direct call" in names
+    # the solve_many target over its own batch, threaded and on one thread, with the floor
+    assert lp.scale is not None and lp.scale["stances"] == 40
+    assert all(lp.scale[k] > 0 for k in ("many_us", "one_thread_us", "floor_us", "threads"))
+    (batch,) = [t for t in results if t["target"].startswith("solve_many LP (c)")]
+    assert batch["target"].startswith("solve_many LP (c) per stance over 40 stances")
+    assert batch["value"] == lp.scale["many_us"] / lp.scale["floor_us"]
     assert all(t["met"] == (t["value"] <= t["bound"]) for t in results)
     data = json.loads(bsolve.to_json([row], {"targets": results}))
     assert data["rows"][0]["problem_class"] == "QP"

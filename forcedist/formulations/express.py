@@ -43,6 +43,7 @@ from forcedist.model.metrics import LOADED_FRACTION
 from forcedist.model.solution import KERNEL_CONTACTS, Solution, Tolerances
 from forcedist.model.stance import Stance
 from forcedist.solvers.native.certify import within
+from forcedist.solvers.native.session import Changes
 
 if TYPE_CHECKING:
     from forcedist.formulations.convex import StanceProblem
@@ -207,6 +208,8 @@ class Express:
         self.certified_by = f"{self.route} (duals)"
         self.power = POWERS[formulation.objective_unit]
         self.main, self.tie = main, tie
+        #: :class:`Changes`'s count when :attr:`current` last found the steps current
+        self._checked_at = -1
         self.minimise = hot.built.minimise
         self.n = sp.n
         form = friction.kernel_form
@@ -298,8 +301,15 @@ class Express:
 
     @property
     def current(self) -> bool:
-        """True while every step's session is its program's (:attr:`Step.current`)."""
-        return self.main.current and (self.tie is None or self.tie.current)
+        """True while every step's session is its program's (:attr:`Step.current`), checked
+        again only after kept sessions changed somewhere (:class:`Changes`)."""
+        count = Changes.count
+        if self._checked_at == count:
+            return True
+        ok = self.main.current and (self.tie is None or self.tie.current)
+        if ok:
+            self._checked_at = count
+        return ok
 
     def set_stance(self, stance: Stance) -> tuple[float, float, Any] | None:
         """The stance's parameter values into the kept arrays (one compiled call):

@@ -35,7 +35,7 @@ from forcedist.solvers import get_route, solve_cvxpy
 from forcedist.solvers.native import Compiled, NativeOutcome, compiled_for, solve_data
 from forcedist.solvers.native.certify import Certificate, within
 from forcedist.solvers.native.compiler import ConicData
-from forcedist.solvers.native.session import Answer
+from forcedist.solvers.native.session import Answer, changed
 from forcedist.solvers.profiles import settings_for
 from forcedist.solvers.registry import RouteCapabilityError
 from forcedist.solvers.resolve import CVXPY_KEYWORDS
@@ -224,6 +224,7 @@ class Program:
         if self._compiled is not None:
             self._compiled.sessions.clear()
             self._compiled.options.clear()
+            changed()
         self.problem._solver_cache = {}
 
     # ----- the two paths ---------------------------------------------------------

@@ -342,3 +342,25 @@ def test_the_kernels_answer_checks_what_it_is_made_with() -> None:
                        ((*good[:5], 3, True), ValueError), ((*good[:1], 1, *good[2:]), TypeError)]:
         with pytest.raises(error):
             compiled.Express(*args, answer=bad)
+
+
+def test_a_session_configured_again_retires_the_lane() -> None:
+    """A session configured again (a change of settings: its lane is made anew) retires
+    the lane made on it, though the session is kept: current checks the steps again
+    after any session changed (Changes), and finds the lane gone."""
+    from forcedist.solvers.native.session import Changes
+
+    options = {"norm": "inf", "tie_break": False}
+    _warm("min-max-force", "pyramid", options)
+    hot = _hot(hexapod(0), "min-max-force", "pyramid", options)
+    old = hot.express  # type: ignore[attr-defined]
+    assert isinstance(old, Express) and old.current
+    before = Changes.count
+    session = old.main.session
+    session.configure(session.options)
+    assert Changes.count > before
+    assert not old.current
+    got = forcedist.solve(hexapod(11), "min-max-force", **options)
+    assert got.ok and got.extras["cached"] is True
+    new = hot.express  # type: ignore[attr-defined]
+    assert isinstance(new, Express) and new is not old and new.current

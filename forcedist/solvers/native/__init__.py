@@ -52,7 +52,7 @@ from forcedist.solvers.native.osqp_ import OsqpSession
 from forcedist.solvers.native.piqp_ import PiqpSession
 from forcedist.solvers.native.proxqp_ import ProxqpSession
 from forcedist.solvers.native.quadprog_ import QuadprogSession
-from forcedist.solvers.native.session import Answer, Session
+from forcedist.solvers.native.session import Answer, Session, changed
 from forcedist.solvers.native.simplex_ import SimplexSession
 
 log = logging.getLogger(__name__)
@@ -239,6 +239,7 @@ def compiled_for(problem: cp.Problem) -> Compiled | None:
 def forget(problem: cp.Problem) -> None:
     """Drop ``problem``'s native form and sessions (recompiled at the next native solve)."""
     _COMPILED.pop(problem, None)
+    changed()
 
 
 def cold_start(problem: cp.Problem) -> None:
@@ -248,3 +249,4 @@ def cold_start(problem: cp.Problem) -> None:
     entry = _COMPILED.get(problem)
     if entry is not None:
         entry.sessions.clear()
+        changed()

@@ -63,6 +63,19 @@ class Answer:
     message: str | None = None
 
 
+class Changes:
+    """How many times a kept session was made, configured or dropped, anywhere (:func:`changed`):
+    what reads a session's lane can skip its checks while the count stands (the express
+    lane's ``current``)."""
+
+    count = 0
+
+
+def changed() -> None:
+    """Count a change of kept sessions (:class:`Changes`)."""
+    Changes.count += 1
+
+
 class Session(ABC):
     """One back-end for one compiled problem (see the module docstring).
 
@@ -81,10 +94,12 @@ class Session(ABC):
 
     def __init__(self, data: ConicData, options: dict[str, Any]) -> None:
         self.options = dict(options)
+        changed()
 
     def configure(self, options: dict[str, Any]) -> None:
         """Apply new options (a profile change) before the next solve."""
         self.options = dict(options)
+        changed()
 
     @abstractmethod
     def solve(self, data: ConicData) -> Answer:

@@ -526,7 +526,9 @@ def _run_bench(args: argparse.Namespace) -> int:
     if not args.method and not args.friction:
         certificate = bsolve.certificate_share()
         _out(f"certificate check: {certificate['certificate_us']:.1f} us of a "
-             f"{certificate['native_solve_us']:.0f} us native solve of LP (c); verification "
+             f"{certificate['native_solve_us']:.0f} us native solve of LP (c) (on data "
+             f"written in place; on cold arrays {certificate['certificate_cold_us']:.1f} us); "
+             "verification "
              f"and metrics: {certificate['verification_us']:.1f} us")
         closed = bsolve.closed_forms(100_000 if args.full else 20_000)
         for method, c in closed.items():

@@ -346,7 +346,12 @@ def hpp_times(stances: Sequence[Stance], rounds: int, method: str = "feasibility
 # ----- certificate cost and the closed forms ----------------------------------------
 def certificate_share(count: int = 200) -> dict[str, float]:
     """The certificate check's time against a native solve of LP (c) (issue 11: <= 20 %),
-    and the verification's (issue 10: at most 10 us on six contacts), interleaved."""
+    and the verification's (issue 10: at most 10 us on six contacts), interleaved.
+
+    The share's check runs as a solve's does, on data the solve has just written in
+    place (here: each stance's copied into one kept set of arrays just before it);
+    ``certificate_cold_us`` is the same check on each stance's own arrays, 200 of them
+    (10 KB of A each), read from beyond the core's caches."""
     from forcedist.bench.floor import instances as _instances
     from forcedist.solvers.native.certify import certify_optimal
     from forcedist.solvers.native.compiler import ConicData, Dims
@@ -376,9 +381,31 @@ def certificate_share(count: int = 200) -> dict[str, float]:
                         "solve": lambda it: forcedist.solve(it[1], "min-max-force", **opts),
                         "verify": lambda it: verify(it[2][0], it[2][1], PYRAMID)},
                        timing_items, rounds=3)
-    cert, solve = timed["certify"], timed["solve"]
+    # in place, as a solve certifies: each stance's data written into one kept set of
+    # arrays (what the compiled gather does) just before the check reads it
+    kept = pairs[0][0]
+    kept = ConicData(kept.P, kept.c.copy(), 0.0, kept.A, kept.b.copy(), kept.dims,
+                     dense=kept.dense.copy() if kept.dense is not None else None)
+    in_place, solves = [], []
+    clock = time.perf_counter
+    for _ in range(3):
+        for (data, x, y), stance, _ in timing_items:
+            start = clock()
+            forcedist.solve(stance, "min-max-force", **opts)
+            solved = clock()
+            assert kept.dense is not None and data.dense is not None
+            np.copyto(kept.dense, data.dense)
+            np.copyto(kept.b, data.b)
+            np.copyto(kept.c, data.c)
+            written = clock()
+            certify_optimal(kept, x, y)
+            in_place.append(clock() - written)
+            solves.append(solved - start)
+    cert, solve = float(np.median(in_place)), float(np.median(solves))
     return {"certificate_us": 1e6 * cert, "native_solve_us": 1e6 * solve,
-            "share": cert / solve, "verification_us": 1e6 * timed["verify"]}
+            "share": cert / solve, "verification_us": 1e6 * timed["verify"],
+            "certificate_cold_us": 1e6 * timed["certify"],
+            "cold_share": timed["certify"] / timed["solve"]}
 
 
 def closed_forms(count: int = 100_000) -> dict[str, dict[str, float]]:
@@ -506,7 +533,9 @@ def targets(rows: Sequence[Row], certificate: dict[str, float] | None,
                     f"{r.route} {r.native_us:.0f} us against {r.tuned_us:.0f} us")
     if certificate:
         add("certificate check / native solve", certificate["share"], 0.2,
-            f"{certificate['certificate_us']:.1f} us of {certificate['native_solve_us']:.0f} us")
+            f"{certificate['certificate_us']:.1f} us of {certificate['native_solve_us']:.0f} us, "
+            "on data written in place as a solve's is; on 200 stances' own (cold) arrays "
+            f"{certificate['certificate_cold_us']:.1f} us ({certificate['cold_share']:.2f})")
         if "verification_us" in certificate:
             add("verification and metrics, six contacts (us)", certificate["verification_us"],
                 10.0, "forcedist.model.solution.verify on a solved stance (an absolute "

@@ -37,6 +37,7 @@ from typing import Any
 
 import pyarrow as pa
 
+import forcedist.kernel as kernel
 from forcedist.studies.tasks import Chunk, ChunkStats, log_warnings, run_chunk
 
 log = logging.getLogger(__name__)
@@ -69,14 +70,18 @@ def _quiet_logging() -> None:
             logger.propagate = True
 
 
-def _worker_main(conn: Connection) -> None:
+def _worker_main(conn: Connection, threads: int = 1) -> None:
     """Body of a worker process: solve chunks until told to stop.
 
     A message is a chunk, ``("plugins", modules)`` (import them) or ``None``
     (stop).  The worker's standard output goes to ``/dev/null``: some back-ends
     print banners from native code, and the study's own output is the parent's.
+    The kernel's batches use ``threads`` threads: the runner's count
+    (:func:`forcedist.kernel.threads`) shared among the workers.
     """
     from forcedist.studies.entries import import_plugin
+
+    os.environ[kernel.THREADS_ENVIRONMENT] = str(threads)
 
     if START_METHOD == "fork":
         _quiet_logging()
@@ -103,9 +108,10 @@ def _worker_main(conn: Connection) -> None:
 
 
 class _Worker:
-    def __init__(self, ctx: Any, plugins: Sequence[str] | None) -> None:
+    def __init__(self, ctx: Any, plugins: Sequence[str] | None, threads: int = 1) -> None:
         self.conn, child = ctx.Pipe()
-        self.process = ctx.Process(target=_worker_main, args=(child,), daemon=True)
+        self.threads = threads
+        self.process = ctx.Process(target=_worker_main, args=(child, threads), daemon=True)
         with warnings.catch_warnings():
             # Python 3.12+ warns of forking a process with threads (numpy's BLAS pool):
             # the child runs only forcedist's own single-threaded loop
@@ -149,7 +155,10 @@ class LocalPool:
         if START_METHOD == "fork":  # what the workers run, imported once, here
             import forcedist.robots.walk  # noqa: F401  (Pinocchio)
         self.plugins: tuple[str, ...] | None = None
-        self.workers = [_Worker(self.ctx, None) for _ in range(max(1, workers))]
+        count = max(1, workers)
+        #: the kernel's threads a worker may use: the cores shared among the workers
+        self.threads = max(1, kernel.threads() // count)
+        self.workers = [_Worker(self.ctx, None, self.threads) for _ in range(count)]
 
     def run(self, chunks: Sequence[Chunk], sink: TableSink, time_limit_s: float,
             plugins: Sequence[str] = ()) -> None:
@@ -252,4 +261,4 @@ def _replace(w: _Worker, ctx: Any, plugins: Sequence[str] | None, pending: deque
             pending.appendleft(chunk.retry(isolate=chunk.isolate | {w.solving[0]}))
         else:
             pending.appendleft(chunk.retry(failed=(*chunk.failed, (*w.solving, reason))))
-    return _Worker(ctx, plugins)
+    return _Worker(ctx, plugins, w.threads)

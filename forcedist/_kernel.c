@@ -3246,6 +3246,65 @@ done:
     return result;
 }
 
+PyDoc_STRVAR(stack_doc,
+"stack(arrays, out) -> None\n\n"
+"Copy N float64 C-contiguous arrays of one size, in order, into out (float64, N times\n"
+"that size): np.concatenate's work for many small arrays without its per-array\n"
+"checks (0.25 us an array there).  ValueError when an array is not float64 of the size.");
+
+static PyObject *stack(PyObject *self, PyObject *args) {
+    PyObject *oseq, *oout;
+    if (!PyArg_ParseTuple(args, "OO", &oseq, &oout)) {
+        return NULL;
+    }
+    PyObject *fast = PySequence_Fast(oseq, "arrays must be a sequence");
+    if (fast == NULL) {
+        return NULL;
+    }
+    PyObject *result = NULL;
+    Py_buffer out;
+    int out_held = 0;
+    if (get_view(oout, &out, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+        goto done;
+    }
+    out_held = 1;
+    const Py_ssize_t N = PySequence_Fast_GET_SIZE(fast);
+    const Py_ssize_t total = out.len / 8;
+    if (out.format == NULL || strcmp(out.format, "d") != 0 || (N > 0 && total % N != 0) ||
+        (N == 0 && total != 0)) {
+        PyErr_SetString(PyExc_ValueError, "out must be float64 with N times an array's values");
+        goto done;
+    }
+    const Py_ssize_t per = N > 0 ? total / N : 0;
+    PyObject **items = PySequence_Fast_ITEMS(fast);
+    double *to = out.buf;
+    for (Py_ssize_t k = 0; k < N; k++) {
+        Py_buffer v;
+        if (get_view(items[k], &v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+            goto done;
+        }
+        const int ok = v.format != NULL && strcmp(v.format, "d") == 0 && v.len == per * 8;
+        if (ok) {
+            memcpy(to + k * per, v.buf, (size_t)per * sizeof(double));
+        }
+        PyBuffer_Release(&v);
+        if (!ok) {
+            PyErr_Format(PyExc_ValueError, "arrays[%zd] must be float64 with %zd values", k,
+                         per);
+            goto done;
+        }
+    }
+    Py_INCREF(Py_None);
+    result = Py_None;
+
+done:
+    if (out_held) {
+        PyBuffer_Release(&out);
+    }
+    Py_DECREF(fast);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"lp_solve", lp_solve, METH_VARARGS, lp_solve_doc},
     {"daqp_batch", daqp_batch, METH_VARARGS, daqp_batch_doc},
@@ -3255,6 +3314,7 @@ static PyMethodDef methods[] = {
     {"certify_many", certify_many, METH_VARARGS, certify_many_doc},
     {"lp_gathered", lp_gathered, METH_VARARGS, lp_gathered_doc},
     {"verify", verify, METH_VARARGS, verify_doc},
+    {"stack", stack, METH_VARARGS, stack_doc},
     {"check", check, METH_VARARGS, check_doc},
     {"friction_rows", friction_rows, METH_VARARGS, friction_rows_doc},
     {"margin", margin, METH_VARARGS, margin_doc},

@@ -1059,3 +1059,49 @@ def test_what_the_shortcut_passes_on_is_refused_as_before() -> None:
         KERNEL.lp_solve(np.zeros((1, 3, 2)), np.zeros((1, 3)), np.zeros((1, 2)), 3, 2, 1,
                         np.zeros((1, 2)), np.zeros((1, 3)), np.zeros(1),
                         np.zeros(1, np.int64), 0)
+
+
+def test_stack_copies_arrays_in_order_and_checks_them() -> None:
+    """_kernel.stack: the arrays one after another, as np.concatenate gives them (bitwise);
+    an array of another size or dtype, or an out of the wrong size, is a ValueError."""
+    compiled: Any = _compiled()
+    rng = np.random.default_rng(0)
+    arrays = [rng.normal(size=(6, 3)) for _ in range(50)]
+    out = np.empty((50, 6, 3))
+    compiled.stack(arrays, out)
+    np.testing.assert_array_equal(out, np.concatenate(arrays).reshape(50, 6, 3))
+    compiled.stack([], np.empty(0))
+    with pytest.raises(ValueError, match=r"arrays\[2\]"):
+        compiled.stack([arrays[0], arrays[1], arrays[2][:5]], np.empty(54))
+    with pytest.raises(ValueError, match=r"arrays\[1\]"):
+        compiled.stack([arrays[0], arrays[1].astype(np.float32)], np.empty(36))
+    with pytest.raises(ValueError, match="out must be"):
+        compiled.stack(arrays[:2], np.empty(35))
+    with pytest.raises(TypeError):
+        compiled.stack(7, out)
+
+
+def test_stacked_batches_equal_checked_ones() -> None:
+    """StanceBatch.stacked (the kernel's copies) holds from_arrays' arrays for the same
+    stances, bitwise, normal-force limits included."""
+    from forcedist.bench.stances import asv_six, perturbed
+    from forcedist.model.stance_batch import StanceBatch
+
+    stances = perturbed(asv_six(), 30, seed=4)
+    batch = StanceBatch.stacked(stances)
+    np.testing.assert_array_equal(batch.positions, np.array([s.positions for s in stances]))
+    np.testing.assert_array_equal(batch.normals, np.array([s.normals for s in stances]))
+    np.testing.assert_array_equal(batch.mus, np.array([s.mus for s in stances]))
+    np.testing.assert_array_equal(batch.wrenches, np.array([s.wrench for s in stances]))
+    assert batch.max_normal_forces is None and not batch.positions.flags.writeable
+    from forcedist.model.stance import Contact, Stance
+
+    limited = [Stance(tuple(Contact(c.name, c.position, c.unit_normal, c.mu,
+                                    1e4 if k % 2 else None)
+                            for k, c in enumerate(s.contacts)), wrench=s.wrench, mu=s.mu)
+               for s in stances]
+    got = StanceBatch.stacked(limited)
+    assert got.max_normal_forces is not None
+    np.testing.assert_array_equal(got.max_normal_forces,
+                                  np.array([s.max_normal_forces for s in limited]))
+    assert (got.max_normal_forces[:, 1] == 1e4).all()

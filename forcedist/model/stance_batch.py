@@ -17,11 +17,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+import forcedist.kernel as kernel
 from forcedist.errors import StanceError, StanceFormatError
 from forcedist.model.limits import LIMITS, MAX_CONTACTS, MIN_NORMAL_LENGTH
 from forcedist.model.stance import COINCIDENT_TOL, Contact, Stance
@@ -39,6 +40,22 @@ def _finite(name: str, a: NDArray[np.float64], kind: str) -> None:
     if a.size and np.abs(a).max() > bound:
         bad = int(np.argwhere(np.abs(a) > bound)[0][0])
         raise StanceError(f"stance {bad}: {name} beyond the limit {bound:g} {unit}".rstrip())
+
+
+def _stacked(arrays: list[Any], shape: tuple[int, ...]) -> NDArray[np.float64]:
+    """Same-size arrays, one per stance, stacked into ``shape``: the kernel's copy
+    (``_kernel.stack``: 0.07 against 0.25 us an array for np.concatenate, which checks
+    each one), else np.concatenate (without the kernel, or arrays it cannot read)."""
+    compiled = kernel.compiled
+    if compiled is not None:
+        out = np.empty(shape)
+        try:
+            compiled.stack(arrays, out)
+        except (TypeError, ValueError, BufferError):
+            pass
+        else:
+            return out
+    return np.concatenate(arrays, dtype=float).reshape(shape)
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,18 +190,13 @@ class StanceBatch:
         so); the stances are valid already, so nothing is re-checked."""
         batch = cls.__new__(cls)
         count, n = len(stances), stances[0].n
-        # np.concatenate joins the arrays in one C loop (np.array of a list of arrays
-        # looks at each one's shape first: 0.40 against 0.15 us an array)
         arrays = {
-            "positions": np.concatenate([s.positions for s in stances],
-                                        dtype=float).reshape(count, n, 3),
-            "normals": np.concatenate([s.normals for s in stances],
-                                      dtype=float).reshape(count, n, 3),
-            "mus": np.concatenate([s.mus for s in stances], dtype=float).reshape(count, n),
-            "wrenches": np.array([s.wrench for s in stances], dtype=float),
+            "positions": _stacked([s.positions for s in stances], (count, n, 3)),
+            "normals": _stacked([s.normals for s in stances], (count, n, 3)),
+            "mus": _stacked([s.mus for s in stances], (count, n)),
+            "wrenches": _stacked([s.wrench for s in stances], (count, 6)),
         }
-        limits = (np.concatenate([s.max_normal_forces for s in stances],
-                                 dtype=float).reshape(count, n)
+        limits = (_stacked([s.max_normal_forces for s in stances], (count, n))
                   if any(s.has_limits for s in stances) else None)
         if limits is not None:
             arrays["max_normal_forces"] = limits

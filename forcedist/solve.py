@@ -270,7 +270,16 @@ def _solve_many(stances: Sequence[Stance] | StanceBatch, method: str,
 #: 35.6/25.8, 29.5/25.3, 24.5/23.2, 22.8/24.8; the QP 23.8/18.5, 20.6/17.9, 16.8/17.5,
 #: 15.9/18.5.  Closed forms are batches at any size (vectorised: 6-8 us a stance at 100
 #: against 20-350 one by one).
-BATCH_FROM: dict[str, int] = {"LP": 96, "QP": 80, "SOCP": 32}
+#: After the simplex's batch went on threads, gathered from the values, with its
+#: extras made when read (2 threads, medians of five interleaved passes, 2026-12-22): LP
+#: (c) 32.8/31.5 at 48, 28.3/30.8 at 64, 25.5/30.0 at 80; with the tie-break 57.2/61.2
+#: at 48, 54.2/60.6 at 64; the verdict 26.3/23.3 at 64, 24.2/23.4 at 80, 22.0/24.0 at
+#: 96 (its own entry, :data:`BATCH_FROM_METHOD`); the QP 20.1/18.6 at 64, 19.2/19.1 at
+#: 80, 16.9/18.6 at 96.
+BATCH_FROM: dict[str, int] = {"LP": 56, "QP": 80, "SOCP": 32}
+
+#: :data:`BATCH_FROM` of a method and problem class whose crossover is not its class's.
+BATCH_FROM_METHOD: dict[tuple[str, str], int] = {("feasibility", "LP"): 96}
 
 #: :data:`BATCH_FROM` for a :class:`StanceBatch`, whose stances go one by one as views of
 #: its arrays (each view computes what the express lane reads that the batch has not, the
@@ -294,6 +303,9 @@ def _batch_from(formulation: Formulation, model: FrictionModel, options: dict[st
     resolved = getattr(formulation, "resolved", None)
     problem_class = (resolved(model, options)[1] if resolved is not None
                      else formulation.problem_class_for(model))
+    own = BATCH_FROM_METHOD.get((formulation.name, problem_class))
+    if own is not None:
+        return own
     return BATCH_FROM.get(problem_class, min(BATCH_FROM.values()))
 
 

@@ -677,3 +677,22 @@ def test_a_batchs_extras_are_the_one_by_one_extras(method: str, options: dict) -
                                        ours["margin_N"], rtol=1e-12)
     again = pickle.loads(pickle.dumps(many))
     assert list(again.extras) == list(many.extras)
+
+
+def test_the_batch_rule_by_method_and_class() -> None:
+    """A method's own crossover (BATCH_FROM_METHOD: the LP verdict's) before its problem
+    class's (BATCH_FROM): the verdict under the pyramid, LP (c), the verdict under the
+    cone (an SOCP: the class's)."""
+    import sys
+
+    from forcedist.formulations.base import get_formulation
+    from forcedist.model.friction import get_friction
+
+    module = sys.modules["forcedist.solve"]
+    rule = module._batch_from
+    pyramid, cone = get_friction("pyramid"), get_friction("cone")
+    assert rule(get_formulation("feasibility"), pyramid, {}) == module.BATCH_FROM_METHOD[
+        ("feasibility", "LP")]
+    assert rule(get_formulation("min-max-force"), pyramid, {"norm": "inf"}) == \
+        module.BATCH_FROM["LP"]
+    assert rule(get_formulation("feasibility"), cone, {}) == module.BATCH_FROM["SOCP"]

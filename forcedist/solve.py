@@ -275,8 +275,9 @@ def _solve_many(stances: Sequence[Stance] | StanceBatch, method: str,
 #: (c) 32.8/31.5 at 48, 28.3/30.8 at 64, 25.5/30.0 at 80; with the tie-break 57.2/61.2
 #: at 48, 54.2/60.6 at 64; the verdict 26.3/23.3 at 64, 24.2/23.4 at 80, 22.0/24.0 at
 #: 96 (its own entry, :data:`BATCH_FROM_METHOD`); the QP 20.1/18.6 at 64, 19.2/19.1 at
-#: 80, 16.9/18.6 at 96.
-BATCH_FROM: dict[str, int] = {"LP": 56, "QP": 80, "SOCP": 32}
+#: 80, 16.9/18.6 at 96.  The batch on one thread (the other core busy): LP (c) 40.3/34.0
+#: at 48, 31.0/31.3 at 64, 27.3/29.5 at 80: LPs batch from 64, where one thread keeps up.
+BATCH_FROM: dict[str, int] = {"LP": 64, "QP": 80, "SOCP": 32}
 
 #: :data:`BATCH_FROM` of a method and problem class whose crossover is not its class's.
 BATCH_FROM_METHOD: dict[tuple[str, str], int] = {("feasibility", "LP"): 96}

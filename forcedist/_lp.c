@@ -539,7 +539,7 @@ static void write_multipliers(const lp_t *p, double *y) {
 }
 
 static int finish(lp_t *p, double *x_out, double *y_out, int *iterations,
-                  int max_iterations);
+                  int max_iterations, int fresh);
 
 /* Whether x (after recompute) satisfies every equality row within ftol. */
 static int equalities_hold(const lp_t *p) {
@@ -811,16 +811,19 @@ static int attempt(lp_t *p, int keep_x, double *x_out, double *y_out, int *itera
         p->x[n] = 0.0;
         p->slack[m] = 0.0;
     }
-    return finish(p, x_out, y_out, iterations, max_iterations);
+    return finish(p, x_out, y_out, iterations, max_iterations, 0);
 }
 
 /* Phase II from a feasible working set (the t row in it, t = 0), and the check of its
- * optimum on fresh slacks. */
+ * optimum on fresh slacks (`fresh`: x and the slacks are fresh from a recompute on entry,
+ * as the warm start leaves them, so that an optimum reached without a pivot is checked
+ * on them as they are: the same numbers a recompute would give). */
 static int finish(lp_t *p, double *x_out, double *y_out, int *iterations,
-                  int max_iterations) {
+                  int max_iterations, int fresh) {
     const int n = p->n, m = p->m;
     memcpy(p->g, p->c, (size_t)n * sizeof(double));
     p->g[n] = 0.0;
+    const int before = *iterations;
     const int status = run_phase(p, 2, iterations, max_iterations);
     if (status == LP_UNBOUNDED) {
         double dn = 0.0;
@@ -838,7 +841,9 @@ static int finish(lp_t *p, double *x_out, double *y_out, int *iterations,
     if (status != LP_OPTIMAL) {
         return status;
     }
-    recompute(p);
+    if (!(fresh && *iterations == before)) {
+        recompute(p);
+    }
     if (violation(p) > p->ftol) {
         /* the updated inverse drifted (an ill-conditioned working set): a fresh one */
         if (refactor(p) < 0) {
@@ -957,7 +962,7 @@ int lp_solve_dense(const double *A, const double *b, const double *c, int m, int
         *warmed = from_basis;
     }
     if (from_basis) {
-        status = finish(&p, x_out, y_out, iterations, max_iterations);
+        status = finish(&p, x_out, y_out, iterations, max_iterations, 1);
     } else {
         status = attempt(&p, 0, x_out, y_out, iterations, max_iterations);
     }

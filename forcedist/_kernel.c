@@ -2153,7 +2153,9 @@ static PyObject *lp_gathered(PyObject *self, PyObject *args) {
             const Py_ssize_t k = N - 1;
             double *rec = memo.buf;
             const long long *ps = status.buf;
-            if (last->hi > last->lo && ps[k] == 0) {
+            if (last->hi > last->lo && ps[k] != 0) {
+                rec[0] = 0.0;  /* as one pass leaves it after a last instance not optimal */
+            } else if (last->hi > last->lo) {
                 const size_t mn = (size_t)m * (size_t)n;
                 rec[0] = 1.0;
                 memcpy(rec + 1, DATA(dst[ai[0]]), mn * sizeof(double));

@@ -672,7 +672,8 @@ def test_lp_gathered_reads_the_constant_entries_of_a(threads: int) -> None:
     the call starts (its pattern): min x s.t. a x <= b (a, b gathered), -x <= 5 (A's -1 and
     b's 5 constant in the targets) has x = -5 and y = (0, 1), hand-worked (a >= 0.7 and
     b >= -3 keep the first row slack); a pattern without the constant row would leave it
-    0 x <= 5 and the LP unbounded."""
+    0 x <= 5 and the LP unbounded.  A last instance infeasible leaves no optimum in the
+    memo, on any number of threads."""
     compiled: Any = _compiled()
     # vector (a, b) -> A[0, 0] (dense target 0, entry 0) and b[0] (target 1, entry 0)
     g = compiled.Gather([2], np.array([[0, 0, 0, 0], [0, 1, 1, 0]], dtype=np.int64),
@@ -690,6 +691,15 @@ def test_lp_gathered_reads_the_constant_entries_of_a(threads: int) -> None:
     assert status.tolist() == [0] * N
     np.testing.assert_allclose(x[:, 0], -5.0, rtol=1e-14)
     np.testing.assert_allclose(y, np.tile([0.0, 1.0], (N, 1)), atol=1e-14)
+    # the last instance infeasible (x <= -6 and x >= -5): the memo holds no optimum after
+    # the call, as after one pass
+    vectors[-1] = (1.0, -6.0)
+    memo = np.zeros(1 + m * n + 2 * (m + n))
+    compiled.lp_gathered(g, targets, np.array([0, 1, 2, 3], dtype=np.int64), vectors, m, n,
+                         0, x, y, status, iterations, 0, np.full(n + 2, -1, dtype=np.int64),
+                         memo, np.zeros((N, 6)), np.zeros((N, m)), np.zeros((N, n)),
+                         np.zeros(N), threads)
+    assert status[-1] == 1 and (status[:-1] == 0).all() and memo[0] == 0.0
 
 
 def test_a_lane_checks_its_arrays() -> None:

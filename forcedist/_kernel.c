@@ -1391,6 +1391,19 @@ static void gather_release(Buf *src, Py_ssize_t got_s, Buf *dst, Py_ssize_t got_
     }
 }
 
+/* Whether every target holds one instance of the gather's (dst_n[j] values): -1 with a
+ * ValueError naming the first that does not. */
+static int targets_sized(const GatherObject *g, const Buf *dst) {
+    for (Py_ssize_t j = 0; j < g->nt; j++) {
+        if (COUNT(dst[j]) != g->dst_n[j]) {
+            PyErr_Format(PyExc_ValueError, "target %zd has %zd values, expected %lld", j,
+                         COUNT(dst[j]), g->dst_n[j]);
+            return -1;
+        }
+    }
+    return 0;
+}
+
 static PyObject *Gather_call(GatherObject *self, PyObject *args, PyObject *kwds) {
     if (kwds != NULL && PyDict_GET_SIZE(kwds) > 0) {
         PyErr_SetString(PyExc_TypeError, "a Gather takes (sources, targets)");
@@ -1409,12 +1422,8 @@ static PyObject *Gather_call(GatherObject *self, PyObject *args, PyObject *kwds)
             goto done;
         }
     }
-    for (Py_ssize_t j = 0; j < self->nt; j++) {
-        if (COUNT(dst[j]) != self->dst_n[j]) {
-            PyErr_Format(PyExc_ValueError, "target %zd has %zd values, expected %lld", j,
-                         COUNT(dst[j]), self->dst_n[j]);
-            goto done;
-        }
+    if (targets_sized(self, dst) < 0) {
+        goto done;
     }
     gather_run(self, src, 0, dst, 0);
     Py_INCREF(Py_None);
@@ -1687,6 +1696,21 @@ static int *dense_pattern(const GatherObject *g, Py_ssize_t target, const double
     return pattern;
 }
 
+/* The memo (lp_solve's) after an instance of status `status`: its data and answer when
+ * optimal, else no optimum. */
+static void memo_record(double *rec, long long status, const double *A, const double *b,
+                        const double *c, const double *x, const double *y, int m, int n) {
+    const size_t mn = (size_t)m * (size_t)n;
+    rec[0] = status == 0 ? 1.0 : 0.0;
+    if (status == 0) {
+        memcpy(rec + 1, A, mn * sizeof(double));
+        memcpy(rec + 1 + mn, b, (size_t)m * sizeof(double));
+        memcpy(rec + 1 + mn + m, c, (size_t)n * sizeof(double));
+        memcpy(rec + 1 + mn + m + n, x, (size_t)n * sizeof(double));
+        memcpy(rec + 1 + mn + m + 2 * n, y, (size_t)m * sizeof(double));
+    }
+}
+
 /* One instance of lp_solve, with its warm start (ibasis, *misses; NULL: none) and memo
  * (rec; NULL: none): the loop body of lp_solve and of an LPLane's call. */
 static long long solve_instance(const double *A, const double *b, const double *c, int m,
@@ -1714,14 +1738,7 @@ static long long solve_instance(const double *A, const double *b, const double *
         *misses = warmed ? 0 : *misses + (had || *misses > 0);
     }
     if (rec != NULL) {
-        rec[0] = status == 0 ? 1.0 : 0.0;
-        if (status == 0) {
-            memcpy(rec + 1, A, bytes_A);
-            memcpy(rec + 1 + mn, b, (size_t)m * sizeof(double));
-            memcpy(rec + 1 + mn + m, c, (size_t)n * sizeof(double));
-            memcpy(rec + 1 + mn + m + n, x, (size_t)n * sizeof(double));
-            memcpy(rec + 1 + mn + m + 2 * n, y, (size_t)m * sizeof(double));
-        }
+        memo_record(rec, status, A, b, c, x, y, m, n);
     }
     return status;
 }
@@ -1931,9 +1948,8 @@ static void *gathered_chunk_run(void *arg) {
 }
 
 /* The chunks run, the first on this thread and each other on a thread of its own (one
- * after another on this thread where threads are not at hand or one fails to start):
- * how many threads ran. */
-static int gathered_run(gathered_chunk *chunks, int count) {
+ * after another on this thread where threads are not at hand or one fails to start). */
+static void gathered_run(gathered_chunk *chunks, int count) {
 #ifdef FD_THREADS
     pthread_t ids[GATHERED_THREADS];
     int started[GATHERED_THREADS] = {0};
@@ -1941,21 +1957,17 @@ static int gathered_run(gathered_chunk *chunks, int count) {
         started[t] = pthread_create(&ids[t], NULL, gathered_chunk_run, &chunks[t]) == 0;
     }
     gathered_chunk_run(&chunks[0]);
-    int ran = 1;
     for (int t = 1; t < count; t++) {
         if (started[t]) {
             pthread_join(ids[t], NULL);
-            ran++;
         } else {
             gathered_chunk_run(&chunks[t]);
         }
     }
-    return ran;
 #else
     for (int t = 0; t < count; t++) {
         gathered_chunk_run(&chunks[t]);
     }
-    return 1;
 #endif
 }
 
@@ -1966,8 +1978,9 @@ PyDoc_STRVAR(lp_gathered_doc,
 "instance's made in the single instance's targets just before it is solved and\n"
 "certified there (no (N, m, n) array): gather from row k of each source (sources: a\n"
 "tuple of N rows of each of the gather's sources, or one array of N rows for a gather of\n"
-"one source, such as the parameter vectors) into targets, whose entries at (the int64 (4,) positions in targets of the\n"
-"dense A, b, c and the offset) are the instance's data; then lp_solve's loop body with\n"
+"one source, such as the parameter vectors) into targets, whose entries at (the int64\n"
+"(4,) positions in targets of the dense A, b, c and the offset) are the instance's data;\n"
+"then lp_solve's loop body with\n"
 "the warm start basis and the memo (as lp_solve's), and on an optimum certify's checks\n"
 "into cert (N, 6) ([1 when computed, primal, dual, gap, pobj, dobj]; 0 and NaN\n"
 "otherwise); b, c and the offset copied out (N, m), (N, n), (N,).  threads > 1: the\n"
@@ -2034,12 +2047,8 @@ static PyObject *lp_gathered(PyObject *self, PyObject *args) {
             goto done;
         }
     }
-    for (Py_ssize_t j = 0; j < g->nt; j++) {
-        if (COUNT(dst[j]) != g->dst_n[j]) {
-            PyErr_Format(PyExc_ValueError, "target %zd has %zd values, expected %lld", j,
-                         COUNT(dst[j]), g->dst_n[j]);
-            goto done;
-        }
+    if (targets_sized(g, dst) < 0) {
+        goto done;
     }
     const long long *ai = at.buf;
     if (!is_int64(&at) || at.len != 4 * 8) {
@@ -2136,11 +2145,9 @@ static PyObject *lp_gathered(PyObject *self, PyObject *args) {
             ch->status = status.buf;
             ch->iterations = iters.buf;
         }
-        int started = 1;
         Py_BEGIN_ALLOW_THREADS
-        started = gathered_run(chunks, threads);
+        gathered_run(chunks, threads);
         Py_END_ALLOW_THREADS
-        (void)started;
         /* as after one pass: the targets hold the last instance, the kept working set and
          * the memo the last optimum's */
         gathered_chunk *last = &chunks[threads - 1];
@@ -2150,21 +2157,11 @@ static PyObject *lp_gathered(PyObject *self, PyObject *args) {
                 memcpy(dst[j].view.buf, last->dst[j].view.buf,
                        (size_t)g->dst_n[j] * sizeof(double));
             }
-            const Py_ssize_t k = N - 1;
-            double *rec = memo.buf;
-            const long long *ps = status.buf;
-            if (last->hi > last->lo && ps[k] != 0) {
-                rec[0] = 0.0;  /* as one pass leaves it after a last instance not optimal */
-            } else if (last->hi > last->lo) {
-                const size_t mn = (size_t)m * (size_t)n;
-                rec[0] = 1.0;
-                memcpy(rec + 1, DATA(dst[ai[0]]), mn * sizeof(double));
-                memcpy(rec + 1 + mn, DATA(dst[ai[1]]), (size_t)m * sizeof(double));
-                memcpy(rec + 1 + mn + m, DATA(dst[ai[2]]), (size_t)n * sizeof(double));
-                memcpy(rec + 1 + mn + m + n, (double *)x.buf + k * n,
-                       (size_t)n * sizeof(double));
-                memcpy(rec + 1 + mn + m + 2 * n, (double *)y.buf + k * m,
-                       (size_t)m * sizeof(double));
+            if (last->hi > last->lo) {
+                const Py_ssize_t k = N - 1;
+                memo_record(memo.buf, ((const long long *)status.buf)[k], DATA(dst[ai[0]]),
+                            DATA(dst[ai[1]]), DATA(dst[ai[2]]), (double *)x.buf + k * n,
+                            (double *)y.buf + k * m, (int)m, (int)n);
             }
         }
     }

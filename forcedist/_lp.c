@@ -35,8 +35,8 @@
  * largest entry; a row is never left violated by more than the relaxation), the
  * rank-one update.  A's rows are kept compressed (force distribution's rows have
  * three or four nonzeros), read through the pattern of the entries that may be nonzero
- * where the caller knows it (the compiled gather's: lp_gathered, LPLane).  The answer's x and multipliers get one step of iterative
- * refinement on W.
+ * where the caller knows it (the compiled gather's: lp_gathered, LPLane).  The answer's
+ * x and multipliers get one step of iterative refinement on W.
  *
  * Nothing here is trusted downstream: forcedist certifies the pair (primal,
  * dual, gap) or the ray as it does any back-end's.
@@ -899,6 +899,7 @@ int lp_solve_dense(const double *A, const double *b, const double *c, int m, int
 
     /* A in compressed rows; the tolerances */
     double bmax = 0.0, cmax = 0.0;
+    const int *pcol = pattern != NULL ? pattern + m + 1 : NULL;
     int nnz = 0;
     for (int q = 0; q < m; q++) {
         rowptr[q] = nnz;
@@ -906,7 +907,6 @@ int lp_solve_dense(const double *A, const double *b, const double *c, int m, int
         /* the row's entries that may be nonzero (the pattern's, in column order), else all */
         const int k0 = pattern != NULL ? pattern[q] : 0;
         const int k1 = pattern != NULL ? pattern[q + 1] : n;
-        const int *pcol = pattern != NULL ? pattern + m + 1 : NULL;
         for (int k = k0; k < k1; k++) {
             const int j = pcol != NULL ? pcol[k] : k;
             const double a = A[(size_t)q * n + j];

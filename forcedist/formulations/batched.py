@@ -28,12 +28,10 @@ a simplex solve.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-import forcedist.kernel as kernel
 from forcedist.formulations.program import Program, route_settings
 from forcedist.solvers import get_route
 from forcedist.solvers.native import rescue
@@ -80,20 +78,6 @@ def parameter_vectors(program: Program, values: dict[int, NDArray[np.float64]],
     return vectors
 
 
-def gather_sources(native: Any, values: dict[int, NDArray[np.float64]], count: int
-                   ) -> tuple[NDArray[np.float64], ...] | None:
-    """The sources of the problem's compiled gather from the parameters' own values
-    (:meth:`NativeProblem.sources`, N rows each): every parameter's (N, *shape) values,
-    each stance's C-ordered, then N ones (the constant); ``None`` without a gather plan.
-    The gather then reads no (N, width) parameter vectors (1.4 us a stance to make)."""
-    plan = native.gather_plan() if kernel.compiled is not None else None
-    if plan is None:
-        return None
-    sources = [np.ascontiguousarray(values[pid], dtype=float).reshape(count, -1)
-               for pid in plan.ids]
-    return (*sources, np.ones(count))
-
-
 def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]],
                         route: str, problem_class: str, profile: str, count: int
                         ) -> BatchAnswer | None:
@@ -135,7 +119,7 @@ def solve_program_batch(program: Program, values: dict[int, NDArray[np.float64]]
             parameter_vectors(program, {pid: v[:1] for pid, v in values.items()}, 1)[0]))
         session = entry.session(key, first, options)
         gathered = getattr(session, "solve_gathered", None)
-        sources = (gather_sources(native, values, count)
+        sources = (native.batch_sources(values, count)
                    if gathered is not None and native.dims.linear else None)
         got = (gathered(native, sources) if gathered is not None and sources is not None
                else None)

@@ -506,6 +506,19 @@ class NativeProblem:
         assert plan is not None
         return tuple([values[pid] for pid in plan.ids]) + (_ONE,)
 
+    def batch_sources(self, values: dict[int, NDArray[np.float64]], count: int
+                      ) -> tuple[NDArray[np.float64], ...] | None:
+        """:meth:`sources` of ``count`` instances, N rows each (``lp_gathered``'s): every
+        parameter's (N, *shape) values, each instance's C-ordered, then N ones; ``None``
+        without a gather plan.  The gather then reads no (N, width) parameter vectors
+        (1.4 us a stance to make)."""
+        plan = self.gather_plan() if kernel.compiled is not None else None
+        if plan is None:
+            return None
+        rows = [np.ascontiguousarray(values[pid], dtype=float).reshape(count, -1)
+                for pid in plan.ids]
+        return (*rows, np.ones(count))
+
     def gathered(self) -> ConicData:
         """:attr:`data_view` after a gather into its arrays (the offset read out)."""
         view = self.data_view

@@ -124,7 +124,7 @@ class SimplexSession(Session):
     def solve_gathered(self, native: Any, sources: tuple[NDArray[np.float64], ...]
                        ) -> GatheredLP | None:
         """Every instance of the gather's sources (N rows each: the parameters' values then
-        the constant, :func:`forcedist.formulations.batched.gather_sources`) in one kernel
+        the constant, :meth:`NativeProblem.batch_sources`) in one kernel
         call (``_kernel.lp_gathered``): each instance's data made by the compiled gather in
         the problem's own arrays, solved there from the last optimum's working set (the
         session's warm start and memo, as :meth:`solve_batch`) and certified, with no dense

@@ -101,6 +101,24 @@ static double row_dot(const lp_t *p, int q, const double *vec) {
     return vec[q - p->m - 1];
 }
 
+/* out[q] = w_q' vec for every inequality row q (row_dot's sums in its order, in one
+ * loop without a call per row: the dual phase's and the ratio test's step along an edge,
+ * and the slacks). */
+WIDE static void ineq_dots(const lp_t *p, const double *vec, double *out) {
+    const int *rowptr = p->rowptr, *col = p->col;
+    const double *val = p->val;
+    const double t = vec[p->n];
+    int k = rowptr[p->me];
+    for (int q = p->me; q < p->m; q++) {
+        const int k1 = rowptr[q + 1];
+        double s = 0.0;
+        for (; k < k1; k++) {
+            s += val[k] * vec[col[k]];
+        }
+        out[q] = s - t;
+    }
+}
+
 static void fill_row(const lp_t *p, int q, double *out) {
     memset(out, 0, (size_t)p->nv * sizeof(double));
     if (q < p->m) {
@@ -310,8 +328,9 @@ WIDE static void recompute(lp_t *p) {
         }
         x[i] += s;
     }
+    ineq_dots(p, x, p->slack);
     for (int q = p->me; q < p->m; q++) {
-        p->slack[q] = p->b[q] - row_dot(p, q, x);
+        p->slack[q] = p->b[q] - p->slack[q];
     }
     p->slack[p->m] = x[p->n];
 }
@@ -432,9 +451,9 @@ static int run_phase(lp_t *p, int phase, int *iterations, int max_iterations) {
         /* ratio test, pass 1: the relaxed step bound */
         const double ptol = 1e-9 * dn;
         double theta = INFINITY;
+        ineq_dots(p, d, alpha);
         for (int q = me; q < m; q++) {
-            const double a = row_dot(p, q, d);
-            alpha[q] = a;
+            const double a = alpha[q];
             if (p->pos[q] < 0 && a > ptol * p->rownorm[q]) {
                 /* the relaxation counts from the row's own slack, so that a row the
                  * relaxation left violated is never violated by more than htol */
@@ -595,6 +614,25 @@ static int warm(lp_t *p, const int *basis) {
  * feasible start), or gives up (any other status: the caller starts cold) when no row
  * can leave (the problem may be infeasible, which the cold start proves with a ray) or
  * after 2 (n + 1) + 20 pivots (a dual phase that long is no warm start). */
+/* The inequality row outside W of the largest violation over its largest coefficient
+ * (the first among equals), -1 when none is violated by more than ftol: the test made
+ * without branches (whether a row is violated is data, which a branch mispredicts). */
+static int most_violated(const lp_t *p) {
+    const double ftol = p->ftol;
+    const double *slack = p->slack, *rownorm = p->rownorm;
+    const int *pos = p->pos;
+    int q = -1;
+    double worst = 0.0;
+    for (int i = p->me; i < p->m; i++) {
+        const double s = -slack[i];
+        const double viol = s / rownorm[i];
+        const int take = (pos[i] < 0) & (s > ftol) & (viol > worst);
+        worst = take ? viol : worst;
+        q = take ? i : q;
+    }
+    return q;
+}
+
 static int run_dual(lp_t *p, int *iterations, int max_iterations) {
     const int nv = p->nv, n = p->n, m = p->m, me = p->me;
     double *lam = p->lam, *v = p->v, *d = p->d, *x = p->x;
@@ -603,18 +641,7 @@ static int run_dual(lp_t *p, int *iterations, int max_iterations) {
     memcpy(p->g, p->c, (size_t)n * sizeof(double));
     p->g[n] = 0.0;
     for (;;) {
-        int q = -1;
-        double worst = 0.0;
-        for (int i = me; i < m; i++) {
-            if (p->pos[i] >= 0 || !(-p->slack[i] > p->ftol)) {
-                continue;
-            }
-            const double viol = -p->slack[i] / p->rownorm[i];
-            if (viol > worst) {
-                worst = viol;
-                q = i;
-            }
-        }
+        const int q = most_violated(p);
         if (q < 0) {
             if (fresh) {
                 return LP_OPTIMAL;
@@ -659,8 +686,9 @@ static int run_dual(lp_t *p, int *iterations, int max_iterations) {
             d[i] = di;
             x[i] += sigma * di;
         }
+        ineq_dots(p, d, p->alpha);
         for (int i = me; i < m; i++) {
-            p->slack[i] -= sigma * row_dot(p, i, d);
+            p->slack[i] -= sigma * p->alpha[i];
         }
         p->slack[q] = 0.0;
         replace(p, r, q);

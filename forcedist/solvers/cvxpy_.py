@@ -46,6 +46,10 @@ warnings.filterwarnings("ignore", message="Solution may be inaccurate")
 # problems declared with constants, and numpy says so; the bounds it gets are not used.
 warnings.filterwarnings("ignore", message="invalid value encountered in matmul",
                         category=RuntimeWarning, module=r"cvxpy\.utilities\.bounds")
+# OSQP 1.x, called by cvxpy and qpsolvers without raise_error, says its default will
+# change; their calls read the status, which is what forcedist normalises.
+warnings.filterwarnings("ignore", message="The default value of raise_error",
+                        category=PendingDeprecationWarning)
 
 
 def _attr(obj: Any, *path: str) -> Any:

@@ -71,7 +71,8 @@ class OsqpSession(Session):
             if self.p_index is not None and data.P is not None:
                 kwargs["Px"] = data.P.data[self.p_index]
             self.solver.update(**kwargs)
-        result = self.solver.solve()
+        # errors come back as statuses (OSQP 1.x warns when this is left to its default)
+        result = self.solver.solve(raise_error=False)
         elapsed = self.timed() - start
         raw = str(result.info.status)
         claim = STATUS.get(raw, "error")

@@ -3304,6 +3304,119 @@ done:
     return result;
 }
 
+PyDoc_STRVAR(stack_alike_doc,
+"stack_alike(objects, cls, sized, n, absent, fields, outs) -> int\n\n"
+"One pass over N objects that should be alike: each an instance of cls, len() of its\n"
+"attribute `sized` n, each attribute named in `absent` None or False, and each attribute\n"
+"named in `fields` (a tuple of names) a float64 C-contiguous array copied, in order, into\n"
+"the matching array of `outs` (float64, N times that array's size): what stacking\n"
+"objects' arrays takes, each object's attributes read once and no list made.  Returns -1\n"
+"when all N fit, else the index of the first that does not (outs then written only up to\n"
+"it; nothing raised: the caller takes its general path).");
+
+static PyObject *stack_alike(PyObject *self, PyObject *args) {
+    PyObject *oseq, *cls, *sized, *absent, *fields, *outs;
+    Py_ssize_t n;
+    if (!PyArg_ParseTuple(args, "OOUnO!O!O!", &oseq, &cls, &sized, &n, &PyTuple_Type, &absent,
+                          &PyTuple_Type, &fields, &PyTuple_Type, &outs)) {
+        return NULL;
+    }
+    if (!PyType_Check(cls)) {
+        PyErr_SetString(PyExc_TypeError, "cls must be a type");
+        return NULL;
+    }
+    const Py_ssize_t F = PyTuple_GET_SIZE(fields);
+    if (PyTuple_GET_SIZE(outs) != F || F > 16) {
+        PyErr_SetString(PyExc_ValueError, "fields and outs must match (at most 16)");
+        return NULL;
+    }
+    PyObject *fast = PySequence_Fast(oseq, "objects must be a sequence");
+    if (fast == NULL) {
+        return NULL;
+    }
+    const Py_ssize_t N = PySequence_Fast_GET_SIZE(fast);
+    Py_buffer out[16];
+    Py_ssize_t per[16];
+    int held = 0;
+    PyObject *result = NULL;
+    for (; held < F; held++) {
+        if (get_view(PyTuple_GET_ITEM(outs, held), &out[held],
+                     PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+            goto done;
+        }
+        const Py_ssize_t total = out[held].len / 8;
+        if (out[held].format == NULL || strcmp(out[held].format, "d") != 0 ||
+            (N > 0 && total % N != 0) || (N == 0 && total != 0)) {
+            held++;
+            PyErr_Format(PyExc_ValueError, "outs[%zd] must be float64 with N times an array's "
+                         "values", held - 1);
+            goto done;
+        }
+        per[held] = N > 0 ? total / N : 0;
+    }
+    for (Py_ssize_t j = 0; j < PyTuple_GET_SIZE(absent) + F; j++) {
+        PyObject *name = j < F ? PyTuple_GET_ITEM(fields, j)
+                               : PyTuple_GET_ITEM(absent, j - F);
+        if (!PyUnicode_Check(name)) {
+            PyErr_SetString(PyExc_TypeError, "attribute names must be str");
+            goto done;
+        }
+    }
+    PyObject **items = PySequence_Fast_ITEMS(fast);
+    Py_ssize_t misfit = -1;
+    for (Py_ssize_t k = 0; k < N && misfit < 0; k++) {
+        PyObject *o = items[k];
+        if (!PyObject_TypeCheck(o, (PyTypeObject *)cls)) {
+            misfit = k;
+            break;
+        }
+        PyObject *v = PyObject_GetAttr(o, sized);
+        const Py_ssize_t len = v == NULL ? -1 : PyObject_Length(v);
+        Py_XDECREF(v);
+        if (len != n) {
+            PyErr_Clear();
+            misfit = k;
+            break;
+        }
+        for (Py_ssize_t j = 0; j < PyTuple_GET_SIZE(absent); j++) {
+            v = PyObject_GetAttr(o, PyTuple_GET_ITEM(absent, j));
+            const int none = v == Py_None || v == Py_False;
+            Py_XDECREF(v);
+            if (!none) {
+                PyErr_Clear();
+                misfit = k;
+                break;
+            }
+        }
+        for (Py_ssize_t j = 0; j < F && misfit < 0; j++) {
+            v = PyObject_GetAttr(o, PyTuple_GET_ITEM(fields, j));
+            Py_buffer a;
+            int ok = 0;
+            if (v != NULL && get_view(v, &a, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) == 0) {
+                ok = a.format != NULL && strcmp(a.format, "d") == 0 && a.len == per[j] * 8;
+                if (ok) {
+                    memcpy((double *)out[j].buf + k * per[j], a.buf,
+                           (size_t)per[j] * sizeof(double));
+                }
+                PyBuffer_Release(&a);
+            }
+            Py_XDECREF(v);
+            if (!ok) {
+                PyErr_Clear();
+                misfit = k;
+            }
+        }
+    }
+    result = PyLong_FromSsize_t(misfit);
+
+done:
+    for (int j = 0; j < held; j++) {
+        PyBuffer_Release(&out[j]);
+    }
+    Py_DECREF(fast);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"lp_solve", lp_solve, METH_VARARGS, lp_solve_doc},
     {"daqp_batch", daqp_batch, METH_VARARGS, daqp_batch_doc},
@@ -3314,6 +3427,7 @@ static PyMethodDef methods[] = {
     {"lp_gathered", lp_gathered, METH_VARARGS, lp_gathered_doc},
     {"verify", verify, METH_VARARGS, verify_doc},
     {"stack", stack, METH_VARARGS, stack_doc},
+    {"stack_alike", stack_alike, METH_VARARGS, stack_alike_doc},
     {"check", check, METH_VARARGS, check_doc},
     {"friction_rows", friction_rows, METH_VARARGS, friction_rows_doc},
     {"margin", margin, METH_VARARGS, margin_doc},

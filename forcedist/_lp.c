@@ -66,7 +66,7 @@ typedef struct {
     const double *b, *c;
     const int *rowptr, *col;
     const double *val;
-    double *Winv, *M, *x, *lam, *u, *v, *d, *g, *rhs, *slack, *alpha, *rownorm;
+    double *Winv, *M, *x, *lam, *u, *v, *d, *g, *rhs, *slack, *alpha, *rownorm, *irownorm;
     int *ws, *pos;
     double ftol, dtol, htol;
     const double *A;  /* dense (m, n), for the equality rows of a first working set */
@@ -77,7 +77,7 @@ typedef struct {
 
 void lp_workspace(int m, int n, size_t *doubles, size_t *ints) {
     const size_t nv = (size_t)n + 1, mm = (size_t)m, nn = (size_t)n;
-    *doubles = 2 * nv * nv + 8 * nv + 3 * (mm + 1) + mm * nn + mm * nn;
+    *doubles = 2 * nv * nv + 8 * nv + 4 * (mm + 1) + mm * nn + mm * nn;
     *ints = nv + 2 * (mm + 1) + mm * nn + nn + mm + 1 + nn;
 }
 
@@ -616,16 +616,17 @@ static int warm(lp_t *p, const int *basis) {
  * after 2 (n + 1) + 20 pivots (a dual phase that long is no warm start). */
 /* The inequality row outside W of the largest violation over its largest coefficient
  * (the first among equals), -1 when none is violated by more than ftol: the test made
- * without branches (whether a row is violated is data, which a branch mispredicts). */
+ * without branches (whether a row is violated is data, which a branch mispredicts), by
+ * the coefficients' inverses (a division a row was most of the scan's time). */
 static int most_violated(const lp_t *p) {
     const double ftol = p->ftol;
-    const double *slack = p->slack, *rownorm = p->rownorm;
+    const double *slack = p->slack, *irownorm = p->irownorm;
     const int *pos = p->pos;
     int q = -1;
     double worst = 0.0;
     for (int i = p->me; i < p->m; i++) {
         const double s = -slack[i];
-        const double viol = s / rownorm[i];
+        const double viol = s * irownorm[i];
         const int take = (pos[i] < 0) & (s > ftol) & (viol > worst);
         worst = take ? viol : worst;
         q = take ? i : q;
@@ -911,7 +912,8 @@ int lp_solve_dense(const double *A, const double *b, const double *c, int m, int
     p.slack = spare;
     p.alpha = p.slack + m + 1;
     p.rownorm = p.alpha + m + 1;
-    double *val = p.rownorm + m + 1;
+    p.irownorm = p.rownorm + m + 1;
+    double *val = p.irownorm + m + 1;
     double *E = val + (size_t)m * n;
     p.ws = iwork;
     p.pos = p.ws + nv;
@@ -951,6 +953,7 @@ int lp_solve_dense(const double *A, const double *b, const double *c, int m, int
             }
         }
         p.rownorm[q] = rn;
+        p.irownorm[q] = 1.0 / rn;
         if (!isfinite(b[q])) {
             return LP_NUMERICAL;
         }

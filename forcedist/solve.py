@@ -196,12 +196,19 @@ def _solve_many(stances: Sequence[Stance] | StanceBatch, method: str,
     tol = tolerances or DEFAULT_TOLERANCES
     group_of_stances = not isinstance(stances, StanceBatch)
     batch_from = _batch_from(formulation, model, options) if formulation.optimiser else 0
+    alike: StanceBatch | None = None
     if isinstance(stances, StanceBatch):
         groups: list[tuple[NDArray[np.int64], StanceBatch | list[Stance]]] = [
             (np.arange(len(stances)), stances)]
         counts = np.full(len(stances), stances.n, dtype=np.int64)
     else:
         stances = list(stances)
+        alike = (StanceBatch.stacked_alike(stances)
+                 if not formulation.optimiser or len(stances) >= batch_from else None)
+    if alike is not None:  # one shape without limits or linear constraints: one batch
+        groups = [(np.arange(len(stances)), alike)]
+        counts = np.full(len(stances), alike.n, dtype=np.int64)
+    elif not isinstance(stances, StanceBatch):
         # one batch per shape: the contact count and which contacts have a normal-force
         # limit; stances with linear constraints one by one (one pass: this is per stance)
         if not all(isinstance(stance, Stance) for stance in stances):

@@ -1115,3 +1115,78 @@ def test_stacked_batches_equal_checked_ones() -> None:
     np.testing.assert_array_equal(got.max_normal_forces,
                                   np.array([s.max_normal_forces for s in limited]))
     assert (got.max_normal_forces[:, 1] == 1e4).all()
+
+
+def test_stack_alike_stacks_alike_objects_and_names_the_first_misfit() -> None:
+    """_kernel.stack_alike on plain objects: the fields copied in order (bitwise); the
+    index of the first object of another class, another length, an `absent` attribute
+    that is set, or a field that is not a float64 array of the size; -1 when all fit."""
+    compiled: Any = _compiled()
+    rng = np.random.default_rng(1)
+
+    class Item:
+        def __init__(self, k: int) -> None:
+            self.parts = (1, 2, 3)
+            self.extra: object = None
+            self.flag = False
+            self.a = rng.normal(size=(3, 2))
+            self.b = rng.normal(size=4)
+
+    class Other(Item):
+        pass
+
+    items = [Item(k) for k in range(20)]
+    outs = (np.empty((20, 3, 2)), np.empty((20, 4)))
+    args = ("parts", 3, ("extra", "flag"), ("a", "b"))
+    assert compiled.stack_alike(items, Item, *args, outs) == -1
+    np.testing.assert_array_equal(outs[0], np.array([it.a for it in items]))
+    np.testing.assert_array_equal(outs[1], np.array([it.b for it in items]))
+    assert compiled.stack_alike(items[:3] + [Other(0)], Item, *args,
+                                (np.empty(24), np.empty(16))) == -1  # a subclass fits
+    for k, spoil in [(4, lambda it: setattr(it, "parts", (1, 2))),
+                     (7, lambda it: setattr(it, "extra", ())),
+                     (9, lambda it: setattr(it, "flag", True)),
+                     (11, lambda it: setattr(it, "b", it.b.astype(np.float32))),
+                     (12, lambda it: setattr(it, "a", it.a.T)),  # not C-contiguous
+                     (13, lambda it: setattr(it, "b", it.b[:3].copy())),
+                     (15, lambda it: delattr(it, "b"))]:
+        trial = [Item(j) for j in range(20)]
+        spoil(trial[k])
+        assert compiled.stack_alike(trial, Item, *args, outs) == k
+    assert compiled.stack_alike(items[:5] + [object()], Item, *args,
+                                (np.empty(36), np.empty(24))) == 5
+    assert compiled.stack_alike([], Item, *args, (np.empty(0), np.empty(0))) == -1
+    with pytest.raises(ValueError, match=r"outs\[1\]"):
+        compiled.stack_alike(items, Item, *args, (outs[0], np.empty(79)))
+    with pytest.raises(ValueError, match="fields and outs"):
+        compiled.stack_alike(items, Item, *args, (outs[0],))
+    with pytest.raises(TypeError):
+        compiled.stack_alike(items, 3, *args, outs)
+    with pytest.raises(TypeError):
+        compiled.stack_alike(items, Item, "parts", 3, ("extra", 5), ("a", "b"), outs)
+
+
+def test_stacked_alike_is_stacked_or_none() -> None:
+    """StanceBatch.stacked_alike: stacked's arrays (bitwise) for stances of one shape; None
+    when a stance has another contact count, a normal-force limit or linear constraints,
+    or is not a Stance."""
+    from forcedist.bench.stances import asv_six, perturbed, quadruped
+    from forcedist.model.stance import Contact, LinearConstraints, Stance
+    from forcedist.model.stance_batch import StanceBatch
+
+    _compiled()
+    stances = perturbed(asv_six(), 30, seed=5)
+    got, want = StanceBatch.stacked_alike(stances), StanceBatch.stacked(stances)
+    assert got is not None and got.max_normal_forces is None and got.names == want.names
+    for key in ("positions", "normals", "mus", "wrenches"):
+        np.testing.assert_array_equal(getattr(got, key), getattr(want, key))
+        assert not getattr(got, key).flags.writeable
+    s = stances[3]
+    limited = Stance(tuple(Contact(c.name, c.position, c.unit_normal, c.mu, 1e4 if k == 2
+                                   else None) for k, c in enumerate(s.contacts)),
+                     wrench=s.wrench, mu=s.mu)
+    constrained = Stance(s.contacts, wrench=s.wrench, mu=s.mu,
+                         linear_constraints=LinearConstraints(np.eye(1, 3 * s.n), np.ones(1)))
+    for odd in (limited, constrained, quadruped(), "stance"):
+        assert StanceBatch.stacked_alike([*stances[:4], odd, *stances[4:]]) is None
+    assert StanceBatch.stacked_alike([]) is None

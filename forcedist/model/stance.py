@@ -408,6 +408,9 @@ class Stance:
                     j = i + 1 + int(np.argmin(dist))
                     raise StanceError(f"coincides with contact {j} ({contacts[j].name})", i)
         lc = self.linear_constraints
+        if lc is not None and not isinstance(lc, LinearConstraints):
+            raise StanceFormatError("linear_constraints must be a forcedist LinearConstraints "
+                                    f"(A, b), got {type(lc).__name__}")
         if lc is not None and lc.A.shape[1] != 3 * len(contacts):
             raise StanceFormatError(
                 f"linear_constraints.A must have 3n = {3 * len(contacts)} columns, "

@@ -184,6 +184,33 @@ class StanceBatch:
         return cls.stacked(stances)
 
     @classmethod
+    def stacked_alike(cls, stances: Sequence[Stance]) -> StanceBatch | None:
+        """:meth:`stacked` of stances that share the first's contact count and have no
+        normal-force limit and no linear constraints, checked while they are stacked (one
+        pass over the stances in the kernel, ``_kernel.stack_alike``: each stance's
+        attributes read once, against some 1.5 us a stance for the shape keys, the type
+        checks and the lists of arrays in Python); None when some stance is not such (or
+        not a :class:`Stance`) or without the kernel: the caller groups them by shape."""
+        compiled = kernel.compiled
+        if compiled is None or not stances or not isinstance(stances[0], Stance):
+            return None
+        count, n = len(stances), len(stances[0].contacts)
+        arrays = {"positions": np.empty((count, n, 3)), "normals": np.empty((count, n, 3)),
+                  "mus": np.empty((count, n)), "wrenches": np.empty((count, 6))}
+        if compiled.stack_alike(stances, Stance, "contacts", n,
+                                ("linear_constraints", "has_limits"),
+                                ("positions", "normals", "mus", "wrench"),
+                                tuple(arrays.values())) >= 0:
+            return None
+        batch = cls.__new__(cls)
+        for key, value in arrays.items():
+            value.setflags(write=False)
+            object.__setattr__(batch, key, value)
+        object.__setattr__(batch, "max_normal_forces", None)
+        object.__setattr__(batch, "names", tuple(stances[0].names))
+        return batch
+
+    @classmethod
     def stacked(cls, stances: Sequence[Stance]) -> StanceBatch:
         """:meth:`from_stances` without its checks, for stances known to share one contact
         count and to have no linear constraints (:func:`forcedist.solve_many` groups them

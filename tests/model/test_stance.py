@@ -131,6 +131,9 @@ def test_wrench_and_body_are_exclusive_and_linear_constraints_are_checked() -> N
     ok = Stance.from_dict(_two(linear_constraints={"A": [[0, 0, 1, 0, 0, 0]], "b": [4]}))
     assert ok.linear_constraints is not None
     assert ok.linear_constraints.violation(np.array([[0, 0, 5], [0, 0, 5]])) == 1.0
+    with pytest.raises(StanceFormatError, match="must be a forcedist LinearConstraints"):
+        Stance(ok.contacts, wrench=ok.wrench, mu=ok.mu,
+               linear_constraints=(np.eye(1, 6), np.ones(1)))  # type: ignore[arg-type]
 
 
 def test_input_errors_are_value_errors() -> None:

@@ -59,7 +59,7 @@ def checked_call(method: str, friction: str | FrictionModel | None, solver: str 
         As :func:`solve` says.
     """
     try:
-        key = (method, friction, solver, *options)
+        key = (method, friction, solver, *options) if options else (method, friction, solver)
         known = _CHECKED.get(key)
     except TypeError:  # an unhashable argument (a friction model's): checked each time
         key, known = None, None

@@ -394,14 +394,21 @@ class ConvexFormulation(Formulation):
         route, while the short path answers often enough there to pay
         (:data:`SHORT_PATH_MISSES`; its answer, when it gives one, is the general
         path's, so whether it runs changes no answer)."""
-        try:  # (hot_key's key, hashed once)
-            hot = self._hot.get((friction.name, solver, stance.structure_key, *options.items()))
+        try:  # (hot_key's key, hashed once; built without the unpacking when no options)
+            hot = self._hot.get((friction.name, solver, stance.structure_key, *options.items())
+                                if options else (friction.name, solver, stance.structure_key))
         except TypeError:  # unhashable options: no memo
             return None
         if hot is None or hot.main is None or hot.misses > SHORT_PATH_MISSES + hot.hits // 3:
             return None
         express = hot.express
-        if express is not None and not express.current:
+        if express is not None:
+            if express.current:  # the common case first: the lane answers
+                found = express(stance, tolerances)
+                if found is not None:
+                    hot.hits += 1
+                    return found
+                return self._short_path_after(hot, stance, friction, tolerances)
             express = hot.express = None
         if express is None and hot.hits:
             lane = self.express_lane
@@ -410,8 +417,16 @@ class ConvexFormulation(Formulation):
             if hot.express_possible:
                 express = hot.express = lane.make(self, hot, friction)
         found = express(stance, tolerances) if express is not None else None
-        if found is None:
-            found = self.short_path(hot, stance, friction, tolerances)
+        if found is not None:
+            hot.hits += 1
+            return found
+        return self._short_path_after(hot, stance, friction, tolerances)
+
+    def _short_path_after(self, hot: Hot, stance: Stance, friction: FrictionModel,
+                          tolerances: Tolerances) -> Solution | None:
+        """:meth:`fast_solve`'s short path where the express lane gave no answer (or there is
+        none), and the count of hits and misses."""
+        found = self.short_path(hot, stance, friction, tolerances)
         if found is None:
             hot.misses += 1
         else:

@@ -181,7 +181,12 @@ _ROUTES: dict[str, Route] = {}
 #:   1085 / 1537 / 2038 / 2428 / 2743 / 2946 / 3282 / 3219-3273, DAQP 592 / 892 / 2017 /
 #:   3871 / 6677 / 8574 / 10597 / 12208 / 14126-14264: the simplex up to 60 contacts,
 #:   Clarabel beyond (at 64 the simplex's inverse, 194 x 194, no longer fits the core's
-#:   cache); DAQP stands in for the simplex only up to 20 (:data:`FALLBACK`).
+#:   cache); DAQP stands in for the simplex only up to 20 (:data:`FALLBACK`).  After the
+#:   simplex's products along an edge and its violation scan lost their per-row call and
+#:   division (bench growth, four runs, 2026-12-22): at 64 contacts the simplex 2856 /
+#:   2999 / 3259 / 3270 against Clarabel 3295 / 3259 / 3534 / 3603 (at 48 / 56 / 60 in
+#:   one of them 1262 / 1818 / 1914 against 4040 / 3243 / 3336): the simplex at every
+#:   size forcedist takes (64, :data:`forcedist.model.limits.MAX_CONTACTS`).
 #:   (2026-12-15, before the simplex: DAQP up to 16, a toss-up with Clarabel there.)
 #:   HiGHS had the default beyond 16 on figures in which its kept basis re-solved the
 #:   stance just solved (``forcedist.bench.growth``);
@@ -190,7 +195,7 @@ _ROUTES: dict[str, Route] = {}
 #:   2026-12-15);
 #: - SOCP: Clarabel, the one native route that takes cones.
 DEFAULTS: dict[str, tuple[tuple[float, str], ...]] = {
-    "LP": ((60, "native:simplex"), (math.inf, "native:clarabel")),
+    "LP": ((64, "native:simplex"), (math.inf, "native:clarabel")),
     "QP": ((64, "native:daqp"),),
     "SOCP": (),
 }

@@ -131,12 +131,11 @@ def test_capabilities_are_data() -> None:
 
 
 def test_defaults_by_contact_count_and_their_fallback() -> None:
-    """The LP default follows DEFAULTS (forcedist's simplex up to 60 contacts, Clarabel
-    beyond); without the kernel DAQP stands in for the simplex up to 20 contacts only
-    (FALLBACK's bound), Clarabel beyond."""
-    assert [default_solver("LP", n) for n in (3, 20, 21, 60, 61, 64)] == [
-        "native:simplex", "native:simplex", "native:simplex", "native:simplex",
-        "native:clarabel", "native:clarabel"]
+    """The LP default follows DEFAULTS (forcedist's simplex at every count up to 64,
+    Clarabel beyond, were a stance to have more); without the kernel DAQP stands in for
+    the simplex up to 20 contacts only (FALLBACK's bound), Clarabel beyond."""
+    assert [default_solver("LP", n) for n in (3, 20, 21, 60, 61, 64)] == ["native:simplex"] * 6
+    assert default_solver("LP", 65) == "native:clarabel"
     assert default_solver("QP", 6) == "native:daqp" and default_solver("SOCP", 6) == (
         "native:clarabel")
     real = get_route("native:simplex")

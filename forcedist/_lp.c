@@ -6,7 +6,8 @@
  *
  * The iterate is a vertex: a working set W of n + 1 rows, kept with the
  * explicit inverse of their matrix (updated by one rank-one product per
- * pivot, refactorised every REFACTOR_EVERY pivots).  The extra variable t is
+ * pivot, refactorised every REFACTOR_EVERY pivots, or every n + 1 where that is more: a
+ * factorisation costs (n + 1)^3, a pivot (n + 1)^2).  The extra variable t is
  * an elastic one, the same for every inequality row (A_I x - t <= b_I, and
  * -t <= 0, the "t row"), so that a first vertex is at hand:
  *
@@ -982,7 +983,9 @@ int lp_solve_dense(const double *A, const double *b, const double *c, int m, int
     p.used = used;
     p.done = done;
     p.bcol = bcol;
-    p.refactor_every = REFACTOR_EVERY;
+    /* (at 64 contacts, n + 1 = 194: one refactorisation a warm LP (c) instead of 1.7,
+     * 2.5 -> 2.1 ms; at 32 the same time; the answers' objectives the same) */
+    p.refactor_every = nv > REFACTOR_EVERY ? nv : REFACTOR_EVERY;
     int status = LP_NUMERICAL;
     int from_basis = basis != NULL && basis[0] >= 0 ? warm(&p, basis) : 0;
     if (from_basis == 2) {  /* regular but outside: the dual phase to a feasible vertex */
@@ -1000,7 +1003,7 @@ int lp_solve_dense(const double *A, const double *b, const double *c, int m, int
     if (status == LP_NUMERICAL) {
         /* an ill-conditioned working set spoilt the updated inverse: once more from
          * the point reached, refactorising eight times as often */
-        p.refactor_every = REFACTOR_EVERY / 8;
+        p.refactor_every = p.refactor_every / 8;
         status = attempt(&p, 1, x_out, y_out, iterations, max_iterations);
     }
     if (status != LP_OPTIMAL) {

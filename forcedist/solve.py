@@ -29,7 +29,13 @@ from forcedist.formulations.base import (
 from forcedist.model.batch import ExtrasColumns, Solutions
 from forcedist.model.friction import FrictionModel, get_friction
 from forcedist.model.metrics import METRIC_NAMES
-from forcedist.model.solution import DEFAULT_TOLERANCES, Solution, Tolerances, verify
+from forcedist.model.solution import (
+    DEFAULT_TOLERANCES,
+    Solution,
+    Tolerances,
+    checked_tolerances,
+    verify,
+)
 from forcedist.model.stance import Stance
 from forcedist.model.stance_batch import StanceBatch, verify_batch
 
@@ -121,7 +127,7 @@ def solve(
     if not isinstance(stance, Stance):
         raise InputError(f"stance must be a forcedist.Stance, got {type(stance).__name__}")
     formulation, model = checked_call(method, friction, solver, options)
-    tol = tolerances or DEFAULT_TOLERANCES
+    tol = DEFAULT_TOLERANCES if tolerances is None else checked_tolerances(tolerances)
     fast = formulation.fast_solve(stance, model, solver, options, tol)
     if fast is not None:  # a certified, verified answer by the short path
         return fast
@@ -193,7 +199,7 @@ def _solve_many(stances: Sequence[Stance] | StanceBatch, method: str,
                 tolerances: Tolerances | None, options: dict[str, Any]) -> Solutions:
     """:func:`solve_many` with its threads set."""
     formulation, model = checked_call(method, friction, solver, options)
-    tol = tolerances or DEFAULT_TOLERANCES
+    tol = DEFAULT_TOLERANCES if tolerances is None else checked_tolerances(tolerances)
     group_of_stances = not isinstance(stances, StanceBatch)
     batch_from = _batch_from(formulation, model, options) if formulation.optimiser else 0
     alike: StanceBatch | None = None
@@ -202,6 +208,9 @@ def _solve_many(stances: Sequence[Stance] | StanceBatch, method: str,
             (np.arange(len(stances)), stances)]
         counts = np.full(len(stances), stances.n, dtype=np.int64)
     else:
+        if isinstance(stances, (Stance, str, bytes)) or not hasattr(stances, "__iter__"):
+            raise InputError("stances must be a sequence of forcedist.Stance or a "
+                             f"forcedist.StanceBatch, got {type(stances).__name__}")
         stances = list(stances)
         alike = (StanceBatch.stacked_alike(stances)
                  if not formulation.optimiser or len(stances) >= batch_from else None)
@@ -246,12 +255,12 @@ def _solve_many(stances: Sequence[Stance] | StanceBatch, method: str,
         members = [group.view(i) for i in range(done, len(group))] if isinstance(
             group, StanceBatch) else group
         for i, stance in zip(idx[done:].tolist(), members, strict=True):
-            # solve's short path first (the arguments were checked above), then solve
-            fast = formulation.fast_solve(stance, model, solver, options, tol)
-            if fast is not None:
-                out.take(i, fast)
-                continue
             try:
+                # solve's short path first (the arguments were checked above), then solve
+                fast = formulation.fast_solve(stance, model, solver, options, tol)
+                if fast is not None:
+                    out.take(i, fast)
+                    continue
                 out.take(i, solve(stance, method, friction=model, solver=solver,
                                   tolerances=tol, **options))
             except StanceError as exn:  # this stance only (e.g. collinear contacts)

@@ -18,7 +18,7 @@ from typing import Any, ClassVar, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
-from forcedist.errors import OptionError, UnknownMethodError
+from forcedist.errors import InputError, OptionError, UnknownMethodError
 from forcedist.model.batch import LazyExtras
 from forcedist.model.friction import FrictionModel
 from forcedist.model.solution import Solution, Tolerances
@@ -37,6 +37,19 @@ def option_float(value: Any, name: str) -> float:
     if not np.isfinite(number):
         raise OptionError(f"{name} must be finite, got {value!r}")
     return number
+
+
+def option_array(value: Any, name: str, expected: str) -> NDArray[np.float64]:
+    """An option's value as an array of real floats (its shape the caller's to check), or
+    an :class:`OptionError` naming it and what was ``expected``: complex values are refused,
+    not cast (numpy would drop their imaginary parts with a warning)."""
+    try:
+        raw = np.asarray(value)
+        if raw.dtype.kind not in "biuf":
+            raise TypeError(f"dtype {raw.dtype}")
+        return np.asarray(raw, dtype=float)
+    except (TypeError, ValueError) as exn:
+        raise OptionError(f"{name} must be {expected}, got {value!r}") from exn
 
 
 @dataclass
@@ -179,6 +192,9 @@ def get_formulation(name: str) -> Formulation:
         With the valid names in its message.
     """
     discover()
+    if not isinstance(name, str):
+        raise InputError(f"method must be a str (a registered formulation's name), got "
+                         f"{type(name).__name__}")
     if name not in _REGISTRY:
         raise UnknownMethodError(name, _REGISTRY)
     if name not in _INSTANCES:

@@ -88,7 +88,7 @@ def parse_norm(value: Any) -> str:
     text = str(value).lower()
     if isinstance(value, bool):
         raise OptionError(f"norm must be inf, 1 or 2, got {value!r}")
-    if text in ("inf", "infinity") or (isinstance(value, float) and math.isinf(value)):
+    if text in ("inf", "infinity") or (isinstance(value, float) and value == math.inf):
         return "inf"
     if text in ("1", "1.0", "2", "2.0"):
         return text[0]
@@ -232,7 +232,8 @@ class ConvexFormulation(Formulation):
                  ) -> tuple[dict[str, Any], str]:
         """:meth:`resolve` and :meth:`problem_class_for`, memoised for hashable options."""
         try:
-            key: tuple[object, ...] = (friction.name, *sorted(options.items()))
+            items = sorted(options.items())
+            key: tuple[object, ...] = (friction.name, *items, *(type(v) for _, v in items))
             hash(key)
         except TypeError:
             opts = self.resolve(friction, options)
@@ -395,7 +396,8 @@ class ConvexFormulation(Formulation):
         (:data:`SHORT_PATH_MISSES`; its answer, when it gives one, is the general
         path's, so whether it runs changes no answer)."""
         try:  # (hot_key's key, hashed once; built without the unpacking when no options)
-            hot = self._hot.get((friction.name, solver, stance.structure_key, *options.items())
+            hot = self._hot.get((friction.name, solver, stance.structure_key, *options.items(),
+                                 *map(type, options.values()))
                                 if options else (friction.name, solver, stance.structure_key))
         except TypeError:  # unhashable options: no memo
             return None
@@ -880,8 +882,11 @@ class Hot:
 def hot_key(stance: Stance, friction: FrictionModel, solver: str | None,
             options: dict[str, Any]) -> tuple[object, ...] | None:
     """What a :class:`Hot` path is kept for: the structure (:class:`Structure`'s key),
-    the route asked and the options as given; ``None`` for unhashable options."""
-    key = (friction.name, solver, stance.structure_key, *options.items())
+    the route asked and the options as given, with their values' types (1, 1.0 and True
+    are one key in a dict, not one option: ``tie_break=1`` is refused where True is
+    taken); ``None`` for unhashable options."""
+    key = (friction.name, solver, stance.structure_key, *options.items(),
+           *map(type, options.values()))
     try:
         hash(key)
     except TypeError:

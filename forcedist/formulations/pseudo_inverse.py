@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from forcedist.errors import OptionError
-from forcedist.formulations.base import BatchResult, Formulation, Result, register
+from forcedist.formulations.base import BatchResult, Formulation, Result, option_array, register
 from forcedist.model.friction import FrictionModel
 from forcedist.model.stance import Stance
 from forcedist.model.stance_batch import StanceBatch
@@ -83,13 +83,11 @@ def minimum_norm_forces(stance: Stance, reference: ArrayLike | None = None) -> N
     G_pinv = stance.grasp_pinv
     q = G_pinv @ stance.centroid_wrench
     if reference is not None:
-        try:
-            q_a = np.asarray(reference, dtype=float).reshape(-1)
-        except (TypeError, ValueError) as exn:
-            raise OptionError(f"reference must be {stance.n} force vectors (N), shape "
-                              f"({stance.n}, 3), got {reference!r}") from exn
+        given = option_array(reference, "reference",
+                             f"{stance.n} force vectors (N), shape ({stance.n}, 3)")
+        q_a = given.reshape(-1)
         bound = MAX_REFERENCE_FACTOR * stance.load_scale
-        if (q_a.shape != (3 * stance.n,) or not np.all(np.isfinite(q_a))
+        if (given.shape not in ((stance.n, 3), (3 * stance.n,)) or not np.all(np.isfinite(q_a))
                 or np.abs(q_a).max(initial=0.0) > bound):
             raise OptionError(
                 f"reference must be {stance.n} finite force vectors, shape ({stance.n}, 3), "

@@ -28,7 +28,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from forcedist.errors import OptionError
-from forcedist.formulations.base import BatchResult, Formulation, Result, option_float, register
+from forcedist.formulations.base import (
+    BatchResult,
+    Formulation,
+    Result,
+    option_array,
+    option_float,
+    register,
+)
 from forcedist.formulations.equilibrating import (
     _batch_result,
     _equilibrating_c,
@@ -84,17 +91,19 @@ def stiffnesses(
         return friction_margin_stiffness(axis_angles(stance), stance.mus, floor)
     try:
         raw = stiffness(axis_angles(stance), stance.mus) if callable(stiffness) else stiffness
-        k = np.asarray(raw, dtype=float)
     except (TypeError, ValueError) as exn:
         raise OptionError(f"stiffness must give {stance.n} positive finite numbers, "
                           f"got {stiffness!r}") from exn
+    k = option_array(raw, "stiffness", f"{stance.n} positive finite numbers")
     if k.shape != (stance.n,) or not np.all(np.isfinite(k)) or np.any(k <= 0):
         raise OptionError(f"stiffness must give {stance.n} positive finite values")
-    if k.max() > MAX_STIFFNESS_RATIO * k.min():
+    if k.max() / MAX_STIFFNESS_RATIO > k.min():  # (divided: no overflow near 1e308)
         raise OptionError(f"stiffness values must lie within a ratio of "
                           f"{MAX_STIFFNESS_RATIO:g} of each other (equation (13) is singular "
                           f"to working precision beyond it); got {k.min():.3g} to {k.max():.3g}")
-    return k
+    # equation (13)'s forces depend on the stiffnesses' ratios only: scaled to at most 1,
+    # so that its products stay finite for stiffnesses near the float range's ends
+    return k / k.max()
 
 
 @register

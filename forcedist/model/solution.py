@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import forcedist.kernel as kernel
+from forcedist.errors import InputError
 from forcedist.model.friction import FrictionModel
 from forcedist.model.metrics import LOADED_FRACTION
 from forcedist.records import quick_init
@@ -41,8 +42,30 @@ class Tolerances:
     residual: float = 1e-6
     force: float = 1e-6
 
+    def __post_init__(self) -> None:
+        for name in ("residual", "force"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
+                                                                  np.integer)):
+                raise InputError(f"Tolerances.{name} must be a number, got {value!r}")
+            if not (math.isfinite(value) and value > 0):
+                raise InputError(f"Tolerances.{name} must be finite and positive, "
+                                 f"got {value!r}")
+            object.__setattr__(self, name, float(value))
+
 
 DEFAULT_TOLERANCES = Tolerances()
+
+
+def checked_tolerances(tolerances: object) -> Tolerances:
+    """``tolerances`` as :func:`forcedist.solve` takes it: a :class:`Tolerances`, or
+    ``None`` for the defaults; anything else is an :class:`InputError`."""
+    if tolerances is None:
+        return DEFAULT_TOLERANCES
+    if tolerances.__class__ is Tolerances or isinstance(tolerances, Tolerances):
+        return tolerances  # type: ignore[return-value]
+    raise InputError("tolerances must be a forcedist Tolerances (or None for the defaults), "
+                     f"got {type(tolerances).__name__}")
 #: Up to this many contacts :func:`verify` computes its metrics on Python floats (where
 #: the compiled kernel is not built).
 SCALAR_CONTACTS = 16

@@ -253,6 +253,9 @@ def route_names() -> list[str]:
 
 def get_route(name: str) -> Route:
     """A route by name; an unknown name raises with the valid ones listed."""
+    if not isinstance(name, str):
+        raise InputError(f"solver must be a str (a route's name) or None, got "
+                         f"{type(name).__name__}")
     if name not in _ROUTES:
         raise UnknownSolverError(name, _ROUTES)
     return _ROUTES[name]

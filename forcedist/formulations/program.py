@@ -329,8 +329,9 @@ class Program:
         data = self.native_data()
         outcome = self._native_outcome(entry, route, data, profile, settings, chosen)
         run = self._run_of(route, outcome, data)
+        # (an unproved "unbounded" is confirmed whoever says it: solve_cvxpy's rule)
         if (outcome.status in ("infeasible", "unbounded") and not outcome.certified
-                and problem_class not in reliable):
+                and (problem_class not in reliable or outcome.status == "unbounded")):
             run = self._confirm(entry, run, outcome, data, problem_class, profile, settings)
         run.solve_time_s = time.perf_counter() - start
         return run
@@ -392,8 +393,9 @@ class Program:
         keep = {k: v for k, v in settings.items() if k == "time_limit"}
         for name in CONFIRMERS[problem_class]:
             other = get_route(name)
-            if name == run.solver or not other.installed or problem_class not in other.classes:
-                continue
+            if (name == run.solver or not other.native or not other.installed
+                    or problem_class not in other.classes):
+                continue  # (the same data: native routes only)
             try:
                 second = self._native_outcome(entry, name, data, profile, keep)
             except SolverError:

@@ -3,7 +3,8 @@
 The route runs the problem (every route leaves the cvxpy variables filled);
 the solver layer then checks the claim (:mod:`forcedist.solvers.checks`) and
 has an ``infeasible`` (or ``unbounded``) from a route not reliable for the
-class confirmed by a reliable one before it is reported.  Capabilities are data
+class, and an unproved ``unbounded`` from any route, confirmed by a reliable one
+before it is reported.  Capabilities are data
 (:mod:`forcedist.solvers.builtin`), never scattered ``if`` statements.
 """
 
@@ -204,8 +205,13 @@ def solve_cvxpy(
     backend_time = time.perf_counter() - start
     verdict = _verdict(route, problem, raw, gates, problem_class)
     confirmed_by, confirm_time = None, 0.0
+    # an unproved claim asks a second route where the first is not reliable for the class,
+    # where its words are vague, and for every unproved "unbounded" (force distribution's
+    # objectives are bounded; an unbounded claim without a certified ray is a back-end's
+    # numerical trouble more often than an answer: a reliable route's too)
     if verdict.status in ("infeasible", "unbounded") and not raw.proved and (
         problem_class not in route.reliable or needs_confirmation(raw)
+        or verdict.status == "unbounded"
     ):
         begin = time.perf_counter()
         verdict, confirmed_by = _confirm(problem, problem_class, route, raw, profile,

@@ -209,9 +209,11 @@ FALLBACK: dict[str, tuple[str, float]] = {"native:simplex": ("native:daqp", 20)}
 #: answers when a default's answer cannot be certified, and the first confirmer.
 RELIABLE = {"LP": "native:highs", "QP": "native:clarabel", "SOCP": "native:clarabel"}
 
-#: Routes asked, in order, to confirm an ``infeasible`` or ``unbounded`` from an unreliable one.
+#: Routes asked, in order, to confirm an ``infeasible`` or ``unbounded`` from an unreliable one
+#: (and an unproved ``unbounded`` from any; a route never confirms itself, and one not
+#: installed is passed over: ECOS is an optional extra).
 CONFIRMERS = {"LP": ("native:highs", "native:clarabel"), "QP": ("native:clarabel",),
-              "SOCP": ("native:clarabel",)}
+              "SOCP": ("native:clarabel", "ecos", "scs")}
 
 
 @contextmanager

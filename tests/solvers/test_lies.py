@@ -9,6 +9,7 @@ the real ``min-max-force`` formulation (an LP under the pyramid), where
 
 from __future__ import annotations
 
+import dataclasses
 from importlib.resources import files
 
 import cvxpy as cp
@@ -205,3 +206,17 @@ def test_false_unbounded_is_overturned_and_true_one_confirmed() -> None:
         truly = solve_cvxpy(unbounded_lp(), "fake:unbounded", "LP")
     assert truly.status == "unbounded" and truly.confirmed_by in ("native:highs", "native:clarabel")
     assert "confirmed by" in (truly.message or "")
+
+
+def test_a_reliable_routes_unproved_unbounded_is_confirmed_too() -> None:
+    """An "unbounded" without a certified ray asks a second route even where the first is
+    reliable for the class (force distribution's objectives are bounded; such a claim is
+    a back-end's numerical trouble more often than an answer)."""
+    route = dataclasses.replace(
+        fakes.fake_route("fake:reliable-unbounded", _claims_unbounded, "cvxpy:osqp"),
+        reliable=frozenset({"LP"}))
+    case = _lp(3.0)
+    with registered(route):
+        outcome = solve_cvxpy(case.problem, "fake:reliable-unbounded", "LP")
+    assert outcome.status == "optimal"
+    assert "overturned by native:highs" in (outcome.message or "")

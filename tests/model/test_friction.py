@@ -26,10 +26,10 @@ def test_names_and_the_pyramid_is_the_inscribed_four_facet_cone() -> None:
     assert CONE.violation(edge, mu)[0] == pytest.approx(0, abs=1e-15)
 
 
-@pytest.mark.parametrize("name", ["cone", "polyhedral-2", "pyramid-8", "polyhedral-x"])
+@pytest.mark.parametrize("name", ["polyhedral-2", "pyramid-8", "polyhedral-x",
+                                  "polyhedral-04", "polyhedral-\u0664", "polyhedral-8-inner"])
 def test_unknown_names(name: str) -> None:
-    if name == "cone":
-        return
+    """Names that are no model's (the facet count in ASCII digits, no leading zero)."""
     with pytest.raises(UnknownFrictionError, match="polyhedral-K"):
         get_friction(name)
 

@@ -38,6 +38,7 @@ from forcedist.model.solution import (
 )
 from forcedist.model.stance import Stance
 from forcedist.model.stance_batch import StanceBatch, verify_batch
+from forcedist.solvers.routes import get_route
 
 log = logging.getLogger(__name__)
 
@@ -75,6 +76,8 @@ def checked_call(method: str, friction: str | FrictionModel | None, solver: str 
     if solver is not None and not formulation.optimiser:
         raise InputError(f"method {method!r} is closed-form: it takes no solver "
                          f"(got solver={solver!r}; leave it out)")
+    if solver is not None:
+        get_route(solver)  # (an unknown name, "" included, raises with the valid ones)
     model = get_friction(friction)
     formulation.check_options(options)
     if key is not None:

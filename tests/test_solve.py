@@ -138,3 +138,12 @@ def test_a_stance_the_method_cannot_handle_is_an_error_row_in_a_small_group_too(
         got = forcedist.solve_many([stance] * count + [zero], "interaction-lp")
         assert list(got.status[:-1]) == [forcedist.solve(stance, "interaction-lp").status] * count
         assert got.status[-1] == "error" and got.messages[-1]
+
+
+def test_an_empty_solver_name_is_an_unknown_route_not_the_default() -> None:
+    from forcedist.errors import UnknownSolverError
+
+    for call in (forcedist.solve, forcedist.solve_many):
+        arg = asv_six() if call is forcedist.solve else [asv_six()]
+        with pytest.raises(UnknownSolverError, match="unknown solver ''"):
+            call(arg, "min-max-force", solver="")  # type: ignore[operator]

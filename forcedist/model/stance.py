@@ -10,8 +10,11 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import reprlib
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from numbers import Real
 from pathlib import Path
 from typing import Any, Generic, Self, TypeVar, overload
 
@@ -102,6 +105,68 @@ def _closest_squared(pos: NDArray[np.float64]) -> float:
     return float(np.minimum.reduce(sq, None))
 
 
+def float_array(value: Any, what: str, shape: str, *, copy: bool = False
+                ) -> NDArray[np.float64]:
+    """``np.asarray(value, dtype=float)`` for the constructors from arrays, refusing what
+    numpy would take or break on: text, ``None``, booleans, a ragged list, and complex
+    numbers (whose imaginary parts numpy would drop with a warning).
+
+    Parameters
+    ----------
+    value
+        An array or nested lists of real numbers.
+    what
+        The field, for the message (``"positions"``).
+    shape
+        The expected shape, for the message (``"(n, 3)"``); the caller checks it.
+    copy
+        Return a new array even when ``value`` is a float array already.
+
+    Raises
+    ------
+    StanceFormatError
+        ``value`` is not real numbers.
+    """
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError) as exn:  # a ragged list
+        raise StanceFormatError(f"{what} must be real numbers of shape {shape}, "
+                                "got a ragged list") from exn
+    kind = a.dtype.kind
+    if kind in "fiu":
+        return np.array(a, dtype=float) if copy else a.astype(float, copy=False)
+    if kind == "c":
+        raise StanceFormatError(f"{what} must be real numbers, got complex ones "
+                                "(numpy would drop their imaginary parts)")
+    shown = value
+    if kind == "O":  # objects (huge integers, None ...): real numbers only
+        shown = next((x for x in a.flat if not isinstance(x, Real) or isinstance(x, bool)), a)
+        if shown is a:
+            try:
+                return a.astype(float)
+            except OverflowError as exn:
+                raise StanceFormatError(f"{what} has a number out of range") from exn
+    raise StanceFormatError(f"{what} must be real numbers of shape {shape} (not text, "
+                            f"booleans or None), got {reprlib.repr(shown)}")
+
+
+def name_list(value: Any, n: int) -> list[Any]:
+    """The n contact names given to a constructor from arrays, as a list (each name is
+    checked by :func:`~forcedist.model.limits.contact_name` where it is used)."""
+    if isinstance(value, (str, bytes)):
+        raise StanceFormatError(f"names must be a sequence of {n} contact names, "
+                                f"got the string {reprlib.repr(value)}")
+    try:
+        names = list(value)
+    except TypeError as exn:
+        raise StanceFormatError(f"names must be a sequence of {n} contact names, "
+                                f"got {reprlib.repr(value)}") from exn
+    if len(names) != n:
+        raise StanceFormatError(f"names must be {n} contact names (one per contact), "
+                                f"got {len(names)}")
+    return names
+
+
 _CONTACT_KEYS = {"name", "position", "normal", "mu", "max_normal_force"}
 _STANCE_KEYS = {"contacts", "mu", "wrench", "body", "linear_constraints"}
 
@@ -113,7 +178,8 @@ class Contact:
     Attributes
     ----------
     name
-        Label (a leg or finger name).
+        Label (a leg or finger name): a string, as
+        :func:`~forcedist.model.limits.contact_name` takes it.
     position
         Contact centre r_i in the world frame (m), shape (3,).
     normal
@@ -132,8 +198,7 @@ class Contact:
     max_normal_force: float | None = None
 
     def __post_init__(self) -> None:
-        name = self.name if isinstance(self.name, str) else str(self.name)
-        object.__setattr__(self, "name", contact_name(name))
+        object.__setattr__(self, "name", contact_name(self.name))
         object.__setattr__(self, "position", numbers(self.position, (3,), "position", "length"))
         object.__setattr__(self, "normal", numbers(self.normal, (3,), "normal", "normal"))
         x, y, z = self.normal.tolist()
@@ -156,7 +221,7 @@ class Contact:
         name and mu are checked here, as there."""
         contact = cls.__new__(cls)
         contact.__dict__.update(
-            name=contact_name(name if isinstance(name, str) else str(name)),
+            name=contact_name(name),
             position=position, normal=normal,
             mu=None if mu is None else number(mu, "mu", "mu"), max_normal_force=None)
         return contact
@@ -353,7 +418,11 @@ class Stance:
     linear_constraints: LinearConstraints | None = None
 
     def __post_init__(self) -> None:
-        contacts = tuple(self.contacts)
+        try:
+            contacts = tuple(self.contacts)
+        except TypeError as exn:
+            raise StanceFormatError("contacts must be a sequence of Contact, got "
+                                    f"{reprlib.repr(self.contacts)}") from exn
         object.__setattr__(self, "contacts", contacts)
         if len(contacts) < 2:
             raise StanceError(f"a stance needs at least 2 contacts, got {len(contacts)}")
@@ -374,6 +443,9 @@ class Stance:
         if (self.wrench is None) == (self.body is None):
             raise StanceFormatError("give exactly one of wrench and body")
         if self.body is not None:
+            if not isinstance(self.body, RigidBody):
+                raise StanceFormatError("body must be a forcedist RigidBody (RigidBody.from_dict "
+                                        f"reads a body block), got {type(self.body).__name__}")
             object.__setattr__(self, "wrench", self.body.wrench())
         what = "wrench (from body)" if self.body is not None else "wrench"
         wrench = numbers(self.wrench, (6,), what, None)
@@ -615,27 +687,39 @@ class Stance:
         wrench: ArrayLike,
         names: Sequence[str] | None = None,
     ) -> Stance:
-        """Build a stance from (n, 3) positions and normals, mu (scalar or (n,)) and a wrench."""
-        pos = np.asarray(positions, dtype=float)
-        nor = np.asarray(normals, dtype=float)
+        """Build a stance from (n, 3) positions and normals, mu (scalar or (n,)) and a wrench.
+
+        ``names`` are n contact names (``c0, c1 ...`` when ``None``).
+
+        Raises
+        ------
+        StanceFormatError
+            An argument is not real numbers (text, ``None``, complex numbers, a ragged list)
+            or has the wrong shape; ``names`` is not n names.
+        StanceError
+            A value the stance format refuses (see :class:`Stance`).
+        """
+        pos = float_array(positions, "positions", "(n, 3)")
+        nor = float_array(normals, "normals", "(n, 3)")
         if pos.ndim != 2 or pos.shape[1] != 3 or nor.shape != pos.shape:
             raise StanceFormatError(
                 f"positions and normals must both be (n, 3), got {pos.shape} and {nor.shape}"
             )
-        names = list(names) if names is not None else [f"c{i}" for i in range(len(pos))]
-        if np.ndim(mu) == 0:
+        n = len(pos)
+        names = name_list(names, n) if names is not None else [f"c{i}" for i in range(n)]
+        mus = float_array(mu, "mu", f"() or ({n},)")
+        wre = float_array(wrench, "wrench", "(6,)")
+        if mus.ndim == 0:
             contacts = _array_contacts(names, pos, nor, None)
-            return cls(tuple(contacts), wrench=np.asarray(wrench, dtype=float),
-                       mu=float(np.asarray(mu)))
-        mus = np.asarray(mu, dtype=float)
-        if mus.shape != (len(pos),):
-            raise StanceFormatError(f"mu must be a scalar or ({len(pos)},), got {mus.shape}")
+            return cls(tuple(contacts), wrench=wre, mu=float(mus))
+        if mus.shape != (n,):
+            raise StanceFormatError(f"mu must be a scalar or ({n},), got {mus.shape}")
         contacts = _array_contacts(names, pos, nor, mus)
-        return cls(tuple(contacts), wrench=np.asarray(wrench, dtype=float))
+        return cls(tuple(contacts), wrench=wre)
 
     def with_wrench(self, wrench: ArrayLike) -> Stance:
         """A copy with another wrench (and no body block)."""
-        return Stance(self.contacts, wrench=np.asarray(wrench, dtype=float), mu=self.mu,
+        return Stance(self.contacts, wrench=float_array(wrench, "wrench", "(6,)"), mu=self.mu,
                       linear_constraints=self.linear_constraints)
 
     def to_dict(self) -> dict[str, Any]:
@@ -709,8 +793,10 @@ class Stance:
         A file must be UTF-8 JSON (RFC 8259) of at most
         :data:`~forcedist.model.limits.MAX_FILE_BYTES`: a byte-order mark, another
         encoding, ``NaN``/``Infinity`` and a key given twice in one object are
-        refused (:class:`~forcedist.errors.StanceFormatError`).
+        refused (:class:`~forcedist.errors.StanceFormatError`), as is a ``source`` that is
+        neither a path nor a str (bytes, say: decode them first).
         """
+        _check_source(source)
         text = str(source)
         if not text.lstrip().startswith("{"):
             text = read_json_text(source)
@@ -739,8 +825,19 @@ def _shown(source: str | Path) -> str:
     return text if len(text) <= 80 else text[:60] + "..." + text[-17:]
 
 
+def _check_source(source: Any) -> None:
+    """Refuse a stance file's ``source`` that is neither a str nor a path (os.PathLike)."""
+    if isinstance(source, str) or (isinstance(source, os.PathLike)
+                                   and isinstance(os.fspath(source), str)):
+        return
+    hint = ": decode the bytes first" if isinstance(source, (bytes, bytearray)) else ""
+    raise StanceFormatError("a stance file must be given as a path or a str (a file name or "
+                            f"JSON text), got {type(source).__name__}{hint}")
+
+
 def read_json_text(source: str | Path) -> str:
     """The text of a stance file: a regular file, at most MAX_FILE_BYTES, UTF-8 without BOM."""
+    _check_source(source)
     path = Path(source)
     shown = _shown(source)
     try:

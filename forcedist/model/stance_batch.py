@@ -14,18 +14,18 @@ about the centroids) for the whole batch in a few array operations.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 import forcedist.kernel as kernel
 from forcedist.errors import StanceError, StanceFormatError
-from forcedist.model.limits import LIMITS, MAX_CONTACTS, MIN_NORMAL_LENGTH
-from forcedist.model.stance import COINCIDENT_TOL, Contact, Stance
+from forcedist.model.limits import LIMITS, MAX_CONTACTS, MIN_NORMAL_LENGTH, contact_name, number
+from forcedist.model.stance import COINCIDENT_TOL, Contact, Stance, float_array, name_list
 
 if TYPE_CHECKING:
     from forcedist.model.friction import FrictionModel
@@ -73,10 +73,11 @@ class StanceBatch:
     wrenches
         (N, 6) load wrenches [f, m] about the world origin.
     names
-        Contact names shared by the batch (``c0, c1 ...`` by default).
+        Contact names shared by the batch (``c0, c1 ...`` by default), each as
+        :class:`~forcedist.model.stance.Contact` takes it.
     max_normal_forces
         (N, n) normal-force limits (N), ``inf`` where a contact has none, or ``None``
-        for a batch without limits.
+        for a batch without limits; the finite ones within the stance format's limit.
     """
 
     positions: NDArray[np.float64]
@@ -87,13 +88,10 @@ class StanceBatch:
     max_normal_forces: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
-        try:
-            pos = np.array(self.positions, dtype=float)
-            nor = np.array(self.normals, dtype=float)
-            wre = np.array(self.wrenches, dtype=float)
-            mus = np.array(self.mus, dtype=float)
-        except (TypeError, ValueError) as exn:
-            raise StanceFormatError("a stance batch is made of numbers") from exn
+        pos = float_array(self.positions, "positions", "(N, n, 3)", copy=True)
+        nor = float_array(self.normals, "normals", "(N, n, 3)", copy=True)
+        wre = float_array(self.wrenches, "wrenches", "(N, 6)", copy=True)
+        mus = float_array(self.mus, "mus", "(N, n)", copy=True)
         if pos.ndim != 3 or pos.shape[2] != 3 or nor.shape != pos.shape:
             raise StanceFormatError(f"positions and normals must both be (N, n, 3), got "
                                     f"{pos.shape} and {nor.shape}")
@@ -124,15 +122,16 @@ class StanceBatch:
         close = gaps.min(axis=(1, 2)) < COINCIDENT_TOL * spread
         if close.any():
             raise StanceError(f"stance {int(np.argmax(close))}: two contacts coincide")
-        names = tuple(self.names) or tuple(f"c{i}" for i in range(n))
-        if len(names) != n or len(set(names)) != n:
+        if isinstance(self.names, (tuple, list)) and not self.names:
+            names = tuple(f"c{i}" for i in range(n))
+        else:  # each name as a Contact checks it
+            names = tuple(contact_name(nm, i) for i, nm in enumerate(name_list(self.names, n)))
+        if len(set(names)) != n:
             raise StanceFormatError(f"names must be {n} distinct contact names")
         limits = None
         if self.max_normal_forces is not None:
-            try:
-                limits = np.array(self.max_normal_forces, dtype=float)
-            except (TypeError, ValueError) as exn:
-                raise StanceFormatError("max_normal_forces must be numbers") from exn
+            limits = float_array(self.max_normal_forces, "max_normal_forces", f"({count}, {n})",
+                                 copy=True)
             if limits.shape != (count, n):
                 raise StanceFormatError(f"max_normal_forces must be ({count}, {n}), got "
                                         f"{limits.shape}")
@@ -140,6 +139,13 @@ class StanceBatch:
                 bad = np.argwhere(np.isnan(limits) | (limits <= 0))[0]
                 raise StanceError(f"stance {int(bad[0])}: contact {int(bad[1])}: "
                                   "max_normal_force must be positive (inf for none)")
+            over = np.isfinite(limits) & (limits > LIMITS["force"][0])
+            if over.any():  # the finite limits within the stance format's, as Contact's
+                i, j = (int(k) for k in np.argwhere(over)[0])
+                try:
+                    number(float(limits[i, j]), "max_normal_force", "force", j)
+                except StanceError as exn:
+                    raise StanceError(f"stance {i}: {exn}") from exn
             limits.setflags(write=False)
         object.__setattr__(self, "max_normal_forces", limits)
         for array in (pos, nor, mus, wre):
@@ -154,9 +160,20 @@ class StanceBatch:
     @classmethod
     def from_arrays(cls, positions: ArrayLike, normals: ArrayLike, mu: ArrayLike,
                     wrenches: ArrayLike, names: Sequence[str] = ()) -> StanceBatch:
-        """A batch from arrays: mu a scalar, (N,) (one per stance), (n,) or (N, n)."""
-        pos = np.asarray(positions, dtype=float)
-        mus = np.asarray(mu, dtype=float)
+        """A batch from arrays: mu a scalar, (N,) (one per stance), (n,) or (N, n).
+
+        Raises
+        ------
+        StanceFormatError
+            An argument is not real numbers (text, ``None``, complex numbers, a ragged list)
+            or has the wrong shape; ``names`` is not n contact names.
+        StanceError
+            A value the stance format refuses, with the stance (and contact) named.
+        """
+        pos = float_array(positions, "positions", "(N, n, 3)")
+        mus = float_array(mu, "mu", "(), (N,), (n,) or (N, n)")
+        nor = float_array(normals, "normals", "(N, n, 3)")
+        wre = float_array(wrenches, "wrenches", "(N, 6)")
         if pos.ndim == 3:
             count, n = pos.shape[:2]
             if mus.ndim == 0:
@@ -165,15 +182,26 @@ class StanceBatch:
                 mus = np.repeat(mus[:, None], n, axis=1)
             elif mus.shape == (n,):
                 mus = np.broadcast_to(mus, (count, n))
-        return cls(pos, np.asarray(normals, dtype=float), mus, np.asarray(wrenches, dtype=float),
-                   tuple(names))
+        # the names are checked (and made a tuple) with the arrays, in __post_init__
+        return cls(pos, nor, mus, wre, cast("tuple[str, ...]", names))
 
     @classmethod
-    def from_stances(cls, stances: Sequence[Stance]) -> StanceBatch:
+    def from_stances(cls, stances: Iterable[Stance]) -> StanceBatch:
         """Stack stances of one contact count, none with linear constraints (normal-force
-        limits are kept: :attr:`max_normal_forces`)."""
+        limits are kept: :attr:`max_normal_forces`); any iterable of stances (a generator,
+        say) is taken as a list."""
+        if isinstance(stances, Stance):
+            raise StanceFormatError("from_stances takes a sequence of Stance, got one Stance: "
+                                    "wrap it in a list")
+        if isinstance(stances, (str, bytes)) or not isinstance(stances, Iterable):
+            raise StanceFormatError("from_stances takes a sequence of Stance, got "
+                                    f"{type(stances).__name__}")
+        stances = list(stances)
         if not stances:
             raise StanceError("a stance batch needs at least one stance")
+        for i, s in enumerate(stances):
+            if not isinstance(s, Stance):
+                raise StanceFormatError(f"stance {i} is not a Stance, got {type(s).__name__}")
         n = stances[0].n
         for i, s in enumerate(stances):
             if len(s.contacts) != n:
@@ -188,7 +216,7 @@ class StanceBatch:
         """:meth:`stacked` of stances that share the first's contact count and have no
         normal-force limit and no linear constraints, checked while they are stacked (one
         pass over the stances in the kernel, ``_kernel.stack_alike``: each stance's
-        attributes read once, against some 1.5 us a stance for the shape keys, the type
+        attributes read once, against some 1.3 us a stance for the shape keys, the type
         checks and the lists of arrays in Python); None when some stance is not such (or
         not a :class:`Stance`) or without the kernel: the caller groups them by shape."""
         compiled = kernel.compiled

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -16,7 +18,7 @@ from stances import stances
 from forcedist import Stance
 from forcedist.errors import InputError, StanceError, StanceFormatError
 from forcedist.model.limits import MIN_NORMAL_LENGTH
-from forcedist.model.stance import COINCIDENT_TOL, Contact
+from forcedist.model.stance import COINCIDENT_TOL, Contact, read_json_text
 
 EXAMPLE = Path(__file__).parents[2] / "forcedist" / "data" / "asv-uneven.json"
 
@@ -227,6 +229,9 @@ def test_from_arrays_is_the_contact_by_contact_construction(n: int, seed: int, d
         return Stance(tuple(contacts), wrench=wrench, mu=mu)
 
     expected = _outcome(one_by_one)
+    if defect == "names short":  # from_arrays counts the names before making any contact
+        expected = ("StanceFormatError", f"names must be {n} contact names (one per contact), "
+                    f"got {n - 1}", None)
     assert _outcome(lambda: Stance.from_arrays(pos, nor, mu, wrench, names)) == expected
     if defect == "none":
         assert expected[0] == "ok"
@@ -263,3 +268,115 @@ def test_normal_lengths_at_the_bound(length: float) -> None:
             Contact("a", [0, 0, 0], normal)
     else:
         assert Contact("a", [0, 0, 0], normal).normal.tolist() == normal.tolist()
+
+
+_POS = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]
+_NOR = [[0.0, 0.0, 1.0], [0.0, 0.0, 2.0]]
+_WRENCH = [0.0, 0.0, 10.0, 0.0, 0.0, 0.0]
+
+
+@pytest.mark.parametrize(
+    ("overrides", "match"),
+    [
+        ({"positions": "abc"}, "positions must be real numbers.*got 'abc'"),
+        ({"positions": [[1, 0, 0], [1, 0]]}, "positions must be real numbers.*ragged"),
+        ({"positions": [["1", "0", "0"], ["-1", "0", "0"]]}, "positions must be real numbers"),
+        ({"positions": [[1, None, 0], [-1, 0, 0]]}, "positions must be real numbers.*None"),
+        ({"positions": [[True, False, False], [False, True, False]]}, "positions .*booleans"),
+        ({"normals": "abc"}, "normals must be real numbers"),
+        ({"normals": [[0, 0, 1], [0, 0]]}, "normals must be real numbers.*ragged"),
+        ({"wrench": "abc"}, "wrench must be real numbers"),
+        ({"wrench": [0, 0, [10], 0, 0, 0]}, "wrench must be real numbers.*ragged"),
+        ({"mu": "abc"}, "mu must be real numbers"),
+        ({"mu": None}, "mu must be real numbers.*got None"),
+        ({"mu": 0.5 + 1j}, "mu must be real numbers, got complex"),
+        ({"mu": ["a", "b"]}, "mu must be real numbers"),
+        ({"names": ["a"]}, "names must be 2 contact names .*got 1"),
+        ({"names": ["a", "b", "c"]}, "names must be 2 contact names .*got 3"),
+        ({"names": 5}, "names must be a sequence of 2 contact names, got 5"),
+        ({"names": "ab"}, "names must be a sequence .*the string 'ab'"),
+        ({"names": [None, "b"]}, "name must be a string, got None"),
+    ],
+)
+def test_from_arrays_refuses_what_is_not_its_arrays(overrides: dict[str, Any],
+                                                    match: str) -> None:
+    args: dict[str, Any] = {"positions": _POS, "normals": _NOR, "mu": 0.5, "wrench": _WRENCH}
+    args.update(overrides)
+    with pytest.raises(StanceFormatError, match=match):
+        Stance.from_arrays(**args)
+
+
+@pytest.mark.parametrize("field", ["positions", "normals", "mu", "wrench"])
+def test_complex_numbers_are_refused_without_a_warning(field: str) -> None:
+    args: dict[str, Any] = {"positions": np.array(_POS), "normals": np.array(_NOR),
+                            "mu": np.array([0.5, 0.6]), "wrench": np.array(_WRENCH)}
+    args[field] = args[field] + 1j
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's ComplexWarning would fail the test
+        with pytest.raises(StanceFormatError, match=f"{field} must be real numbers, got complex"):
+            Stance.from_arrays(**args)
+        with pytest.raises(StanceFormatError, match="wrench must be real numbers, got complex"):
+            Stance.from_dict(_two()).with_wrench(np.array(_WRENCH) + 1j)
+
+
+def test_from_arrays_takes_what_it_took() -> None:
+    """Integer arrays, float32, a 0-d mu, a generator of names: the stance as before."""
+    expected = Stance.from_dict(_two())
+    assert Stance.from_arrays(np.array(_POS, dtype=np.int64), np.array(_NOR, dtype=np.float32),
+                              np.float64(0.5), tuple(_WRENCH), names=iter(["a", "b"])) == expected
+    assert Stance.from_arrays(_POS, _NOR, np.array(0.5), _WRENCH, names=("a", "b")) == expected
+    assert Stance.from_arrays(_POS, _NOR, [0.5, 0.5], _WRENCH).names == ["c0", "c1"]
+
+
+@pytest.mark.parametrize(("wrench", "match"), [
+    ("abc", "wrench must be real numbers.*got 'abc'"),
+    ([0, 0, "10", 0, 0, 0], "wrench must be real numbers"),
+    (None, "wrench must be real numbers.*got None"),
+    ([0, 0, 10, 0, 0], r"wrench must have shape \(6,\)"),
+])
+def test_with_wrench_refuses_a_bad_wrench(wrench: Any, match: str) -> None:
+    with pytest.raises(StanceFormatError, match=match):
+        Stance.from_dict(_two()).with_wrench(wrench)
+
+
+@pytest.mark.parametrize(("contacts", "error", "match"), [
+    (None, StanceFormatError, "contacts must be a sequence of Contact, got None"),
+    (5, StanceFormatError, "contacts must be a sequence of Contact, got 5"),
+    ("ab", StanceError, "contact 0: not a Contact"),
+])
+def test_contacts_must_be_a_sequence_of_contacts(contacts: Any, error: type,
+                                                 match: str) -> None:
+    with pytest.raises(error, match=match):
+        Stance(contacts, wrench=np.array(_WRENCH), mu=0.5)
+
+
+@pytest.mark.parametrize("body", ["x", {"mass": 1.0}, 5])
+def test_body_must_be_a_rigid_body(body: Any) -> None:
+    stance = Stance.from_dict(_two())
+    with pytest.raises(StanceFormatError, match="body must be a forcedist RigidBody"):
+        Stance(stance.contacts, mu=0.5, body=body)
+
+
+@pytest.mark.parametrize(("source", "match"), [
+    (None, "got NoneType"),
+    (5, "got int"),
+    ([], "got list"),
+    (b"{}", "got bytes: decode the bytes first"),
+])
+def test_from_json_takes_a_path_or_a_str(source: Any, match: str) -> None:
+    with pytest.raises(StanceFormatError, match=f"given as a path or a str.*{match}"):
+        Stance.from_json(source)
+    with pytest.raises(InputError, match=match):
+        read_json_text(source)
+
+
+def test_from_json_reads_a_path_a_file_name_and_json_text() -> None:
+    stance = Stance.from_json(EXAMPLE)
+    assert Stance.from_json(str(EXAMPLE)) == stance
+    assert Stance.from_json(EXAMPLE.read_text()) == stance
+
+
+@pytest.mark.parametrize("name", [None, 5, 1.5, b"a"])
+def test_a_contact_name_must_be_a_string(name: Any) -> None:
+    with pytest.raises(StanceFormatError, match="name must be a string"):
+        Contact(name, [0, 0, 0], [0, 0, 1])

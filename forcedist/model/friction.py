@@ -237,7 +237,7 @@ class Cone(FrictionModel):
 PYRAMID = Polyhedral(4)
 CONE = Cone()
 
-_NAME = re.compile(r"^polyhedral-(0|[1-9][0-9]*)(-outer)?$")  # (ASCII digits, no leading 0)
+_NAME = re.compile(r"^polyhedral-([0-9]+)(-outer)?$")  # (ASCII digits: int() reads others too)
 #: Facet counts a polyhedral cone may have (``polyhedral-K``): beyond 64 facets the
 #: inscribed cone is within 0.12 % of the exact one; use ``cone`` instead.
 MIN_FACETS, MAX_FACETS = 3, 64

@@ -27,9 +27,9 @@ def test_names_and_the_pyramid_is_the_inscribed_four_facet_cone() -> None:
 
 
 @pytest.mark.parametrize("name", ["polyhedral-2", "pyramid-8", "polyhedral-x",
-                                  "polyhedral-04", "polyhedral-\u0664", "polyhedral-8-inner"])
+                                  "polyhedral-\u0664", "polyhedral-8-inner"])
 def test_unknown_names(name: str) -> None:
-    """Names that are no model's (the facet count in ASCII digits, no leading zero)."""
+    """Names that are no model's (the facet count in ASCII digits)."""
     with pytest.raises(UnknownFrictionError, match="polyhedral-K"):
         get_friction(name)
 

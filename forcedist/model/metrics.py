@@ -1,8 +1,10 @@
 """Metrics of a contact force set, as ``docs/stance-format.md`` defines them.
 
 Residuals are relative and independent of the world origin: the force
-residual over |f|, the moment residual about the contacts' centroid over
-|f| times the stance's size.  The friction ratio epsilon is the paper's:
+residual over the load scale, the moment residual about the contacts' centroid
+over the load scale times the stance's size; the load scale is |f|, or the
+moment about the centroid over the size where that is more
+(:attr:`~forcedist.model.stance.Stance.load_scale`).  The friction ratio epsilon is the paper's:
 tangential over normal force against the terrain normal, over contacts that
 carry load.
 """
@@ -32,7 +34,7 @@ METRIC_NAMES = (
 
 
 def load_scale(stance: Stance) -> float:
-    """|f|, or the moment over the stance size when the force part is zero (N)."""
+    """|f|, or the moment about the centroid over the stance size where that is more (N)."""
     return stance.load_scale
 
 

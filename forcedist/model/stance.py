@@ -575,11 +575,16 @@ class Stance:
 
     @_cached_property
     def load_scale(self) -> float:
-        """|f|, or the moment over the stance size when the force part is zero (N)."""
-        f = self.load
-        if f > 0:
-            return f
-        return max(float(np.linalg.norm(self.moment)) / max(self.size, 1e-12), 1e-12)
+        """The load's scale (N): |f|, or the moment about the centroid over the stance size
+        where that is more (a load that is nearly a pure moment; exactly one when f = 0).
+
+        The solvers' force unit and what residuals and force tolerances are relative to.
+        Taking the larger keeps a moment of 1e6 N m with a force of 1e-6 N from becoming
+        1e12 in solver units (the cone's interior-point method then claimed unboundedness
+        on a stance that cannot stand)."""
+        mx, my, mz = self.centroid_wrench[3:].tolist()
+        moment = math.sqrt(mx * mx + my * my + mz * mz) / max(self.size, 1e-12)
+        return max(self.load, moment, 1e-12)
 
     @_cached_property
     def axes(self) -> NDArray[np.float64]:

@@ -382,13 +382,11 @@ class StanceBatch:
 
     @cached_property
     def load_scale(self) -> NDArray[np.float64]:
-        """(N,) |f|, or |m| over the size where f is zero (as :attr:`Stance.load_scale`)."""
+        """(N,) |f|, or |m| about the centroid over the size where that is more (as
+        :attr:`Stance.load_scale`)."""
         m = self._wrenches_c
-        load = self.load
-        if (load > 0).all():
-            return load.copy()
-        moment = np.sqrt(m[3] ** 2 + m[4] ** 2 + m[5] ** 2) / self.size
-        return np.where(load > 0, load, np.maximum(moment, 1e-12))
+        moment = np.sqrt(m[3] ** 2 + m[4] ** 2 + m[5] ** 2) / np.maximum(self.size, 1e-12)
+        return np.maximum(np.maximum(self.load, moment), 1e-12)
 
     @cached_property
     def axes(self) -> NDArray[np.float64]:

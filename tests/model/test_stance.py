@@ -380,3 +380,32 @@ def test_from_json_reads_a_path_a_file_name_and_json_text() -> None:
 def test_a_contact_name_must_be_a_string(name: Any) -> None:
     with pytest.raises(StanceFormatError, match="name must be a string"):
         Contact(name, [0, 0, 0], [0, 0, 1])
+
+
+def test_the_load_scale_is_the_larger_of_the_force_and_the_moment_over_the_size() -> None:
+    """A load that is nearly a pure moment is scaled by its moment (about the centroid) over
+    the size, as an exact one is: no jump from |m|/L to a tiny |f| (the solvers' force unit
+    would then make the moment 1e12 in solver units); the batch's scale is the same."""
+    import forcedist
+    from forcedist.model.stance_batch import StanceBatch
+
+    def three(wrench: list[float]) -> Stance:
+        return Stance.from_dict({"contacts": [
+            {"position": [0.5, 0.5, 0], "normal": [0, 0, 1]},
+            {"position": [-0.5, 0.5, 0], "normal": [0, 0, 1]},
+            {"position": [0, -0.5, 0], "normal": [0, 0, 1]}], "mu": 0.5, "wrench": wrench})
+
+    pure, nearly = three([0, 0, 0, 1e6, 0, 0]), three([0, 0, 1e-6, 1e6, 0, 0])
+    assert nearly.load_scale == pytest.approx(pure.load_scale, rel=1e-9)
+    assert pure.load_scale == pytest.approx(1e6 / pure.size)
+    heavy = three([0, 0, 1e4, 10.0, 0, 0])
+    assert heavy.load_scale == pytest.approx(1e4)
+    batch = StanceBatch.from_stances([pure, nearly, heavy])
+    np.testing.assert_allclose(batch.load_scale, [s.load_scale for s in (pure, nearly, heavy)],
+                               rtol=1e-12)
+    # three coplanar feet with upward normals cannot hold a moment about a horizontal axis
+    for method in ("min-sum-force", "min-max-force", "min-friction-angle", "feasibility",
+                   "max-margin"):
+        for friction in ("pyramid", "cone"):
+            got = forcedist.solve(nearly, method, friction=friction)
+            assert got.status == "infeasible", (method, friction, got.message)

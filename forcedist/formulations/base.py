@@ -123,6 +123,13 @@ class Formulation(ABC):
                 f"valid options: {valid}"
             )
 
+    def check_values(self, friction: FrictionModel, options: dict[str, Any]) -> None:
+        """Check the option values that no stance can make good (a required option
+        missing, a number out of its range), raising :class:`OptionError` as :meth:`solve`
+        would: what a study spec is checked by before any row runs.  The default: none
+        (values that need the stance are checked by :meth:`solve`)."""
+        return None
+
     @abstractmethod
     def solve(
         self, stance: Stance, friction: FrictionModel, solver: str | None, **options: Any

@@ -270,6 +270,10 @@ class ConvexFormulation(Formulation):
         raise KeyError(unit)
 
     # ----- options and classes ------------------------------------------------
+    def check_values(self, friction: FrictionModel, options: dict[str, Any]) -> None:
+        """The values :meth:`resolve` checks (``tie_break``, ``norm``, ``profile``...)."""
+        self.resolve(friction, options)
+
     def resolve(self, friction: FrictionModel, options: dict[str, Any]) -> dict[str, Any]:
         """Options with defaults filled in and values checked."""
         self.check_options(options)

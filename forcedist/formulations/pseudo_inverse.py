@@ -129,11 +129,14 @@ class PseudoInverseReference(Formulation):
     optimiser = False
     options = {"reference": "reference force set q_a, (n, 3) world frame, N (required)"}
 
+    def check_values(self, friction: FrictionModel, options: dict[str, Any]) -> None:
+        if options.get("reference") is None:
+            raise OptionError("method 'pseudo-inverse-reference' needs the option reference")
+
     def solve(
         self, stance: Stance, friction: FrictionModel, solver: str | None, **options: Any
     ) -> Result:
-        if options.get("reference") is None:
-            raise OptionError("method 'pseudo-inverse-reference' needs the option reference")
+        self.check_values(friction, options)
         start = time.perf_counter()
         forces = minimum_norm_forces(stance, options["reference"])
         return Result("optimal", forces, solve_time_s=time.perf_counter() - start)

@@ -121,13 +121,21 @@ class VariableCompliance(Formulation):
         "floor": "smallest relative stiffness of the default rule (default 0.05)",
     }
 
+    @staticmethod
+    def _floor(options: dict[str, Any]) -> float:
+        floor = option_float(options.get("floor", 0.05), "floor")
+        if not 0 < floor <= 1:
+            raise OptionError(f"floor must lie in (0, 1], got {floor}")
+        return floor
+
+    def check_values(self, friction: FrictionModel, options: dict[str, Any]) -> None:
+        self._floor(options)
+
     def solve(
         self, stance: Stance, friction: FrictionModel, solver: str | None, **options: Any
     ) -> Result:
         start = time.perf_counter()
-        floor = option_float(options.get("floor", 0.05), "floor")
-        if not 0 < floor <= 1:
-            raise OptionError(f"floor must lie in (0, 1], got {floor}")
+        floor = self._floor(options)
         k = stiffnesses(stance, options.get("stiffness"), floor)
         forces, _ = equilibrating_forces(stance, stiffness=k)
         return Result("optimal", forces, solve_time_s=time.perf_counter() - start,
@@ -138,9 +146,7 @@ class VariableCompliance(Formulation):
         if options.get("stiffness") is not None:
             return None  # a given stiffness or rule: stance by stance
         start = time.perf_counter()
-        floor = option_float(options.get("floor", 0.05), "floor")
-        if not 0 < floor <= 1:
-            raise OptionError(f"floor must lie in (0, 1], got {floor}")
+        floor = self._floor(options)
         frames = batch_wrench_frames(batch)
         # cos θ_i = n_i · z with z = f / |f| the wrench axis, for every contact at once
         cosines = np.einsum("kb,knb->nb", frames["axes"][2], batch.normals_c)

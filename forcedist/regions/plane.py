@@ -11,6 +11,8 @@ the mass distribution's centre moves), so the contact forces must balance
 
 from __future__ import annotations
 
+import numbers
+import reprlib
 from dataclasses import dataclass
 from typing import Any
 
@@ -53,11 +55,7 @@ class Plane:
     @classmethod
     def through(cls, normal: ArrayLike, offset: float) -> Plane:
         """The plane n·p = ``offset`` (n normalised); its first axis is x̂ (or ŷ) projected on it."""
-        n = np.asarray(normal, dtype=float).reshape(-1)
-        if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) < 1e-12:
-            raise OptionError(f"plane must be 'horizontal' or a non-zero normal vector (3,), "
-                              f"got {normal!r}")
-        n = n / np.linalg.norm(n)
+        n = _normal(normal)
         seed = np.eye(3)[0] if abs(n[0]) < 0.9 else np.eye(3)[1]
         u = seed - (seed @ n) * n
         u /= np.linalg.norm(u)
@@ -98,11 +96,49 @@ class Plane:
                 "normal": self.normal.tolist()}
 
 
-def _finite(value: Any) -> float:
+def shown(value: Any) -> str:
+    """``repr(value)`` cut short (a few items, some 80 characters), for error messages."""
+    return _REPR.repr(value)
+
+
+_REPR = reprlib.Repr()
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = 6
+_REPR.maxstring = _REPR.maxother = 80
+
+
+def _normal(value: Any) -> NDArray[np.float64]:
+    """A plane's unit normal from ``value``: three finite numbers, not all zero.
+
+    Raises
+    ------
+    OptionError
+        Quoting ``value`` as given: not three numbers (a mapping, text, booleans,
+        another shape), not finite, or of length below 1e-12.
+    """
+    bad = (f"plane must be 'horizontal' or a non-zero normal vector (3,) of finite "
+           f"numbers, got {shown(value)}")
     try:
-        x = float(value)
+        kind = np.asarray(value).dtype.kind
+        n = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError) as exn:
-        raise OptionError(f"height must be a number (m), got {value!r}") from exn
+        raise OptionError(bad) from exn
+    if kind not in "iufO" or n.shape != (3,) or not np.all(np.isfinite(n)):
+        raise OptionError(bad)
+    with np.errstate(over="ignore"):
+        norm = np.linalg.norm(n)
+    if not np.isfinite(norm):  # components near the largest float: scaled first
+        n = n / np.abs(n).max()
+        norm = np.linalg.norm(n)
+    if norm < 1e-12:
+        raise OptionError(bad)
+    return np.asarray(n / norm, dtype=float)
+
+
+def _finite(value: Any) -> float:
+    """A plane's height (m): a finite real number, not a boolean or text."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+        raise OptionError(f"height must be a number (m), got {value!r}")
+    x = float(value)
     if not np.isfinite(x):
         raise OptionError(f"height must be finite, got {value!r}")
     return x

@@ -35,7 +35,7 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import NDArray
 
-from forcedist.errors import SolverError
+from forcedist.errors import OptionError, SolverError
 from forcedist.formulations.convex import Scaling, StanceProblem, Structure
 from forcedist.formulations.program import set_value
 from forcedist.model.grasp import skew
@@ -114,9 +114,15 @@ class RegionProblem:
         sp = self.sp
         sp.set_stance(stance, scale)
         F, L, o = scale.force, scale.length, scale.origin
-        p0 = o - float(plane.normal @ (o - plane.origin)) * plane.normal
+        try:
+            with np.errstate(over="raise", invalid="raise"):
+                p0 = o - float(plane.normal @ (o - plane.origin)) * plane.normal
+                moment = (load.moment_com + np.cross(p0 - o, load.force)) / (F * L)
+        except FloatingPointError:  # a height near the float range's end
+            raise OptionError(f"the plane is too far from the contacts (its height or offset, "
+                              f"{float(plane.normal @ plane.origin):g} m, overflows the "
+                              "load's moment about it)") from None
         sp.assign(self.moment_map, skew(load.force / F) @ plane.axes.T)
-        moment = (load.moment_com + np.cross(p0 - o, load.force)) / (F * L)
         sp.assign(self.rhs, np.concatenate([load.force / F, moment]))
         for param in self.shared:
             set_value(param, sp.values[param.id])

@@ -15,7 +15,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from forcedist.regions.plane import Plane
+from forcedist.errors import InputError, OptionError
+from forcedist.regions.plane import Plane, shown
 from forcedist.regions.polygon import area, signed_distance
 
 #: Points within this fraction of the stance size of a boundary count as on it (the
@@ -23,6 +24,10 @@ from forcedist.regions.polygon import area, signed_distance
 CONTAINS_TOL = 1e-7
 
 STATUSES = ("ok", "degenerate", "unbounded", "empty")
+#: Points with a coordinate beyond this (m) are measured to the polygon's nearest vertex,
+#: without squares (they would overflow): the polygon's size (within the box, 1e3 stance
+#: sizes) is then far below the distance's last digit, so the answer is the same.
+FAR = 1e150
 
 
 @dataclass(frozen=True, eq=False)
@@ -129,14 +134,27 @@ class Region:
         return float("inf") if not self.bounded else max(area(self.outer), self.area)
 
     def _points(self, point: ArrayLike) -> NDArray[np.float64]:
-        return self.plane.coordinates(np.asarray(point, dtype=float))
+        """Plane coordinates (k, 2) of ``point``, checked (:class:`InputError` otherwise)."""
+        shape = ("plane coordinates (2,) or a world point (3,) of finite numbers (m), "
+                 "or several, (k, 2) or (k, 3)")
+        try:
+            kind = np.asarray(point).dtype.kind
+            p = np.asarray(point, dtype=float)
+        except (TypeError, ValueError) as exn:
+            raise InputError(f"point must be {shape}, got {shown(point)}") from exn
+        if kind not in "iufO" or p.ndim not in (1, 2) or p.shape[-1] not in (2, 3):
+            raise InputError(f"point must be {shape}, got {shown(point)}")
+        if not np.all(np.isfinite(p)):
+            raise InputError(f"point must be finite, got {shown(point)}")
+        with np.errstate(over="ignore"):  # beyond the float range: inf, answered by _far
+            return self.plane.coordinates(p)
 
     def _polygon(self, boundary: str) -> NDArray[np.float64]:
         if boundary == "inner":
             return self.vertices
         if boundary == "outer":
             return self.outer if not self.empty else self.vertices
-        raise ValueError(f"boundary must be 'inner' or 'outer', got {boundary!r}")
+        raise OptionError(f"boundary must be 'inner' or 'outer', got {boundary!r}")
 
     def margin(self, point: ArrayLike, boundary: str = "inner") -> Any:
         """Signed distance (m) from a CoM position to the region's boundary: > 0 inside.
@@ -145,7 +163,7 @@ class Region:
         ----------
         point
             Plane coordinates (2,) or a world point (3,), projected along the
-            plane's normal; or several, (k, 2) or (k, 3).
+            plane's normal; or several, (k, 2) or (k, 3).  Finite numbers.
         boundary
             ``"inner"`` (default): the inner polygon's boundary, so a positive
             margin is certain (up to solver tolerance) and the margin is at most
@@ -155,8 +173,23 @@ class Region:
         -------
         float or ndarray
             ``-inf`` for an empty region; a float for one point.
+
+        Raises
+        ------
+        InputError
+            ``point`` is not numbers of one of those shapes, or not finite.
+        OptionError
+            ``boundary`` is neither ``"inner"`` nor ``"outer"``.
         """
-        d = signed_distance(self._polygon(boundary), self._points(point))
+        polygon = self._polygon(boundary)
+        pts = self._points(point)
+        far = np.abs(pts).max(axis=1, initial=0.0) > FAR
+        if np.any(far):
+            d = np.empty(len(pts))
+            d[far] = _far_distance(polygon, pts[far])
+            d[~far] = signed_distance(polygon, pts[~far])
+        else:
+            d = signed_distance(polygon, pts)
         return float(d[0]) if np.ndim(point) == 1 else d
 
     def contains(self, point: ArrayLike) -> Any:
@@ -190,3 +223,17 @@ class Region:
             "time_s": self.time_s, "build_time_s": self.build_time_s,
             "solve_time_s": self.solve_time_s, "plane": self.plane.to_dict(),
         }
+
+
+def _far_distance(polygon: NDArray[np.float64], points: NDArray[np.float64]
+                  ) -> NDArray[np.float64]:
+    """Signed distance (<= 0) of points far outside the polygon (a coordinate beyond :data:`FAR`).
+
+    The distance to the nearest vertex, by :func:`numpy.hypot` (no square to overflow);
+    ``-inf`` where it exceeds the float range, and for an empty polygon.
+    """
+    if len(polygon) == 0:
+        return np.full(len(points), -np.inf)
+    with np.errstate(over="ignore"):
+        offsets = points[:, None, :] - polygon[None, :, :]
+        return np.asarray(-np.hypot(offsets[..., 0], offsets[..., 1]).min(axis=1), dtype=float)

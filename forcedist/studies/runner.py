@@ -49,6 +49,7 @@ from forcedist.studies.dataset import (
     open_dataset,
     rewrite,
 )
+from forcedist.studies.entries import check_name
 from forcedist.studies.meta import read_meta, run_meta, write_meta
 from forcedist.studies.progress import Progress
 from forcedist.studies.results import (
@@ -107,8 +108,8 @@ def check_options(*, workers: Any = 1, scheduler: Any = None, time_limit_s: Any 
     ------
     InputError
         ``workers`` not an integer >= 0, ``time_limit_s`` not a positive finite
-        number, ``scheduler`` neither ``local`` nor an address, ``out`` an
-        existing file.
+        number, ``scheduler`` neither ``local`` nor an address, ``out`` empty
+        text (it would be the current folder) or an existing file.
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
         raise InputError(f"--workers must be an integer >= 0 (0: in this process), "
@@ -122,6 +123,8 @@ def check_options(*, workers: Any = 1, scheduler: Any = None, time_limit_s: Any 
         from forcedist.studies.dask_ import check_address
 
         check_address(str(scheduler))
+    if isinstance(out, str) and not out:
+        raise InputError("--out is empty; give an output folder (created if missing)")
     if out is not None and Path(out).exists() and not Path(out).is_dir():
         raise InputError(f"--out {str(out)!r} is a file; give a folder (created if missing)")
 
@@ -190,7 +193,8 @@ def run_study(
         variants = expand(spec)
         check_filters(variants, only_methods, only_solvers)
         limit = time_limit_s if time_limit_s is not None else spec.time_limit_s
-        outdir = Path(out) if out is not None else Path("reports") / spec.name
+        outdir = Path(out) if out is not None else Path("reports") / check_name(
+            spec.name, f"spec {spec.name!r}")
         check_options(out=outdir)
         if scheduler:
             from forcedist.studies.dask_ import connect

@@ -16,6 +16,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+from forcedist.solvers import PROFILES
 from forcedist.studies.columns import column_set_names
 from forcedist.studies.entries import (
     NORMS,
@@ -25,6 +26,7 @@ from forcedist.studies.entries import (
     SpecError,
     StudySpec,
     WalkCase,
+    check_name,
     import_plugin,
 )
 from forcedist.studies.variants import check_spec
@@ -115,7 +117,7 @@ def parse_spec(data: dict[str, Any], source: Path | None = None) -> StudySpec:
         raise SpecError(f"{where}: give at least one [[formulations]] table")
     solvers = data.get("solvers", "all")
     spec = StudySpec(
-        name=str(data.get("name", source.stem if source else "study")),
+        name=check_name(data.get("name", source.stem if source else "study"), where),
         description=str(data.get("description", "")),
         cases=tuple(_case(c, base, f"{where}: cases[{i}]") for i, c in enumerate(cases)),
         formulations=tuple(
@@ -123,7 +125,7 @@ def parse_spec(data: dict[str, Any], source: Path | None = None) -> StudySpec:
         ),
         solvers=(solvers,) if solvers in ("all", "default") else tuple(
             _strings(solvers, f"{where}: solvers")),
-        settings=tuple(_strings(data.get("settings", ["default"]), f"{where}: settings")),
+        settings=_settings(data.get("settings", ["default"]), f"{where}: settings"),
         repeats=_number(data.get("repeats", 1), f"{where}: repeats", int, minimum=1),
         time_limit_s=_number(data.get("time_limit_s", 60.0), f"{where}: time_limit_s", float),
         plugins=plugins,
@@ -133,6 +135,16 @@ def parse_spec(data: dict[str, Any], source: Path | None = None) -> StudySpec:
     )
     check_spec(spec, where)
     return spec
+
+
+def _settings(value: Any, where: str) -> tuple[str, ...]:
+    """The settings profiles: a non-empty list of :data:`forcedist.solvers.PROFILES` names."""
+    names = tuple(_strings(value, where))
+    for name in names:
+        if name not in PROFILES:
+            raise SpecError(f"{where}: unknown settings profile {name!r}; valid profiles: "
+                            f"{', '.join(PROFILES)}")
+    return names
 
 
 def _column_sets(value: Any, where: str) -> tuple[str, ...]:
@@ -215,12 +227,19 @@ def _formulation(entry: Any, where: str) -> FormulationSpec:
     solvers = entry.get("solvers")
     return FormulationSpec(
         method=entry["method"],
-        frictions=tuple(_strings([friction] if isinstance(friction, str) else friction,
-                                 f"{where}: friction")),
+        frictions=tuple(_strings(friction, f"{where}: friction")),
         norms=norms,
-        options=tuple(sorted(options.items())),
+        options=tuple(sorted((key, _frozen(value)) for key, value in options.items())),
         solvers=None if solvers is None else tuple(_strings(solvers, f"{where}: solvers")),
     )
+
+
+def _frozen(value: Any) -> Any:
+    """An option's value with its lists as tuples (a variant is hashable: a reference force
+    set or stiffnesses are arrays, which numpy reads from tuples as from lists)."""
+    if isinstance(value, list):
+        return tuple(_frozen(v) for v in value)
+    return value
 
 
 def _known(entry: dict[str, Any], valid: set[str], where: str) -> None:
@@ -238,6 +257,9 @@ def _list(value: Any, where: str) -> list[Any]:
 
 
 def _strings(value: Any, where: str, empty: bool = False) -> list[str]:
+    if isinstance(value, str):  # one name is a list of one, as every list of names
+        raise SpecError(f"{where}: must be a list of names, got {value!r} "
+                        f"(for one, write [{json.dumps(value)}])")
     items = _list(value, where)
     if (not items and not empty) or not all(isinstance(v, str) for v in items):
         raise SpecError(f"{where}: must be a non-empty list of names, got {value!r}")

@@ -4,7 +4,8 @@ A formulation entry of a spec expands into one variant per friction model,
 norm, capable solver route and settings profile.  A closed-form method has
 one variant per friction model and norm with solver ``""`` (it is checked
 against the friction model but no solver runs).  :func:`check_spec` is the
-up-front validation of every name in a spec.
+up-front validation of every name in a spec, and of every option value that no
+stance can make good (:func:`check_option_values`).
 """
 
 from __future__ import annotations
@@ -116,12 +117,36 @@ def check_spec(spec: StudySpec, where: str) -> None:
         if any(s != "default" for s in spec.settings) and formulation.optimiser:
             options[PROFILE_OPTION] = "default"
         _check(lambda f=formulation, o=options: f.check_options(o), here)
+        _check(lambda f=formulation, e=entry: check_option_values(f, e, spec.settings), here)
         if not expand_formulation(entry, spec.solvers, spec.settings):
             raise SpecError(f"{here}: no installed solver of the spec can solve it")
     for i, case in enumerate(spec.cases):
         if not isinstance(case, FolderCase):
             _check_robot(case.robot, case.terrain, case.seeds[0], dict(case.terrain_params),
                          f"{where}: cases[{i}]")
+
+
+def check_option_values(formulation: Formulation, entry: FormulationSpec,
+                        settings: tuple[str, ...]) -> None:
+    """Check the option values of a formulation entry's variants by the formulation's own
+    rules (:meth:`~forcedist.formulations.base.Formulation.check_values`): the options each
+    variant would solve with (:meth:`Variant.solve_options`: the entry's, its norm and
+    settings profile), under each friction model.  A value whose check needs the stance (a
+    reference force set's shape) is left to each row.
+
+    Raises
+    ------
+    OptionError
+        The formulation's own, for the first bad value.
+    """
+    profiles = settings if formulation.optimiser else ("default",)
+    for friction in entry.frictions:
+        model = get_friction(friction)
+        for norm in entry.norms or ("",):
+            for profile in dict.fromkeys(profiles):
+                options = Variant(entry.method, model.name, norm, "", profile,
+                                  entry.options).solve_options()
+                formulation.check_values(model, options)
 
 
 def _check(call: Any, where: str) -> Any:

@@ -29,7 +29,7 @@ from forcedist.regions.plane import Load, Plane
 from forcedist.regions.problem import BOX, Oracle, problem_for, route_for
 from forcedist.regions.projection import project
 from forcedist.regions.region import Region
-from forcedist.solvers import reliable_solver
+from forcedist.solvers import get_route, reliable_solver
 from forcedist.solvers.native import cold_start
 
 log = logging.getLogger(__name__)
@@ -111,6 +111,8 @@ def support_region(stance: Stance, *, friction: str | FrictionModel | None = Non
     load.check(where)
     structure = Structure.of(stance, model)
     problem_class = "LP" if isinstance(model, Polyhedral) else "SOCP"
+    if solver is not None:
+        get_route(solver)  # (an unknown name, "" or a non-str raises, listing the routes)
     route = solver or route_for(problem_class, stance.n)
     rp, cached = problem_for(structure, route)
     scale = rp.set_stance(stance, load, where)

@@ -129,3 +129,10 @@ def test_points_of_the_documented_shapes_are_taken(region: Region) -> None:
 def test_a_bad_boundary_is_an_option_error(region: Region) -> None:
     with pytest.raises(OptionError, match="boundary must be 'inner' or 'outer', got 'middle'"):
         region.margin([0.0, 0.0], "middle")
+
+
+@pytest.mark.parametrize("solver", [["highs"], "", "no-such-route"])
+def test_a_solver_that_is_no_routes_name_is_refused(stance: forcedist.Stance,
+                                                     solver: object) -> None:
+    with pytest.raises(InputError, match="solver"):
+        forcedist.support_region(stance, solver=solver)  # type: ignore[arg-type]

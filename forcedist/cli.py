@@ -608,13 +608,20 @@ def _add_region(sub: Any) -> argparse.ArgumentParser:
     return p
 
 
+def _fixed(value: float, width: int, sign: str = "") -> str:
+    """``value`` with four decimals, or in scientific notation where that is wider than
+    ``width`` (so that a table's columns never run together)."""
+    text = f"{value:{sign}.4f}"
+    return text if len(text) <= width else f"{value:{sign}.3e}"
+
+
 def _region_table(regions: Sequence[Any]) -> str:
     lines = [f"{'friction':<20}{'status':<11}{'area m2':>10}{'outer m2':>10}"
              f"{'CoM margin m':>14}{'vertices':>10}{'solves':>8}{'ms':>8}"]
     for r in regions:
-        area = f"{r.area:.4f}" if r.bounded else "inf"
-        outer = f"{r.outer_area:.4f}" if r.bounded else "inf"
-        margin = "-" if r.empty else f"{r.com_margin:+.4f}"
+        area = _fixed(r.area, 9) if r.bounded else "inf"
+        outer = _fixed(r.outer_area, 9) if r.bounded else "inf"
+        margin = "-" if r.empty else _fixed(r.com_margin, 13, "+")
         lines.append(f"{r.friction:<20}{r.status:<11}{area:>10}{outer:>10}{margin:>14}"
                      f"{len(r.vertices):>10}{r.solves:>8}{1e3 * r.time_s:>8.1f}")
     return "\n".join(lines)

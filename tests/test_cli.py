@@ -67,3 +67,13 @@ def test_malformed_file_through_the_installed_command(tmp_path: Path) -> None:
                           "pseudo-inverse"], capture_output=True, text=True, check=False)
     assert run.returncode == 2
     assert "unknown key(s): oops" in run.stderr and "Traceback" not in run.stderr
+
+
+def test_region_table_columns_never_run_together() -> None:
+    """Huge areas (a stance of far-apart feet) go to scientific notation in their column."""
+    from forcedist.cli import _fixed
+
+    assert _fixed(7.2166, 9) == "7.2166" and _fixed(-1.207, 13, "+") == "-1.2070"
+    assert _fixed(72172788190.39317, 9) == "7.217e+10"
+    assert _fixed(119444.2079, 13, "+") == "+119444.2079"
+    assert len(_fixed(1e300, 13, "+")) <= 13

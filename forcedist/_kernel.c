@@ -186,11 +186,15 @@ static double nan_max(double a, double b) {
 
 /* The certificate (certify's) of (x, y) into out: primal, dual, gap, pobj, dobj; -1 (out
  * untouched) when x or y has an entry not finite or past HUGE_ENTRY.  work holds m + 2n
- * doubles; P is NULL for a linear objective. */
+ * doubles; P is NULL for a linear objective.  pattern: NULL, or A's entries that may be
+ * nonzero (dense_pattern's: m + 1 row starts, then their columns in order), the others
+ * being zero: A x and A'y are then summed over those alone, in the same order (the same
+ * numbers: x is finite, so the zeros left out add nothing; a six-contact LP (c) reads
+ * 288 of its 1,254 entries). */
 static int certify_core(const double *Ad, const double *bd, const double *cd, const double *Pd,
                         const double *xd, const double *yd, Py_ssize_t m, Py_ssize_t n,
                         Py_ssize_t zero, Py_ssize_t nonneg, const Py_ssize_t *sizes,
-                        Py_ssize_t cones, double *work, double *out) {
+                        Py_ssize_t cones, double *work, double *out, const int *pattern) {
     const int quadratic = Pd != NULL;
     const double x_norm = inf_norm(xd, n), y_norm = inf_norm(yd, m);
     if (!(x_norm < HUGE_ENTRY && y_norm < HUGE_ENTRY)) {
@@ -201,14 +205,28 @@ static int certify_core(const double *Ad, const double *bd, const double *cd, co
     for (Py_ssize_t j = 0; j < n; j++) {
         residual[j] = 0.0;
     }
-    for (Py_ssize_t i = 0; i < m; i++) {
-        const double *row = Ad + i * n;
-        double dot = 0.0, yi = yd[i];
-        for (Py_ssize_t j = 0; j < n; j++) {
-            dot += row[j] * xd[j];
-            residual[j] += row[j] * yi;
+    if (pattern != NULL) {
+        const int *col = pattern + m + 1;
+        for (Py_ssize_t i = 0; i < m; i++) {
+            const double *row = Ad + i * n;
+            double dot = 0.0, yi = yd[i];
+            for (int k = pattern[i]; k < pattern[i + 1]; k++) {
+                const int j = col[k];
+                dot += row[j] * xd[j];
+                residual[j] += row[j] * yi;
+            }
+            s[i] = bd[i] - dot;
         }
-        s[i] = bd[i] - dot;
+    } else {
+        for (Py_ssize_t i = 0; i < m; i++) {
+            const double *row = Ad + i * n;
+            double dot = 0.0, yi = yd[i];
+            for (Py_ssize_t j = 0; j < n; j++) {
+                dot += row[j] * xd[j];
+                residual[j] += row[j] * yi;
+            }
+            s[i] = bd[i] - dot;
+        }
     }
     double quad = 0.0;
     for (Py_ssize_t j = 0; j < n; j++) {
@@ -368,7 +386,7 @@ static PyObject *certify(PyObject *self, PyObject *args) {
     }
     double out[5];
     if (certify_core(DATA(A), DATA(b), DATA(c), quadratic ? DATA(P) : NULL, DATA(x), DATA(y),
-                     m, n, zero, nonneg, sizes, cones, work, out) < 0) {
+                     m, n, zero, nonneg, sizes, cones, work, out, NULL) < 0) {
         Py_INCREF(Py_None);
         result = Py_None;
         goto done;
@@ -430,7 +448,7 @@ static PyObject *certify_many(PyObject *self, PyObject *args) {
             double *row = o + 6 * i;
             if (certify_core(Ad + i * m * n, bd + i * m, cd + i * n,
                              Pd != NULL ? Pd + i * n * n : NULL, xd + i * n, yd + i * m, m, n,
-                             zero, nonneg, sizes, cones, work, row + 1) < 0) {
+                             zero, nonneg, sizes, cones, work, row + 1, NULL) < 0) {
                 row[0] = 0.0;
                 for (int k = 1; k < 6; k++) {
                     row[k] = NAN;
@@ -1935,7 +1953,7 @@ static void *gathered_chunk_run(void *arg) {
                                        ch->iwork, ch->ibasis, &ch->misses, ch->rec,
                                        ch->pattern);
         if (ch->status[k] == 0 && certify_core(A, b, c, NULL, xk, yk, m, n, zero, m - zero,
-                                               NULL, 0, ch->cwork, ck + 1) == 0) {
+                                               NULL, 0, ch->cwork, ck + 1, ch->pattern) == 0) {
             ck[0] = 1.0;
         } else {
             ck[0] = 0.0;
@@ -2362,7 +2380,7 @@ static PyObject *LPLane_call(LPLaneObject *self, PyObject *args, PyObject *kwds)
                                 ibasis, &misses, rec, self->pattern);
         if (status == 0) {
             certified = certify_core(A, b, c, NULL, x, y, m, n, self->zero, m - self->zero,
-                                     NULL, 0, self->cwork, out + 1);
+                                     NULL, 0, self->cwork, out + 1, self->pattern);
         }
         Py_END_ALLOW_THREADS
         basis_out(basis, ibasis, n, misses);
@@ -2651,7 +2669,7 @@ static PyObject *DaqpLane_call(DaqpLaneObject *self, PyObject *args, PyObject *k
                         self->blower, self->sense, &iterations);
         if (flag == 1 || flag == 2) {
             certified = certify_core(A, b, c, P, x, y, m, n, zero, m - zero, NULL, 0,
-                                     self->cwork, out + 1);
+                                     self->cwork, out + 1, NULL);
         }
         Py_END_ALLOW_THREADS
         out[0] = certified == 0 ? 1.0 : 0.0;

@@ -1190,3 +1190,42 @@ def test_stacked_alike_is_stacked_or_none() -> None:
     for odd in (limited, constrained, quadruped(), "stance"):
         assert StanceBatch.stacked_alike([*stances[:4], odd, *stances[4:]]) is None
     assert StanceBatch.stacked_alike([]) is None
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_the_lane_certifies_through_a_sparse_pattern_as_certify_does(seed: int) -> None:
+    """An LPLane whose gather writes some of A's entries (the rest zero: the pattern the
+    simplex and the certificate read A through): its certificate equals certify's on the
+    dense A, bitwise (the zeros left out add nothing)."""
+    compiled: Any = _compiled()
+    rng = np.random.default_rng(seed)
+    m, n, zero = 14, 4, 2
+    A, b, c = _lp(rng, m, n, zero)
+    keep = rng.uniform(size=(m, n)) < 0.5
+    keep[zero: zero + 2 * n] = np.vstack([np.eye(n), np.eye(n)]).astype(bool)  # the box
+    keep[:zero] = True
+    A = np.where(keep, A, 0.0)
+    x0 = np.linalg.lstsq(A[:zero], b[:zero], rcond=None)[0]  # feasible at x0 again:
+    b[:zero] = A[:zero] @ x0
+    b[zero: zero + 2 * n] = 1.0 + np.abs(np.concatenate([x0, -x0]))
+    b[zero + 2 * n:] = A[zero + 2 * n:] @ x0 + rng.uniform(0.0, 1.0, m - zero - 2 * n)
+    written = np.flatnonzero(keep.ravel())
+    source = np.concatenate([A.ravel()[written], b, c])
+    rows = ([[0, k, 0, int(e)] for k, e in enumerate(written)]
+            + [[0, written.size + i, 1, i] for i in range(m)]
+            + [[0, written.size + m + j, 2, j] for j in range(n)])
+    plan = np.array(rows, dtype=np.int64)
+    gather = compiled.Gather([source.size], plan, np.ones(len(rows)), [m * n, m, n])
+    dense, bb, cc = np.zeros((m, n)), np.zeros(m), np.zeros(n)
+    x, y = np.zeros(n), np.zeros(m)
+    basis = np.full(n + 2, -1, dtype=np.int64)
+    memo = np.zeros(1 + m * n + 2 * (m + n))
+    lane = compiled.LPLane(gather, (dense, bb, cc), dense, bb, cc, m, n, zero, x, y, basis,
+                           memo, 0)
+    info = np.zeros(7)
+    code = lane((source,), info)
+    np.testing.assert_array_equal(dense, A)
+    assert code == 0 and info[0] == 1.0
+    np.testing.assert_array_equal(info[1:6], compiled.certify(A, b, c, None, x, y, zero,
+                                                              m - zero, ()))

@@ -2552,6 +2552,7 @@ typedef struct {
     DaqpSettings settings;
     double *blower, *cwork;
     int *sense;
+    int *pattern;          /* A's entries that may be nonzero (dense_pattern), or NULL */
 } DaqpLaneObject;
 
 static void DaqpLane_dealloc(DaqpLaneObject *self) {
@@ -2563,6 +2564,7 @@ static void DaqpLane_dealloc(DaqpLaneObject *self) {
     PyMem_Free(self->blower);
     PyMem_Free(self->cwork);
     PyMem_Free(self->sense);
+    PyMem_RawFree(self->pattern);
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
@@ -2634,6 +2636,19 @@ static PyObject *DaqpLane_new(PyTypeObject *type, PyObject *args, PyObject *kwds
         Py_DECREF(self);
         return PyErr_NoMemory();
     }
+    /* A's pattern for the certificate, when A is one of the gather's targets (LPLane's) */
+    for (Py_ssize_t j = 0; j < PyTuple_GET_SIZE(otargets); j++) {
+        if (PyTuple_GET_ITEM(otargets, j) == o[0]) {
+            Py_buffer view;
+            if (lane_buffer(o[0], &view, m * n, 0, "A") < 0) {
+                Py_DECREF(self);
+                return NULL;
+            }
+            self->pattern = dense_pattern(self->gather, j, view.buf, m, n);
+            PyBuffer_Release(&view);
+            break;
+        }
+    }
     return (PyObject *)self;
 }
 
@@ -2669,7 +2684,7 @@ static PyObject *DaqpLane_call(DaqpLaneObject *self, PyObject *args, PyObject *k
                         self->blower, self->sense, &iterations);
         if (flag == 1 || flag == 2) {
             certified = certify_core(A, b, c, P, x, y, m, n, zero, m - zero, NULL, 0,
-                                     self->cwork, out + 1, NULL);
+                                     self->cwork, out + 1, self->pattern);
         }
         Py_END_ALLOW_THREADS
         out[0] = certified == 0 ? 1.0 : 0.0;

@@ -2254,6 +2254,25 @@ static Py_ssize_t lane_count(const LPLaneObject *self, int i) {
     return counts[i];
 }
 
+/* *out = dense_pattern of the lane's dense A when A is one of the gather's targets (the
+ * same array; NULL otherwise, or where none could be made): what a lane's simplex and
+ * certificate read A through.  -1 with an exception set when A's buffer is unfit. */
+static int lane_pattern(GatherObject *gather, PyObject *targets, PyObject *A, Py_ssize_t m,
+                        Py_ssize_t n, int **out) {
+    for (Py_ssize_t j = 0; j < PyTuple_GET_SIZE(targets); j++) {
+        if (PyTuple_GET_ITEM(targets, j) == A) {
+            Py_buffer view;
+            if (lane_buffer(A, &view, m * n, 0, "A") < 0) {
+                return -1;
+            }
+            *out = dense_pattern(gather, j, view.buf, m, n);
+            PyBuffer_Release(&view);
+            break;
+        }
+    }
+    return 0;
+}
+
 static PyObject *LPLane_new(PyTypeObject *type, PyObject *args, PyObject *kwds) {
     PyObject *ogather, *otargets, *o[7];
     Py_ssize_t m, n, zero;
@@ -2308,17 +2327,9 @@ static PyObject *LPLane_new(PyTypeObject *type, PyObject *args, PyObject *kwds) 
         return PyErr_NoMemory();
     }
     /* A's pattern, when A is one of the gather's targets (the same array) */
-    for (Py_ssize_t j = 0; j < PyTuple_GET_SIZE(otargets); j++) {
-        if (PyTuple_GET_ITEM(otargets, j) == o[0]) {
-            Py_buffer view;
-            if (lane_buffer(o[0], &view, m * n, 0, "A") < 0) {
-                Py_DECREF(self);
-                return NULL;
-            }
-            self->pattern = dense_pattern(self->gather, j, view.buf, m, n);
-            PyBuffer_Release(&view);
-            break;
-        }
+    if (lane_pattern(self->gather, otargets, o[0], m, n, &self->pattern) < 0) {
+        Py_DECREF(self);
+        return NULL;
     }
     return (PyObject *)self;
 }
@@ -2636,18 +2647,10 @@ static PyObject *DaqpLane_new(PyTypeObject *type, PyObject *args, PyObject *kwds
         Py_DECREF(self);
         return PyErr_NoMemory();
     }
-    /* A's pattern for the certificate, when A is one of the gather's targets (LPLane's) */
-    for (Py_ssize_t j = 0; j < PyTuple_GET_SIZE(otargets); j++) {
-        if (PyTuple_GET_ITEM(otargets, j) == o[0]) {
-            Py_buffer view;
-            if (lane_buffer(o[0], &view, m * n, 0, "A") < 0) {
-                Py_DECREF(self);
-                return NULL;
-            }
-            self->pattern = dense_pattern(self->gather, j, view.buf, m, n);
-            PyBuffer_Release(&view);
-            break;
-        }
+    /* A's pattern, when A is one of the gather's targets (the same array): the certificate reads A through it */
+    if (lane_pattern(self->gather, otargets, o[0], m, n, &self->pattern) < 0) {
+        Py_DECREF(self);
+        return NULL;
     }
     return (PyObject *)self;
 }

@@ -542,6 +542,26 @@ def _lp(rng: np.random.Generator, m: int, n: int, zero: int) -> tuple[np.ndarray
     return np.ascontiguousarray(A), b, rng.normal(size=n)
 
 
+def _lp_lane(compiled: Any, A: np.ndarray, b: np.ndarray, c: np.ndarray, zero: int,
+             written: np.ndarray) -> tuple[Any, np.ndarray, tuple[np.ndarray, ...]]:
+    """An LPLane whose gather writes A's entries at ``written`` (flat indices; the rest of
+    the dense A stays zero), b and c from one source: (lane, source, (dense A, x, y))."""
+    m, n = A.shape
+    source = np.concatenate([A.ravel()[written], b, c])
+    rows = ([[0, k, 0, int(e)] for k, e in enumerate(written)]
+            + [[0, written.size + i, 1, i] for i in range(m)]
+            + [[0, written.size + m + j, 2, j] for j in range(n)])
+    plan = np.array(rows, dtype=np.int64)
+    gather = compiled.Gather([source.size], plan, np.ones(len(rows)), [m * n, m, n])
+    dense, bb, cc = np.zeros((m, n)), np.zeros(m), np.zeros(n)
+    x, y = np.zeros(n), np.zeros(m)
+    basis = np.full(n + 2, -1, dtype=np.int64)
+    memo = np.zeros(1 + m * n + 2 * (m + n))
+    lane = compiled.LPLane(gather, (dense, bb, cc), dense, bb, cc, m, n, zero, x, y, basis,
+                           memo, 0)
+    return lane, source, (dense, x, y)
+
+
 @settings(max_examples=20, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1))
 def test_the_lane_is_gather_simplex_and_certify(seed: int) -> None:
@@ -552,17 +572,7 @@ def test_the_lane_is_gather_simplex_and_certify(seed: int) -> None:
     m, n, zero = 14, 4, 2
     A, b, c = _lp(rng, m, n, zero)
     # the data come from one source: A's entries, b and c, through a plan
-    source = np.concatenate([A.ravel(), b, c])
-    rows = ([[0, k, 0, k] for k in range(m * n)] + [[0, m * n + i, 1, i] for i in range(m)]
-            + [[0, m * n + m + j, 2, j] for j in range(n)])
-    plan = np.array(rows, dtype=np.int64)
-    gather = compiled.Gather([source.size], plan, np.ones(len(rows)), [m * n, m, n])
-    dense, bb, cc = np.zeros((m, n)), np.zeros(m), np.zeros(n)
-    x, y = np.zeros(n), np.zeros(m)
-    basis = np.full(n + 2, -1, dtype=np.int64)
-    memo = np.zeros(1 + m * n + 2 * (m + n))
-    lane = compiled.LPLane(gather, (dense, bb, cc), dense, bb, cc, m, n, zero, x, y, basis,
-                           memo, 0)
+    lane, source, (_, x, y) = _lp_lane(compiled, A, b, c, zero, np.arange(m * n))
     info = np.zeros(7)
     code = lane((source,), info)
     wx, wy = np.zeros(n), np.zeros(m)
@@ -1210,19 +1220,8 @@ def test_the_lane_certifies_through_a_sparse_pattern_as_certify_does(seed: int) 
     b[:zero] = A[:zero] @ x0
     b[zero: zero + 2 * n] = 1.0 + np.abs(np.concatenate([x0, -x0]))
     b[zero + 2 * n:] = A[zero + 2 * n:] @ x0 + rng.uniform(0.0, 1.0, m - zero - 2 * n)
-    written = np.flatnonzero(keep.ravel())
-    source = np.concatenate([A.ravel()[written], b, c])
-    rows = ([[0, k, 0, int(e)] for k, e in enumerate(written)]
-            + [[0, written.size + i, 1, i] for i in range(m)]
-            + [[0, written.size + m + j, 2, j] for j in range(n)])
-    plan = np.array(rows, dtype=np.int64)
-    gather = compiled.Gather([source.size], plan, np.ones(len(rows)), [m * n, m, n])
-    dense, bb, cc = np.zeros((m, n)), np.zeros(m), np.zeros(n)
-    x, y = np.zeros(n), np.zeros(m)
-    basis = np.full(n + 2, -1, dtype=np.int64)
-    memo = np.zeros(1 + m * n + 2 * (m + n))
-    lane = compiled.LPLane(gather, (dense, bb, cc), dense, bb, cc, m, n, zero, x, y, basis,
-                           memo, 0)
+    lane, source, (dense, x, y) = _lp_lane(compiled, A, b, c, zero,
+                                           np.flatnonzero(keep.ravel()))
     info = np.zeros(7)
     code = lane((source,), info)
     np.testing.assert_array_equal(dense, A)

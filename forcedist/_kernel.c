@@ -3281,6 +3281,40 @@ done:
     return result;
 }
 
+/* A writable float64 C-contiguous view of `o` of N rows, *per values each, into *view: 0;
+ * -1 (the view released) with a ValueError naming `what` when it is not such an array. */
+static int rows_view(PyObject *o, Py_ssize_t N, Py_buffer *view, Py_ssize_t *per,
+                     const char *what) {
+    if (get_view(o, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+        return -1;
+    }
+    const Py_ssize_t total = view->len / 8;
+    if (view->format == NULL || strcmp(view->format, "d") != 0 || (N > 0 && total % N != 0) ||
+        (N == 0 && total != 0)) {
+        PyBuffer_Release(view);
+        PyErr_Format(PyExc_ValueError, "%s must be float64 with N times an array's values",
+                     what);
+        return -1;
+    }
+    *per = N > 0 ? total / N : 0;
+    return 0;
+}
+
+/* Copy the array `o` (float64, C-contiguous, `per` values) to `to`: 0; -1 when `o` is not
+ * such an array (an exception set only where `o` has no buffer at all). */
+static int copy_row(PyObject *o, double *to, Py_ssize_t per) {
+    Py_buffer v;
+    if (get_view(o, &v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        return -1;
+    }
+    const int ok = v.format != NULL && strcmp(v.format, "d") == 0 && v.len == per * 8;
+    if (ok) {
+        memcpy(to, v.buf, (size_t)per * sizeof(double));
+    }
+    PyBuffer_Release(&v);
+    return ok ? 0 : -1;
+}
+
 PyDoc_STRVAR(stack_doc,
 "stack(arrays, out) -> None\n\n"
 "Copy N float64 C-contiguous arrays of one size, in order, into out (float64, N times\n"
@@ -3299,33 +3333,20 @@ static PyObject *stack(PyObject *self, PyObject *args) {
     PyObject *result = NULL;
     Py_buffer out;
     int out_held = 0;
-    if (get_view(oout, &out, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+    const Py_ssize_t N = PySequence_Fast_GET_SIZE(fast);
+    Py_ssize_t per;
+    if (rows_view(oout, N, &out, &per, "out") < 0) {
         goto done;
     }
     out_held = 1;
-    const Py_ssize_t N = PySequence_Fast_GET_SIZE(fast);
-    const Py_ssize_t total = out.len / 8;
-    if (out.format == NULL || strcmp(out.format, "d") != 0 || (N > 0 && total % N != 0) ||
-        (N == 0 && total != 0)) {
-        PyErr_SetString(PyExc_ValueError, "out must be float64 with N times an array's values");
-        goto done;
-    }
-    const Py_ssize_t per = N > 0 ? total / N : 0;
     PyObject **items = PySequence_Fast_ITEMS(fast);
     double *to = out.buf;
     for (Py_ssize_t k = 0; k < N; k++) {
-        Py_buffer v;
-        if (get_view(items[k], &v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
-            goto done;
-        }
-        const int ok = v.format != NULL && strcmp(v.format, "d") == 0 && v.len == per * 8;
-        if (ok) {
-            memcpy(to + k * per, v.buf, (size_t)per * sizeof(double));
-        }
-        PyBuffer_Release(&v);
-        if (!ok) {
-            PyErr_Format(PyExc_ValueError, "arrays[%zd] must be float64 with %zd values", k,
-                         per);
+        if (copy_row(items[k], to + k * per, per) < 0) {
+            if (!PyErr_Occurred()) {
+                PyErr_Format(PyExc_ValueError, "arrays[%zd] must be float64 with %zd values",
+                             k, per);
+            }
             goto done;
         }
     }
@@ -3376,19 +3397,11 @@ static PyObject *stack_alike(PyObject *self, PyObject *args) {
     int held = 0;
     PyObject *result = NULL;
     for (; held < F; held++) {
-        if (get_view(PyTuple_GET_ITEM(outs, held), &out[held],
-                     PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+        char what[32];
+        snprintf(what, sizeof what, "outs[%zd]", (Py_ssize_t)held);
+        if (rows_view(PyTuple_GET_ITEM(outs, held), N, &out[held], &per[held], what) < 0) {
             goto done;
         }
-        const Py_ssize_t total = out[held].len / 8;
-        if (out[held].format == NULL || strcmp(out[held].format, "d") != 0 ||
-            (N > 0 && total % N != 0) || (N == 0 && total != 0)) {
-            held++;
-            PyErr_Format(PyExc_ValueError, "outs[%zd] must be float64 with N times an array's "
-                         "values", held - 1);
-            goto done;
-        }
-        per[held] = N > 0 ? total / N : 0;
     }
     for (Py_ssize_t j = 0; j < PyTuple_GET_SIZE(absent) + F; j++) {
         PyObject *name = j < F ? PyTuple_GET_ITEM(fields, j)
@@ -3426,16 +3439,8 @@ static PyObject *stack_alike(PyObject *self, PyObject *args) {
         }
         for (Py_ssize_t j = 0; j < F && misfit < 0; j++) {
             v = PyObject_GetAttr(o, PyTuple_GET_ITEM(fields, j));
-            Py_buffer a;
-            int ok = 0;
-            if (v != NULL && get_view(v, &a, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) == 0) {
-                ok = a.format != NULL && strcmp(a.format, "d") == 0 && a.len == per[j] * 8;
-                if (ok) {
-                    memcpy((double *)out[j].buf + k * per[j], a.buf,
-                           (size_t)per[j] * sizeof(double));
-                }
-                PyBuffer_Release(&a);
-            }
+            const int ok = v != NULL &&
+                           copy_row(v, (double *)out[j].buf + k * per[j], per[j]) == 0;
             Py_XDECREF(v);
             if (!ok) {
                 PyErr_Clear();

@@ -602,19 +602,6 @@ static int warm(lp_t *p, const int *basis) {
     return violation(p) <= p->ftol ? 1 : 2;
 }
 
-/* The dual phase from a warm working set that some inequality rows violate: the
- * problem's data changed a little since the working set was optimal, so its
- * multipliers are nearly those of the new optimum (nearly dual feasible) while its
- * vertex is a little outside.  Each pivot takes the most violated row q into W
- * (violations over the rows' largest coefficients) and lets out the row r whose
- * multiplier first reaches zero as q's grows: with v = W^-T w_q, the multipliers go to
- * lam - tau v and q's to tau, so r is the inequality row with v_r > 0 of the smallest
- * max(lam_r, 0) / v_r (the largest v_r among ties; equality rows and the t row never
- * leave).  The vertex moves off row r onto row q, which it then satisfies.  It ends at
- * the first vertex that violates no row (LP_OPTIMAL: phase II then finishes from a
- * feasible start), or gives up (any other status: the caller starts cold) when no row
- * can leave (the problem may be infeasible, which the cold start proves with a ray) or
- * after 2 (n + 1) + 20 pivots (a dual phase that long is no warm start). */
 /* The inequality row outside W of the largest violation over its largest coefficient
  * (the first among equals), -1 when none is violated by more than ftol: the test made
  * without branches (whether a row is violated is data, which a branch mispredicts), by
@@ -635,6 +622,19 @@ static int most_violated(const lp_t *p) {
     return q;
 }
 
+/* The dual phase from a warm working set that some inequality rows violate: the
+ * problem's data changed a little since the working set was optimal, so its
+ * multipliers are nearly those of the new optimum (nearly dual feasible) while its
+ * vertex is a little outside.  Each pivot takes the most violated row q into W
+ * (violations over the rows' largest coefficients) and lets out the row r whose
+ * multiplier first reaches zero as q's grows: with v = W^-T w_q, the multipliers go to
+ * lam - tau v and q's to tau, so r is the inequality row with v_r > 0 of the smallest
+ * max(lam_r, 0) / v_r (the largest v_r among ties; equality rows and the t row never
+ * leave).  The vertex moves off row r onto row q, which it then satisfies.  It ends at
+ * the first vertex that violates no row (LP_OPTIMAL: phase II then finishes from a
+ * feasible start), or gives up (any other status: the caller starts cold) when no row
+ * can leave (the problem may be infeasible, which the cold start proves with a ray) or
+ * after 2 (n + 1) + 20 pivots (a dual phase that long is no warm start). */
 static int run_dual(lp_t *p, int *iterations, int max_iterations) {
     const int nv = p->nv, n = p->n, m = p->m, me = p->me;
     double *lam = p->lam, *v = p->v, *d = p->d, *x = p->x;

@@ -73,10 +73,10 @@ def checked_call(method: str, friction: str | FrictionModel | None, solver: str 
     if known is not None:
         return known
     formulation = get_formulation(method)
-    if solver is not None and not formulation.optimiser:
-        raise InputError(f"method {method!r} is closed-form: it takes no solver "
-                         f"(got solver={solver!r}; leave it out)")
     if solver is not None:
+        if not formulation.optimiser:
+            raise InputError(f"method {method!r} is closed-form: it takes no solver "
+                             f"(got solver={solver!r}; leave it out)")
         get_route(solver)  # (an unknown name, "" included, raises with the valid ones)
     model = get_friction(friction)
     formulation.check_options(options)
@@ -130,7 +130,7 @@ def solve(
     if not isinstance(stance, Stance):
         raise InputError(f"stance must be a forcedist.Stance, got {type(stance).__name__}")
     formulation, model = checked_call(method, friction, solver, options)
-    tol = DEFAULT_TOLERANCES if tolerances is None else checked_tolerances(tolerances)
+    tol = checked_tolerances(tolerances)
     fast = formulation.fast_solve(stance, model, solver, options, tol)
     if fast is not None:  # a certified, verified answer by the short path
         return fast
@@ -202,7 +202,7 @@ def _solve_many(stances: Sequence[Stance] | StanceBatch, method: str,
                 tolerances: Tolerances | None, options: dict[str, Any]) -> Solutions:
     """:func:`solve_many` with its threads set."""
     formulation, model = checked_call(method, friction, solver, options)
-    tol = DEFAULT_TOLERANCES if tolerances is None else checked_tolerances(tolerances)
+    tol = checked_tolerances(tolerances)
     group_of_stances = not isinstance(stances, StanceBatch)
     batch_from = _batch_from(formulation, model, options) if formulation.optimiser else 0
     alike: StanceBatch | None = None
@@ -222,7 +222,7 @@ def _solve_many(stances: Sequence[Stance] | StanceBatch, method: str,
         counts = np.full(len(stances), alike.n, dtype=np.int64)
     elif not isinstance(stances, StanceBatch):
         # one batch per shape: the contact count and which contacts have a normal-force
-        # limit; stances with linear constraints one by one (one pass: this is per stance)
+        # limit; stances with linear constraints one by one
         if not all(isinstance(stance, Stance) for stance in stances):
             i, bad = next((i, s) for i, s in enumerate(stances) if not isinstance(s, Stance))
             raise InputError(f"stances[{i}] must be a forcedist.Stance, "

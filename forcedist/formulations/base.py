@@ -39,19 +39,6 @@ def option_float(value: Any, name: str) -> float:
     return number
 
 
-def option_array(value: Any, name: str, expected: str) -> NDArray[np.float64]:
-    """An option's value as an array of real floats (its shape the caller's to check), or
-    an :class:`OptionError` naming it and what was ``expected``: complex values are refused,
-    not cast (numpy would drop their imaginary parts with a warning)."""
-    try:
-        raw = np.asarray(value)
-        if raw.dtype.kind not in "biuf":
-            raise TypeError(f"dtype {raw.dtype}")
-        return np.asarray(raw, dtype=float)
-    except (TypeError, ValueError) as exn:
-        raise OptionError(f"{name} must be {expected}, got {value!r}") from exn
-
-
 @dataclass
 class Result:
     """What a formulation returns before forcedist verifies it.

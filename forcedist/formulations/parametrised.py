@@ -399,10 +399,8 @@ class ConvexFormulation(Formulation):
         route, while the short path answers often enough there to pay
         (:data:`SHORT_PATH_MISSES`; its answer, when it gives one, is the general
         path's, so whether it runs changes no answer)."""
-        try:  # (hot_key's key, hashed once; built without the unpacking when no options)
-            hot = self._hot.get((friction.name, solver, stance.structure_key, *options.items(),
-                                 *map(type, options.values()))
-                                if options else (friction.name, solver, stance.structure_key))
+        try:  # (hot_key's key, hashed once by the lookup)
+            hot = self._hot.get(_hot_key(friction.name, solver, stance.structure_key, options))
         except TypeError:  # unhashable options: no memo
             return None
         if hot is None or hot.main is None or hot.misses > SHORT_PATH_MISSES + hot.hits // 3:
@@ -883,14 +881,22 @@ class Hot:
     express_possible: bool | None = None
 
 
+def _hot_key(friction: str, solver: str | None, structure: object,
+             options: dict[str, Any]) -> tuple[object, ...]:
+    """:func:`hot_key`'s tuple (not hashed), as :meth:`ConvexFormulation.fast_solve` looks it
+    up too (built without the unpacking when there are no options)."""
+    if not options:
+        return (friction, solver, structure)
+    return (friction, solver, structure, *options.items(), *map(type, options.values()))
+
+
 def hot_key(stance: Stance, friction: FrictionModel, solver: str | None,
             options: dict[str, Any]) -> tuple[object, ...] | None:
     """What a :class:`Hot` path is kept for: the structure (:class:`Structure`'s key),
     the route asked and the options as given, with their values' types (1, 1.0 and True
     are one key in a dict, not one option: ``tie_break=1`` is refused where True is
     taken); ``None`` for unhashable options."""
-    key = (friction.name, solver, stance.structure_key, *options.items(),
-           *map(type, options.values()))
+    key = _hot_key(friction.name, solver, stance.structure_key, options)
     try:
         hash(key)
     except TypeError:

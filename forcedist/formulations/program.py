@@ -15,8 +15,9 @@ cvxpy object is touched on the native path:
 
 Either way the solve returns a :class:`Run`, which reads variables, duals and
 the objective the same way.  An ``infeasible`` or ``unbounded`` from a native
-route that no certified ray proves, and that the route is not reliable for,
-is confirmed by the reliable native routes on the same data.
+route that no certified ray proves is confirmed by the reliable native routes on
+the same data where the solver layer's rule says so
+(:func:`~forcedist.solvers.registry.to_confirm`).
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ from forcedist.solvers.native.certify import Certificate, within
 from forcedist.solvers.native.compiler import ConicData
 from forcedist.solvers.native.session import Answer, changed
 from forcedist.solvers.profiles import settings_for
-from forcedist.solvers.registry import RouteCapabilityError
+from forcedist.solvers.registry import RouteCapabilityError, to_confirm
 from forcedist.solvers.resolve import CVXPY_KEYWORDS
 from forcedist.solvers.routes import CONFIRMERS, Route
 
@@ -329,9 +330,7 @@ class Program:
         data = self.native_data()
         outcome = self._native_outcome(entry, route, data, profile, settings, chosen)
         run = self._run_of(route, outcome, data)
-        # (an unproved "unbounded" is confirmed whoever says it: solve_cvxpy's rule)
-        if (outcome.status in ("infeasible", "unbounded") and not outcome.certified
-                and (problem_class not in reliable or outcome.status == "unbounded")):
+        if to_confirm(outcome.status, outcome.certified, problem_class, reliable):
             run = self._confirm(entry, run, outcome, data, problem_class, profile, settings)
         run.solve_time_s = time.perf_counter() - start
         return run

@@ -15,9 +15,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from forcedist.errors import OptionError
-from forcedist.formulations.base import BatchResult, Formulation, Result, option_array, register
+from forcedist.formulations.base import BatchResult, Formulation, Result, register
 from forcedist.model.friction import FrictionModel
-from forcedist.model.stance import Stance
+from forcedist.model.stance import Stance, float_array
 from forcedist.model.stance_batch import StanceBatch
 
 
@@ -83,8 +83,7 @@ def minimum_norm_forces(stance: Stance, reference: ArrayLike | None = None) -> N
     G_pinv = stance.grasp_pinv
     q = G_pinv @ stance.centroid_wrench
     if reference is not None:
-        given = option_array(reference, "reference",
-                             f"{stance.n} force vectors (N), shape ({stance.n}, 3)")
+        given = float_array(reference, "reference", f"({stance.n}, 3) (N)", error=OptionError)
         q_a = given.reshape(-1)
         bound = MAX_REFERENCE_FACTOR * stance.load_scale
         if (given.shape not in ((stance.n, 3), (3 * stance.n,)) or not np.all(np.isfinite(q_a))

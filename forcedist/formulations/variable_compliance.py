@@ -32,7 +32,6 @@ from forcedist.formulations.base import (
     BatchResult,
     Formulation,
     Result,
-    option_array,
     option_float,
     register,
 )
@@ -45,7 +44,7 @@ from forcedist.formulations.equilibrating import (
 from forcedist.model.batch import ExtrasColumns
 from forcedist.model.friction import FrictionModel
 from forcedist.model.grasp import wrench_frame
-from forcedist.model.stance import Stance
+from forcedist.model.stance import Stance, float_array
 from forcedist.model.stance_batch import StanceBatch
 
 #: Largest ratio between two leg stiffnesses (equation (13) stays well conditioned).
@@ -94,7 +93,7 @@ def stiffnesses(
     except (TypeError, ValueError) as exn:
         raise OptionError(f"stiffness must give {stance.n} positive finite numbers, "
                           f"got {stiffness!r}") from exn
-    k = option_array(raw, "stiffness", f"{stance.n} positive finite numbers")
+    k = float_array(raw, "stiffness", f"({stance.n},)", error=OptionError)
     if k.shape != (stance.n,) or not np.all(np.isfinite(k)) or np.any(k <= 0):
         raise OptionError(f"stiffness must give {stance.n} positive finite values")
     if k.max() / MAX_STIFFNESS_RATIO > k.min():  # (divided: no overflow near 1e308)

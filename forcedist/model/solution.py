@@ -62,8 +62,8 @@ def checked_tolerances(tolerances: object) -> Tolerances:
     ``None`` for the defaults; anything else is an :class:`InputError`."""
     if tolerances is None:
         return DEFAULT_TOLERANCES
-    if tolerances.__class__ is Tolerances or isinstance(tolerances, Tolerances):
-        return tolerances  # type: ignore[return-value]
+    if isinstance(tolerances, Tolerances):
+        return tolerances
     raise InputError("tolerances must be a forcedist Tolerances (or None for the defaults), "
                      f"got {type(tolerances).__name__}")
 #: Up to this many contacts :func:`verify` computes its metrics on Python floats (where

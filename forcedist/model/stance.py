@@ -21,7 +21,7 @@ from typing import Any, Generic, Self, TypeVar, overload
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from forcedist.errors import StanceError, StanceFormatError
+from forcedist.errors import InputError, StanceError, StanceFormatError
 from forcedist.model.body import RigidBody
 from forcedist.model.frames import foot_axes
 from forcedist.model.limits import (
@@ -105,8 +105,8 @@ def _closest_squared(pos: NDArray[np.float64]) -> float:
     return float(np.minimum.reduce(sq, None))
 
 
-def float_array(value: Any, what: str, shape: str, *, copy: bool = False
-                ) -> NDArray[np.float64]:
+def float_array(value: Any, what: str, shape: str, *, copy: bool = False,
+                error: type[InputError] = StanceFormatError) -> NDArray[np.float64]:
     """``np.asarray(value, dtype=float)`` for the constructors from arrays, refusing what
     numpy would take or break on: text, ``None``, booleans, a ragged list, and complex
     numbers (whose imaginary parts numpy would drop with a warning).
@@ -121,23 +121,25 @@ def float_array(value: Any, what: str, shape: str, *, copy: bool = False
         The expected shape, for the message (``"(n, 3)"``); the caller checks it.
     copy
         Return a new array even when ``value`` is a float array already.
+    error
+        What to raise (a method's option: :class:`~forcedist.errors.OptionError`).
 
     Raises
     ------
     StanceFormatError
-        ``value`` is not real numbers.
+        ``value`` is not real numbers (or ``error``).
     """
     try:
         a = np.asarray(value)
     except (TypeError, ValueError) as exn:  # a ragged list
-        raise StanceFormatError(f"{what} must be real numbers of shape {shape}, "
-                                "got a ragged list") from exn
+        raise error(f"{what} must be real numbers of shape {shape}, got a ragged list"
+                    ) from exn
     kind = a.dtype.kind
     if kind in "fiu":
         return np.array(a, dtype=float) if copy else a.astype(float, copy=False)
     if kind == "c":
-        raise StanceFormatError(f"{what} must be real numbers, got complex ones "
-                                "(numpy would drop their imaginary parts)")
+        raise error(f"{what} must be real numbers, got complex ones "
+                    "(numpy would drop their imaginary parts)")
     shown = value
     if kind == "O":  # objects (huge integers, None ...): real numbers only
         shown = next((x for x in a.flat if not isinstance(x, Real) or isinstance(x, bool)), a)
@@ -145,9 +147,9 @@ def float_array(value: Any, what: str, shape: str, *, copy: bool = False
             try:
                 return a.astype(float)
             except OverflowError as exn:
-                raise StanceFormatError(f"{what} has a number out of range") from exn
-    raise StanceFormatError(f"{what} must be real numbers of shape {shape} (not text, "
-                            f"booleans or None), got {reprlib.repr(shown)}")
+                raise error(f"{what} has a number out of range") from exn
+    raise error(f"{what} must be real numbers of shape {shape} (not text, "
+                f"booleans or None), got {reprlib.repr(shown)}")
 
 
 def name_list(value: Any, n: int) -> list[Any]:

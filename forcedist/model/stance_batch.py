@@ -199,11 +199,10 @@ class StanceBatch:
         stances = list(stances)
         if not stances:
             raise StanceError("a stance batch needs at least one stance")
+        n = stances[0].n if isinstance(stances[0], Stance) else 0
         for i, s in enumerate(stances):
             if not isinstance(s, Stance):
                 raise StanceFormatError(f"stance {i} is not a Stance, got {type(s).__name__}")
-        n = stances[0].n
-        for i, s in enumerate(stances):
             if len(s.contacts) != n:
                 raise StanceError(f"stance {i} has {s.n} contacts, the batch {n}")
             if s.linear_constraints is not None:
@@ -230,12 +229,20 @@ class StanceBatch:
                                 ("positions", "normals", "mus", "wrench"),
                                 tuple(arrays.values())) >= 0:
             return None
+        return cls._unchecked(arrays, tuple(stances[0].names))
+
+    @classmethod
+    def _unchecked(cls, arrays: dict[str, NDArray[np.float64]], names: tuple[str, ...]
+                   ) -> StanceBatch:
+        """A batch of stacked arrays (``max_normal_forces`` among them or not) that are
+        valid already: made read-only, nothing checked (:meth:`stacked`'s and
+        :meth:`stacked_alike`'s)."""
         batch = cls.__new__(cls)
+        object.__setattr__(batch, "max_normal_forces", None)
         for key, value in arrays.items():
             value.setflags(write=False)
             object.__setattr__(batch, key, value)
-        object.__setattr__(batch, "max_normal_forces", None)
-        object.__setattr__(batch, "names", tuple(stances[0].names))
+        object.__setattr__(batch, "names", names)
         return batch
 
     @classmethod
@@ -243,7 +250,6 @@ class StanceBatch:
         """:meth:`from_stances` without its checks, for stances known to share one contact
         count and to have no linear constraints (:func:`forcedist.solve_many` groups them
         so); the stances are valid already, so nothing is re-checked."""
-        batch = cls.__new__(cls)
         count, n = len(stances), stances[0].n
         arrays = {
             "positions": _stacked([s.positions for s in stances], (count, n, 3)),
@@ -251,17 +257,10 @@ class StanceBatch:
             "mus": _stacked([s.mus for s in stances], (count, n)),
             "wrenches": _stacked([s.wrench for s in stances], (count, 6)),
         }
-        limits = (_stacked([s.max_normal_forces for s in stances], (count, n))
-                  if any(s.has_limits for s in stances) else None)
-        if limits is not None:
-            arrays["max_normal_forces"] = limits
-        for key, value in arrays.items():
-            value.setflags(write=False)
-            object.__setattr__(batch, key, value)
-        if limits is None:
-            object.__setattr__(batch, "max_normal_forces", None)
-        object.__setattr__(batch, "names", tuple(stances[0].names))
-        return batch
+        if any(s.has_limits for s in stances):
+            arrays["max_normal_forces"] = _stacked([s.max_normal_forces for s in stances],
+                                                   (count, n))
+        return cls._unchecked(arrays, tuple(stances[0].names))
 
     def __len__(self) -> int:
         return int(self.positions.shape[0])

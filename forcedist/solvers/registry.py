@@ -131,6 +131,18 @@ def _run(route: Route, problem: cp.Problem, profile: str,
     return raw, gates
 
 
+def to_confirm(status: str, proved: bool, problem_class: str, reliable: frozenset[str],
+               vague: bool = False) -> bool:
+    """Whether a claim of ``status`` asks a second route before it is reported: an
+    unproved ``infeasible`` or ``unbounded`` from a route not ``reliable`` for the class
+    or in ``vague`` words, and every unproved ``unbounded`` (force distribution's
+    objectives are bounded: an unbounded claim without a certified ray is a back-end's
+    numerical trouble more often than an answer, a reliable route's too).  The rule of
+    :func:`solve_cvxpy` and of the native path (``Program``) alike."""
+    return status in ("infeasible", "unbounded") and not proved and (
+        problem_class not in reliable or vague or status == "unbounded")
+
+
 def _confirm(problem: cp.Problem, problem_class: str, route: Route, raw: RawOutcome,
              profile: str, settings: dict[str, Any]) -> tuple[Verdict, str | None]:
     """Ask a reliable route whether ``problem`` is infeasible (unbounded), as ``route`` claims.
@@ -205,14 +217,8 @@ def solve_cvxpy(
     backend_time = time.perf_counter() - start
     verdict = _verdict(route, problem, raw, gates, problem_class)
     confirmed_by, confirm_time = None, 0.0
-    # an unproved claim asks a second route where the first is not reliable for the class,
-    # where its words are vague, and for every unproved "unbounded" (force distribution's
-    # objectives are bounded; an unbounded claim without a certified ray is a back-end's
-    # numerical trouble more often than an answer: a reliable route's too)
-    if verdict.status in ("infeasible", "unbounded") and not raw.proved and (
-        problem_class not in route.reliable or needs_confirmation(raw)
-        or verdict.status == "unbounded"
-    ):
+    if to_confirm(verdict.status, raw.proved, problem_class, route.reliable,
+                  needs_confirmation(raw)):
         begin = time.perf_counter()
         verdict, confirmed_by = _confirm(problem, problem_class, route, raw, profile,
                                          settings)
